@@ -1,0 +1,2 @@
+add_executable(bench_closed_loop closed_loop_bench.cpp)
+target_link_libraries(bench_closed_loop PRIVATE helmtune_common benchmark::benchmark helmtune_warnings)

@@ -1,0 +1,156 @@
+// The autopilot: the paper's Fig. 2 as one object stepped at the control rate. It owns the
+// yaw-rate estimator, the I-PD heading controller, the relay and the self-oscillation
+// monitor, and switches between them bumplessly. On a converged experiment it identifies
+// the model and designs gains, then returns to heading hold on its *current* gains and
+// offers the result as a proposal: new gains are used only when apply_gains() is called.
+// No clock and no I/O: time and the compass sample are passed in.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "helmtune/compass.hpp"
+#include "helmtune/design.hpp"
+#include "helmtune/estimators.hpp"
+#include "helmtune/heading_controller.hpp"
+#include "helmtune/oscillation_monitor.hpp"
+#include "helmtune/relay.hpp"
+
+namespace helmtune {
+
+enum class Mode { kIdle, kManual, kHeadingHold, kSelfOscillation, kFailsafe };
+enum class EstimatorKind { kEulerBackward, kKalman };
+
+const char* to_string(Mode mode);
+const char* to_string(EstimatorKind kind);
+
+struct ExperimentParams {
+  double relay_rudder_rad = 0.436;    // relay output as a rudder angle (25 deg); C = n^2 delta
+  double hysteresis_rad = 0.175;      // x_a (10 deg)
+  MonitorConfig monitor;
+
+  void validate(double rudder_max_rad) const;  // throws std::invalid_argument
+};
+
+struct AutopilotConfig {
+  double propeller_n2 = 36.0;         // n^2 [V]
+  double rudder_max_rad = 0.611;      // 35 deg
+  double compass_stale_s = 2.0;       // older than this: failsafe
+  EstimatorKind estimator = EstimatorKind::kKalman;
+  double compass_noise_std_rad = 0.0087;
+  double torque_noise_std = 3.0;      // KF process noise: unmodelled torque [V rad]
+  YawModel prior_model{285.5, 1140.0, 0.0, 0.0};  // for the KF until gains are approved
+  HeadingGains initial_gains;         // used until an approval
+  ExperimentParams experiment;        // defaults for start_experiment()
+  DesignOptions design;
+
+  void validate() const;              // throws std::invalid_argument naming the field
+};
+
+struct Proposal {
+  std::uint32_t experiment_id = 0;
+  OscillationMeasurement measurement;
+  IdentifiedParameters identified;
+  HeadingGains gains;
+  double design_omega_rps = 0.0;
+  StepMetrics predicted;              // of G_m
+};
+
+struct AutopilotEvent {
+  enum class Severity { kInfo, kWarning, kError };
+  Severity severity = Severity::kInfo;
+  double time_s = 0.0;
+  std::string text;
+};
+
+struct AutopilotTelemetry {
+  double time_s = 0.0;
+  Mode mode = Mode::kIdle;
+  double heading_rad = 0.0;           // estimate [0, 2 pi)
+  double reference_rad = 0.0;
+  double heading_error_rad = 0.0;
+  double yaw_rate_rps = 0.0;
+  double rudder_cmd_rad = 0.0;
+  int relay_state = 0;                // +1 / -1, 0 when off
+  double relay_input_rad = 0.0;
+  EstimatorKind estimator = EstimatorKind::kKalman;
+  double compass_age_s = 0.0;         // infinite before the first sample
+  bool compass_valid = false;
+};
+
+class Autopilot {
+ public:
+  explicit Autopilot(const AutopilotConfig& config);
+
+  // One control step at `now_s` with the latest compass sample (new when its seq changed).
+  // Returns the rudder command [rad]. Never throws.
+  double step(double now_s, const CompassSample& latest);
+
+  // Commands. Each either applies completely and returns an empty string, or changes
+  // nothing and returns the reason it was refused.
+  std::string set_heading(double reference_rad);      // enters heading hold
+  std::string start_experiment(const ExperimentParams& params);
+  std::string abort_experiment(const std::string& why);
+  std::string set_idle();
+  std::string set_manual(double rudder_rad);
+  std::string set_estimator(EstimatorKind kind);
+  // Switches to the given gains bumplessly and the KF to the model they came from.
+  std::string apply_gains(const HeadingGains& gains, const YawModel& model);
+
+  // Set once when an experiment converges and designs gains; cleared by take_proposal().
+  std::optional<Proposal> take_proposal();
+  // Events since the last call (mode changes, failures, warnings).
+  std::vector<AutopilotEvent> take_events();
+
+  Mode mode() const { return mode_; }
+  const AutopilotTelemetry& telemetry() const { return telemetry_; }
+  const MonitorProgress& experiment_progress() const { return monitor_.progress(); }
+  OscillationMeasurement experiment_measurement() const { return monitor_.measurement(); }
+  std::uint32_t experiment_id() const { return experiment_id_; }
+  const ExperimentParams& experiment_params() const { return experiment_; }
+  // True on the step where the monitor recorded a half-period or changed phase.
+  bool experiment_progressed() const { return experiment_progressed_; }
+  const HeadingGains& active_gains() const { return controller_.gains(); }
+  const YawModel& active_model() const { return active_model_; }
+  const AutopilotConfig& config() const { return config_; }
+  bool compass_healthy() const;
+
+ private:
+  void change_mode(Mode mode, const std::string& why,
+                   AutopilotEvent::Severity severity = AutopilotEvent::Severity::kInfo);
+  void finish_experiment();
+  void event(AutopilotEvent::Severity severity, std::string text);
+  double relay_step(double heading_rad, double dt_s, bool new_sample);
+
+  AutopilotConfig config_;
+  Mode mode_ = Mode::kIdle;
+  EstimatorKind estimator_kind_;
+  EulerBackwardEstimator eb_;
+  KalmanYawEstimator kf_;
+  HeadingController controller_;
+  YawModel active_model_;
+  OscillationMonitor monitor_;
+  std::unique_ptr<Relay> relay_;
+  ExperimentParams experiment_;
+  std::uint32_t experiment_id_ = 0;
+  bool experiment_progressed_ = false;
+
+  double now_s_ = 0.0;
+  bool started_ = false;
+  std::uint64_t last_seq_ = 0;
+  double last_compass_stamp_s_ = 0.0;
+  double last_compass_heading_rad_ = 0.0;
+  bool have_compass_ = false;
+  double reference_rad_ = 0.0;
+  double rudder_rad_ = 0.0;
+  double manual_rudder_rad_ = 0.0;
+
+  AutopilotTelemetry telemetry_;
+  std::optional<Proposal> proposal_;
+  std::vector<AutopilotEvent> events_;
+};
+
+}  // namespace helmtune

@@ -1,0 +1,259 @@
+#include "helmtune/oscillation_monitor.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "helmtune/angles.hpp"
+
+namespace helmtune {
+namespace {
+
+// Sample standard deviation over the mean; infinite when the mean is ~0.
+double relative_spread(const std::vector<double>& v) {
+  if (v.size() < 2) return 0.0;
+  double mean = 0.0;
+  for (double x : v) mean += x;
+  mean /= static_cast<double>(v.size());
+  double ss = 0.0;
+  for (double x : v) ss += (x - mean) * (x - mean);
+  const double sd = std::sqrt(ss / static_cast<double>(v.size() - 1));
+  if (std::abs(mean) < 1e-12) return INFINITY;
+  return sd / std::abs(mean);
+}
+
+}  // namespace
+
+void MonitorConfig::validate() const {
+  auto fail = [](const char* name, double v, const char* allowed) {
+    std::ostringstream msg;
+    msg << "experiment: " << name << " must be " << allowed << ", got " << v;
+    throw std::invalid_argument(msg.str());
+  };
+  if (required < 2 || required > 50) fail("half_periods_required", required, "in [2, 50]");
+  if (!(max_relative_spread > 0.0 && max_relative_spread < 1.0)) {
+    fail("spread_threshold", max_relative_spread, "in (0, 1)");
+  }
+  if (!(time_limit_s > 0.0 && time_limit_s <= 3600.0)) {
+    fail("time_limit_s", time_limit_s, "in (0, 3600]");
+  }
+  if (!(safety_band_rad > 0.0 && safety_band_rad <= kPi)) {
+    fail("safety_band_rad", safety_band_rad, "in (0, pi]");
+  }
+}
+
+OscillationMonitor::OscillationMonitor(const MonitorConfig& config) : config_(config) {
+  config_.validate();
+  progress_.required = config_.required;
+  progress_.threshold = config_.max_relative_spread;
+  progress_.time_limit_s = config_.time_limit_s;
+}
+
+void OscillationMonitor::start(double relay_torque, double relay_input_rad, int relay_state) {
+  relay_torque_ = relay_torque;
+  state_ = relay_state;
+  current_duration_s_ = 0.0;
+  current_extreme_rad_ = relay_input_rad;
+  current_rate_sq_integral_ = 0.0;
+  sample_t_s_.clear();
+  sample_e_rad_.clear();
+  recent_count_ = 0;
+  first_discarded_ = false;
+  history_.clear();
+  progress_ = MonitorProgress{};
+  progress_.phase = MonitorPhase::kCollecting;
+  progress_.required = config_.required;
+  progress_.threshold = config_.max_relative_spread;
+  progress_.time_limit_s = config_.time_limit_s;
+}
+
+void OscillationMonitor::stop() {
+  history_.clear();
+  progress_.phase = MonitorPhase::kIdle;
+}
+
+bool OscillationMonitor::update(double relay_input_rad, int relay_state, double dt_s,
+                                bool new_sample) {
+  if (progress_.phase != MonitorPhase::kCollecting) return false;
+  if (!std::isfinite(relay_input_rad) || !(dt_s >= 0.0)) return false;
+  progress_.elapsed_s += dt_s;
+  current_duration_s_ += dt_s;
+
+  if (std::abs(relay_input_rad) > config_.safety_band_rad) {
+    std::ostringstream msg;
+    msg << "heading error " << rad_to_deg(relay_input_rad) << " deg left the safety band of +-"
+        << rad_to_deg(config_.safety_band_rad) << " deg";
+    fail(MonitorFailure::kSafetyBand, msg.str());
+    return true;
+  }
+
+  if (new_sample) {
+    // psi = ref - e, so r = -de/dt, taken over kRateSpan sample intervals (a secant that
+    // keeps the noise of r well below that of a one-step difference); r|r| is integrated
+    // over the latest interval.
+    const double t = progress_.elapsed_s;
+    if (recent_count_ >= kRateSpan && t > recent_t_s_[recent_count_ % kRateSpan]) {
+      const std::size_t oldest = recent_count_ % kRateSpan;
+      const std::size_t newest = (recent_count_ + kRateSpan - 1) % kRateSpan;
+      const double r = -(relay_input_rad - recent_e_rad_[oldest]) / (t - recent_t_s_[oldest]);
+      current_rate_sq_integral_ += r * std::abs(r) * (t - recent_t_s_[newest]);
+    }
+    recent_t_s_[recent_count_ % kRateSpan] = t;
+    recent_e_rad_[recent_count_ % kRateSpan] = relay_input_rad;
+    ++recent_count_;
+  }
+
+  bool recorded = false;
+  if (relay_state != state_) {
+    const double extreme = fitted_extreme(state_, current_extreme_rad_, current_duration_s_);
+    HalfPeriod hp{state_, current_duration_s_, extreme, relay_input_rad,
+                  current_rate_sq_integral_};
+    state_ = relay_state;
+    current_duration_s_ = 0.0;
+    current_extreme_rad_ = relay_input_rad;
+    current_rate_sq_integral_ = 0.0;
+    sample_t_s_.clear();
+    sample_e_rad_.clear();
+    if (first_discarded_) {
+      record(hp);
+      recorded = true;
+    } else {
+      first_discarded_ = true;
+    }
+  } else if (state_ > 0) {
+    current_extreme_rad_ = std::max(current_extreme_rad_, relay_input_rad);
+  } else {
+    current_extreme_rad_ = std::min(current_extreme_rad_, relay_input_rad);
+  }
+  if (new_sample) {
+    sample_t_s_.push_back(progress_.elapsed_s);
+    sample_e_rad_.push_back(relay_input_rad);
+  }
+
+  if (progress_.phase == MonitorPhase::kCollecting &&
+      progress_.elapsed_s > config_.time_limit_s) {
+    std::ostringstream msg;
+    msg << "time limit of " << config_.time_limit_s << " s reached with " << progress_.collected
+        << " of " << config_.required << " consistent measurements";
+    fail(MonitorFailure::kTimeLimit, msg.str());
+    return true;
+  }
+  return recorded;
+}
+
+double OscillationMonitor::fitted_extreme(int polarity, double raw_extreme,
+                                          double duration_s) const {
+  // Samples of the current half-period within 0.3 of its duration of the largest one.
+  const std::size_t n = sample_e_rad_.size();
+  if (n < 4) return raw_extreme;
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < n; ++i) {
+    if (polarity * sample_e_rad_[i] > polarity * sample_e_rad_[best]) best = i;
+  }
+  const double half_window = 0.3 * duration_s;
+  // Fit about the largest sample, then once more about the fitted vertex.
+  double centre_s = sample_t_s_[best];
+  double extreme = raw_extreme;
+  for (int pass = 0; pass < 2; ++pass) {
+    Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+    int used = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double tau = sample_t_s_[i] - centre_s;
+      if (std::abs(tau) > half_window) continue;
+      const Eigen::Vector3d row(1.0, tau, tau * tau);
+      ata += row * row.transpose();
+      atb += row * sample_e_rad_[i];
+      ++used;
+    }
+    if (used < 4) return extreme;
+    const Eigen::Vector3d c = ata.ldlt().solve(atb);
+    // A turning point of the right kind inside the window, else keep what we have.
+    if (!(polarity * c(2) < 0.0)) return extreme;
+    const double tau_v = -c(1) / (2.0 * c(2));
+    if (!(std::abs(tau_v) <= half_window)) return extreme;
+    extreme = c(0) - c(1) * c(1) / (4.0 * c(2));
+    centre_s += tau_v;
+  }
+  return extreme;
+}
+
+void OscillationMonitor::record(const HalfPeriod& hp) {
+  history_.push_back(hp);
+  while (history_.size() > static_cast<std::size_t>(config_.required) + 1) history_.pop_front();
+  progress_.half_periods += 1;
+  evaluate();
+}
+
+void OscillationMonitor::evaluate() {
+  std::vector<double> period, amplitude, hysteresis;
+  for (std::size_t i = 1; i < history_.size(); ++i) {
+    const HalfPeriod& a = history_[i - 1];
+    const HalfPeriod& b = history_[i];
+    period.push_back(a.duration_s + b.duration_s);
+    amplitude.push_back(0.5 * std::abs(a.extreme_rad - b.extreme_rad));
+    hysteresis.push_back(0.5 * std::abs(a.switch_input_rad - b.switch_input_rad));
+  }
+  progress_.collected = static_cast<int>(period.size());
+  progress_.spread_period = relative_spread(period);
+  progress_.spread_amplitude = relative_spread(amplitude);
+  progress_.spread_hysteresis = relative_spread(hysteresis);
+  if (progress_.collected >= config_.required &&
+      progress_.spread_period < config_.max_relative_spread &&
+      progress_.spread_amplitude < config_.max_relative_spread &&
+      progress_.spread_hysteresis < config_.max_relative_spread) {
+    progress_.phase = MonitorPhase::kConverged;
+  }
+}
+
+void OscillationMonitor::abort(MonitorFailure failure, std::string reason) {
+  if (progress_.phase == MonitorPhase::kIdle) return;
+  fail(failure, std::move(reason));
+}
+
+void OscillationMonitor::fail(MonitorFailure failure, std::string reason) {
+  progress_.phase = MonitorPhase::kFailed;
+  progress_.failure = failure;
+  progress_.reason = std::move(reason);
+}
+
+OscillationMeasurement OscillationMonitor::measurement() const {
+  double th = 0, tl = 0, peak_hi = 0, peak_lo = 0, sw_hi = 0, sw_lo = 0, rate_sq = 0;
+  int n_hi = 0, n_lo = 0;
+  for (const HalfPeriod& hp : history_) {
+    rate_sq += hp.rate_sq_integral;
+    if (hp.polarity > 0) {
+      th += hp.duration_s;
+      peak_hi += hp.extreme_rad;
+      sw_hi += hp.switch_input_rad;
+      ++n_hi;
+    } else {
+      tl += hp.duration_s;
+      peak_lo += hp.extreme_rad;
+      sw_lo += hp.switch_input_rad;
+      ++n_lo;
+    }
+  }
+  OscillationMeasurement m;
+  m.relay_torque = relay_torque_;
+  if (n_hi == 0 || n_lo == 0) return m;
+  th /= n_hi;
+  peak_hi /= n_hi;
+  sw_hi /= n_hi;
+  tl /= n_lo;
+  peak_lo /= n_lo;
+  sw_lo /= n_lo;
+  m.mean_rate_sq = rate_sq / (th * n_hi + tl * n_lo);
+  m.time_high_s = th;
+  m.time_low_s = tl;
+  m.amplitude_rad = 0.5 * (peak_hi - peak_lo);
+  m.offset_rad = 0.5 * (peak_hi + peak_lo);
+  // A high half-period ends when the input falls below -x_a, a low one above +x_a.
+  m.hysteresis_rad = 0.5 * (sw_lo - sw_hi);
+  return m;
+}
+
+}  // namespace helmtune

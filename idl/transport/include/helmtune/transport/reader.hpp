@@ -1,0 +1,69 @@
+// Reader<T>: receives one helmtune message type from one topic.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "helmtune/transport/detail/endpoint_core.hpp"
+#include "helmtune/transport/node.hpp"
+#include "helmtune/transport/qos.hpp"
+#include "helmtune/transport/topics.hpp"
+
+namespace helmtune::transport {
+
+// Samples are moved by a DDS thread into a bounded FIFO as they arrive (all instances, in
+// arrival order); take() and take_all() only pop from it, so they never block on DDS and
+// are safe to call from a control loop. When the FIFO holds `queue_capacity` samples the
+// oldest is dropped and counted in dropped().
+//
+// Thread-safe. Movable; a moved-from Reader must not be used. Throws std::runtime_error if
+// the topic or the DataReader cannot be created.
+template <Message T>
+class Reader {
+ public:
+  static constexpr std::size_t kDefaultQueueCapacity = 256;
+
+  // On the type's own topic and QoS preset (MessageTraits<T>).
+  explicit Reader(const Node& node)
+      : Reader(node, std::string(MessageTraits<T>::kTopic), MessageTraits<T>::kQos) {}
+  Reader(const Node& node, std::string topic, Qos qos,
+         std::size_t queue_capacity = kDefaultQueueCapacity)
+      : queue_(std::make_shared<detail::SampleQueue<T>>(queue_capacity)) {
+    auto queue = queue_;  // the sink keeps the queue alive while DDS may still call it
+    core_ = std::make_unique<detail::ReaderCore>(
+        node.impl(), MessageTraits<T>::kType, std::move(topic), qos,
+        [queue](void* sample) { queue->push(std::move(*static_cast<T*>(sample))); });
+  }
+
+  // Oldest unread sample, or nullopt. Never blocks.
+  std::optional<T> take() { return queue_->pop(); }
+  // Every unread sample, oldest first. Never blocks.
+  std::vector<T> take_all() { return queue_->pop_all(); }
+  // Waits until a sample is unread; false on timeout (for tests and command-line tools).
+  bool wait_for_data(std::chrono::milliseconds timeout) { return queue_->wait(timeout); }
+
+  std::size_t pending() const { return queue_->size(); }
+  std::uint64_t received() const { return queue_->received(); }
+  std::uint64_t dropped() const { return queue_->dropped(); }
+
+  // Writers currently matched.
+  int matched_writers() const { return core_->matched(); }
+  // Waits until at least `writers` writers are matched; false on timeout.
+  bool wait_for_matched(int writers, std::chrono::milliseconds timeout) const {
+    return core_->wait_for_matched(writers, timeout);
+  }
+
+  const std::string& topic() const { return core_->topic(); }
+  Qos qos() const { return core_->qos(); }
+
+ private:
+  std::shared_ptr<detail::SampleQueue<T>> queue_;
+  std::unique_ptr<detail::ReaderCore> core_;  // destroyed first: stops the sink
+};
+
+}  // namespace helmtune::transport

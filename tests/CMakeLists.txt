@@ -1,0 +1,10 @@
+# helmtune_add_tests(NAME SOURCES... LIBS...): one GoogleTest executable, tests discovered by ctest.
+function(helmtune_add_tests name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main helmtune_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+add_subdirectory(common)
+add_subdirectory(dds)

@@ -1,0 +1,214 @@
+// Simulated vessel and self-oscillation monitor.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "helmtune/angles.hpp"
+#include "helmtune/autopilot.hpp"
+#include "helmtune/oscillation_monitor.hpp"
+#include "helmtune/trial.hpp"
+#include "helmtune/vessel_sim.hpp"
+
+namespace helmtune {
+namespace {
+
+VesselSimConfig quiet_vessel() {
+  VesselSimConfig v = charlie_vessel();
+  v.truth.bias_torque = 0.0;
+  v.wave.torque_std = 0.0;
+  v.compass.noise_std_rad = 0.0;
+  v.compass.quantisation_rad = 0.0;
+  return v;
+}
+
+TEST(VesselSim, SteadyTurnRateBalancesRudderTorqueAgainstQuadraticDrag) {
+  SimulatedVessel v(quiet_vessel());
+  v.command_rudder(deg_to_rad(20.0));
+  v.advance(60.0);
+  const double torque = 36.0 * deg_to_rad(20.0);
+  EXPECT_NEAR(v.true_yaw_rate_rps(), std::sqrt(torque / 1140.4), 1e-9);
+  EXPECT_NEAR(v.rudder_rad(), deg_to_rad(20.0), 1e-12);
+}
+
+TEST(VesselSim, Rk4MatchesTheClosedFormSpinUp) {
+  // From rest with constant torque: r(t) = r_inf tanh(t r_inf k / I).
+  VesselSimConfig c = quiet_vessel();
+  c.rudder.rate_rps = 1000.0;  // a step on the rudder
+  SimulatedVessel fast(c);
+  fast.command_rudder(deg_to_rad(20.0));
+  fast.advance(1.0 / c.rudder.rate_rps * deg_to_rad(20.0));  // ramp done in 0.35 ms
+  const double t0 = fast.time_s();
+  fast.advance(3.0);
+  const double r_inf = std::sqrt(36.0 * deg_to_rad(20.0) / 1140.4);
+  const double expected = r_inf * std::tanh((fast.time_s() - t0) * r_inf * 1140.4 / 285.51);
+  EXPECT_NEAR(fast.true_yaw_rate_rps(), expected, 2e-5);
+}
+
+TEST(VesselSim, ServoSaturatesAndSlews) {
+  SimulatedVessel v(quiet_vessel());
+  v.command_rudder(deg_to_rad(80.0));
+  v.advance(0.25);
+  EXPECT_NEAR(v.rudder_rad(), deg_to_rad(40.0) * 0.25, 1e-12);  // 40 deg/s
+  v.advance(5.0);
+  EXPECT_NEAR(v.rudder_rad(), deg_to_rad(35.0), 1e-12);
+  v.command_rudder(NAN);
+  EXPECT_NEAR(v.rudder_command_rad(), deg_to_rad(35.0), 1e-12);
+}
+
+TEST(VesselSim, CompassRateDelayQuantisation) {
+  VesselSimConfig c = quiet_vessel();
+  c.initial_yaw_rate_rps = 0.0;
+  c.compass.delay_s = 0.25;
+  c.compass.quantisation_rad = deg_to_rad(1.0);
+  SimulatedVessel v(c);
+  v.command_rudder(deg_to_rad(20.0));
+  std::uint64_t seen = v.compass().seq;
+  int samples = 0;
+  for (int k = 0; k < 80; ++k) {  // 10 s at 8 Hz
+    v.advance(0.125);
+    if (v.compass().seq != seen) {
+      seen = v.compass().seq;
+      ++samples;
+      const double q = rad_to_deg(v.compass().heading_rad);
+      EXPECT_NEAR(q, std::round(q), 1e-9);
+    }
+  }
+  EXPECT_EQ(samples, 20);
+  EXPECT_NEAR(v.compass().stamp_s, 10.0, 1e-9);
+}
+
+TEST(VesselSim, SameSeedSameTrajectoryOtherSeedNot) {
+  auto run = [](std::uint64_t seed) {
+    VesselSimConfig c = charlie_vessel();
+    c.seed = seed;
+    SimulatedVessel v(c);
+    v.command_rudder(0.1);
+    v.advance(100.0);
+    return std::pair{v.true_heading_unwrapped_rad(), v.compass().heading_rad};
+  };
+  EXPECT_EQ(run(5), run(5));
+  EXPECT_NE(run(5).second, run(6).second);
+}
+
+TEST(VesselSim, BadConfigNamesTheField) {
+  VesselSimConfig c = charlie_vessel();
+  c.compass.rate_hz = 0.0;
+  try {
+    SimulatedVessel v(c);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("compass.rate_hz"), std::string::npos) << e.what();
+  }
+}
+
+// Drives the monitor with an ideal relay loop on a sinusoid-like triangle of given amplitude.
+TEST(OscillationMonitor, ConvergesOnARegularOscillationAndMeasuresIt) {
+  MonitorConfig cfg;
+  OscillationMonitor mon(cfg);
+  const double xa = 0.2, amp = 0.3, period = 15.0, dt = 0.125;
+  // Input e(t) = amp sin(w t); relay switches when |e| crosses xa.
+  Relay relay(0.4, xa);
+  relay.reset(0.0);
+  mon.start(36.0 * 0.4, 0.0, relay.state());
+  bool converged = false;
+  for (int k = 1; k < 8 * 200 && !converged; ++k) {
+    const double e = -amp * std::sin(2 * kPi * k * dt / period);
+    relay.update(e);
+    mon.update(e, relay.state(), dt, k % 4 == 0);
+    converged = mon.progress().phase == MonitorPhase::kConverged;
+  }
+  ASSERT_TRUE(converged);
+  EXPECT_EQ(mon.progress().collected, cfg.required);
+  const OscillationMeasurement m = mon.measurement();
+  EXPECT_NEAR(m.amplitude_rad, amp, 0.003);
+  EXPECT_NEAR(m.offset_rad, 0.0, 0.003);
+  EXPECT_NEAR(m.time_high_s + m.time_low_s, period, 0.13);
+  EXPECT_GT(m.hysteresis_rad, xa);          // sampled switching is late: x_a* > x_a
+  EXPECT_LT(m.hysteresis_rad, xa + 0.07);
+}
+
+TEST(OscillationMonitor, GivesUpOnTimeLimitAndSafetyBandWithAReason) {
+  MonitorConfig cfg;
+  cfg.time_limit_s = 10.0;
+  OscillationMonitor mon(cfg);
+  mon.start(10.0, 0.0, 1);
+  for (int k = 0; k < 100; ++k) mon.update(0.01, 1, 0.125);
+  EXPECT_EQ(mon.progress().phase, MonitorPhase::kFailed);
+  EXPECT_EQ(mon.progress().failure, MonitorFailure::kTimeLimit);
+  EXPECT_NE(mon.progress().reason.find("time limit of 10 s"), std::string::npos);
+
+  OscillationMonitor band(MonitorConfig{});
+  band.start(10.0, 0.0, 1);
+  band.update(deg_to_rad(61.0), 1, 0.125);
+  EXPECT_EQ(band.progress().failure, MonitorFailure::kSafetyBand);
+  EXPECT_NE(band.progress().reason.find("safety band"), std::string::npos);
+}
+
+TEST(OscillationMonitor, RejectsBadConfig) {
+  MonitorConfig cfg;
+  cfg.required = 1;
+  EXPECT_THROW(OscillationMonitor{cfg}, std::invalid_argument);
+  cfg = {};
+  cfg.max_relative_spread = 0.0;
+  EXPECT_THROW(OscillationMonitor{cfg}, std::invalid_argument);
+}
+
+// Autopilot modes and safety, on the simulated vessel.
+TEST(AutopilotModes, CompassLossGoesToFailsafeAndAbortsTheExperiment) {
+  VesselSimConfig vc = charlie_vessel();
+  AutopilotConfig ac = charlie_autopilot();
+  SimulatedVessel vessel(vc);
+  Autopilot ap(ac);
+  ap.step(0.0, vessel.compass());
+  ASSERT_EQ(ap.set_heading(0.5), "");
+  for (double t = 0.0; t < 20.0; t += 0.125) {
+    vessel.advance(0.125);
+    vessel.command_rudder(ap.step(vessel.time_s(), vessel.compass()));
+  }
+  ASSERT_EQ(ap.start_experiment(ac.experiment), "");
+  EXPECT_EQ(ap.mode(), Mode::kSelfOscillation);
+  const CompassSample frozen = vessel.compass();  // the compass dies
+  double rudder = 1.0;
+  for (int k = 0; k < 8 * 3; ++k) {
+    vessel.advance(0.125);
+    rudder = ap.step(vessel.time_s(), frozen);
+  }
+  EXPECT_EQ(ap.mode(), Mode::kFailsafe);
+  EXPECT_DOUBLE_EQ(rudder, 0.0);
+  EXPECT_EQ(ap.experiment_progress().phase, MonitorPhase::kFailed);
+  EXPECT_NE(ap.experiment_progress().reason.find("compass stale"), std::string::npos);
+  // Commands that need a heading are refused and change nothing.
+  EXPECT_NE(ap.set_heading(0.2), "");
+  EXPECT_NE(ap.start_experiment(ac.experiment), "");
+  EXPECT_EQ(ap.mode(), Mode::kFailsafe);
+}
+
+TEST(AutopilotModes, RefusalsChangeNothing) {
+  SimulatedTrial trial(charlie_vessel(), charlie_autopilot());
+  Autopilot& ap = trial.autopilot();
+  trial.run_for(1.0);
+  EXPECT_EQ(ap.mode(), Mode::kIdle);
+  EXPECT_NE(ap.set_manual(deg_to_rad(50.0)), "");
+  EXPECT_NE(ap.set_heading(NAN), "");
+  EXPECT_NE(ap.abort_experiment("x"), "");
+  EXPECT_EQ(ap.mode(), Mode::kIdle);
+  ExperimentParams bad = ap.config().experiment;
+  bad.relay_rudder_rad = deg_to_rad(40.0);  // beyond the 35 deg limit
+  const std::string why = ap.start_experiment(bad);
+  EXPECT_NE(why.find("relay_rudder"), std::string::npos) << why;
+  EXPECT_EQ(ap.mode(), Mode::kIdle);
+  EXPECT_EQ(ap.experiment_id(), 0u);
+  ASSERT_EQ(ap.set_manual(deg_to_rad(10.0)), "");
+  trial.run_for(1.0);
+  EXPECT_NEAR(ap.telemetry().rudder_cmd_rad, deg_to_rad(10.0), 1e-12);
+  ASSERT_EQ(ap.start_experiment(ap.config().experiment), "");
+  EXPECT_NE(ap.start_experiment(ap.config().experiment), "");
+  EXPECT_NE(ap.apply_gains(ap.active_gains(), ap.active_model()), "");
+  ASSERT_EQ(ap.set_idle(), "");
+  EXPECT_EQ(ap.experiment_progress().failure, MonitorFailure::kAborted);
+  trial.run_for(0.5);
+  EXPECT_DOUBLE_EQ(ap.telemetry().rudder_cmd_rad, 0.0);
+}
+
+}  // namespace
+}  // namespace helmtune
