@@ -1,2 +1,10 @@
+add_subdirectory(agent)
+find_package(CLI11 REQUIRED)
+
+add_executable(helmtune-agent agent_main.cpp dds_adapter.cpp)
+target_link_libraries(helmtune-agent PRIVATE helmtune_agent_core helmtune_transport CLI11::CLI11
+                      helmtune_warnings)
+
 add_executable(helmtune-sim sim_main.cpp)
 target_link_libraries(helmtune-sim PRIVATE helmtune_common helmtune_warnings)
+add_subdirectory(ctl)

@@ -8,3 +8,6 @@ endfunction()
 
 add_subdirectory(common)
 add_subdirectory(dds)
+add_subdirectory(onboard)
+add_subdirectory(agent)
+add_subdirectory(ctl)

@@ -223,8 +223,14 @@ void OscillationMonitor::fail(MonitorFailure failure, std::string reason) {
 OscillationMeasurement OscillationMonitor::measurement() const {
   double th = 0, tl = 0, peak_hi = 0, peak_lo = 0, sw_hi = 0, sw_lo = 0, rate_sq = 0;
   int n_hi = 0, n_lo = 0;
+  // <r|r|> over whole periods only: an even number of the newest half-periods.
+  const std::size_t skip = history_.size() % 2;
+  double rate_sq_time = 0.0;
+  for (std::size_t i = skip; i < history_.size(); ++i) {
+    rate_sq += history_[i].rate_sq_integral;
+    rate_sq_time += history_[i].duration_s;
+  }
   for (const HalfPeriod& hp : history_) {
-    rate_sq += hp.rate_sq_integral;
     if (hp.polarity > 0) {
       th += hp.duration_s;
       peak_hi += hp.extreme_rad;
@@ -246,7 +252,7 @@ OscillationMeasurement OscillationMonitor::measurement() const {
   tl /= n_lo;
   peak_lo /= n_lo;
   sw_lo /= n_lo;
-  m.mean_rate_sq = rate_sq / (th * n_hi + tl * n_lo);
+  m.mean_rate_sq = rate_sq_time > 0.0 ? rate_sq / rate_sq_time : 0.0;
   m.time_high_s = th;
   m.time_low_s = tl;
   m.amplitude_rad = 0.5 * (peak_hi - peak_lo);

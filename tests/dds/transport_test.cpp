@@ -411,13 +411,14 @@ TEST(TransportTopics, WriterAndReaderDefaultToTheTypesTopicAndPreset) {
 // Node
 
 TEST(TransportNode, DomainIdComesFromOptionsElseTheEnvironment) {
-  ASSERT_EQ(setenv("HELMTUNE_DOMAIN_ID", "17", 1), 0);
-  EXPECT_EQ(default_domain_id(), 17);
+  const int from_env = test_domain() + 1;
+  ASSERT_EQ(setenv("HELMTUNE_DOMAIN_ID", std::to_string(from_env).c_str(), 1), 0);
+  EXPECT_EQ(default_domain_id(), from_env);
   {
     NodeOptions options = node_options("env");
     options.domain_id = -1;
     Node from_environment(options);
-    EXPECT_EQ(from_environment.domain_id(), 17);
+    EXPECT_EQ(from_environment.domain_id(), from_env);
     EXPECT_EQ(from_environment.name(), "env");
   }
   Node explicit_domain(test_domain(), "explicit");

@@ -16,7 +16,19 @@
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
 #include "helmtunePubSubTypes.h"
+#include "helmtuneTypeObject.h"
 #include "node_impl.hpp"
+
+#if defined(__SANITIZE_ADDRESS__)
+// Debian's libfastrtps 2.9.1 frees a reader's statistics member (a 64-byte
+// StatisticsReaderImpl) with the size of a 56-byte type whenever a participant is deleted,
+// which AddressSanitizer reports as new-delete-type-mismatch and aborts on. That one check is
+// off by default in every program that links the transport; all other ASan checks stay on,
+// and ASAN_OPTIONS=new_delete_type_mismatch=1 turns it back on.
+extern "C" [[gnu::used]] const char* __asan_default_options() {
+  return "new_delete_type_mismatch=0";
+}
+#endif
 
 namespace helmtune::transport {
 
@@ -129,6 +141,9 @@ NodeImpl::NodeImpl(const NodeOptions& options)
   }
   qos.name(name_);
 
+  // Register the type objects before any participant exists: the generated types do it
+  // lazily otherwise, racing Fast DDS's discovery threads that read the registry.
+  registerhelmtuneTypes();
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain_id_), qos);
   if (participant_ == nullptr) {
     fail("cannot create DomainParticipant '" + name_ + "' on domain " + std::to_string(domain_id_));

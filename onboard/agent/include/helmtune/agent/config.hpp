@@ -1,0 +1,46 @@
+// Agent configuration, loaded from a JSON file (config/charlie.json describes the paper's
+// Charlie). Every key is checked on load: a bad file stops the agent before it starts, with
+// a message that names the key, the value and what is allowed. Angles are degrees in the
+// file and radians here.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "helmtune/autopilot.hpp"
+#include "helmtune/vessel_sim.hpp"
+
+namespace helmtune::agent {
+
+struct SafetyConfig {
+  double ground_link_timeout_s = 10.0;   // no ground station heard for this long: abort
+                                         // a running experiment
+};
+
+struct DdsConfig {
+  int domain_id = 0;
+  std::string profiles_file;             // empty: configured from code (loopback)
+  bool network = false;                  // code-configured transport: all interfaces
+};
+
+struct AgentConfig {
+  std::string vehicle_id = "charlie";
+  double control_rate_hz = 8.0;
+  double status_rate_hz = 1.0;
+  AutopilotConfig autopilot;             // vehicle, estimator, experiment, design, gains
+  VesselSimConfig simulation;            // the simulated vessel (the only vehicle for now)
+  SafetyConfig safety;
+  DdsConfig dds;
+  std::string state_dir = "state";       // approved gains live here (relative: to the file)
+};
+
+// Throws ConfigError. `path` is used for messages and to resolve relative paths.
+AgentConfig load_config(const std::string& path);
+AgentConfig parse_config(const std::string& json_text, const std::string& source_name);
+
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace helmtune::agent

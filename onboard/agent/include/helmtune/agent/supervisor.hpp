@@ -1,0 +1,125 @@
+// The agent's mode logic above the autopilot: commands with exactly one reply each, gains
+// proposals that take effect only on an explicit approval of that exact proposal, and the
+// ground-link watchdog that stops an unsupervised experiment. Pure: no DDS, no clock, no
+// files; the process around it passes time in and publishes and persists what comes out.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "helmtune/agent/config.hpp"
+#include "helmtune/agent/gains_store.hpp"
+#include "helmtune/autopilot.hpp"
+
+namespace helmtune::agent {
+
+enum class CommandKind {
+  kSetHeading,
+  kStartExperiment,
+  kAbort,
+  kApprove,
+  kReject,
+  kSetEstimator,
+  kManualRudder,
+  kIdle,
+  kHeartbeat,
+};
+const char* to_string(CommandKind kind);
+
+struct CommandRequest {
+  std::uint64_t command_id = 0;
+  std::string sender;
+  CommandKind kind = CommandKind::kHeartbeat;
+  double heading_rad = 0.0;
+  double rudder_rad = 0.0;
+  std::uint32_t proposal_id = 0;
+  EstimatorKind estimator = EstimatorKind::kKalman;
+  // Experiment parameters; 0 means the configured default.
+  double relay_rudder_rad = 0.0;
+  double hysteresis_rad = 0.0;
+  std::uint32_t half_periods_required = 0;
+  double spread_threshold = 0.0;
+  double time_limit_s = 0.0;
+  double safety_band_rad = 0.0;
+};
+
+struct CommandReply {
+  std::uint64_t command_id = 0;
+  std::string sender;
+  CommandKind kind = CommandKind::kHeartbeat;
+  bool accepted = false;
+  std::string reason;
+};
+
+enum class ProposalState { kPending, kApproved, kRejected, kSuperseded };
+const char* to_string(ProposalState state);
+
+struct ProposalRecord {
+  std::uint32_t proposal_id = 0;
+  ProposalState state = ProposalState::kPending;
+  Proposal proposal;
+  double stamp_s = 0.0;
+};
+
+struct ActiveGainsRecord {
+  HeadingGains gains;
+  YawModel model;
+  std::uint32_t source_proposal_id = 0;  // 0: from the configuration
+  double since_s = 0.0;
+};
+
+class Supervisor {
+ public:
+  // `restored`: the last approved gains from disk, used instead of the configured ones.
+  Supervisor(const AgentConfig& config, const std::optional<StoredGains>& restored);
+
+  // Applies one command completely or not at all; exactly one reply per call. A repeated
+  // (sender, command_id) gets the first reply again and is not executed twice.
+  // `now_s` is the loop's (possibly simulated) time, `link_s` the wall clock the ground link
+  // is judged on (they differ when the simulation runs faster than real time).
+  CommandReply handle(const CommandRequest& command, double now_s, double link_s);
+
+  // One control step; returns the rudder command [rad].
+  double step(double now_s, const CompassSample& compass, double link_s);
+
+  // Outputs to publish/persist; each flag is cleared by reading it.
+  bool take_proposal_changed();
+  bool take_active_gains_changed();
+  std::optional<StoredGains> take_gains_to_persist();
+
+  Autopilot& autopilot() { return autopilot_; }
+  const Autopilot& autopilot() const { return autopilot_; }
+  const std::optional<ProposalRecord>& proposal() const { return proposal_; }
+  const ActiveGainsRecord& active_gains() const { return active_; }
+  std::size_t ground_stations_seen() const { return senders_.size(); }
+  // Seconds (wall clock) since any ground station was last heard; infinite if never.
+  double since_ground_contact_s(double link_s) const;
+
+ private:
+  std::string execute(const CommandRequest& c, double now_s);
+  std::string approve(const CommandRequest& c, double now_s);
+  std::string reject(const CommandRequest& c);
+  std::string check_proposal_id(std::uint32_t id) const;
+  void adopt_new_proposal(double now_s);
+
+  AgentConfig config_;
+  Autopilot autopilot_;
+  std::optional<ProposalRecord> proposal_;
+  ActiveGainsRecord active_;
+  std::uint32_t next_proposal_id_ = 1;
+  bool proposal_changed_ = false;
+  bool active_changed_ = true;  // publish the initial gains once
+  std::optional<StoredGains> to_persist_;
+
+  std::map<std::string, double> senders_;  // last time heard, per ground station
+  double last_contact_s_ = -1.0;
+  // Replies to recent commands, for duplicates; bounded.
+  std::map<std::pair<std::string, std::uint64_t>, CommandReply> replies_;
+  std::deque<std::pair<std::string, std::uint64_t>> reply_order_;
+};
+
+}  // namespace helmtune::agent

@@ -1,0 +1,244 @@
+#include "helmtune/agent/gains_store.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <system_error>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+namespace helmtune::agent {
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kFileName = "approved_gains.json";
+constexpr int kFormatVersion = 1;
+
+std::string errno_text(int err) { return std::generic_category().message(err); }
+
+[[noreturn]] void throw_errno(const std::string& what, const std::string& path, int err) {
+  throw std::runtime_error(what + " " + path + ": " + errno_text(err));
+}
+
+// Writes all of `text` to `fd`, retrying short writes and EINTR. Returns 0 or an errno.
+int write_all(int fd, const std::string& text) {
+  const char* p = text.data();
+  std::size_t left = text.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return errno;
+    }
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  return 0;
+}
+
+json to_json(const StoredGains& g) {
+  return json{
+      {"format_version", kFormatVersion},
+      {"gains",
+       {{"k_i_v_rad_per_rad_s", g.gains.k_i},
+        {"k_p_v_rad_per_rad", g.gains.k_p},
+        {"k_d_v_rad_s_per_rad", g.gains.k_d},
+        {"drag_compensation_v_rad_s2", g.gains.drag_compensation},
+        {"yaw_rate_limit_rad_s", g.gains.yaw_rate_limit_rps},
+        {"bias_torque_v_rad", g.gains.bias_torque}}},
+      {"model",
+       {{"inertia_v_rad_s2", g.model.inertia},
+        {"quadratic_drag_v_rad_s2", g.model.quadratic_drag},
+        {"linear_drag_v_rad_s", g.model.linear_drag},
+        {"bias_torque_v_rad", g.model.bias_torque}}},
+      {"proposal_id", g.proposal_id},
+      {"experiment_id", g.experiment_id},
+      {"approved_by", g.approved_by},
+      {"approved_unix_ms", g.approved_unix_ms},
+  };
+}
+
+// Reading a stored file: any problem is a std::runtime_error naming the key.
+class Reader {
+ public:
+  Reader(const json& j, std::string path, std::set<std::string> keys)
+      : j_(j), path_(std::move(path)) {
+    if (!j_.is_object()) throw std::runtime_error(name() + " is not an object");
+    for (const auto& item : j_.items()) {
+      if (keys.count(item.key()) == 0) {
+        throw std::runtime_error("unexpected key " + name(item.key()));
+      }
+    }
+  }
+  const json& at(const std::string& key) const {
+    if (!j_.contains(key)) throw std::runtime_error("missing key " + name(key));
+    return j_.at(key);
+  }
+  Reader object(const std::string& key, std::set<std::string> keys) const {
+    return Reader(at(key), name(key), std::move(keys));
+  }
+  double number(const std::string& key) const {
+    const json& v = at(key);
+    if (!v.is_number()) throw std::runtime_error(name(key) + " is not a number: " + v.dump());
+    return v.get<double>();
+  }
+  std::uint64_t unsigned_integer(const std::string& key, std::uint64_t max) const {
+    const json& v = at(key);
+    if (!v.is_number_unsigned() || v.get<std::uint64_t>() > max) {
+      throw std::runtime_error(name(key) + " is not an integer in [0, " + std::to_string(max) +
+                               "]: " + v.dump());
+    }
+    return v.get<std::uint64_t>();
+  }
+  std::string string(const std::string& key) const {
+    const json& v = at(key);
+    if (!v.is_string()) throw std::runtime_error(name(key) + " is not a string: " + v.dump());
+    return v.get<std::string>();
+  }
+
+ private:
+  std::string name(const std::string& key = {}) const {
+    if (key.empty()) return path_.empty() ? "the top level" : path_;
+    return path_.empty() ? key : path_ + "." + key;
+  }
+
+  const json& j_;
+  std::string path_;
+};
+
+StoredGains from_json(const json& j) {
+  const Reader top(j, "",
+                   {"format_version", "gains", "model", "proposal_id", "experiment_id",
+                    "approved_by", "approved_unix_ms"});
+  if (top.unsigned_integer("format_version", std::numeric_limits<int>::max()) !=
+      static_cast<std::uint64_t>(kFormatVersion)) {
+    throw std::runtime_error("format_version " + top.at("format_version").dump() +
+                             " is not supported (expected " + std::to_string(kFormatVersion) + ")");
+  }
+  StoredGains s;
+  const Reader gains = top.object(
+      "gains", {"k_i_v_rad_per_rad_s", "k_p_v_rad_per_rad", "k_d_v_rad_s_per_rad",
+                "drag_compensation_v_rad_s2", "yaw_rate_limit_rad_s", "bias_torque_v_rad"});
+  s.gains.k_i = gains.number("k_i_v_rad_per_rad_s");
+  s.gains.k_p = gains.number("k_p_v_rad_per_rad");
+  s.gains.k_d = gains.number("k_d_v_rad_s_per_rad");
+  s.gains.drag_compensation = gains.number("drag_compensation_v_rad_s2");
+  s.gains.yaw_rate_limit_rps = gains.number("yaw_rate_limit_rad_s");
+  s.gains.bias_torque = gains.number("bias_torque_v_rad");
+  const Reader model = top.object("model", {"inertia_v_rad_s2", "quadratic_drag_v_rad_s2",
+                                            "linear_drag_v_rad_s", "bias_torque_v_rad"});
+  s.model.inertia = model.number("inertia_v_rad_s2");
+  s.model.quadratic_drag = model.number("quadratic_drag_v_rad_s2");
+  s.model.linear_drag = model.number("linear_drag_v_rad_s");
+  s.model.bias_torque = model.number("bias_torque_v_rad");
+  constexpr auto kU32 = std::numeric_limits<std::uint32_t>::max();
+  s.proposal_id = static_cast<std::uint32_t>(top.unsigned_integer("proposal_id", kU32));
+  s.experiment_id = static_cast<std::uint32_t>(top.unsigned_integer("experiment_id", kU32));
+  s.approved_by = top.string("approved_by");
+  s.approved_unix_ms = static_cast<std::int64_t>(top.unsigned_integer(
+      "approved_unix_ms", static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())));
+  try {
+    s.gains.validate();
+    s.model.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(e.what());
+  }
+  return s;
+}
+
+}  // namespace
+
+GainsStore::GainsStore(std::string directory) : dir_(std::move(directory)) {
+  std::filesystem::create_directories(dir_);
+}
+
+std::string GainsStore::path() const { return (std::filesystem::path(dir_) / kFileName).string(); }
+
+void GainsStore::save(const StoredGains& g) const {
+  const std::string final_path = path();
+  const std::string tmp_path = final_path + ".tmp";
+  try {
+    g.gains.validate();
+    g.model.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("refusing to save invalid gains to " + final_path + ": " + e.what());
+  }
+  if (g.approved_unix_ms < 0) {
+    throw std::runtime_error("refusing to save gains with a negative approval time to " +
+                             final_path);
+  }
+  const std::string text = to_json(g).dump(2) + "\n";
+
+  const int fd = ::open(tmp_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw_errno("cannot create", tmp_path, errno);
+  int err = write_all(fd, text);
+  const char* failed = "cannot write";
+  if (err == 0 && ::fsync(fd) != 0) {
+    err = errno;
+    failed = "cannot fsync";
+  }
+  if (::close(fd) != 0 && err == 0) {
+    err = errno;
+    failed = "cannot close";
+  }
+  if (err != 0) {
+    ::unlink(tmp_path.c_str());
+    throw_errno(failed, tmp_path, err);
+  }
+  if (::rename(tmp_path.c_str(), final_path.c_str()) != 0) {
+    err = errno;
+    ::unlink(tmp_path.c_str());
+    throw std::runtime_error("cannot rename " + tmp_path + " to " + final_path + ": " +
+                             errno_text(err));
+  }
+  // The rename is durable only once the directory entry is on disk.
+  const int dir_fd = ::open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd < 0) throw_errno("cannot open directory", dir_, errno);
+  err = ::fsync(dir_fd) != 0 ? errno : 0;
+  ::close(dir_fd);
+  if (err != 0) throw_errno("cannot fsync directory", dir_, err);
+}
+
+std::optional<StoredGains> GainsStore::load(std::string* error) const {
+  if (error != nullptr) error->clear();
+  const std::string file = path();
+  auto reject = [&](const std::string& why) -> std::optional<StoredGains> {
+    if (error != nullptr) *error = file + ": " + why;
+    return std::nullopt;
+  };
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (status.type() == std::filesystem::file_type::not_found) return std::nullopt;
+  if (ec) return reject(ec.message());
+  if (status.type() != std::filesystem::file_type::regular) return reject("not a regular file");
+
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return reject("cannot open: " + errno_text(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return reject("cannot read");
+
+  json j;
+  try {
+    j = json::parse(text.str());
+  } catch (const json::parse_error& e) {
+    return reject("invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+  }
+  try {
+    return from_json(j);
+  } catch (const std::exception& e) {
+    return reject(e.what());
+  }
+}
+
+}  // namespace helmtune::agent

@@ -1,0 +1,245 @@
+// helmtune-agent: the onboard process. Runs the autopilot at a fixed rate on absolute
+// deadlines, on the simulated vessel until real sensors are wired, and speaks DDS: telemetry,
+// identification status, gains proposal and active gains, command acks and agent status.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <optional>
+#include <string>
+
+#include "dds_adapter.hpp"
+#include "helmtune/agent/config.hpp"
+#include "helmtune/agent/gains_store.hpp"
+#include "helmtune/agent/supervisor.hpp"
+#include "helmtune/transport/transport.hpp"
+#include "helmtune/vessel_sim.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop = true; }
+
+constexpr const char* kVersion = "0.1.0";
+
+double mono_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+void sleep_until(double deadline_s) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(std::floor(deadline_s));
+  ts.tv_nsec = static_cast<long>((deadline_s - std::floor(deadline_s)) * 1e9);
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !g_stop) {
+  }
+}
+
+// Loop timing: period between wake-ups, jitter, overruns, CPU per step.
+struct LoopStats {
+  double sum = 0, sum_sq = 0, max = 0, cpu_sum = 0, cpu_max = 0;
+  std::uint64_t n = 0, overruns = 0;
+  void add(double period_s, double cpu_s) {
+    sum += period_s;
+    sum_sq += period_s * period_s;
+    max = std::max(max, period_s);
+    cpu_sum += cpu_s;
+    cpu_max = std::max(cpu_max, cpu_s);
+    ++n;
+  }
+  double mean() const { return n ? sum / static_cast<double>(n) : 0.0; }
+  double jitter() const {
+    if (n < 2) return 0.0;
+    const double m = mean();
+    return std::sqrt(std::max(0.0, sum_sq / static_cast<double>(n) - m * m));
+  }
+};
+
+void log_line(double t_s, const std::string& text) {
+  std::printf("[%9.3f] %s\n", t_s, text.c_str());
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"helmtune-agent: onboard identification and heading control"};
+  std::string config_path = "config/charlie.json";
+  double speed = 1.0;
+  double duration_s = 0.0;
+  int domain = -1;
+  std::string vehicle, state_dir;
+  app.add_option("-c,--config", config_path, "configuration file (JSON)");
+  app.add_option("--speed", speed, "simulation speed-up: the loop runs on simulated time")
+      ->check(CLI::Range(0.01, 1000.0));
+  app.add_option("--duration", duration_s, "stop after this much loop time [s] (0: run)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--domain", domain, "DDS domain id (overrides the configuration)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--vehicle", vehicle, "vehicle id (overrides the configuration)");
+  app.add_option("--state-dir", state_dir, "directory of the approved gains");
+  CLI11_PARSE(app, argc, argv);
+
+  helmtune::agent::AgentConfig config;
+  try {
+    config = helmtune::agent::load_config(config_path);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "helmtune-agent: %s\n", e.what());
+    return 2;
+  }
+  if (domain >= 0) config.dds.domain_id = domain;
+  if (!vehicle.empty()) config.vehicle_id = vehicle;
+  if (!state_dir.empty()) config.state_dir = state_dir;
+  const std::string& vid = config.vehicle_id;
+
+  try {
+    helmtune::agent::GainsStore store(config.state_dir);
+    std::string restore_error;
+    const std::optional<helmtune::agent::StoredGains> restored = store.load(&restore_error);
+    if (!restore_error.empty()) {
+      std::fprintf(stderr, "helmtune-agent: warning: %s; using the configured gains\n",
+                   restore_error.c_str());
+    }
+    helmtune::agent::Supervisor sup(config, restored);
+    helmtune::SimulatedVessel vessel(config.simulation);
+
+    namespace tp = helmtune::transport;
+    tp::NodeOptions node_options;
+    node_options.domain_id = config.dds.domain_id;
+    node_options.name = "helmtune-agent/" + vid;
+    node_options.profiles_file = config.dds.profiles_file;
+    node_options.transport = config.dds.network ? tp::Transport::Network : tp::Transport::Local;
+    tp::Node node(node_options);
+    tp::Writer<helmtune::msg::Telemetry> telemetry_w(node);
+    tp::Writer<helmtune::msg::IdentificationStatus> ident_w(node);
+    tp::Writer<helmtune::msg::GainsProposal> proposal_w(node);
+    tp::Writer<helmtune::msg::ActiveGains> gains_w(node);
+    tp::Writer<helmtune::msg::CommandAck> ack_w(node);
+    tp::Writer<helmtune::msg::AgentStatus> status_w(node);
+    tp::Reader<helmtune::msg::Command> command_r(node);
+
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+
+    log_line(0.0, std::string("helmtune-agent ") + kVersion + " vehicle " + vid + " domain " +
+                      std::to_string(node.domain_id()) + (restored ? ", restored proposal " +
+                      std::to_string(restored->proposal_id) + " gains" : ", configured gains") +
+                      ", simulated vessel x" + std::to_string(speed));
+
+    const double period_s = 1.0 / config.control_rate_hz;
+    const double status_every_s = 1.0 / config.status_rate_hz;
+    const double wall0 = mono_s();
+    double next_status_s = 0.0;
+    double last_wake = wall0;
+    std::uint32_t seq = 0;
+    LoopStats stats;
+    for (std::uint64_t k = 0; !g_stop; ++k) {
+      const double sim_t = static_cast<double>(k) * period_s;
+      if (duration_s > 0.0 && sim_t > duration_s) break;
+      const double deadline = wall0 + sim_t / speed;
+      sleep_until(deadline);
+      const double wake = mono_s();
+      if (k > 0) stats.add(wake - last_wake, 0.0);
+      if (wake > deadline + period_s / speed) ++stats.overruns;
+      last_wake = wake;
+      const double cpu0 = thread_cpu_s();
+      const double link_t = wake - wall0;
+
+      // Commands first, so that the step sees their effect; one ack each.
+      for (const helmtune::msg::Command& m : command_r.take_all()) {
+        if (m.vehicle_id() != vid) continue;
+        helmtune::agent::CommandRequest req;
+        std::string err;
+        helmtune::agent::CommandReply reply;
+        if (helmtune::agent::from_msg(m, req, err)) {
+          reply = sup.handle(req, sim_t, link_t);
+        } else {
+          reply = {m.command_id(), m.sender(), helmtune::agent::CommandKind::kHeartbeat, false,
+                   err};
+        }
+        ack_w.write(helmtune::agent::to_msg(reply, vid, helmtune::agent::to_ns(sim_t)));
+        if (req.kind != helmtune::agent::CommandKind::kHeartbeat || !reply.accepted) {
+          log_line(sim_t, std::string(to_string(reply.kind)) + " from " + reply.sender + ": " +
+                              (reply.accepted ? "accepted" : "rejected: " + reply.reason));
+        }
+      }
+
+      vessel.advance(sim_t - vessel.time_s());
+      vessel.command_rudder(sup.step(sim_t, vessel.compass(), link_t));
+      const helmtune::Autopilot& ap = sup.autopilot();
+      for (const auto& e : sup.autopilot().take_events()) log_line(e.time_s, e.text);
+
+      const std::int64_t stamp = helmtune::agent::to_ns(sim_t);
+      telemetry_w.write(helmtune::agent::to_msg(ap, vid, stamp, seq++));
+      if (ap.experiment_progressed()) {
+        ident_w.write(helmtune::agent::identification_msg(ap, vid, stamp));
+      }
+      if (sup.take_proposal_changed() && sup.proposal()) {
+        proposal_w.write(helmtune::agent::to_msg(*sup.proposal(), vid));
+      }
+      if (auto g = sup.take_gains_to_persist()) {
+        g->approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                  std::chrono::system_clock::now().time_since_epoch())
+                                  .count();
+        try {
+          store.save(*g);
+        } catch (const std::exception& e) {
+          log_line(sim_t, std::string("warning: approved gains not saved: ") + e.what());
+        }
+      }
+      if (sup.take_active_gains_changed()) {
+        gains_w.write(helmtune::agent::to_msg(sup.active_gains(), vid));
+      }
+      if (sim_t >= next_status_s) {
+        next_status_s += status_every_s;
+        helmtune::msg::AgentStatus s;
+        s.vehicle_id(vid);
+        s.stamp_ns(stamp);
+        s.version(kVersion);
+        s.uptime_s(wake - wall0);
+        s.loop_period_mean_s(stats.mean() * speed);
+        s.loop_period_jitter_s(stats.jitter() * speed);
+        s.loop_period_max_s(stats.max * speed);
+        s.overruns(stats.overruns);
+        s.cpu_per_step_mean_s(stats.n ? stats.cpu_sum / static_cast<double>(stats.n) : 0.0);
+        s.cpu_per_step_max_s(stats.cpu_max);
+        s.compass_healthy(ap.compass_healthy());
+        s.compass_age_s(std::isfinite(ap.telemetry().compass_age_s) ? ap.telemetry().compass_age_s
+                                                                    : -1.0);
+        s.simulated(true);
+        s.speed_factor(speed);
+        s.ground_stations_seen(static_cast<std::uint32_t>(sup.ground_stations_seen()));
+        const double since = sup.since_ground_contact_s(link_t);
+        s.last_ground_contact_s(std::isfinite(since) ? since : -1.0);
+        status_w.write(s);
+      }
+      const double cpu = thread_cpu_s() - cpu0;
+      stats.cpu_sum += cpu;
+      stats.cpu_max = std::max(stats.cpu_max, cpu);
+    }
+
+    // Safe stop: rudder centred and announced; approved gains are already on disk.
+    sup.autopilot().set_idle();
+    const double t_end = vessel.time_s();
+    vessel.command_rudder(sup.step(t_end, vessel.compass(), mono_s() - wall0));
+    telemetry_w.write(helmtune::agent::to_msg(sup.autopilot(), vid,
+                                              helmtune::agent::to_ns(t_end), seq++));
+    log_line(t_end, "stopped: rudder centred");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "helmtune-agent: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

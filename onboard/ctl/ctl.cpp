@@ -1,0 +1,554 @@
+#include "ctl.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include <nlohmann/json.hpp>
+
+namespace helmtune::ctl {
+
+namespace {
+
+using nlohmann::json;
+
+std::string fixed(double value, int decimals) {
+  std::array<char, 64> buffer{};
+  std::snprintf(buffer.data(), buffer.size(), "%.*f", decimals, value);
+  return buffer.data();
+}
+
+std::string general(double value) {
+  std::array<char, 64> buffer{};
+  std::snprintf(buffer.data(), buffer.size(), "%.6g", value);
+  return buffer.data();
+}
+
+std::string deg(double rad, int decimals = 2) { return fixed(rad_to_deg(rad), decimals); }
+
+// A heading in [0, 360) degrees, as a compass shows it.
+std::string heading_deg(double rad) {
+  double value = std::fmod(rad_to_deg(rad), 360.0);
+  if (value < 0.0) value += 360.0;
+  std::string text = fixed(value, 2);
+  return text == "360.00" ? "0.00" : text;
+}
+
+std::string seconds(std::int64_t ns) { return fixed(static_cast<double>(ns) * 1e-9, 3); }
+
+std::string percent(double fraction) { return fixed(fraction * 100.0, 1) + "%"; }
+
+// Strings are quoted (with \" and \\ escaped) so that a reason with spaces stays one value.
+std::string quote_value(std::string_view text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  out += '"';
+  return out;
+}
+
+class Line {
+ public:
+  explicit Line(std::string_view topic) : text_(topic) {}
+  Line& add(std::string_view key, std::string_view value) {
+    text_ += ' ';
+    text_ += key;
+    text_ += '=';
+    text_ += value;
+    return *this;
+  }
+  const std::string& str() const { return text_; }
+
+ private:
+  std::string text_;
+};
+
+json gains_json(const msg::GainsSet& g) {
+  return json{{"k_i", g.k_i()},
+              {"k_p", g.k_p()},
+              {"k_d", g.k_d()},
+              {"drag_comp", g.drag_comp()},
+              {"yaw_rate_limit_rps", g.yaw_rate_limit_rps()},
+              {"bias_torque", g.bias_torque()}};
+}
+
+void add_gains(Line& line, const msg::GainsSet& g) {
+  line.add("k_i", general(g.k_i()))
+      .add("k_p", general(g.k_p()))
+      .add("k_d", general(g.k_d()))
+      .add("drag_comp", general(g.drag_comp()))
+      .add("r_limit", deg(g.yaw_rate_limit_rps()))
+      .add("bias", general(g.bias_torque()));
+}
+
+}  // namespace
+
+double deg_to_rad(double deg) { return deg * (std::numbers::pi / 180.0); }
+double rad_to_deg(double rad) { return rad * (180.0 / std::numbers::pi); }
+
+msg::Command make_command(const CommandHeader& header, msg::CommandKind kind) {
+  msg::Command command;
+  command.vehicle_id(header.vehicle_id);
+  command.command_id(header.command_id);
+  command.sender(header.sender);
+  command.kind(kind);
+  command.heading_rad(0.0);
+  command.rudder_rad(0.0);
+  command.proposal_id(0);
+  command.estimator(msg::ESTIMATOR_EULER_BACKWARD);
+  command.relay_rudder_rad(0.0);
+  command.hysteresis_rad(0.0);
+  command.half_periods_required(0);
+  command.spread_threshold(0.0);
+  command.time_limit_s(0.0);
+  command.safety_band_rad(0.0);
+  command.stamp_ns(header.stamp_ns);
+  return command;
+}
+
+msg::Command set_heading_command(const CommandHeader& header, double heading_deg) {
+  msg::Command command = make_command(header, msg::CMD_SET_HEADING);
+  command.heading_rad(deg_to_rad(heading_deg));
+  return command;
+}
+
+msg::Command start_experiment_command(const CommandHeader& header, const ExperimentParams& params) {
+  msg::Command command = make_command(header, msg::CMD_START_EXPERIMENT);
+  command.relay_rudder_rad(deg_to_rad(params.relay_deg));
+  command.hysteresis_rad(deg_to_rad(params.hysteresis_deg));
+  command.half_periods_required(params.half_periods);
+  command.spread_threshold(params.spread);
+  command.time_limit_s(params.time_limit_s);
+  command.safety_band_rad(deg_to_rad(params.safety_band_deg));
+  return command;
+}
+
+msg::Command abort_command(const CommandHeader& header) {
+  return make_command(header, msg::CMD_ABORT);
+}
+
+msg::Command approve_command(const CommandHeader& header, std::uint32_t proposal_id) {
+  msg::Command command = make_command(header, msg::CMD_APPROVE_PROPOSAL);
+  command.proposal_id(proposal_id);
+  return command;
+}
+
+msg::Command reject_command(const CommandHeader& header, std::uint32_t proposal_id) {
+  msg::Command command = make_command(header, msg::CMD_REJECT_PROPOSAL);
+  command.proposal_id(proposal_id);
+  return command;
+}
+
+msg::Command set_estimator_command(const CommandHeader& header, msg::Estimator estimator) {
+  msg::Command command = make_command(header, msg::CMD_SET_ESTIMATOR);
+  command.estimator(estimator);
+  return command;
+}
+
+msg::Command manual_rudder_command(const CommandHeader& header, double rudder_deg) {
+  msg::Command command = make_command(header, msg::CMD_MANUAL_RUDDER);
+  command.rudder_rad(deg_to_rad(rudder_deg));
+  return command;
+}
+
+msg::Command idle_command(const CommandHeader& header) {
+  return make_command(header, msg::CMD_IDLE);
+}
+
+msg::Command heartbeat_command(const CommandHeader& header) {
+  return make_command(header, msg::CMD_HEARTBEAT);
+}
+
+std::optional<msg::Estimator> parse_estimator(std::string_view text) {
+  std::string upper(text);
+  std::transform(upper.begin(), upper.end(), upper.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
+  if (upper == "EB") return msg::ESTIMATOR_EULER_BACKWARD;
+  if (upper == "KF") return msg::ESTIMATOR_KALMAN;
+  return std::nullopt;
+}
+
+std::string_view to_string(msg::Mode mode) {
+  switch (mode) {
+    case msg::MODE_IDLE:
+      return "IDLE";
+    case msg::MODE_MANUAL:
+      return "MANUAL";
+    case msg::MODE_HEADING_HOLD:
+      return "HEADING_HOLD";
+    case msg::MODE_SELF_OSCILLATION:
+      return "SELF_OSCILLATION";
+    case msg::MODE_FAILSAFE:
+      return "FAILSAFE";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view to_string(msg::RelayState state) {
+  switch (state) {
+    case msg::RELAY_OFF:
+      return "OFF";
+    case msg::RELAY_HIGH:
+      return "HIGH";
+    case msg::RELAY_LOW:
+      return "LOW";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view to_string(msg::Estimator estimator) {
+  switch (estimator) {
+    case msg::ESTIMATOR_EULER_BACKWARD:
+      return "EULER_BACKWARD";
+    case msg::ESTIMATOR_KALMAN:
+      return "KALMAN";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view short_name(msg::Estimator estimator) {
+  switch (estimator) {
+    case msg::ESTIMATOR_EULER_BACKWARD:
+      return "EB";
+    case msg::ESTIMATOR_KALMAN:
+      return "KF";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view to_string(msg::IdentificationPhase phase) {
+  switch (phase) {
+    case msg::PHASE_NOT_STARTED:
+      return "NOT_STARTED";
+    case msg::PHASE_COLLECTING:
+      return "COLLECTING";
+    case msg::PHASE_CONVERGED:
+      return "CONVERGED";
+    case msg::PHASE_IDENTIFIED:
+      return "IDENTIFIED";
+    case msg::PHASE_FAILED:
+      return "FAILED";
+    case msg::PHASE_ABORTED:
+      return "ABORTED";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view to_string(msg::ProposalState state) {
+  switch (state) {
+    case msg::PROPOSAL_PENDING:
+      return "PENDING";
+    case msg::PROPOSAL_APPROVED:
+      return "APPROVED";
+    case msg::PROPOSAL_REJECTED:
+      return "REJECTED";
+    case msg::PROPOSAL_SUPERSEDED:
+      return "SUPERSEDED";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view to_string(msg::CommandKind kind) {
+  switch (kind) {
+    case msg::CMD_SET_HEADING:
+      return "SET_HEADING";
+    case msg::CMD_START_EXPERIMENT:
+      return "START_EXPERIMENT";
+    case msg::CMD_ABORT:
+      return "ABORT";
+    case msg::CMD_APPROVE_PROPOSAL:
+      return "APPROVE_PROPOSAL";
+    case msg::CMD_REJECT_PROPOSAL:
+      return "REJECT_PROPOSAL";
+    case msg::CMD_SET_ESTIMATOR:
+      return "SET_ESTIMATOR";
+    case msg::CMD_MANUAL_RUDDER:
+      return "MANUAL_RUDDER";
+    case msg::CMD_IDLE:
+      return "IDLE";
+    case msg::CMD_HEARTBEAT:
+      return "HEARTBEAT";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view to_string(msg::CommandResult result) {
+  switch (result) {
+    case msg::RESULT_ACCEPTED:
+      return "ACCEPTED";
+    case msg::RESULT_REJECTED:
+      return "REJECTED";
+  }
+  return "UNKNOWN";
+}
+
+std::string ack_verdict(const msg::CommandAck& ack) {
+  std::string line = std::string(to_string(ack.result())) + " " +
+                     std::string(to_string(ack.kind())) + " id=" + std::to_string(ack.command_id());
+  if (!ack.reason().empty()) line += ": " + ack.reason();
+  return line;
+}
+
+int ack_exit_code(const msg::CommandAck& ack) {
+  return ack.result() == msg::RESULT_ACCEPTED ? kExitAccepted : kExitRejected;
+}
+
+bool answers(const msg::CommandAck& ack, const msg::Command& command) {
+  return ack.command_id() == command.command_id() && ack.sender() == command.sender();
+}
+
+std::string_view to_string(Topic topic) { return kTopicNames[static_cast<int>(topic)]; }
+
+std::optional<std::vector<Topic>> parse_topics(std::string_view list) {
+  std::vector<Topic> topics;
+  while (true) {
+    const std::size_t comma = list.find(',');
+    const std::string_view name = list.substr(0, comma);
+    const auto* found = std::find(std::begin(kTopicNames), std::end(kTopicNames), name);
+    if (found == std::end(kTopicNames)) return std::nullopt;
+    const auto topic = static_cast<Topic>(found - std::begin(kTopicNames));
+    if (std::find(topics.begin(), topics.end(), topic) == topics.end()) topics.push_back(topic);
+    if (comma == std::string_view::npos) break;
+    list.remove_prefix(comma + 1);
+  }
+  return topics;
+}
+
+bool vehicle_matches(std::string_view filter, std::string_view vehicle_id) {
+  return filter == "*" || filter == vehicle_id;
+}
+
+std::string format_line(const msg::Telemetry& m) {
+  Line line("telemetry");
+  line.add("vehicle", m.vehicle_id())
+      .add("t", seconds(m.stamp_ns()))
+      .add("mode", to_string(m.mode()))
+      .add("hdg", heading_deg(m.heading_rad()))
+      .add("ref", heading_deg(m.reference_rad()))
+      .add("err", deg(m.heading_error_rad()))
+      .add("r", deg(m.yaw_rate_rps()))
+      .add("rudder", deg(m.rudder_cmd_rad()))
+      .add("relay", to_string(m.relay_state()));
+  if (m.relay_state() != msg::RELAY_OFF) {
+    line.add("relay_in", deg(m.relay_input_rad()))
+        .add("relay_out", deg(m.relay_output_rad()))
+        .add("hyst", deg(m.relay_hysteresis_rad()));
+  }
+  line.add("est", short_name(m.estimator()))
+      .add("compass_age", fixed(m.compass_age_s(), 2))
+      .add("seq", std::to_string(m.seq()));
+  return line.str();
+}
+
+std::string format_line(const msg::IdentificationStatus& m) {
+  Line line("identification");
+  line.add("vehicle", m.vehicle_id())
+      .add("t", seconds(m.stamp_ns()))
+      .add("exp", std::to_string(m.experiment_id()))
+      .add("phase", to_string(m.phase()))
+      .add("half_periods", std::to_string(m.half_periods_collected()) + "/" +
+                               std::to_string(m.half_periods_required()))
+      .add("spread_amp", percent(m.spread_amplitude()))
+      .add("spread_period", percent(m.spread_period()))
+      .add("spread_hyst", percent(m.spread_hysteresis()))
+      .add("threshold", percent(m.spread_threshold()))
+      .add("amp", deg(m.amplitude_rad()))
+      .add("offset", deg(m.offset_rad()))
+      .add("period", fixed(m.period_s(), 2))
+      .add("hyst_meas", deg(m.hysteresis_measured_rad()))
+      .add("t_high", fixed(m.time_high_s(), 2))
+      .add("t_low", fixed(m.time_low_s(), 2))
+      .add("bias", general(m.bias_torque()))
+      .add("elapsed", fixed(m.elapsed_s(), 1))
+      .add("limit", fixed(m.time_limit_s(), 1));
+  if (!m.reason().empty()) line.add("reason", quote_value(m.reason()));
+  return line.str();
+}
+
+std::string format_line(const msg::GainsProposal& m) {
+  Line line("proposal");
+  line.add("vehicle", m.vehicle_id())
+      .add("id", std::to_string(m.proposal_id()))
+      .add("exp", std::to_string(m.experiment_id()))
+      .add("state", to_string(m.state()))
+      .add("I_r", general(m.inertia()))
+      .add("k_rr", general(m.quadratic_drag()))
+      .add("k_r", general(m.linear_drag()))
+      .add("tau", general(m.bias_torque()))
+      .add("omega", general(m.omega_rps()));
+  add_gains(line, m.gains());
+  line.add("design_omega", general(m.design_frequency_rps()))
+      .add("overshoot", fixed(m.predicted_overshoot() * 100.0, 2) + "%")
+      .add("first_max", fixed(m.predicted_first_max_s(), 2))
+      .add("settling", fixed(m.predicted_settling_s(), 2));
+  return line.str();
+}
+
+std::string format_line(const msg::ActiveGains& m) {
+  Line line("gains");
+  line.add("vehicle", m.vehicle_id()).add("source", std::to_string(m.source_proposal_id()));
+  add_gains(line, m.gains());
+  line.add("since", seconds(m.since_ns()));
+  return line.str();
+}
+
+std::string format_line(const msg::AgentStatus& m) {
+  Line line("status");
+  line.add("vehicle", m.vehicle_id())
+      .add("t", seconds(m.stamp_ns()))
+      .add("version", quote_value(m.version()))
+      .add("uptime", fixed(m.uptime_s(), 1))
+      .add("loop_ms", fixed(m.loop_period_mean_s() * 1e3, 2))
+      .add("jitter_ms", fixed(m.loop_period_jitter_s() * 1e3, 3))
+      .add("loop_max_ms", fixed(m.loop_period_max_s() * 1e3, 2))
+      .add("overruns", std::to_string(m.overruns()))
+      .add("cpu_ms", fixed(m.cpu_per_step_mean_s() * 1e3, 3))
+      .add("cpu_max_ms", fixed(m.cpu_per_step_max_s() * 1e3, 3))
+      .add("compass", m.compass_healthy() ? "OK" : "LOST")
+      .add("compass_age", fixed(m.compass_age_s(), 2))
+      .add("simulated", m.simulated() ? "yes" : "no")
+      .add("speed", general(m.speed_factor()))
+      .add("ground_stations", std::to_string(m.ground_stations_seen()))
+      .add("last_ground", fixed(m.last_ground_contact_s(), 1));
+  return line.str();
+}
+
+std::string format_line(const msg::CommandAck& m) {
+  Line line("ack");
+  line.add("vehicle", m.vehicle_id())
+      .add("id", std::to_string(m.command_id()))
+      .add("sender", quote_value(m.sender()))
+      .add("kind", to_string(m.kind()))
+      .add("result", to_string(m.result()));
+  if (!m.reason().empty()) line.add("reason", quote_value(m.reason()));
+  return line.str();
+}
+
+std::string format_json(const msg::Telemetry& m) {
+  return json{{"topic", "telemetry"},
+              {"vehicle_id", m.vehicle_id()},
+              {"stamp_ns", m.stamp_ns()},
+              {"mode", to_string(m.mode())},
+              {"heading_rad", m.heading_rad()},
+              {"reference_rad", m.reference_rad()},
+              {"heading_error_rad", m.heading_error_rad()},
+              {"yaw_rate_rps", m.yaw_rate_rps()},
+              {"rudder_cmd_rad", m.rudder_cmd_rad()},
+              {"rudder_max_rad", m.rudder_max_rad()},
+              {"relay_state", to_string(m.relay_state())},
+              {"relay_input_rad", m.relay_input_rad()},
+              {"relay_output_rad", m.relay_output_rad()},
+              {"relay_hysteresis_rad", m.relay_hysteresis_rad()},
+              {"estimator", to_string(m.estimator())},
+              {"compass_age_s", m.compass_age_s()},
+              {"seq", m.seq()}}
+      .dump();
+}
+
+std::string format_json(const msg::IdentificationStatus& m) {
+  return json{{"topic", "identification"},
+              {"vehicle_id", m.vehicle_id()},
+              {"stamp_ns", m.stamp_ns()},
+              {"experiment_id", m.experiment_id()},
+              {"phase", to_string(m.phase())},
+              {"half_periods_collected", m.half_periods_collected()},
+              {"half_periods_required", m.half_periods_required()},
+              {"spread_amplitude", m.spread_amplitude()},
+              {"spread_period", m.spread_period()},
+              {"spread_hysteresis", m.spread_hysteresis()},
+              {"spread_threshold", m.spread_threshold()},
+              {"amplitude_rad", m.amplitude_rad()},
+              {"offset_rad", m.offset_rad()},
+              {"period_s", m.period_s()},
+              {"hysteresis_measured_rad", m.hysteresis_measured_rad()},
+              {"time_high_s", m.time_high_s()},
+              {"time_low_s", m.time_low_s()},
+              {"bias_torque", m.bias_torque()},
+              {"elapsed_s", m.elapsed_s()},
+              {"time_limit_s", m.time_limit_s()},
+              {"reason", m.reason()}}
+      .dump();
+}
+
+std::string format_json(const msg::GainsProposal& m) {
+  return json{{"topic", "proposal"},
+              {"vehicle_id", m.vehicle_id()},
+              {"proposal_id", m.proposal_id()},
+              {"experiment_id", m.experiment_id()},
+              {"inertia", m.inertia()},
+              {"quadratic_drag", m.quadratic_drag()},
+              {"linear_drag", m.linear_drag()},
+              {"bias_torque", m.bias_torque()},
+              {"omega_rps", m.omega_rps()},
+              {"gains", gains_json(m.gains())},
+              {"design_frequency_rps", m.design_frequency_rps()},
+              {"predicted_overshoot", m.predicted_overshoot()},
+              {"predicted_first_max_s", m.predicted_first_max_s()},
+              {"predicted_settling_s", m.predicted_settling_s()},
+              {"state", to_string(m.state())},
+              {"stamp_ns", m.stamp_ns()}}
+      .dump();
+}
+
+std::string format_json(const msg::ActiveGains& m) {
+  return json{{"topic", "gains"},
+              {"vehicle_id", m.vehicle_id()},
+              {"gains", gains_json(m.gains())},
+              {"source_proposal_id", m.source_proposal_id()},
+              {"since_ns", m.since_ns()}}
+      .dump();
+}
+
+std::string format_json(const msg::AgentStatus& m) {
+  return json{{"topic", "status"},
+              {"vehicle_id", m.vehicle_id()},
+              {"stamp_ns", m.stamp_ns()},
+              {"version", m.version()},
+              {"uptime_s", m.uptime_s()},
+              {"loop_period_mean_s", m.loop_period_mean_s()},
+              {"loop_period_jitter_s", m.loop_period_jitter_s()},
+              {"loop_period_max_s", m.loop_period_max_s()},
+              {"overruns", m.overruns()},
+              {"cpu_per_step_mean_s", m.cpu_per_step_mean_s()},
+              {"cpu_per_step_max_s", m.cpu_per_step_max_s()},
+              {"compass_healthy", m.compass_healthy()},
+              {"compass_age_s", m.compass_age_s()},
+              {"simulated", m.simulated()},
+              {"speed_factor", m.speed_factor()},
+              {"ground_stations_seen", m.ground_stations_seen()},
+              {"last_ground_contact_s", m.last_ground_contact_s()}}
+      .dump();
+}
+
+std::string format_json(const msg::CommandAck& m) {
+  return json{
+      {"topic", "acks"},      {"vehicle_id", m.vehicle_id()}, {"command_id", m.command_id()},
+      {"sender", m.sender()}, {"kind", to_string(m.kind())},  {"result", to_string(m.result())},
+      {"reason", m.reason()}, {"stamp_ns", m.stamp_ns()}}
+      .dump();
+}
+
+std::string default_sender() {
+  std::array<char, 256> host{};
+  if (gethostname(host.data(), host.size() - 1) != 0 || host[0] == '\0') {
+    std::snprintf(host.data(), host.size(), "unknown");
+  }
+  return "ctl-" + std::string(host.data()) + "-" + std::to_string(getpid());
+}
+
+std::uint64_t initial_command_id() {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                      std::chrono::system_clock::now().time_since_epoch())
+                      .count();
+  return ns > 0 ? static_cast<std::uint64_t>(ns) : 1;
+}
+
+}  // namespace helmtune::ctl

@@ -1,0 +1,182 @@
+#include "dds_adapter.hpp"
+
+#include <cmath>
+
+namespace helmtune::agent {
+
+std::int64_t to_ns(double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); }
+
+bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
+  const auto kind = static_cast<std::uint32_t>(in.kind());
+  if (kind > static_cast<std::uint32_t>(msg::CMD_HEARTBEAT)) {
+    error = "unknown command kind " + std::to_string(kind);
+    return false;
+  }
+  const auto est = static_cast<std::uint32_t>(in.estimator());
+  if (in.kind() == msg::CMD_SET_ESTIMATOR && est > static_cast<std::uint32_t>(msg::ESTIMATOR_KALMAN)) {
+    error = "unknown estimator " + std::to_string(est) + " (EB or KF)";
+    return false;
+  }
+  if (in.sender().empty()) {
+    error = "command without a sender";
+    return false;
+  }
+  out.command_id = in.command_id();
+  out.sender = in.sender();
+  out.kind = static_cast<CommandKind>(kind);  // same order as the IDL enum
+  out.heading_rad = in.heading_rad();
+  out.rudder_rad = in.rudder_rad();
+  out.proposal_id = in.proposal_id();
+  out.estimator = in.estimator() == msg::ESTIMATOR_KALMAN ? EstimatorKind::kKalman
+                                                          : EstimatorKind::kEulerBackward;
+  out.relay_rudder_rad = in.relay_rudder_rad();
+  out.hysteresis_rad = in.hysteresis_rad();
+  out.half_periods_required = in.half_periods_required();
+  out.spread_threshold = in.spread_threshold();
+  out.time_limit_s = in.time_limit_s();
+  out.safety_band_rad = in.safety_band_rad();
+  return true;
+}
+
+msg::CommandAck to_msg(const CommandReply& r, const std::string& vehicle_id,
+                       std::int64_t stamp_ns) {
+  msg::CommandAck a;
+  a.vehicle_id(vehicle_id);
+  a.command_id(r.command_id);
+  a.sender(r.sender);
+  a.kind(static_cast<msg::CommandKind>(static_cast<std::uint32_t>(r.kind)));
+  a.result(r.accepted ? msg::RESULT_ACCEPTED : msg::RESULT_REJECTED);
+  a.reason(r.reason);
+  a.stamp_ns(stamp_ns);
+  return a;
+}
+
+namespace {
+
+msg::Mode mode_msg(Mode m) {
+  switch (m) {
+    case Mode::kIdle: return msg::MODE_IDLE;
+    case Mode::kManual: return msg::MODE_MANUAL;
+    case Mode::kHeadingHold: return msg::MODE_HEADING_HOLD;
+    case Mode::kSelfOscillation: return msg::MODE_SELF_OSCILLATION;
+    case Mode::kFailsafe: return msg::MODE_FAILSAFE;
+  }
+  return msg::MODE_IDLE;
+}
+
+msg::IdentificationPhase phase_msg(const MonitorProgress& p, bool running) {
+  switch (p.phase) {
+    case MonitorPhase::kIdle: return msg::PHASE_NOT_STARTED;
+    case MonitorPhase::kCollecting: return running ? msg::PHASE_COLLECTING : msg::PHASE_ABORTED;
+    case MonitorPhase::kConverged: return msg::PHASE_IDENTIFIED;
+    case MonitorPhase::kFailed:
+      return p.failure == MonitorFailure::kAborted ? msg::PHASE_ABORTED : msg::PHASE_FAILED;
+  }
+  return msg::PHASE_NOT_STARTED;
+}
+
+}  // namespace
+
+msg::Telemetry to_msg(const Autopilot& ap, const std::string& vehicle_id, std::int64_t stamp_ns,
+                      std::uint32_t seq) {
+  const AutopilotTelemetry& t = ap.telemetry();
+  msg::Telemetry m;
+  m.vehicle_id(vehicle_id);
+  m.stamp_ns(stamp_ns);
+  m.mode(mode_msg(t.mode));
+  m.heading_rad(t.heading_rad);
+  m.reference_rad(t.reference_rad);
+  m.heading_error_rad(t.heading_error_rad);
+  m.yaw_rate_rps(t.yaw_rate_rps);
+  m.rudder_cmd_rad(t.rudder_cmd_rad);
+  m.rudder_max_rad(ap.config().rudder_max_rad);
+  m.relay_state(t.relay_state > 0   ? msg::RELAY_HIGH
+                : t.relay_state < 0 ? msg::RELAY_LOW
+                                    : msg::RELAY_OFF);
+  m.relay_input_rad(t.relay_input_rad);
+  m.relay_output_rad(ap.experiment_params().relay_rudder_rad);
+  m.relay_hysteresis_rad(ap.experiment_params().hysteresis_rad);
+  m.estimator(t.estimator == EstimatorKind::kKalman ? msg::ESTIMATOR_KALMAN
+                                                    : msg::ESTIMATOR_EULER_BACKWARD);
+  m.compass_age_s(std::isfinite(t.compass_age_s) ? t.compass_age_s : -1.0);
+  m.seq(seq);
+  return m;
+}
+
+msg::IdentificationStatus identification_msg(const Autopilot& ap, const std::string& vehicle_id,
+                                             std::int64_t stamp_ns) {
+  const MonitorProgress& p = ap.experiment_progress();
+  const OscillationMeasurement m = ap.experiment_measurement();
+  msg::IdentificationStatus s;
+  s.vehicle_id(vehicle_id);
+  s.stamp_ns(stamp_ns);
+  s.experiment_id(ap.experiment_id());
+  s.phase(phase_msg(p, ap.mode() == Mode::kSelfOscillation));
+  s.half_periods_collected(static_cast<std::uint32_t>(p.collected));
+  s.half_periods_required(static_cast<std::uint32_t>(p.required));
+  s.spread_amplitude(std::isfinite(p.spread_amplitude) ? p.spread_amplitude : -1.0);
+  s.spread_period(std::isfinite(p.spread_period) ? p.spread_period : -1.0);
+  s.spread_hysteresis(std::isfinite(p.spread_hysteresis) ? p.spread_hysteresis : -1.0);
+  s.spread_threshold(p.threshold);
+  s.amplitude_rad(m.amplitude_rad);
+  s.offset_rad(m.offset_rad);
+  s.period_s(m.time_high_s + m.time_low_s);
+  s.hysteresis_measured_rad(m.hysteresis_rad);
+  s.time_high_s(m.time_high_s);
+  s.time_low_s(m.time_low_s);
+  const double period = m.time_high_s + m.time_low_s;
+  // Eq. (4) so far; the proposal carries the drag-balanced value.
+  s.bias_torque(period > 0.0 ? m.relay_torque * (m.time_low_s - m.time_high_s) / period : 0.0);
+  s.elapsed_s(p.elapsed_s);
+  s.time_limit_s(p.time_limit_s);
+  s.reason(p.reason);
+  return s;
+}
+
+msg::GainsSet to_msg(const HeadingGains& g) {
+  msg::GainsSet s;
+  s.k_i(g.k_i);
+  s.k_p(g.k_p);
+  s.k_d(g.k_d);
+  s.drag_comp(g.drag_compensation);
+  s.yaw_rate_limit_rps(g.yaw_rate_limit_rps);
+  s.bias_torque(g.bias_torque);
+  return s;
+}
+
+msg::GainsProposal to_msg(const ProposalRecord& r, const std::string& vehicle_id) {
+  const Proposal& p = r.proposal;
+  msg::GainsProposal m;
+  m.vehicle_id(vehicle_id);
+  m.proposal_id(r.proposal_id);
+  m.experiment_id(p.experiment_id);
+  m.inertia(p.identified.inertia);
+  m.quadratic_drag(p.identified.quadratic_drag);
+  m.linear_drag(p.identified.linear_drag);
+  m.bias_torque(p.identified.bias_torque);
+  m.omega_rps(p.identified.omega_rps);
+  m.gains(to_msg(p.gains));
+  m.design_frequency_rps(p.design_omega_rps);
+  m.predicted_overshoot(p.predicted.overshoot);
+  m.predicted_first_max_s(p.predicted.first_maximum_s);
+  m.predicted_settling_s(p.predicted.settling_time_s);
+  switch (r.state) {
+    case ProposalState::kPending: m.state(msg::PROPOSAL_PENDING); break;
+    case ProposalState::kApproved: m.state(msg::PROPOSAL_APPROVED); break;
+    case ProposalState::kRejected: m.state(msg::PROPOSAL_REJECTED); break;
+    case ProposalState::kSuperseded: m.state(msg::PROPOSAL_SUPERSEDED); break;
+  }
+  m.stamp_ns(to_ns(r.stamp_s));
+  return m;
+}
+
+msg::ActiveGains to_msg(const ActiveGainsRecord& a, const std::string& vehicle_id) {
+  msg::ActiveGains m;
+  m.vehicle_id(vehicle_id);
+  m.gains(to_msg(a.gains));
+  m.source_proposal_id(a.source_proposal_id);
+  m.since_ns(to_ns(a.since_s));
+  return m;
+}
+
+}  // namespace helmtune::agent

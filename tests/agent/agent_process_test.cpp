@@ -1,0 +1,349 @@
+// helmtune-agent as a separate process on loopback DDS (own domain id and vehicle id per
+// test process), driven by a test client through the same topics a ground station uses.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "helmtune/transport/transport.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace tp = helmtune::transport;
+namespace msg = helmtune::msg;
+using namespace std::chrono_literals;
+
+constexpr double kPi = 3.14159265358979323846;
+double rad(double deg) { return deg * kPi / 180.0; }
+
+int test_domain() { return static_cast<int>(getpid() % 90) + 140; }
+
+// A scratch directory, a config derived from config/charlie.json, and the agent process.
+class AgentFixture : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (std::system("command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1")) {
+    }
+    dir_ = fs::temp_directory_path() /
+           ("helmtune-agent-test-" + std::to_string(getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    vehicle_ = "itest" + std::to_string(getpid());
+    std::ifstream in(std::string(HELMTUNE_SOURCE_DIR) + "/config/charlie.json");
+    config_ = nlohmann::json::parse(in);
+    // The identification bounds hold for the paper's model: no servo lag, no waves.
+    config_["rudder"]["rate_deg_s"] = 1000.0;
+    config_["simulation"]["wave"]["torque_std_v_rad"] = 0.0;
+    config_["safety"]["ground_link_timeout_s"] = 2.0;
+    config_["state_dir"] = (dir_ / "state").string();
+  }
+  void TearDown() override {
+    stop_agent();
+    fs::remove_all(dir_);
+  }
+
+  std::string write_config(const nlohmann::json& j, const std::string& name = "agent.json") {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << j.dump(2);
+    return p.string();
+  }
+
+  void start_agent(double speed = 40.0, const std::string& config_path = {}) {
+    const std::string cfg = config_path.empty() ? write_config(config_) : config_path;
+    log_ = (dir_ / "agent.log").string();
+    const std::string domain = std::to_string(test_domain());  // before fork: the pid changes
+    const std::string spd = std::to_string(speed);
+    pid_ = fork();
+    ASSERT_GE(pid_, 0);
+    if (pid_ == 0) {
+      FILE* f = std::freopen(log_.c_str(), "a", stdout);
+      (void)f;
+      dup2(fileno(stdout), STDERR_FILENO);
+      execl(HELMTUNE_AGENT, HELMTUNE_AGENT, "--config", cfg.c_str(), "--speed", spd.c_str(),
+            "--domain", domain.c_str(), "--vehicle", vehicle_.c_str(),
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+  }
+
+  // Returns the exit status, or -1 if it had to be killed.
+  int stop_agent(int sig = SIGTERM) {
+    if (pid_ <= 0) return -2;
+    kill(pid_, sig);
+    int status = 0;
+    for (int i = 0; i < 100; ++i) {
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(50ms);
+    }
+    kill(pid_, SIGKILL);
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return -1;
+  }
+
+  std::string agent_log() const {
+    std::ifstream in(log_);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+
+  fs::path dir_;
+  std::string vehicle_;
+  nlohmann::json config_;
+  std::string log_;
+  pid_t pid_ = -1;
+};
+
+// What a ground station sees and sends.
+class Client {
+ public:
+  explicit Client(const std::string& vehicle, const std::string& sender = "test-ground")
+      : node_(test_domain(), sender),
+        command_w(node_),
+        ack_r(node_),
+        telemetry_r(node_),
+        ident_r(node_),
+        proposal_r(node_),
+        gains_r(node_),
+        vehicle_(vehicle),
+        sender_(sender) {}
+
+  bool wait_matched() {
+    return command_w.wait_for_matched(1, 10s) && ack_r.wait_for_matched(1, 10s) &&
+           gains_r.wait_for_matched(1, 10s);
+  }
+
+  // Sends and waits for the ack of this command id (heartbeats keep the link alive).
+  std::optional<msg::CommandAck> send(msg::Command c, std::chrono::milliseconds timeout = 5s) {
+    c.vehicle_id(vehicle_);
+    c.sender(sender_);
+    c.command_id(++next_id_);
+    command_w.write(c);
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < end) {
+      ack_r.wait_for_data(50ms);
+      for (const msg::CommandAck& a : ack_r.take_all()) {
+        if (a.command_id() == c.command_id() && a.sender() == sender_) return a;
+      }
+    }
+    return std::nullopt;
+  }
+  std::optional<msg::CommandAck> send(msg::CommandKind kind) {
+    msg::Command c;
+    c.kind(kind);
+    return send(c);
+  }
+  std::optional<msg::CommandAck> heading(double deg) {
+    msg::Command c;
+    c.kind(msg::CMD_SET_HEADING);
+    c.heading_rad(rad(deg));
+    return send(c);
+  }
+  std::optional<msg::CommandAck> decide(msg::CommandKind kind, std::uint32_t id) {
+    msg::Command c;
+    c.kind(kind);
+    c.proposal_id(id);
+    return send(c);
+  }
+  void heartbeat() {
+    msg::Command c;
+    c.kind(msg::CMD_HEARTBEAT);
+    c.vehicle_id(vehicle_);
+    c.sender(sender_);
+    c.command_id(++next_id_);
+    command_w.write(c);
+  }
+
+  // Polls `pred` on arriving samples of `reader` until it holds or the timeout passes,
+  // sending a heartbeat every 200 ms when `keep_alive`.
+  template <class T, class Pred>
+  std::optional<T> wait_for(tp::Reader<T>& reader, Pred pred, std::chrono::milliseconds timeout,
+                            bool keep_alive = true) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    auto next_beat = std::chrono::steady_clock::now();
+    while (std::chrono::steady_clock::now() < end) {
+      if (keep_alive && std::chrono::steady_clock::now() >= next_beat) {
+        heartbeat();
+        next_beat += 200ms;
+      }
+      reader.wait_for_data(50ms);
+      for (const T& s : reader.take_all()) {
+        if (s.vehicle_id() == vehicle_ && pred(s)) return s;
+      }
+    }
+    return std::nullopt;
+  }
+
+ private:
+  tp::Node node_;
+
+ public:
+  tp::Writer<msg::Command> command_w;
+  tp::Reader<msg::CommandAck> ack_r;
+  tp::Reader<msg::Telemetry> telemetry_r;
+  tp::Reader<msg::IdentificationStatus> ident_r;
+  tp::Reader<msg::GainsProposal> proposal_r;
+  tp::Reader<msg::ActiveGains> gains_r;
+
+ private:
+  std::string vehicle_;
+  std::string sender_;
+  std::uint64_t next_id_ = 1000;
+};
+
+bool accepted(const std::optional<msg::CommandAck>& a) {
+  return a && a->result() == msg::RESULT_ACCEPTED;
+}
+
+TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  const auto initial = client.wait_for(client.gains_r, [](auto&) { return true; }, 10s);
+  ASSERT_TRUE(initial.has_value()) << agent_log();
+  EXPECT_EQ(initial->source_proposal_id(), 0u);
+
+  ASSERT_TRUE(accepted(client.heading(90.0))) << agent_log();
+  // About 20 s of simulated time to settle, then the experiment.
+  client.wait_for(client.telemetry_r, [](auto& t) { return t.stamp_ns() > 25'000'000'000; }, 10s);
+  // Commands land on whatever loop step the wall clock gives, so the noise each run sees
+  // differs; ten consistent measurements (instead of five) keep one run's scatter inside
+  // the bounds.
+  msg::Command start;
+  start.kind(msg::CMD_START_EXPERIMENT);
+  start.half_periods_required(10);
+  ASSERT_TRUE(accepted(client.send(start))) << agent_log();
+  const auto running = client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.mode() == msg::MODE_SELF_OSCILLATION; }, 5s);
+  ASSERT_TRUE(running.has_value());
+  EXPECT_NE(running->relay_state(), msg::RELAY_OFF);
+
+  const auto proposal = client.wait_for(
+      client.proposal_r, [](auto& p) { return p.state() == msg::PROPOSAL_PENDING; }, 30s);
+  ASSERT_TRUE(proposal.has_value()) << agent_log();
+  // The core issue's bounds against the simulated truth (config/charlie.json simulation).
+  EXPECT_NEAR(proposal->inertia() / 285.51, 1.0, 0.10);
+  EXPECT_NEAR(proposal->quadratic_drag() / 1140.4, 1.0, 0.10);
+  EXPECT_NEAR(proposal->bias_torque(), 1.0996, 0.02 * 36.0 * rad(25.0));
+  EXPECT_NEAR(proposal->predicted_first_max_s(), 14.7, 0.3);
+  const std::uint32_t id = proposal->proposal_id();
+
+  // The experiment ended in heading hold on the old gains.
+  const auto hold = client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.mode() == msg::MODE_HEADING_HOLD; }, 5s);
+  ASSERT_TRUE(hold.has_value());
+
+  const auto wrong = client.decide(msg::CMD_APPROVE_PROPOSAL, id + 1);
+  ASSERT_TRUE(wrong.has_value());
+  EXPECT_EQ(wrong->result(), msg::RESULT_REJECTED);
+  EXPECT_NE(wrong->reason().find("unknown proposal"), std::string::npos) << wrong->reason();
+
+  const auto ok = client.decide(msg::CMD_APPROVE_PROPOSAL, id);
+  ASSERT_TRUE(accepted(ok)) << (ok ? ok->reason() : "no ack");
+  const auto active = client.wait_for(
+      client.gains_r, [&](auto& g) { return g.source_proposal_id() == id; }, 5s);
+  ASSERT_TRUE(active.has_value());
+  EXPECT_DOUBLE_EQ(active->gains().k_i(), proposal->gains().k_i());
+  EXPECT_DOUBLE_EQ(active->gains().k_d(), proposal->gains().k_d());
+
+  const auto again = client.decide(msg::CMD_REJECT_PROPOSAL, id);
+  ASSERT_TRUE(again.has_value());
+  EXPECT_EQ(again->result(), msg::RESULT_REJECTED);
+  EXPECT_NE(again->reason().find("already approved"), std::string::npos) << again->reason();
+
+  // SIGTERM: rudder centred, clean exit; the restart comes back on the approved gains.
+  EXPECT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+  EXPECT_NE(agent_log().find("stopped: rudder centred"), std::string::npos);
+  start_agent(40.0);
+  Client late(vehicle_, "late-ground");
+  const auto restored = late.wait_for(late.gains_r, [](auto&) { return true; }, 10s);
+  ASSERT_TRUE(restored.has_value()) << agent_log();
+  EXPECT_EQ(restored->source_proposal_id(), id);
+  EXPECT_DOUBLE_EQ(restored->gains().k_i(), proposal->gains().k_i());
+}
+
+TEST_F(AgentFixture, RejectionAndStaleApprovalAreRefusedWithReasons) {
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(accepted(client.heading(10.0)));
+  const auto r = client.decide(msg::CMD_APPROVE_PROPOSAL, 5);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->result(), msg::RESULT_REJECTED);
+  EXPECT_NE(r->reason().find("no proposal has been made"), std::string::npos) << r->reason();
+
+  ASSERT_TRUE(accepted(client.send(msg::CMD_START_EXPERIMENT)));
+  const auto p1 = client.wait_for(
+      client.proposal_r, [](auto& p) { return p.state() == msg::PROPOSAL_PENDING; }, 30s);
+  ASSERT_TRUE(p1.has_value()) << agent_log();
+  ASSERT_TRUE(accepted(client.decide(msg::CMD_REJECT_PROPOSAL, p1->proposal_id())));
+  const auto rejected = client.wait_for(
+      client.proposal_r, [](auto& p) { return p.state() == msg::PROPOSAL_REJECTED; }, 5s);
+  ASSERT_TRUE(rejected.has_value());
+  const auto stale = client.decide(msg::CMD_APPROVE_PROPOSAL, p1->proposal_id());
+  ASSERT_TRUE(stale.has_value());
+  EXPECT_EQ(stale->result(), msg::RESULT_REJECTED);
+  EXPECT_NE(stale->reason().find("already rejected"), std::string::npos) << stale->reason();
+
+  msg::Command bad;
+  bad.kind(msg::CMD_SET_HEADING);
+  bad.heading_rad(rad(400.0));
+  const auto out_of_range = client.send(bad);
+  ASSERT_TRUE(out_of_range.has_value());
+  EXPECT_EQ(out_of_range->result(), msg::RESULT_REJECTED);
+  EXPECT_NE(out_of_range->reason().find("value out of range"), std::string::npos);
+}
+
+TEST_F(AgentFixture, KilledGroundStationMakesTheExperimentAbort) {
+  start_agent(4.0);  // the link is judged on the wall clock: 2 s without a ground station
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(accepted(client.heading(10.0)));
+  ASSERT_TRUE(accepted(client.send(msg::CMD_START_EXPERIMENT)));
+  const auto t0 = std::chrono::steady_clock::now();
+  // The ground station goes silent (as if killed): no more heartbeats.
+  const auto aborted = client.wait_for(
+      client.ident_r, [](auto& s) { return s.phase() == msg::PHASE_ABORTED; }, 10s, false);
+  ASSERT_TRUE(aborted.has_value()) << agent_log();
+  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GT(waited, 1.5);
+  EXPECT_LT(waited, 5.0);
+  EXPECT_NE(aborted->reason().find("no ground station heard"), std::string::npos)
+      << aborted->reason();
+  const auto hold = client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.mode() == msg::MODE_HEADING_HOLD; }, 5s, false);
+  EXPECT_TRUE(hold.has_value());
+}
+
+TEST_F(AgentFixture, BadConfigStopsTheAgentBeforeItStartsNamingTheKey) {
+  nlohmann::json bad = config_;
+  bad["compass"]["rate_hz"] = 0;
+  start_agent(1.0, write_config(bad, "bad.json"));
+  int status = 0;
+  ASSERT_EQ(waitpid(pid_, &status, 0), pid_);
+  pid_ = -1;
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_NE(agent_log().find("compass.rate_hz"), std::string::npos) << agent_log();
+}
+
+}  // namespace

@@ -1,0 +1,713 @@
+// helmtune-ctl: commands built from command lines, the formatted lines and JSON, and the
+// program itself against an in-test fake agent.
+//
+// Each test process uses its own DDS domain (HELMTUNE_CTL_TEST_DOMAIN_ID, else one of 1-19
+// and 220-232 by pid, a range the transport tests' 20-219 never use).
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <cstdlib>
+#include <mutex>
+#include <numbers>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "cli.hpp"
+#include "ctl.hpp"
+#include "helmtune/transport/transport.hpp"
+#include "helmtuneTypeObject.h"
+
+extern char** environ;
+
+namespace helmtune::ctl {
+namespace {
+
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+
+constexpr double kPi = std::numbers::pi;
+
+// ---------------------------------------------------------------------------------------
+// Command lines -> Command
+
+struct Parsed {
+  Options options;
+  msg::Command command;
+};
+
+Parsed parse(const std::string& command_line) {
+  Parsed parsed;
+  CLI::App app{"", "helmtune-ctl"};
+  configure(app, parsed.options);
+  app.parse(command_line, false);
+  CommandHeader header;
+  header.vehicle_id = parsed.options.vehicle;
+  header.sender = "unit";
+  header.command_id = 99;
+  header.stamp_ns = 5;
+  parsed.command = command_for(parsed.options, header);
+  return parsed;
+}
+
+bool is_usage_error(const std::string& command_line) {
+  try {
+    parse(command_line);
+  } catch (const CLI::ParseError&) {
+    return true;
+  }
+  return false;
+}
+
+void expect_parameters_zero(const msg::Command& c, msg::CommandKind kind) {
+  EXPECT_EQ(c.kind(), kind);
+  if (kind != msg::CMD_SET_HEADING) {
+    EXPECT_EQ(c.heading_rad(), 0.0);
+  }
+  if (kind != msg::CMD_MANUAL_RUDDER) {
+    EXPECT_EQ(c.rudder_rad(), 0.0);
+  }
+  if (kind != msg::CMD_APPROVE_PROPOSAL && kind != msg::CMD_REJECT_PROPOSAL) {
+    EXPECT_EQ(c.proposal_id(), 0U);
+  }
+  if (kind != msg::CMD_START_EXPERIMENT) {
+    EXPECT_EQ(c.relay_rudder_rad(), 0.0);
+    EXPECT_EQ(c.hysteresis_rad(), 0.0);
+    EXPECT_EQ(c.half_periods_required(), 0U);
+    EXPECT_EQ(c.spread_threshold(), 0.0);
+    EXPECT_EQ(c.time_limit_s(), 0.0);
+    EXPECT_EQ(c.safety_band_rad(), 0.0);
+  }
+}
+
+TEST(CtlCommandLine, DefaultsOfTheGlobalOptions) {
+  const Parsed p = parse("idle");
+  EXPECT_EQ(p.options.vehicle, "charlie");
+  EXPECT_EQ(p.options.domain, -1);
+  EXPECT_EQ(p.options.timeout_s, 5.0);
+  EXPECT_TRUE(p.options.sender.empty());
+  EXPECT_FALSE(p.options.command_id.has_value());
+  EXPECT_EQ(p.command.vehicle_id(), "charlie");
+  EXPECT_EQ(p.command.sender(), "unit");
+  EXPECT_EQ(p.command.command_id(), 99U);
+  EXPECT_EQ(p.command.stamp_ns(), 5);
+}
+
+TEST(CtlCommandLine, GlobalOptionsBeforeOrAfterTheSubcommand) {
+  for (const char* line : {"--vehicle testboat --domain 7 --timeout 2.5 --sender me "
+                           "--command-id 1234 heading 45",
+                           "heading 45 --domain 7 --vehicle testboat --timeout 2.5 --sender me "
+                           "--command-id 1234"}) {
+    const Parsed p = parse(line);
+    EXPECT_EQ(p.options.vehicle, "testboat") << line;
+    EXPECT_EQ(p.options.domain, 7) << line;
+    EXPECT_EQ(p.options.timeout_s, 2.5) << line;
+    EXPECT_EQ(p.options.sender, "me") << line;
+    EXPECT_EQ(p.options.command_id, 1234U) << line;
+    EXPECT_EQ(p.command.vehicle_id(), "testboat") << line;
+  }
+}
+
+TEST(CtlCommandLine, HeadingIsSentInRadians) {
+  const Parsed p = parse("heading 45");
+  EXPECT_EQ(p.options.action, Action::kCommand);
+  expect_parameters_zero(p.command, msg::CMD_SET_HEADING);
+  EXPECT_NEAR(p.command.heading_rad(), 45.0 * kPi / 180.0, 1e-15);
+  EXPECT_NEAR(parse("heading -90").command.heading_rad(), -kPi / 2.0, 1e-15);
+  EXPECT_NEAR(parse("heading 359.5").command.heading_rad(), 359.5 * kPi / 180.0, 1e-15);
+  // Not wrapped: the agent decides what is in range.
+  EXPECT_NEAR(parse("heading 400").command.heading_rad(), 400.0 * kPi / 180.0, 1e-15);
+}
+
+TEST(CtlCommandLine, ExperimentParametersDefaultToZero) {
+  const Parsed p = parse("experiment");
+  expect_parameters_zero(p.command, msg::CMD_START_EXPERIMENT);
+  EXPECT_EQ(p.command.relay_rudder_rad(), 0.0);
+  EXPECT_EQ(p.command.hysteresis_rad(), 0.0);
+  EXPECT_EQ(p.command.half_periods_required(), 0U);
+  EXPECT_EQ(p.command.spread_threshold(), 0.0);
+  EXPECT_EQ(p.command.time_limit_s(), 0.0);
+  EXPECT_EQ(p.command.safety_band_rad(), 0.0);
+
+  const Parsed only_relay = parse("experiment --relay 25");
+  EXPECT_NEAR(only_relay.command.relay_rudder_rad(), 25.0 * kPi / 180.0, 1e-15);
+  EXPECT_EQ(only_relay.command.hysteresis_rad(), 0.0);
+  EXPECT_EQ(only_relay.command.time_limit_s(), 0.0);
+}
+
+TEST(CtlCommandLine, ExperimentParametersInSiUnits) {
+  const Parsed p = parse(
+      "experiment --relay 25 --hysteresis 10 --half-periods 8 --spread 0.1 --time-limit 300 "
+      "--safety-band 60");
+  EXPECT_EQ(p.command.kind(), msg::CMD_START_EXPERIMENT);
+  EXPECT_NEAR(p.command.relay_rudder_rad(), 25.0 * kPi / 180.0, 1e-15);
+  EXPECT_NEAR(p.command.hysteresis_rad(), 10.0 * kPi / 180.0, 1e-15);
+  EXPECT_EQ(p.command.half_periods_required(), 8U);
+  EXPECT_EQ(p.command.spread_threshold(), 0.1);
+  EXPECT_EQ(p.command.time_limit_s(), 300.0);
+  EXPECT_NEAR(p.command.safety_band_rad(), 60.0 * kPi / 180.0, 1e-15);
+  EXPECT_EQ(p.command.heading_rad(), 0.0);
+}
+
+TEST(CtlCommandLine, CommandsWithoutParameters) {
+  expect_parameters_zero(parse("abort").command, msg::CMD_ABORT);
+  expect_parameters_zero(parse("idle").command, msg::CMD_IDLE);
+  expect_parameters_zero(parse("heartbeat").command, msg::CMD_HEARTBEAT);
+}
+
+TEST(CtlCommandLine, ApproveAndRejectCarryTheProposalId) {
+  const Parsed approve = parse("approve 17");
+  expect_parameters_zero(approve.command, msg::CMD_APPROVE_PROPOSAL);
+  EXPECT_EQ(approve.command.proposal_id(), 17U);
+  const Parsed reject = parse("reject 18");
+  expect_parameters_zero(reject.command, msg::CMD_REJECT_PROPOSAL);
+  EXPECT_EQ(reject.command.proposal_id(), 18U);
+}
+
+TEST(CtlCommandLine, EstimatorByShortNameInAnyCase) {
+  EXPECT_EQ(parse("estimator EB").command.estimator(), msg::ESTIMATOR_EULER_BACKWARD);
+  EXPECT_EQ(parse("estimator kf").command.estimator(), msg::ESTIMATOR_KALMAN);
+  expect_parameters_zero(parse("estimator KF").command, msg::CMD_SET_ESTIMATOR);
+  EXPECT_EQ(parse_estimator("Kf"), msg::ESTIMATOR_KALMAN);
+  EXPECT_FALSE(parse_estimator("PID").has_value());
+}
+
+TEST(CtlCommandLine, ManualRudderInRadians) {
+  const Parsed p = parse("manual -12.5");
+  expect_parameters_zero(p.command, msg::CMD_MANUAL_RUDDER);
+  EXPECT_NEAR(p.command.rudder_rad(), -12.5 * kPi / 180.0, 1e-15);
+}
+
+TEST(CtlCommandLine, WatchAndStatusOptions) {
+  const Parsed all = parse("watch");
+  EXPECT_EQ(all.options.action, Action::kWatch);
+  EXPECT_EQ(all.options.topic_list.size(), 6U);
+  EXPECT_FALSE(all.options.count.has_value());
+  EXPECT_FALSE(all.options.duration_s.has_value());
+  EXPECT_FALSE(all.options.json);
+  EXPECT_FALSE(all.options.heartbeat);
+
+  const Parsed some = parse(
+      "watch --topics telemetry,acks --count 3 --duration 2.5 --json --heartbeat --vehicle *");
+  EXPECT_EQ(some.options.topic_list, (std::vector<Topic>{Topic::kTelemetry, Topic::kAcks}));
+  EXPECT_EQ(some.options.count, 3U);
+  EXPECT_EQ(some.options.duration_s, 2.5);
+  EXPECT_TRUE(some.options.json);
+  EXPECT_TRUE(some.options.heartbeat);
+  EXPECT_EQ(some.options.vehicle, "*");
+
+  const Parsed status = parse("status --json");
+  EXPECT_EQ(status.options.action, Action::kStatus);
+  EXPECT_TRUE(status.options.json);
+}
+
+TEST(CtlCommandLine, UsageErrors) {
+  EXPECT_TRUE(is_usage_error(""));
+  EXPECT_TRUE(is_usage_error("steer 10"));
+  EXPECT_TRUE(is_usage_error("heading"));
+  EXPECT_TRUE(is_usage_error("heading north"));
+  EXPECT_TRUE(is_usage_error("heading 10 20"));
+  EXPECT_TRUE(is_usage_error("approve"));
+  EXPECT_TRUE(is_usage_error("approve -3"));
+  EXPECT_TRUE(is_usage_error("estimator PID"));
+  EXPECT_TRUE(is_usage_error("experiment --relay -5"));
+  EXPECT_TRUE(is_usage_error("watch --topics telemetry,wind"));
+  EXPECT_TRUE(is_usage_error("idle --domain 500"));
+  EXPECT_TRUE(is_usage_error("idle --timeout 0"));
+  EXPECT_TRUE(is_usage_error("idle --bogus"));
+  EXPECT_FALSE(is_usage_error("idle"));
+}
+
+TEST(CtlTopics, ParseTopicLists) {
+  EXPECT_EQ(parse_topics("gains"), std::vector<Topic>{Topic::kGains});
+  EXPECT_EQ(parse_topics("status,proposal,status"),
+            (std::vector<Topic>{Topic::kStatus, Topic::kProposal}));
+  EXPECT_FALSE(parse_topics("").has_value());
+  EXPECT_FALSE(parse_topics("telemetry,").has_value());
+  EXPECT_FALSE(parse_topics("Telemetry").has_value());
+  EXPECT_TRUE(vehicle_matches("*", "alpha"));
+  EXPECT_TRUE(vehicle_matches("alpha", "alpha"));
+  EXPECT_FALSE(vehicle_matches("alpha", "bravo"));
+}
+
+TEST(CtlDefaults, SenderAndCommandId) {
+  const std::string sender = default_sender();
+  EXPECT_EQ(sender.rfind("ctl-", 0), 0U);
+  EXPECT_NE(sender.find("-" + std::to_string(getpid())), std::string::npos);
+  const std::uint64_t first = initial_command_id();
+  EXPECT_GT(first, 1'600'000'000'000'000'000U);  // nanoseconds since the epoch, after 2020
+  EXPECT_GE(initial_command_id(), first);
+}
+
+// ---------------------------------------------------------------------------------------
+// Acks and formatting
+
+msg::CommandAck make_ack(msg::CommandResult result, std::string reason) {
+  msg::CommandAck ack;
+  ack.vehicle_id("charlie");
+  ack.command_id(42);
+  ack.sender("me");
+  ack.kind(msg::CMD_SET_HEADING);
+  ack.result(result);
+  ack.reason(std::move(reason));
+  return ack;
+}
+
+TEST(CtlAck, VerdictLineAndExitCode) {
+  const msg::CommandAck accepted = make_ack(msg::RESULT_ACCEPTED, "");
+  EXPECT_EQ(ack_verdict(accepted), "ACCEPTED SET_HEADING id=42");
+  EXPECT_EQ(ack_exit_code(accepted), 0);
+  const msg::CommandAck rejected = make_ack(msg::RESULT_REJECTED, "value out of range");
+  EXPECT_EQ(ack_verdict(rejected), "REJECTED SET_HEADING id=42: value out of range");
+  EXPECT_EQ(ack_exit_code(rejected), 1);
+}
+
+TEST(CtlAck, OnlyTheSameIdAndSenderAnswer) {
+  CommandHeader header;
+  header.vehicle_id = "charlie";
+  header.sender = "me";
+  header.command_id = 42;
+  const msg::Command command = set_heading_command(header, 10.0);
+  msg::CommandAck ack = make_ack(msg::RESULT_ACCEPTED, "");
+  EXPECT_TRUE(answers(ack, command));
+  ack.sender("someone-else");
+  EXPECT_FALSE(answers(ack, command));
+  ack.sender("me");
+  ack.command_id(43);
+  EXPECT_FALSE(answers(ack, command));
+}
+
+msg::Telemetry make_telemetry() {
+  msg::Telemetry t;
+  t.vehicle_id("charlie");
+  t.stamp_ns(12'375'000'000);
+  t.mode(msg::MODE_HEADING_HOLD);
+  t.heading_rad(90.12 * kPi / 180.0);
+  t.reference_rad(kPi / 2.0);
+  t.heading_error_rad(-0.12 * kPi / 180.0);
+  t.yaw_rate_rps(0.01 * kPi / 180.0);
+  t.rudder_cmd_rad(-1.2 * kPi / 180.0);
+  t.rudder_max_rad(35.0 * kPi / 180.0);
+  t.relay_state(msg::RELAY_OFF);
+  t.estimator(msg::ESTIMATOR_KALMAN);
+  t.compass_age_s(0.12);
+  t.seq(77);
+  return t;
+}
+
+TEST(CtlFormat, TelemetryLine) {
+  msg::Telemetry t = make_telemetry();
+  EXPECT_EQ(format_line(t),
+            "telemetry vehicle=charlie t=12.375 mode=HEADING_HOLD hdg=90.12 ref=90.00 err=-0.12 "
+            "r=0.01 rudder=-1.20 relay=OFF est=KF compass_age=0.12 seq=77");
+
+  t.heading_rad(-kPi / 2.0);  // wire headings are in [-pi, pi); shown as a compass does
+  t.mode(msg::MODE_SELF_OSCILLATION);
+  t.relay_state(msg::RELAY_HIGH);
+  t.relay_input_rad(3.5 * kPi / 180.0);
+  t.relay_output_rad(25.0 * kPi / 180.0);
+  t.relay_hysteresis_rad(10.0 * kPi / 180.0);
+  t.estimator(msg::ESTIMATOR_EULER_BACKWARD);
+  const std::string line = format_line(t);
+  EXPECT_NE(line.find(" hdg=270.00 "), std::string::npos) << line;
+  EXPECT_NE(line.find(" mode=SELF_OSCILLATION "), std::string::npos) << line;
+  EXPECT_NE(line.find(" relay=HIGH relay_in=3.50 relay_out=25.00 hyst=10.00 "), std::string::npos)
+      << line;
+  EXPECT_NE(line.find(" est=EB "), std::string::npos) << line;
+}
+
+TEST(CtlFormat, TelemetryJsonKeepsSiUnits) {
+  const nlohmann::json j = nlohmann::json::parse(format_json(make_telemetry()));
+  EXPECT_EQ(j["topic"], "telemetry");
+  EXPECT_EQ(j["vehicle_id"], "charlie");
+  EXPECT_EQ(j["stamp_ns"], 12'375'000'000);
+  EXPECT_EQ(j["mode"], "HEADING_HOLD");
+  EXPECT_DOUBLE_EQ(j["heading_rad"].get<double>(), 90.12 * kPi / 180.0);
+  EXPECT_DOUBLE_EQ(j["rudder_max_rad"].get<double>(), 35.0 * kPi / 180.0);
+  EXPECT_EQ(j["relay_state"], "OFF");
+  EXPECT_EQ(j["estimator"], "KALMAN");
+  EXPECT_EQ(j["seq"], 77);
+  EXPECT_EQ(format_json(make_telemetry()).find('\n'), std::string::npos);
+}
+
+msg::IdentificationStatus make_identification() {
+  msg::IdentificationStatus s;
+  s.vehicle_id("charlie");
+  s.stamp_ns(1'000'000'000);
+  s.experiment_id(3);
+  s.phase(msg::PHASE_FAILED);
+  s.half_periods_collected(4);
+  s.half_periods_required(10);
+  s.spread_amplitude(0.052);
+  s.spread_threshold(0.1);
+  s.amplitude_rad(12.34 * kPi / 180.0);
+  s.period_s(15.2);
+  s.hysteresis_measured_rad(10.5 * kPi / 180.0);
+  s.time_limit_s(300.0);
+  s.reason("safety band \"60 deg\" left");
+  return s;
+}
+
+TEST(CtlFormat, IdentificationLineAndJson) {
+  const std::string line = format_line(make_identification());
+  EXPECT_EQ(line.rfind("identification vehicle=charlie t=1.000 exp=3 phase=FAILED ", 0), 0U)
+      << line;
+  for (const char* part : {" half_periods=4/10 ", " spread_amp=5.2% ", " threshold=10.0% ",
+                           " amp=12.34 ", " period=15.20 ", " hyst_meas=10.50 ", " limit=300.0",
+                           " reason=\"safety band \\\"60 deg\\\" left\""}) {
+    EXPECT_NE(line.find(part), std::string::npos) << part << " in " << line;
+  }
+  const nlohmann::json j = nlohmann::json::parse(format_json(make_identification()));
+  EXPECT_EQ(j["phase"], "FAILED");
+  EXPECT_EQ(j["half_periods_required"], 10);
+  EXPECT_EQ(j["reason"], "safety band \"60 deg\" left");
+}
+
+TEST(CtlFormat, ProposalGainsStatusAndAckLines) {
+  msg::GainsProposal p;
+  p.vehicle_id("charlie");
+  p.proposal_id(7);
+  p.experiment_id(3);
+  p.inertia(285.51);
+  p.quadratic_drag(1140.4);
+  p.gains().k_p(1.25);
+  p.gains().yaw_rate_limit_rps(10.0 * kPi / 180.0);
+  p.predicted_overshoot(0.0075);
+  p.predicted_first_max_s(14.7);
+  p.state(msg::PROPOSAL_PENDING);
+  const std::string proposal = format_line(p);
+  for (const char* part :
+       {"proposal vehicle=charlie id=7 exp=3 state=PENDING ", " I_r=285.51 ", " k_rr=1140.4 ",
+        " k_p=1.25 ", " r_limit=10.00 ", " overshoot=0.75% ", " first_max=14.70 "}) {
+    EXPECT_NE(proposal.find(part), std::string::npos) << part << " in " << proposal;
+  }
+  EXPECT_EQ(nlohmann::json::parse(format_json(p))["gains"]["k_p"], 1.25);
+
+  msg::ActiveGains g;
+  g.vehicle_id("charlie");
+  g.source_proposal_id(7);
+  g.gains().k_i(0.5);
+  const std::string gains = format_line(g);
+  EXPECT_EQ(gains.rfind("gains vehicle=charlie source=7 k_i=0.5 ", 0), 0U) << gains;
+  EXPECT_EQ(nlohmann::json::parse(format_json(g))["source_proposal_id"], 7);
+
+  msg::AgentStatus s;
+  s.vehicle_id("charlie");
+  s.version("0.1.0");
+  s.loop_period_mean_s(0.125);
+  s.compass_healthy(true);
+  s.simulated(true);
+  s.ground_stations_seen(2);
+  const std::string status = format_line(s);
+  for (const char* part : {"status vehicle=charlie ", " version=\"0.1.0\" ", " loop_ms=125.00 ",
+                           " compass=OK ", " simulated=yes ", " ground_stations=2 "}) {
+    EXPECT_NE(status.find(part), std::string::npos) << part << " in " << status;
+  }
+  EXPECT_EQ(nlohmann::json::parse(format_json(s))["compass_healthy"], true);
+
+  const msg::CommandAck ack = make_ack(msg::RESULT_REJECTED, "value out of range");
+  EXPECT_EQ(format_line(ack),
+            "ack vehicle=charlie id=42 sender=\"me\" kind=SET_HEADING result=REJECTED "
+            "reason=\"value out of range\"");
+  EXPECT_EQ(nlohmann::json::parse(format_json(ack))["result"], "REJECTED");
+}
+
+// ---------------------------------------------------------------------------------------
+// The program against a fake agent
+
+int test_domain() {
+  if (const char* value = std::getenv("HELMTUNE_CTL_TEST_DOMAIN_ID")) return std::atoi(value);
+  const int slot = static_cast<int>(getpid() % 32);
+  return slot < 19 ? 1 + slot : 220 + (slot - 19);
+}
+
+class CleanSharedMemory : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    // Removes segments that crashed Fast DDS processes left behind; failure does not matter.
+    const int ignored =
+        std::system("command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1");
+    static_cast<void>(ignored);
+  }
+};
+[[maybe_unused]] const auto* const kCleanSharedMemory =
+    ::testing::AddGlobalTestEnvironment(new CleanSharedMemory);
+
+struct RunResult {
+  int exit_code = -1;  // -1: did not exit normally
+  std::string out;
+  std::string err;
+  double seconds = 0.0;
+};
+
+std::string read_all(int fd) {
+  std::string text;
+  char buffer[4096];
+  ssize_t n = 0;
+  while ((n = read(fd, buffer, sizeof buffer)) > 0) text.append(buffer, static_cast<size_t>(n));
+  close(fd);
+  return text;
+}
+
+// Runs helmtune-ctl with `args` and waits for it to exit.
+RunResult run_ctl(const std::vector<std::string>& args) {
+  std::vector<std::string> all{HELMTUNE_CTL};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& arg : all) argv.push_back(arg.data());
+  argv.push_back(nullptr);
+
+  int out[2];
+  int err[2];
+  RunResult result;
+  if (pipe(out) != 0 || pipe(err) != 0) return result;
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
+  posix_spawn_file_actions_adddup2(&actions, err[1], STDERR_FILENO);
+  posix_spawn_file_actions_addclose(&actions, out[0]);
+  posix_spawn_file_actions_addclose(&actions, err[0]);
+  const auto start = std::chrono::steady_clock::now();
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(out[1]);
+  close(err[1]);
+  if (spawned != 0) {
+    close(out[0]);
+    close(err[0]);
+    return result;
+  }
+  result.out = read_all(out[0]);
+  result.err = read_all(err[0]);
+  int status = 0;
+  if (waitpid(pid, &status, 0) == pid) {
+    if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
+    if (WIFSIGNALED(status)) result.err += "killed by signal " + std::to_string(WTERMSIG(status));
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+// Answers commands for `vehicle` as helmtune-agent would: SET_HEADING is accepted below
+// 360 deg and rejected from 360 deg on; every other command is accepted. Also publishes
+// telemetry and AgentStatus for `vehicle` and for "other" at 20 Hz, and latched ActiveGains
+// for `vehicle`.
+class FakeAgent {
+ public:
+  explicit FakeAgent(std::string vehicle)
+      : vehicle_(std::move(vehicle)),
+        types_registered_((registerhelmtuneTypes(), true)),
+        node_(test_domain(), "fake-agent"),
+        commands_(node_),
+        acks_(node_),
+        telemetry_(node_),
+        status_(node_),
+        gains_(node_),
+        thread_([this] { loop(); }) {}
+  ~FakeAgent() {
+    stop_ = true;
+    thread_.join();
+  }
+  FakeAgent(const FakeAgent&) = delete;
+  FakeAgent& operator=(const FakeAgent&) = delete;
+
+  std::vector<msg::Command> received() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return received_;
+  }
+  std::optional<msg::Command> received(std::uint64_t command_id) {
+    for (const msg::Command& command : received()) {
+      if (command.command_id() == command_id) return command;
+    }
+    return std::nullopt;
+  }
+
+ private:
+  void loop() {
+    auto next_telemetry = std::chrono::steady_clock::now();
+    std::uint32_t seq = 0;
+    msg::ActiveGains gains;
+    gains.vehicle_id(vehicle_);
+    gains.source_proposal_id(7);
+    gains.gains().k_p(1.25);
+    gains_.write(gains);
+    while (!stop_) {
+      if (std::chrono::steady_clock::now() >= next_telemetry) {
+        for (const char* vehicle : {vehicle_.c_str(), "other"}) {
+          msg::Telemetry t = make_telemetry();
+          t.vehicle_id(vehicle);
+          t.seq(seq);
+          telemetry_.write(t);
+          msg::AgentStatus status;
+          status.vehicle_id(vehicle);
+          status.version("fake");
+          status.compass_healthy(true);
+          status_.write(status);
+        }
+        ++seq;
+        next_telemetry += milliseconds(50);
+      }
+      commands_.wait_for_data(milliseconds(10));
+      for (const msg::Command& command : commands_.take_all()) {
+        if (command.vehicle_id() != vehicle_) continue;
+        {
+          std::lock_guard<std::mutex> lock(mutex_);
+          received_.push_back(command);
+        }
+        msg::CommandAck ack;
+        ack.vehicle_id(command.vehicle_id());
+        ack.command_id(command.command_id());
+        ack.sender(command.sender());
+        ack.kind(command.kind());
+        ack.result(msg::RESULT_ACCEPTED);
+        if (command.kind() == msg::CMD_SET_HEADING && command.heading_rad() >= 2.0 * kPi) {
+          ack.result(msg::RESULT_REJECTED);
+          ack.reason("value out of range");
+        }
+        // A decoy first: an ack of another sender's command with the same id.
+        msg::CommandAck decoy = ack;
+        decoy.sender(command.sender() + "-other");
+        decoy.result(msg::RESULT_REJECTED);
+        decoy.reason("decoy");
+        acks_.write(decoy);
+        acks_.write(ack);
+      }
+    }
+  }
+
+  const std::string vehicle_;
+  // Before the participant: see run() in onboard/ctl/ctl_main.cpp.
+  const bool types_registered_;
+  transport::Node node_;
+  transport::Reader<msg::Command> commands_;
+  transport::Writer<msg::CommandAck> acks_;
+  transport::Writer<msg::Telemetry> telemetry_;
+  transport::Writer<msg::AgentStatus> status_;
+  transport::Writer<msg::ActiveGains> gains_;
+  std::mutex mutex_;
+  std::vector<msg::Command> received_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;  // last: starts after everything it uses
+};
+
+// The id in "ACCEPTED SET_HEADING id=123\n".
+std::uint64_t printed_id(const std::string& out) {
+  const std::size_t at = out.find(" id=");
+  return at == std::string::npos ? 0 : std::strtoull(out.c_str() + at + 4, nullptr, 10);
+}
+
+std::vector<std::string> heading_args(const std::string& degrees) {
+  return {"heading",   degrees,    "--domain",  std::to_string(test_domain()),
+          "--vehicle", "testboat", "--timeout", "5"};
+}
+
+TEST(CtlProcess, HeadingAccepted) {
+  FakeAgent agent("testboat");
+  const RunResult run = run_ctl(heading_args("45"));
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  const std::uint64_t id = printed_id(run.out);
+  EXPECT_EQ(run.out, "ACCEPTED SET_HEADING id=" + std::to_string(id) + "\n") << run.err;
+  const std::optional<msg::Command> command = agent.received(id);
+  ASSERT_TRUE(command.has_value()) << run.out << run.err;
+  EXPECT_EQ(command->kind(), msg::CMD_SET_HEADING);
+  EXPECT_NEAR(command->heading_rad(), 45.0 * kPi / 180.0, 1e-12);
+  EXPECT_EQ(command->vehicle_id(), "testboat");
+  EXPECT_FALSE(command->sender().empty());
+}
+
+TEST(CtlProcess, HeadingRejected) {
+  FakeAgent agent("testboat");
+  const RunResult run = run_ctl(heading_args("400"));
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  const std::uint64_t id = printed_id(run.out);
+  EXPECT_EQ(run.out, "REJECTED SET_HEADING id=" + std::to_string(id) + ": value out of range\n")
+      << run.err;
+  const std::optional<msg::Command> command = agent.received(id);
+  ASSERT_TRUE(command.has_value());
+  EXPECT_NEAR(command->heading_rad(), 400.0 * kPi / 180.0, 1e-12);
+}
+
+TEST(CtlProcess, ForcedCommandIdAndSender) {
+  FakeAgent agent("testboat");
+  std::vector<std::string> args = heading_args("10");
+  args.insert(args.end(), {"--command-id", "777", "--sender", "scripted"});
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const RunResult run = run_ctl(args);
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_EQ(run.out, "ACCEPTED SET_HEADING id=777\n") << run.err;
+  }
+  const std::optional<msg::Command> command = agent.received(777);
+  ASSERT_TRUE(command.has_value());
+  EXPECT_EQ(command->sender(), "scripted");
+}
+
+TEST(CtlProcess, TimeoutWithoutAgent) {
+  const std::string vehicle = "nobody" + std::to_string(getpid());
+  const RunResult run = run_ctl(
+      {"abort", "--domain", std::to_string(test_domain()), "--vehicle", vehicle, "--timeout", "2"});
+  EXPECT_EQ(run.exit_code, 2) << run.out << run.err;
+  EXPECT_LT(run.seconds, 2.0 + 2.0);
+  EXPECT_TRUE(run.out.empty()) << run.out;
+  EXPECT_NE(run.err.find("'" + vehicle + "'"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("domain " + std::to_string(test_domain())), std::string::npos) << run.err;
+}
+
+TEST(CtlProcess, UsageErrorExits64) {
+  EXPECT_EQ(run_ctl({"estimator", "PID"}).exit_code, 64);
+  EXPECT_EQ(run_ctl({}).exit_code, 64);
+  EXPECT_EQ(run_ctl({"heading", "10", "--vehicle", "*"}).exit_code, 64);
+  const RunResult help = run_ctl({"--help"});
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("heading"), std::string::npos);
+}
+
+TEST(CtlProcess, WatchFiltersByVehicleAndSendsHeartbeats) {
+  FakeAgent agent("testboat");
+  const RunResult run =
+      run_ctl({"watch", "--topics", "telemetry", "--count", "5", "--duration", "10", "--json",
+               "--heartbeat", "--domain", std::to_string(test_domain()), "--vehicle", "testboat"});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  int lines = 0;
+  std::size_t begin = 0;
+  for (std::size_t end = run.out.find('\n'); end != std::string::npos;
+       begin = end + 1, end = run.out.find('\n', begin)) {
+    const nlohmann::json j = nlohmann::json::parse(run.out.substr(begin, end - begin));
+    EXPECT_EQ(j["topic"], "telemetry");
+    EXPECT_EQ(j["vehicle_id"], "testboat");
+    ++lines;
+  }
+  EXPECT_EQ(lines, 5) << run.out;
+  const std::vector<msg::Command> commands = agent.received();
+  ASSERT_FALSE(commands.empty());
+  EXPECT_EQ(commands.front().kind(), msg::CMD_HEARTBEAT);
+}
+
+TEST(CtlProcess, StatusShowsStatusAndLatchedGains) {
+  FakeAgent agent("testboat");
+  const RunResult run = run_ctl({"status", "--domain", std::to_string(test_domain()), "--vehicle",
+                                 "testboat", "--timeout", "5"});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("status vehicle=testboat "), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find(" version=\"fake\" "), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("gains vehicle=testboat source=7 "), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find(" k_p=1.25 "), std::string::npos) << run.out;
+  EXPECT_EQ(run.out.find("other"), std::string::npos) << run.out;
+  EXPECT_NE(run.err.find("no GainsProposal"), std::string::npos) << run.err;
+  EXPECT_LT(run.seconds, 4.0);
+}
+
+}  // namespace
+}  // namespace helmtune::ctl
