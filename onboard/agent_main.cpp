@@ -51,13 +51,15 @@ void sleep_until(double deadline_s) {
 struct LoopStats {
   double sum = 0, sum_sq = 0, max = 0, cpu_sum = 0, cpu_max = 0;
   std::uint64_t n = 0, overruns = 0;
-  void add(double period_s, double cpu_s) {
+  void add_period(double period_s) {
     sum += period_s;
     sum_sq += period_s * period_s;
     max = std::max(max, period_s);
+    ++n;
+  }
+  void add_cpu(double cpu_s) {
     cpu_sum += cpu_s;
     cpu_max = std::max(cpu_max, cpu_s);
-    ++n;
   }
   double mean() const { return n ? sum / static_cast<double>(n) : 0.0; }
   double jitter() const {
@@ -151,7 +153,7 @@ int main(int argc, char** argv) {
       const double deadline = wall0 + sim_t / speed;
       sleep_until(deadline);
       const double wake = mono_s();
-      if (k > 0) stats.add(wake - last_wake, 0.0);
+      if (k > 0) stats.add_period(wake - last_wake);
       if (wake > deadline + period_s / speed) ++stats.overruns;
       last_wake = wake;
       const double cpu0 = thread_cpu_s();
@@ -225,9 +227,7 @@ int main(int argc, char** argv) {
         s.last_ground_contact_s(std::isfinite(since) ? since : -1.0);
         status_w.write(s);
       }
-      const double cpu = thread_cpu_s() - cpu0;
-      stats.cpu_sum += cpu;
-      stats.cpu_max = std::max(stats.cpu_max, cpu);
+      stats.add_cpu(thread_cpu_s() - cpu0);
     }
 
     // Safe stop: rudder centred and announced; approved gains are already on disk.
