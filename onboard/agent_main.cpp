@@ -69,6 +69,12 @@ struct LoopStats {
   }
 };
 
+std::string format_speed(double speed) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", speed);
+  return buf;
+}
+
 void log_line(double t_s, const std::string& text) {
   std::printf("[%9.3f] %s\n", t_s, text.c_str());
   std::fflush(stdout);
@@ -138,7 +144,7 @@ int main(int argc, char** argv) {
     log_line(0.0, std::string("helmtune-agent ") + kVersion + " vehicle " + vid + " domain " +
                       std::to_string(node.domain_id()) + (restored ? ", restored proposal " +
                       std::to_string(restored->proposal_id) + " gains" : ", configured gains") +
-                      ", simulated vessel x" + std::to_string(speed));
+                      ", simulated vessel at " + format_speed(speed) + "x real time");
 
     const double period_s = 1.0 / config.control_rate_hz;
     const double status_every_s = 1.0 / config.status_rate_hz;
@@ -204,8 +210,9 @@ int main(int argc, char** argv) {
       if (sup.take_active_gains_changed()) {
         gains_w.write(helmtune::agent::to_msg(sup.active_gains(), vid));
       }
-      if (sim_t >= next_status_s) {
-        next_status_s += status_every_s;
+      // Health is for people: at its rate on the wall clock, whatever the simulation speed.
+      if (link_t >= next_status_s) {
+        next_status_s = link_t + status_every_s;
         helmtune::msg::AgentStatus s;
         s.vehicle_id(vid);
         s.stamp_ns(stamp);

@@ -64,10 +64,10 @@ msg::Mode mode_msg(Mode m) {
   return msg::MODE_IDLE;
 }
 
-msg::IdentificationPhase phase_msg(const MonitorProgress& p, bool running) {
+msg::IdentificationPhase phase_msg(const MonitorProgress& p) {
   switch (p.phase) {
     case MonitorPhase::kIdle: return msg::PHASE_NOT_STARTED;
-    case MonitorPhase::kCollecting: return running ? msg::PHASE_COLLECTING : msg::PHASE_ABORTED;
+    case MonitorPhase::kCollecting: return msg::PHASE_COLLECTING;
     case MonitorPhase::kConverged: return msg::PHASE_IDENTIFIED;
     case MonitorPhase::kFailed:
       return p.failure == MonitorFailure::kAborted ? msg::PHASE_ABORTED : msg::PHASE_FAILED;
@@ -111,7 +111,7 @@ msg::IdentificationStatus identification_msg(const Autopilot& ap, const std::str
   s.vehicle_id(vehicle_id);
   s.stamp_ns(stamp_ns);
   s.experiment_id(ap.experiment_id());
-  s.phase(phase_msg(p, ap.mode() == Mode::kSelfOscillation));
+  s.phase(phase_msg(p));
   s.half_periods_collected(static_cast<std::uint32_t>(p.collected));
   s.half_periods_required(static_cast<std::uint32_t>(p.required));
   s.spread_amplitude(std::isfinite(p.spread_amplitude) ? p.spread_amplitude : -1.0);
@@ -124,9 +124,9 @@ msg::IdentificationStatus identification_msg(const Autopilot& ap, const std::str
   s.hysteresis_measured_rad(m.hysteresis_rad);
   s.time_high_s(m.time_high_s);
   s.time_low_s(m.time_low_s);
-  const double period = m.time_high_s + m.time_low_s;
-  // Eq. (4) so far; the proposal carries the drag-balanced value.
-  s.bias_torque(period > 0.0 ? m.relay_torque * (m.time_low_s - m.time_high_s) / period : 0.0);
+  // The same tau* a proposal would carry, once the window holds both relay states.
+  const Result<IdentifiedParameters> id = identify(m);
+  s.bias_torque(id.ok() ? id->bias_torque : 0.0);
   s.elapsed_s(p.elapsed_s);
   s.time_limit_s(p.time_limit_s);
   s.reason(p.reason);
@@ -164,7 +164,6 @@ msg::GainsProposal to_msg(const ProposalRecord& r, const std::string& vehicle_id
     case ProposalState::kPending: m.state(msg::PROPOSAL_PENDING); break;
     case ProposalState::kApproved: m.state(msg::PROPOSAL_APPROVED); break;
     case ProposalState::kRejected: m.state(msg::PROPOSAL_REJECTED); break;
-    case ProposalState::kSuperseded: m.state(msg::PROPOSAL_SUPERSEDED); break;
   }
   m.stamp_ns(to_ns(r.stamp_s));
   return m;

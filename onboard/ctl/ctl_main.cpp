@@ -16,7 +16,6 @@
 #include "cli.hpp"
 #include "ctl.hpp"
 #include "helmtune/transport/transport.hpp"
-#include "helmtuneTypeObject.h"
 
 namespace helmtune::ctl {
 namespace {
@@ -279,11 +278,6 @@ int run_status(const Options& options, int domain) {
 }
 
 int run(const Options& options) {
-  // Fast DDS 2.9 builds its TypeObjectFactory on the first use; if that is the first
-  // construction of a generated type while a discovery thread already matches a remote
-  // endpoint's type information, the discovery thread can use the half-built factory and
-  // crash. Registering the types before any participant exists avoids that race.
-  registerhelmtuneTypes();
   int domain = options.domain;
   if (domain < 0) {
     try {

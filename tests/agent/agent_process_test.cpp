@@ -36,8 +36,9 @@ int test_domain() { return static_cast<int>(getpid() % 90) + 140; }
 class AgentFixture : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (std::system("command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1")) {
-    }
+    // Leftovers of crashed participants; failure (no fastdds tool) does not matter.
+    [[maybe_unused]] const int rc =
+        std::system("command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1");
     dir_ = fs::temp_directory_path() /
            ("helmtune-agent-test-" + std::to_string(getpid()) + "-" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
@@ -132,14 +133,20 @@ class Client {
            gains_r.wait_for_matched(1, 10s);
   }
 
-  // Sends and waits for the ack of this command id (heartbeats keep the link alive).
+  // Sends and waits for the ack of this command id. Matching is seen from this side first:
+  // the agent's ack writer may not know this reader yet, so the same command (same id) is
+  // sent again every 500 ms; the agent acknowledges a repeat without executing it twice.
   std::optional<msg::CommandAck> send(msg::Command c, std::chrono::milliseconds timeout = 5s) {
     c.vehicle_id(vehicle_);
     c.sender(sender_);
     c.command_id(++next_id_);
-    command_w.write(c);
     const auto end = std::chrono::steady_clock::now() + timeout;
+    auto next_send = std::chrono::steady_clock::now();
     while (std::chrono::steady_clock::now() < end) {
+      if (std::chrono::steady_clock::now() >= next_send) {
+        command_w.write(c);
+        next_send += 500ms;
+      }
       ack_r.wait_for_data(50ms);
       for (const msg::CommandAck& a : ack_r.take_all()) {
         if (a.command_id() == c.command_id() && a.sender() == sender_) return a;
@@ -210,8 +217,12 @@ class Client {
   std::uint64_t next_id_ = 1000;
 };
 
-bool accepted(const std::optional<msg::CommandAck>& a) {
-  return a && a->result() == msg::RESULT_ACCEPTED;
+::testing::AssertionResult accepted(const std::optional<msg::CommandAck>& a) {
+  if (!a) return ::testing::AssertionFailure() << "no ack";
+  if (a->result() != msg::RESULT_ACCEPTED) {
+    return ::testing::AssertionFailure() << "rejected: " << a->reason();
+  }
+  return ::testing::AssertionSuccess();
 }
 
 TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {

@@ -144,9 +144,8 @@ TEST(DesignBessel, ModelFor045HasThePapersStepFigures) {
 
 TEST(DesignBessel, DelayNormalisedBesselIsNotThePapers) {
   // NOTES.md: a1 = 1/w would peak at about 6 s.
-  DesiredModel m = DesiredModel::bessel3(0.45);
   const double w = 0.45;
-  m = {1.0 / w, 0.4 / (w * w), 1.0 / 15.0 / (w * w * w)};
+  const DesiredModel m{1.0 / w, 0.4 / (w * w), 1.0 / 15.0 / (w * w * w)};
   EXPECT_LT(model_step_response(m).metrics.first_maximum_s, 8.0);
 }
 

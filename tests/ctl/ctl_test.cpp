@@ -28,7 +28,6 @@
 #include "cli.hpp"
 #include "ctl.hpp"
 #include "helmtune/transport/transport.hpp"
-#include "helmtuneTypeObject.h"
 
 extern char** environ;
 
@@ -509,7 +508,6 @@ class FakeAgent {
  public:
   explicit FakeAgent(std::string vehicle)
       : vehicle_(std::move(vehicle)),
-        types_registered_((registerhelmtuneTypes(), true)),
         node_(test_domain(), "fake-agent"),
         commands_(node_),
         acks_(node_),
@@ -589,8 +587,6 @@ class FakeAgent {
   }
 
   const std::string vehicle_;
-  // Before the participant: see run() in onboard/ctl/ctl_main.cpp.
-  const bool types_registered_;
   transport::Node node_;
   transport::Reader<msg::Command> commands_;
   transport::Writer<msg::CommandAck> acks_;

@@ -48,17 +48,14 @@ const char* to_string(ProposalState state) {
     case ProposalState::kPending: return "pending";
     case ProposalState::kApproved: return "approved";
     case ProposalState::kRejected: return "rejected";
-    case ProposalState::kSuperseded: return "superseded";
   }
   return "?";
 }
 
 Supervisor::Supervisor(const AgentConfig& config, const std::optional<StoredGains>& restored)
     : config_(config), autopilot_(with_restored(config.autopilot, restored)) {
-  active_.gains = autopilot_.active_gains();
-  active_.model = autopilot_.active_model();
   if (restored) {
-    active_.source_proposal_id = restored->proposal_id;
+    active_source_id_ = restored->proposal_id;
     next_proposal_id_ = restored->proposal_id + 1;
   }
 }
@@ -159,7 +156,8 @@ std::string Supervisor::approve(const CommandRequest& c, double now_s) {
   const YawModel model = p.identified.model();
   if (std::string err = autopilot_.apply_gains(p.gains, model); !err.empty()) return err;
   proposal_->state = ProposalState::kApproved;
-  active_ = {p.gains, model, proposal_->proposal_id, now_s};
+  active_source_id_ = proposal_->proposal_id;
+  active_since_s_ = now_s;
   StoredGains stored;
   stored.gains = p.gains;
   stored.model = model;
@@ -182,7 +180,6 @@ std::string Supervisor::reject(const CommandRequest& c) {
 void Supervisor::adopt_new_proposal(double now_s) {
   std::optional<Proposal> p = autopilot_.take_proposal();
   if (!p) return;
-  // A newer experiment supersedes an undecided proposal: its id becomes stale.
   proposal_ = ProposalRecord{next_proposal_id_++, ProposalState::kPending, *p, now_s};
   proposal_changed_ = true;
 }

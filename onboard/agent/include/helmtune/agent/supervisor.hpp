@@ -55,7 +55,9 @@ struct CommandReply {
   std::string reason;
 };
 
-enum class ProposalState { kPending, kApproved, kRejected, kSuperseded };
+// A newer experiment replaces an undecided proposal; approving the old id is then refused
+// as stale.
+enum class ProposalState { kPending, kApproved, kRejected };
 const char* to_string(ProposalState state);
 
 struct ProposalRecord {
@@ -67,7 +69,6 @@ struct ProposalRecord {
 
 struct ActiveGainsRecord {
   HeadingGains gains;
-  YawModel model;
   std::uint32_t source_proposal_id = 0;  // 0: from the configuration
   double since_s = 0.0;
 };
@@ -94,7 +95,10 @@ class Supervisor {
   Autopilot& autopilot() { return autopilot_; }
   const Autopilot& autopilot() const { return autopilot_; }
   const std::optional<ProposalRecord>& proposal() const { return proposal_; }
-  const ActiveGainsRecord& active_gains() const { return active_; }
+  // The autopilot's gains, with the proposal they came from.
+  ActiveGainsRecord active_gains() const {
+    return {autopilot_.active_gains(), active_source_id_, active_since_s_};
+  }
   std::size_t ground_stations_seen() const { return senders_.size(); }
   // Seconds (wall clock) since any ground station was last heard; infinite if never.
   double since_ground_contact_s(double link_s) const;
@@ -109,7 +113,8 @@ class Supervisor {
   AgentConfig config_;
   Autopilot autopilot_;
   std::optional<ProposalRecord> proposal_;
-  ActiveGainsRecord active_;
+  std::uint32_t active_source_id_ = 0;  // 0: from the configuration
+  double active_since_s_ = 0.0;
   std::uint32_t next_proposal_id_ = 1;
   bool proposal_changed_ = false;
   bool active_changed_ = true;  // publish the initial gains once
