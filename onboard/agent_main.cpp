@@ -33,6 +33,13 @@ double mono_s() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
+// The stamp of every message: CLOCK_MONOTONIC, comparable across processes on one machine.
+std::int64_t mono_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
 double thread_cpu_s() {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
@@ -172,12 +179,12 @@ int main(int argc, char** argv) {
         std::string err;
         helmtune::agent::CommandReply reply;
         if (helmtune::agent::from_msg(m, req, err)) {
-          reply = sup.handle(req, sim_t, link_t);
+          reply = sup.handle(req, link_t);
         } else {
           reply = {m.command_id(), m.sender(), helmtune::agent::CommandKind::kHeartbeat, false,
                    err};
         }
-        ack_w.write(helmtune::agent::to_msg(reply, vid, helmtune::agent::to_ns(sim_t)));
+        ack_w.write(helmtune::agent::to_msg(reply, vid, mono_ns()));
         if (req.kind != helmtune::agent::CommandKind::kHeartbeat || !reply.accepted) {
           log_line(sim_t, std::string(to_string(reply.kind)) + " from " + reply.sender + ": " +
                               (reply.accepted ? "accepted" : "rejected: " + reply.reason));
@@ -189,13 +196,12 @@ int main(int argc, char** argv) {
       const helmtune::Autopilot& ap = sup.autopilot();
       for (const auto& e : sup.autopilot().take_events()) log_line(e.time_s, e.text);
 
-      const std::int64_t stamp = helmtune::agent::to_ns(sim_t);
-      telemetry_w.write(helmtune::agent::to_msg(ap, vid, stamp, seq++));
+      telemetry_w.write(helmtune::agent::to_msg(ap, vid, mono_ns(), seq++));
       if (ap.experiment_progressed()) {
-        ident_w.write(helmtune::agent::identification_msg(ap, vid, stamp));
+        ident_w.write(helmtune::agent::identification_msg(ap, vid, mono_ns()));
       }
       if (sup.take_proposal_changed() && sup.proposal()) {
-        proposal_w.write(helmtune::agent::to_msg(*sup.proposal(), vid));
+        proposal_w.write(helmtune::agent::to_msg(*sup.proposal(), vid, mono_ns()));
       }
       if (auto g = sup.take_gains_to_persist()) {
         g->approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -208,14 +214,14 @@ int main(int argc, char** argv) {
         }
       }
       if (sup.take_active_gains_changed()) {
-        gains_w.write(helmtune::agent::to_msg(sup.active_gains(), vid));
+        gains_w.write(helmtune::agent::to_msg(sup.active_gains(), vid, mono_ns()));
       }
       // Health is for people: at its rate on the wall clock, whatever the simulation speed.
       if (link_t >= next_status_s) {
         next_status_s = link_t + status_every_s;
         helmtune::msg::AgentStatus s;
         s.vehicle_id(vid);
-        s.stamp_ns(stamp);
+        s.stamp_ns(mono_ns());
         s.version(kVersion);
         s.uptime_s(wake - wall0);
         s.loop_period_mean_s(stats.mean() * speed);
@@ -241,8 +247,7 @@ int main(int argc, char** argv) {
     sup.autopilot().set_idle();
     const double t_end = vessel.time_s();
     vessel.command_rudder(sup.step(t_end, vessel.compass(), mono_s() - wall0));
-    telemetry_w.write(helmtune::agent::to_msg(sup.autopilot(), vid,
-                                              helmtune::agent::to_ns(t_end), seq++));
+    telemetry_w.write(helmtune::agent::to_msg(sup.autopilot(), vid, mono_ns(), seq++));
     log_line(t_end, "stopped: rudder centred");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "helmtune-agent: %s\n", e.what());

@@ -4,8 +4,6 @@
 
 namespace helmtune::agent {
 
-std::int64_t to_ns(double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); }
-
 bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
   const auto kind = static_cast<std::uint32_t>(in.kind());
   if (kind > static_cast<std::uint32_t>(msg::CMD_HEARTBEAT)) {
@@ -83,6 +81,7 @@ msg::Telemetry to_msg(const Autopilot& ap, const std::string& vehicle_id, std::i
   msg::Telemetry m;
   m.vehicle_id(vehicle_id);
   m.stamp_ns(stamp_ns);
+  m.loop_time_s(t.time_s);
   m.mode(mode_msg(t.mode));
   m.heading_rad(t.heading_rad);
   m.reference_rad(t.reference_rad);
@@ -144,7 +143,8 @@ msg::GainsSet to_msg(const HeadingGains& g) {
   return s;
 }
 
-msg::GainsProposal to_msg(const ProposalRecord& r, const std::string& vehicle_id) {
+msg::GainsProposal to_msg(const ProposalRecord& r, const std::string& vehicle_id,
+                          std::int64_t stamp_ns) {
   const Proposal& p = r.proposal;
   msg::GainsProposal m;
   m.vehicle_id(vehicle_id);
@@ -165,16 +165,17 @@ msg::GainsProposal to_msg(const ProposalRecord& r, const std::string& vehicle_id
     case ProposalState::kApproved: m.state(msg::PROPOSAL_APPROVED); break;
     case ProposalState::kRejected: m.state(msg::PROPOSAL_REJECTED); break;
   }
-  m.stamp_ns(to_ns(r.stamp_s));
+  m.stamp_ns(stamp_ns);
   return m;
 }
 
-msg::ActiveGains to_msg(const ActiveGainsRecord& a, const std::string& vehicle_id) {
+msg::ActiveGains to_msg(const ActiveGainsRecord& a, const std::string& vehicle_id,
+                        std::int64_t stamp_ns) {
   msg::ActiveGains m;
   m.vehicle_id(vehicle_id);
   m.gains(to_msg(a.gains));
   m.source_proposal_id(a.source_proposal_id);
-  m.since_ns(to_ns(a.since_s));
+  m.since_ns(stamp_ns);
   return m;
 }
 

@@ -329,7 +329,7 @@ bool vehicle_matches(std::string_view filter, std::string_view vehicle_id) {
 std::string format_line(const msg::Telemetry& m) {
   Line line("telemetry");
   line.add("vehicle", m.vehicle_id())
-      .add("t", seconds(m.stamp_ns()))
+      .add("t", fixed(m.loop_time_s(), 3))
       .add("mode", to_string(m.mode()))
       .add("hdg", heading_deg(m.heading_rad()))
       .add("ref", heading_deg(m.reference_rad()))
@@ -436,6 +436,7 @@ std::string format_json(const msg::Telemetry& m) {
   return json{{"topic", "telemetry"},
               {"vehicle_id", m.vehicle_id()},
               {"stamp_ns", m.stamp_ns()},
+              {"loop_time_s", m.loop_time_s()},
               {"mode", to_string(m.mode())},
               {"heading_rad", m.heading_rad()},
               {"reference_rad", m.reference_rad()},

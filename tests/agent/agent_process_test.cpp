@@ -235,7 +235,7 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
 
   ASSERT_TRUE(accepted(client.heading(90.0))) << agent_log();
   // About 20 s of simulated time to settle, then the experiment.
-  client.wait_for(client.telemetry_r, [](auto& t) { return t.stamp_ns() > 25'000'000'000; }, 10s);
+  client.wait_for(client.telemetry_r, [](auto& t) { return t.loop_time_s() > 25.0; }, 10s);
   // Commands land on whatever loop step the wall clock gives, so the noise each run sees
   // differs; ten consistent measurements (instead of five) keep one run's scatter inside
   // the bounds.

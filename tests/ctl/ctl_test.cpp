@@ -291,7 +291,8 @@ TEST(CtlAck, OnlyTheSameIdAndSenderAnswer) {
 msg::Telemetry make_telemetry() {
   msg::Telemetry t;
   t.vehicle_id("charlie");
-  t.stamp_ns(12'375'000'000);
+  t.stamp_ns(98'765'000'000);
+  t.loop_time_s(12.375);
   t.mode(msg::MODE_HEADING_HOLD);
   t.heading_rad(90.12 * kPi / 180.0);
   t.reference_rad(kPi / 2.0);
@@ -331,7 +332,8 @@ TEST(CtlFormat, TelemetryJsonKeepsSiUnits) {
   const nlohmann::json j = nlohmann::json::parse(format_json(make_telemetry()));
   EXPECT_EQ(j["topic"], "telemetry");
   EXPECT_EQ(j["vehicle_id"], "charlie");
-  EXPECT_EQ(j["stamp_ns"], 12'375'000'000);
+  EXPECT_EQ(j["stamp_ns"], 98'765'000'000);
+  EXPECT_DOUBLE_EQ(j["loop_time_s"].get<double>(), 12.375);
   EXPECT_EQ(j["mode"], "HEADING_HOLD");
   EXPECT_DOUBLE_EQ(j["heading_rad"].get<double>(), 90.12 * kPi / 180.0);
   EXPECT_DOUBLE_EQ(j["rudder_max_rad"].get<double>(), 35.0 * kPi / 180.0);

@@ -86,6 +86,7 @@ msg::Telemetry make_telemetry(const std::string& vehicle, std::uint32_t seq) {
   msg::Telemetry t;
   t.vehicle_id(vehicle);
   t.stamp_ns(1'700'000'000'000'000'000 + seq);
+  t.loop_time_s(0.125 * seq);
   t.mode(msg::MODE_SELF_OSCILLATION);
   t.heading_rad(0.01 * seq - 3.0);
   t.reference_rad(1.5707963267948966);
@@ -227,6 +228,7 @@ void expect_gains_eq(const msg::GainsSet& a, const msg::GainsSet& b) {
 void expect_fields_eq(const msg::Telemetry& a, const msg::Telemetry& b) {
   EXPECT_EQ(a.vehicle_id(), b.vehicle_id());
   EXPECT_EQ(a.stamp_ns(), b.stamp_ns());
+  EXPECT_EQ(a.loop_time_s(), b.loop_time_s());
   EXPECT_EQ(a.mode(), b.mode());
   EXPECT_EQ(a.heading_rad(), b.heading_rad());
   EXPECT_EQ(a.reference_rad(), b.reference_rad());

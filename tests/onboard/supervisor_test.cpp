@@ -38,7 +38,7 @@ class Harness {
   CommandReply send(CommandRequest c) {
     c.sender = c.sender.empty() ? "ground-1" : c.sender;
     c.command_id = c.command_id ? c.command_id : ++next_id;
-    return sup.handle(c, t, t);
+    return sup.handle(c, t);
   }
   CommandReply send(CommandKind kind) {
     CommandRequest c;

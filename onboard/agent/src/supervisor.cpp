@@ -65,13 +65,13 @@ double Supervisor::since_ground_contact_s(double link_s) const {
                                : link_s - last_contact_s_;
 }
 
-CommandReply Supervisor::handle(const CommandRequest& c, double now_s, double link_s) {
+CommandReply Supervisor::handle(const CommandRequest& c, double link_s) {
   const auto key = std::make_pair(c.sender, c.command_id);
   senders_[c.sender] = link_s;
   last_contact_s_ = link_s;
   if (auto it = replies_.find(key); it != replies_.end()) return it->second;
 
-  const std::string reason = execute(c, now_s);
+  const std::string reason = execute(c);
   CommandReply reply{c.command_id, c.sender, c.kind, reason.empty(), reason};
   replies_.emplace(key, reply);
   reply_order_.push_back(key);
@@ -82,7 +82,7 @@ CommandReply Supervisor::handle(const CommandRequest& c, double now_s, double li
   return reply;
 }
 
-std::string Supervisor::execute(const CommandRequest& c, double now_s) {
+std::string Supervisor::execute(const CommandRequest& c) {
   switch (c.kind) {
     case CommandKind::kSetHeading:
       if (!(std::isfinite(c.heading_rad) && c.heading_rad >= 0.0 && c.heading_rad < 2 * kPi)) {
@@ -121,7 +121,7 @@ std::string Supervisor::execute(const CommandRequest& c, double now_s) {
     case CommandKind::kAbort:
       return autopilot_.abort_experiment("operator command from " + c.sender);
     case CommandKind::kApprove:
-      return approve(c, now_s);
+      return approve(c);
     case CommandKind::kReject:
       return reject(c);
     case CommandKind::kSetEstimator:
@@ -150,14 +150,13 @@ std::string Supervisor::check_proposal_id(std::uint32_t id) const {
   return {};
 }
 
-std::string Supervisor::approve(const CommandRequest& c, double now_s) {
+std::string Supervisor::approve(const CommandRequest& c) {
   if (std::string err = check_proposal_id(c.proposal_id); !err.empty()) return err;
   const Proposal& p = proposal_->proposal;
   const YawModel model = p.identified.model();
   if (std::string err = autopilot_.apply_gains(p.gains, model); !err.empty()) return err;
   proposal_->state = ProposalState::kApproved;
   active_source_id_ = proposal_->proposal_id;
-  active_since_s_ = now_s;
   StoredGains stored;
   stored.gains = p.gains;
   stored.model = model;
@@ -177,16 +176,16 @@ std::string Supervisor::reject(const CommandRequest& c) {
   return {};
 }
 
-void Supervisor::adopt_new_proposal(double now_s) {
+void Supervisor::adopt_new_proposal() {
   std::optional<Proposal> p = autopilot_.take_proposal();
   if (!p) return;
-  proposal_ = ProposalRecord{next_proposal_id_++, ProposalState::kPending, *p, now_s};
+  proposal_ = ProposalRecord{next_proposal_id_++, ProposalState::kPending, *p};
   proposal_changed_ = true;
 }
 
 double Supervisor::step(double now_s, const CompassSample& compass, double link_s) {
   const double rudder = autopilot_.step(now_s, compass);
-  adopt_new_proposal(now_s);
+  adopt_new_proposal();
   if (autopilot_.mode() == Mode::kSelfOscillation &&
       since_ground_contact_s(link_s) > config_.safety.ground_link_timeout_s) {
     std::ostringstream why;

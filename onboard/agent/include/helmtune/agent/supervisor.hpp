@@ -64,13 +64,11 @@ struct ProposalRecord {
   std::uint32_t proposal_id = 0;
   ProposalState state = ProposalState::kPending;
   Proposal proposal;
-  double stamp_s = 0.0;
 };
 
 struct ActiveGainsRecord {
   HeadingGains gains;
   std::uint32_t source_proposal_id = 0;  // 0: from the configuration
-  double since_s = 0.0;
 };
 
 class Supervisor {
@@ -80,9 +78,9 @@ class Supervisor {
 
   // Applies one command completely or not at all; exactly one reply per call. A repeated
   // (sender, command_id) gets the first reply again and is not executed twice.
-  // `now_s` is the loop's (possibly simulated) time, `link_s` the wall clock the ground link
-  // is judged on (they differ when the simulation runs faster than real time).
-  CommandReply handle(const CommandRequest& command, double now_s, double link_s);
+  // `link_s` is the wall clock the ground link is judged on (it differs from the loop's time
+  // when the simulation runs faster than real time).
+  CommandReply handle(const CommandRequest& command, double link_s);
 
   // One control step; returns the rudder command [rad].
   double step(double now_s, const CompassSample& compass, double link_s);
@@ -97,24 +95,23 @@ class Supervisor {
   const std::optional<ProposalRecord>& proposal() const { return proposal_; }
   // The autopilot's gains, with the proposal they came from.
   ActiveGainsRecord active_gains() const {
-    return {autopilot_.active_gains(), active_source_id_, active_since_s_};
+    return {autopilot_.active_gains(), active_source_id_};
   }
   std::size_t ground_stations_seen() const { return senders_.size(); }
   // Seconds (wall clock) since any ground station was last heard; infinite if never.
   double since_ground_contact_s(double link_s) const;
 
  private:
-  std::string execute(const CommandRequest& c, double now_s);
-  std::string approve(const CommandRequest& c, double now_s);
+  std::string execute(const CommandRequest& c);
+  std::string approve(const CommandRequest& c);
   std::string reject(const CommandRequest& c);
   std::string check_proposal_id(std::uint32_t id) const;
-  void adopt_new_proposal(double now_s);
+  void adopt_new_proposal();
 
   AgentConfig config_;
   Autopilot autopilot_;
   std::optional<ProposalRecord> proposal_;
   std::uint32_t active_source_id_ = 0;  // 0: from the configuration
-  double active_since_s_ = 0.0;
   std::uint32_t next_proposal_id_ = 1;
   bool proposal_changed_ = false;
   bool active_changed_ = true;  // publish the initial gains once
