@@ -1,2 +1,9 @@
 add_executable(bench_closed_loop closed_loop_bench.cpp)
 target_link_libraries(bench_closed_loop PRIVATE helmtune_common benchmark::benchmark helmtune_warnings)
+
+# Starts helmtune-agent as a child process: a plain program, not a Google Benchmark.
+add_executable(agent_bench agent_bench.cpp)
+target_link_libraries(agent_bench PRIVATE helmtune_transport helmtune_warnings)
+target_compile_definitions(agent_bench PRIVATE HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>")
+add_dependencies(agent_bench helmtune-agent)
