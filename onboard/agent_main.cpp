@@ -17,8 +17,8 @@
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
 #include "helmtune/agent/supervisor.hpp"
+#include "helmtune/agent/vehicle_io.hpp"
 #include "helmtune/transport/transport.hpp"
-#include "helmtune/vessel_sim.hpp"
 
 namespace {
 
@@ -128,7 +128,11 @@ int main(int argc, char** argv) {
                    restore_error.c_str());
     }
     helmtune::agent::Supervisor sup(config, restored);
-    helmtune::SimulatedVessel vessel(config.simulation);
+    // The vehicle behind its interfaces; the simulated vessel until sensors are wired.
+    helmtune::agent::SimulatedVehicle simulation(config.simulation);
+    helmtune::agent::HeadingSource& heading = simulation;
+    helmtune::agent::RudderActuator& rudder = simulation;
+    helmtune::agent::PropellerRate& propeller = simulation;
 
     namespace tp = helmtune::transport;
     tp::NodeOptions node_options;
@@ -159,6 +163,7 @@ int main(int argc, char** argv) {
     double next_status_s = 0.0;
     double last_wake = wall0;
     std::uint32_t seq = 0;
+    std::string last_propeller_err;
     LoopStats stats;
     for (std::uint64_t k = 0; !g_stop; ++k) {
       const double sim_t = static_cast<double>(k) * period_s;
@@ -191,8 +196,14 @@ int main(int argc, char** argv) {
         }
       }
 
-      vessel.advance(sim_t - vessel.time_s());
-      vessel.command_rudder(sup.step(sim_t, vessel.compass(), link_t));
+      simulation.advance_to(sim_t);
+      // A bad propeller reading keeps the last good n^2; it is reported once, not per step.
+      const std::string propeller_err = sup.autopilot().set_propeller_n2(propeller.propeller_n2());
+      if (propeller_err != last_propeller_err && !propeller_err.empty()) {
+        log_line(sim_t, "warning: " + propeller_err);
+      }
+      last_propeller_err = propeller_err;
+      rudder.command_rudder(sup.step(sim_t, heading.latest_heading(), link_t));
       const helmtune::Autopilot& ap = sup.autopilot();
       for (const auto& e : sup.autopilot().take_events()) log_line(e.time_s, e.text);
 
@@ -245,8 +256,8 @@ int main(int argc, char** argv) {
 
     // Safe stop: rudder centred and announced; approved gains are already on disk.
     sup.autopilot().set_idle();
-    const double t_end = vessel.time_s();
-    vessel.command_rudder(sup.step(t_end, vessel.compass(), mono_s() - wall0));
+    const double t_end = simulation.vessel().time_s();
+    rudder.command_rudder(sup.step(t_end, heading.latest_heading(), mono_s() - wall0));
     telemetry_w.write(helmtune::agent::to_msg(sup.autopilot(), vid, mono_ns(), seq++));
     log_line(t_end, "stopped: rudder centred");
   } catch (const std::exception& e) {

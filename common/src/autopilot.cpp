@@ -305,6 +305,20 @@ std::string Autopilot::set_estimator(EstimatorKind kind) {
   return {};
 }
 
+std::string Autopilot::set_propeller_n2(double propeller_n2) {
+  if (!controller_.set_propeller_n2(propeller_n2)) {
+    return "propeller n^2 must be finite and > 0, got " + std::to_string(propeller_n2);
+  }
+  if (propeller_n2 == config_.propeller_n2) return {};
+  const double change = std::abs(propeller_n2 / config_.propeller_n2 - 1.0);
+  config_.propeller_n2 = propeller_n2;
+  if (mode_ == Mode::kSelfOscillation && change > 0.05) {
+    abort_experiment("the propeller changed by " + std::to_string(std::lround(100 * change)) +
+                     " % during the experiment");
+  }
+  return {};
+}
+
 std::string Autopilot::apply_gains(const HeadingGains& gains, const YawModel& model) {
   if (mode_ == Mode::kSelfOscillation) return "an experiment is running; gains not changed";
   try {

@@ -31,6 +31,14 @@ void HeadingController::set_gains(const HeadingGains& gains) {
   gains_ = gains;
 }
 
+bool HeadingController::set_propeller_n2(double propeller_n2) {
+  if (!(std::isfinite(propeller_n2) && propeller_n2 > 0.0)) return false;
+  n2_ = propeller_n2;
+  status_.torque_n = saturate_torque(status_.torque_n);
+  status_.rudder_rad = (status_.torque_n - gains_.bias_torque) / n2_;
+  return true;
+}
+
 void HeadingController::reset(double rudder_rad, double heading_rad, double yaw_rate_rps) {
   const double rudder = std::isfinite(rudder_rad) ? rudder_rad : 0.0;
   status_.torque_n = saturate_torque(n2_ * rudder + gains_.bias_torque);

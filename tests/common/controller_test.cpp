@@ -95,6 +95,23 @@ TEST(HeadingController, GainChangeAndTakeoverAreBumpless) {
   EXPECT_NEAR(c.update(0.5, 0.5, 0.01, 0.125), before, 1e-12);
 }
 
+TEST(HeadingController, PropellerChangeKeepsTheTorqueAndScalesTheRudder) {
+  HeadingController c(36.0, deg_to_rad(35.0));
+  c.set_gains(row4_gains());
+  c.reset(deg_to_rad(10.0), 0.0, 0.0);
+  const double torque = c.status().torque_n;
+  ASSERT_TRUE(c.set_propeller_n2(72.0));
+  EXPECT_DOUBLE_EQ(c.status().torque_n, torque);
+  EXPECT_NEAR(c.status().rudder_rad, deg_to_rad(5.0), 1e-12);
+  EXPECT_FALSE(c.set_propeller_n2(0.0));
+  EXPECT_FALSE(c.set_propeller_n2(NAN));
+  EXPECT_NEAR(c.status().rudder_rad, deg_to_rad(5.0), 1e-12);
+  // Less thrust: the same torque would need more than the limit, so the state saturates.
+  ASSERT_TRUE(c.set_propeller_n2(9.0));
+  EXPECT_NEAR(c.status().rudder_rad, deg_to_rad(35.0), 1e-12);
+  EXPECT_TRUE(c.status().saturated);
+}
+
 TEST(Relay, HysteresisAndSwitching) {
   Relay relay(0.4, 0.1);
   relay.reset(0.05);

@@ -183,6 +183,23 @@ TEST(AutopilotModes, CompassLossGoesToFailsafeAndAbortsTheExperiment) {
   EXPECT_EQ(ap.mode(), Mode::kFailsafe);
 }
 
+TEST(AutopilotModes, PropellerChangeDuringAnExperimentAbortsIt) {
+  SimulatedTrial trial(charlie_vessel(), charlie_autopilot());
+  Autopilot& ap = trial.autopilot();
+  trial.run_for(1.0);
+  ASSERT_EQ(ap.set_heading(0.3), "");
+  EXPECT_NE(ap.set_propeller_n2(-1.0), "");
+  EXPECT_DOUBLE_EQ(ap.config().propeller_n2, 36.0);
+  ASSERT_EQ(ap.start_experiment(ap.config().experiment), "");
+  ASSERT_EQ(ap.set_propeller_n2(36.5), "");  // 1.4 %: carries on
+  EXPECT_EQ(ap.mode(), Mode::kSelfOscillation);
+  ASSERT_EQ(ap.set_propeller_n2(30.0), "");  // 18 %
+  EXPECT_EQ(ap.mode(), Mode::kHeadingHold);
+  EXPECT_NE(ap.experiment_progress().reason.find("propeller changed"), std::string::npos)
+      << ap.experiment_progress().reason;
+  EXPECT_DOUBLE_EQ(ap.config().propeller_n2, 30.0);
+}
+
 TEST(AutopilotModes, RefusalsChangeNothing) {
   SimulatedTrial trial(charlie_vessel(), charlie_autopilot());
   Autopilot& ap = trial.autopilot();

@@ -97,6 +97,10 @@ class Autopilot {
   std::string set_idle();
   std::string set_manual(double rudder_rad);
   std::string set_estimator(EstimatorKind kind);
+  // The propeller's n^2 [V] as measured now (eq. 1: torque = n^2 delta). A change of more
+  // than 5 % during an experiment aborts it: the relay torque C it measures with would be
+  // wrong. A value that is not finite and > 0 is refused and changes nothing.
+  std::string set_propeller_n2(double propeller_n2);
   // Switches to the given gains bumplessly and the KF to the model they came from.
   std::string apply_gains(const HeadingGains& gains, const YawModel& model);
 

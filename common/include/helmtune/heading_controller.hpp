@@ -32,6 +32,11 @@ class HeadingController {
   void set_gains(const HeadingGains& gains);
   const HeadingGains& gains() const { return gains_; }
 
+  // The torque per rudder angle changes with the propeller (torque = n^2 delta): the torque
+  // state carries over, the rudder for it follows. Returns false (and changes nothing) for a
+  // value that is not finite and > 0.
+  bool set_propeller_n2(double propeller_n2);
+
   // Bumpless takeover from another source (relay, manual): the next output continues from
   // `rudder_rad` with the current heading and yaw rate as the previous sample.
   void reset(double rudder_rad, double heading_rad, double yaw_rate_rps);
