@@ -33,6 +33,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 add_subdirectory(common)
 add_subdirectory(idl)
 add_subdirectory(onboard)
+add_subdirectory(ground)
 
 if(HELMTUNE_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,329 @@
+// The ground station's view-model: what the station received in, what the screen shows and
+// which commands to send out. Pure: no ncurses, no DDS, no clock (times are passed in as
+// local monotonic seconds). The DDS adapter converts messages to the structs below; the
+// ncurses front end draws Screen and feeds keys back.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace helmtune::ground {
+
+// ---- Inputs (SI, as on the wire; headings in [0, 2 pi)) ----------------------------------
+
+enum class Mode { kIdle, kManual, kHeadingHold, kSelfOscillation, kFailsafe };
+enum class RelayState { kOff, kHigh, kLow };
+enum class Estimator { kEulerBackward, kKalman };
+enum class Phase { kNotStarted, kCollecting, kConverged, kIdentified, kFailed, kAborted };
+enum class ProposalState { kPending, kApproved, kRejected, kSuperseded };
+enum class CommandKind {
+  kSetHeading, kStartExperiment, kAbort, kApprove, kReject, kSetEstimator, kManualRudder,
+  kIdle, kHeartbeat,
+};
+
+const char* to_string(Mode m);          // "IDLE", "HEADING_HOLD", ...
+const char* to_string(CommandKind k);   // "SET_HEADING", ...
+
+struct Telemetry {
+  double loop_time_s = 0.0;
+  Mode mode = Mode::kIdle;
+  double heading_rad = 0.0, reference_rad = 0.0, heading_error_rad = 0.0;
+  double yaw_rate_rps = 0.0;
+  double rudder_cmd_rad = 0.0, rudder_max_rad = 0.0;
+  RelayState relay = RelayState::kOff;
+  double relay_input_rad = 0.0, relay_output_rad = 0.0, relay_hysteresis_rad = 0.0;
+  Estimator estimator = Estimator::kKalman;
+  double compass_age_s = 0.0;
+  std::uint32_t seq = 0;
+};
+
+struct Identification {
+  std::uint32_t experiment_id = 0;
+  Phase phase = Phase::kNotStarted;
+  std::uint32_t collected = 0, required = 0;
+  double spread_amplitude = 0.0, spread_period = 0.0, spread_hysteresis = 0.0;
+  double spread_threshold = 0.0;                      // fractions; < 0: not yet known
+  double amplitude_rad = 0.0, offset_rad = 0.0, period_s = 0.0, hysteresis_measured_rad = 0.0;
+  double time_high_s = 0.0, time_low_s = 0.0, bias_torque = 0.0;
+  double elapsed_s = 0.0, time_limit_s = 0.0;
+  std::string reason;
+};
+
+struct Gains {
+  double k_i = 0.0, k_p = 0.0, k_d = 0.0, drag_comp = 0.0, yaw_rate_limit_rps = 0.0;
+  double bias_torque = 0.0;
+};
+
+struct Proposal {
+  std::uint32_t proposal_id = 0, experiment_id = 0;
+  double inertia = 0.0, quadratic_drag = 0.0, linear_drag = 0.0, bias_torque = 0.0;
+  double omega_rps = 0.0;
+  Gains gains;
+  double design_frequency_rps = 0.0;
+  double predicted_overshoot = 0.0, predicted_first_max_s = 0.0, predicted_settling_s = 0.0;
+  ProposalState state = ProposalState::kPending;
+};
+
+struct ActiveGains {
+  Gains gains;
+  std::uint32_t source_proposal_id = 0;  // 0: from the agent's configuration
+};
+
+struct Ack {
+  std::uint64_t command_id = 0;
+  std::string sender;
+  CommandKind kind = CommandKind::kHeartbeat;
+  bool accepted = false;
+  std::string reason;
+};
+
+struct AgentStatus {
+  std::string version;
+  double uptime_s = 0.0;
+  bool compass_healthy = false;
+  bool simulated = false;
+  double speed_factor = 1.0;
+  std::uint64_t overruns = 0;
+};
+
+// ---- Output: commands to send ---------------------------------------------------------
+
+struct CommandOut {
+  std::string vehicle_id;
+  std::uint64_t command_id = 0;      // unique per station, increasing
+  CommandKind kind = CommandKind::kHeartbeat;
+  double heading_rad = 0.0;          // SET_HEADING, [0, 2 pi)
+  double rudder_rad = 0.0;           // MANUAL_RUDDER
+  std::uint32_t proposal_id = 0;     // APPROVE / REJECT
+  Estimator estimator = Estimator::kKalman;
+  double relay_rudder_rad = 0.0;     // START_EXPERIMENT; 0: the agent's default
+  double hysteresis_rad = 0.0;
+  std::uint32_t half_periods_required = 0;
+  double time_limit_s = 0.0;
+};
+
+// ---- Output: the screen ---------------------------------------------------------------
+
+enum class Severity { kNormal, kGood, kWarning, kAlarm };
+enum class LinkState { kNoData, kOk, kStale, kLost };
+
+struct ChartPoint {
+  double t_s = 0.0;                  // local receive time
+  double a = 0.0, b = 0.0;           // heading chart: heading, reference [deg]; rudder: cmd, 0
+};
+
+struct Event {
+  double t_s = 0.0;                  // local time it happened
+  Severity severity = Severity::kNormal;
+  std::string text;
+};
+
+struct GainRow {
+  std::string name;                  // "K_I", "K_P", "K_D", "k_rr comp", "|r| limit", "tau*"
+  double active = 0.0;
+  std::optional<double> proposed;    // when a proposal is pending
+  std::optional<double> change_percent;
+};
+
+enum class Overlay {
+  kNone,
+  kHelp,
+  kConfirmApprove,   // shows the gains diff and the proposal id; 'y' sends, anything else cancels
+  kConfirmReject,
+  kConfirmQuit,      // only while an experiment runs
+  kHeadingForm,      // type degrees, Enter sends, Esc cancels
+  kManualForm,       // type rudder degrees
+  kExperimentForm,   // fields prefilled from the defaults; Up/Down select, type to edit
+  kVehiclePicker,    // Up/Down select, Enter picks
+};
+
+struct FormField {
+  std::string label;                 // "relay [deg]"
+  std::string text;                  // what is typed
+  bool selected = false;
+};
+
+struct VehicleRow {
+  std::string vehicle_id;
+  LinkState link = LinkState::kNoData;
+  double age_s = 0.0;
+  std::string mode;
+  bool selected = false;             // cursor
+  bool current = false;              // the one the screen shows
+};
+
+struct Screen {
+  // Header
+  std::string vehicle_id;            // empty until a vehicle is seen
+  std::string mode;                  // "HEADING_HOLD", or "NO DATA"
+  Severity mode_severity = Severity::kNormal;  // failsafe alarm, experiment warning, ...
+  LinkState link = LinkState::kNoData;
+  Severity link_severity = Severity::kNormal;  // OK good, STALE warning, LOST alarm
+  double link_age_s = 0.0;           // since the last telemetry
+  double loss_percent = 0.0;         // telemetry lost over the last 100 expected samples
+  bool recording = false;
+  bool replay = false;
+
+  // Heading [deg]: 0-360 display, wrapped signed error
+  bool have_telemetry = false;
+  double heading_deg = 0.0, reference_deg = 0.0, error_deg = 0.0, yaw_rate_dps = 0.0;
+  std::vector<ChartPoint> heading_chart;   // oldest first, last chart_window_s
+  // Rudder [deg]
+  double rudder_deg = 0.0, rudder_max_deg = 0.0;
+  std::vector<ChartPoint> rudder_chart;
+  std::string estimator;             // "EB" / "KF"
+  double compass_age_s = 0.0;
+  // Relay
+  std::string relay_state;           // "OFF", "HIGH", "LOW"
+  double relay_output_deg = 0.0, relay_input_deg = 0.0, relay_hysteresis_deg = 0.0;
+
+  // Identification
+  bool have_identification = false;
+  Identification identification;     // as received
+  std::string phase;                 // "COLLECTING", ...
+  double progress = 0.0;             // collected / required, 0..1
+  Severity phase_severity = Severity::kNormal;
+
+  // Gains
+  std::vector<GainRow> gains;        // active beside proposed, with the change in percent
+  std::optional<Proposal> proposal;  // the pending one (or the latest, with its state)
+  std::uint32_t active_source_proposal_id = 0;
+  bool have_active_gains = false;
+
+  // Agent health (1 Hz), when received
+  std::optional<AgentStatus> status;
+
+  // Events, newest last (the front end shows the tail that fits)
+  std::vector<Event> events;
+
+  // Interaction
+  Overlay overlay = Overlay::kNone;
+  std::string prompt;                // text of the overlay's question or form title
+  std::vector<std::string> overlay_lines;  // diff lines, help lines...
+  std::vector<FormField> form;
+  std::vector<VehicleRow> vehicles;
+  std::string pending;               // "approval of proposal 3 sent, waiting for the agent"
+  std::string footer;                // key legend
+};
+
+struct ViewModelConfig {
+  std::string sender = "ground";     // the station's name in commands and acks
+  double stale_after_s = 0.5;        // telemetry older than this: STALE
+  double lost_after_s = 3.0;         // older than this: LOST
+  double chart_window_s = 180.0;
+  std::size_t max_events = 200;
+  bool replay = false;               // commands disabled, the screen says REPLAY
+  bool recording = false;
+  // The experiment form's prefill (from the agent's configuration file).
+  double relay_deg = 25.0, hysteresis_deg = 10.0, time_limit_s = 300.0;
+  int half_periods = 5;
+  // The first command_id. The agent answers a repeated (sender, command_id) without executing
+  // it again, so a restarted station should start from a time-based id, as helmtune-ctl does.
+  std::uint64_t first_command_id = 1;
+};
+
+// Key codes: printable ASCII as is, plus these.
+inline constexpr int kKeyEnter = 10;
+inline constexpr int kKeyEscape = 27;
+inline constexpr int kKeyBackspace = 127;
+inline constexpr int kKeyUp = 0x101;
+inline constexpr int kKeyDown = 0x102;
+inline constexpr int kKeyTab = 9;
+
+class ViewModel {
+ public:
+  explicit ViewModel(ViewModelConfig config);
+
+  // Inputs; `now_s` is the local monotonic time of receipt. The first vehicle seen becomes
+  // the current one; others appear in the vehicle picker.
+  void on_telemetry(const std::string& vehicle, const Telemetry& t, double now_s);
+  void on_identification(const std::string& vehicle, const Identification& s, double now_s);
+  void on_proposal(const std::string& vehicle, const Proposal& p, double now_s);
+  void on_active_gains(const std::string& vehicle, const ActiveGains& g, double now_s);
+  void on_ack(const std::string& vehicle, const Ack& a, double now_s);  // others' acks ignored
+  void on_status(const std::string& vehicle, const AgentStatus& s, double now_s);
+
+  // One key press; returns the commands to send now (none, or one). Never sends in replay.
+  std::vector<CommandOut> on_key(int key, double now_s);
+  // A heartbeat for the current vehicle when one is due (every 1 s), else nothing.
+  std::optional<CommandOut> heartbeat(double now_s);
+
+  Screen screen(double now_s) const;
+  bool quit_requested() const { return quit_; }
+  const std::string& current_vehicle() const { return current_; }
+
+ private:
+  struct VehicleState {
+    bool have_telemetry = false;
+    Telemetry telemetry;
+    double telemetry_s = 0.0;                  // local time of the last telemetry
+    std::deque<ChartPoint> heading_chart, rudder_chart;
+    std::deque<bool> seq_lost;                 // last 100 expected samples, true: lost
+    std::size_t lost_count = 0;
+    bool link_lost_reported = false;
+    bool have_identification = false;
+    Identification identification;
+    std::optional<Proposal> proposal;
+    bool have_active_gains = false;
+    ActiveGains active_gains;
+    std::optional<AgentStatus> status;
+  };
+  struct SentCommand {
+    std::string vehicle;
+    CommandKind kind = CommandKind::kHeartbeat;
+    std::string what;    // "approval of proposal 3"
+    std::string detail;  // "3", shown after the kind in ack events
+  };
+
+  VehicleState& vehicle_state(const std::string& vehicle, double now_s);
+  const VehicleState* current_state() const;
+  LinkState link_state(const VehicleState& v, double now_s) const;
+  void check_links(double now_s);
+  void count_seq(VehicleState& v, std::uint32_t seq);  // loss bookkeeping
+  void add_event(double now_s, Severity severity, std::string text);
+  std::string prefix(const std::string& vehicle) const;
+  bool experiment_running() const;
+  std::vector<GainRow> gain_rows(const VehicleState* v) const;
+
+  std::vector<CommandOut> main_key(int key, double now_s);
+  std::vector<CommandOut> form_key(int key, double now_s);
+  std::vector<CommandOut> confirm_key(int key, double now_s);
+  void picker_key(int key, double now_s);
+  void help_key(int key);
+  bool commands_allowed(double now_s);
+  void open_form(Overlay overlay, std::string title, std::vector<FormField> fields);
+  void open_confirm(Overlay overlay, double now_s);
+  void close_overlay();
+  std::vector<CommandOut> submit_form(double now_s);
+  std::vector<CommandOut> send(CommandOut command, std::string what, std::string detail,
+                               double now_s);
+
+  ViewModelConfig config_;
+  std::string current_;
+  bool quit_ = false;
+  std::map<std::string, VehicleState> vehicles_;
+  std::deque<Event> events_;
+
+  Overlay overlay_ = Overlay::kNone;
+  std::string title_;                         // the overlay's prompt when there is no error
+  std::string prompt_;
+  std::vector<std::string> overlay_lines_;
+  std::vector<FormField> form_;
+  std::size_t form_index_ = 0;
+  std::size_t picker_index_ = 0;
+  std::string confirm_vehicle_;               // captured when a confirmation opens
+  std::uint32_t confirm_proposal_id_ = 0;
+
+  std::uint64_t next_command_id_ = 1;
+  std::map<std::uint64_t, SentCommand> sent_;  // awaiting their ack, oldest first
+  std::optional<std::uint64_t> pending_id_;
+  double pending_since_s_ = 0.0;
+  std::optional<double> last_heartbeat_s_;
+};
+
+}  // namespace helmtune::ground

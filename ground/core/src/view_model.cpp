@@ -1,0 +1,958 @@
+#include "helmtune/ground/view_model.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <utility>
+
+#include "helmtune/angles.hpp"
+
+namespace helmtune::ground {
+namespace {
+
+constexpr std::size_t kLossWindow = 100;  // expected samples behind loss_percent
+constexpr std::size_t kSentKept = 64;     // unanswered commands remembered
+constexpr std::size_t kFieldMaxChars = 16;
+constexpr double kHeartbeatPeriodS = 1.0;
+constexpr double kNoAnswerAfterS = 2.0;       // the pending line then counts the wait
+constexpr double kRudderToleranceDeg = 1e-9;  // typing the limit itself is allowed
+
+constexpr const char* kReplayDisabled = "replay: commands are disabled";
+constexpr const char* kMainFooter =
+    "h heading  e experiment  x ABORT  i idle  m manual  f estimator  a approve  r reject  "
+    "v vehicle  ? help  q quit";
+constexpr const char* kReplayFooter = "REPLAY (commands disabled)  v vehicle  ? help  q quit";
+
+std::string fixed(double value, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, value);
+  return buf;
+}
+
+// Shortest natural form: 25 -> "25", 0.5 -> "0.5".
+std::string general(double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", value);
+  return buf;
+}
+
+std::string significant(double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4g", value);
+  return buf;
+}
+
+std::optional<double> parse_number(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  double value = 0.0;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end || !std::isfinite(value)) return std::nullopt;
+  return value;
+}
+
+std::optional<int> parse_int(const std::string& text) {
+  if (text.empty()) return std::nullopt;
+  int value = 0;
+  const char* end = text.data() + text.size();
+  auto [ptr, ec] = std::from_chars(text.data(), end, value);
+  if (ec != std::errc() || ptr != end) return std::nullopt;
+  return value;
+}
+
+const char* to_string(RelayState r) {
+  switch (r) {
+    case RelayState::kOff:
+      return "OFF";
+    case RelayState::kHigh:
+      return "HIGH";
+    case RelayState::kLow:
+      return "LOW";
+  }
+  return "?";
+}
+
+const char* to_string(Estimator e) { return e == Estimator::kKalman ? "KF" : "EB"; }
+
+const char* to_string(Phase p) {
+  switch (p) {
+    case Phase::kNotStarted:
+      return "NOT_STARTED";
+    case Phase::kCollecting:
+      return "COLLECTING";
+    case Phase::kConverged:
+      return "CONVERGED";
+    case Phase::kIdentified:
+      return "IDENTIFIED";
+    case Phase::kFailed:
+      return "FAILED";
+    case Phase::kAborted:
+      return "ABORTED";
+  }
+  return "?";
+}
+
+const char* to_string(ProposalState s) {
+  switch (s) {
+    case ProposalState::kPending:
+      return "PENDING";
+    case ProposalState::kApproved:
+      return "APPROVED";
+    case ProposalState::kRejected:
+      return "REJECTED";
+    case ProposalState::kSuperseded:
+      return "SUPERSEDED";
+  }
+  return "?";
+}
+
+Severity mode_severity(Mode m) {
+  switch (m) {
+    case Mode::kFailsafe:
+      return Severity::kAlarm;
+    case Mode::kSelfOscillation:
+      return Severity::kWarning;
+    case Mode::kHeadingHold:
+      return Severity::kGood;
+    case Mode::kIdle:
+    case Mode::kManual:
+      return Severity::kNormal;
+  }
+  return Severity::kNormal;
+}
+
+Severity phase_severity(Phase p) {
+  switch (p) {
+    case Phase::kFailed:
+    case Phase::kAborted:
+      return Severity::kWarning;
+    case Phase::kConverged:
+    case Phase::kIdentified:
+      return Severity::kGood;
+    case Phase::kNotStarted:
+    case Phase::kCollecting:
+      return Severity::kNormal;
+  }
+  return Severity::kNormal;
+}
+
+Severity link_severity(LinkState l) {
+  switch (l) {
+    case LinkState::kNoData:
+      return Severity::kNormal;
+    case LinkState::kOk:
+      return Severity::kGood;
+    case LinkState::kStale:
+      return Severity::kWarning;
+    case LinkState::kLost:
+      return Severity::kAlarm;
+  }
+  return Severity::kNormal;
+}
+
+// Sequence numbers compare modulo 2^32; a step back means the agent restarted.
+bool seq_went_back(std::uint32_t previous, std::uint32_t seq) {
+  return static_cast<std::uint32_t>(seq - previous) > 0x80000000U;
+}
+
+bool gives_up(Phase p) { return p == Phase::kFailed || p == Phase::kAborted; }
+
+void trim_chart(std::deque<ChartPoint>& chart, double oldest_s) {
+  while (!chart.empty() && chart.front().t_s < oldest_s) chart.pop_front();
+}
+
+std::vector<ChartPoint> window(const std::deque<ChartPoint>& chart, double oldest_s) {
+  std::vector<ChartPoint> out;
+  for (const ChartPoint& p : chart) {
+    if (p.t_s >= oldest_s) out.push_back(p);
+  }
+  return out;
+}
+
+std::vector<std::string> help_lines() {
+  return {
+      "h      set the heading to hold [deg] (Enter sends, Esc cancels)",
+      "e      start the relay experiment: relay, hysteresis, half-periods, time limit",
+      "x      ABORT now: ends the experiment or manoeuvre (no confirmation)",
+      "i      idle now: rudder centred",
+      "m      manual rudder [deg], within the vehicle's rudder limit",
+      "f      switch the yaw-rate estimator (EB <-> KF)",
+      "a      approve the pending gains proposal (shows the diff; y confirms)",
+      "r      reject the pending gains proposal (y confirms)",
+      "v      pick the vehicle (Up/Down, Enter)",
+      "?      this help",
+      "q      quit (asks first while an experiment runs)",
+      "Up/Down/Tab  move between fields; Backspace deletes",
+      "Enter  send the form / select",
+      "Esc    close any dialog, form or list",
+  };
+}
+
+}  // namespace
+
+const char* to_string(Mode m) {
+  switch (m) {
+    case Mode::kIdle:
+      return "IDLE";
+    case Mode::kManual:
+      return "MANUAL";
+    case Mode::kHeadingHold:
+      return "HEADING_HOLD";
+    case Mode::kSelfOscillation:
+      return "SELF_OSCILLATION";
+    case Mode::kFailsafe:
+      return "FAILSAFE";
+  }
+  return "?";
+}
+
+const char* to_string(CommandKind k) {
+  switch (k) {
+    case CommandKind::kSetHeading:
+      return "SET_HEADING";
+    case CommandKind::kStartExperiment:
+      return "START_EXPERIMENT";
+    case CommandKind::kAbort:
+      return "ABORT";
+    case CommandKind::kApprove:
+      return "APPROVE_PROPOSAL";
+    case CommandKind::kReject:
+      return "REJECT_PROPOSAL";
+    case CommandKind::kSetEstimator:
+      return "SET_ESTIMATOR";
+    case CommandKind::kManualRudder:
+      return "MANUAL_RUDDER";
+    case CommandKind::kIdle:
+      return "IDLE";
+    case CommandKind::kHeartbeat:
+      return "HEARTBEAT";
+  }
+  return "?";
+}
+
+ViewModel::ViewModel(ViewModelConfig config)
+    : config_(std::move(config)), next_command_id_(config_.first_command_id) {
+  if (next_command_id_ == 0) next_command_id_ = 1;
+}
+
+// ---- Inputs ------------------------------------------------------------------------------
+
+ViewModel::VehicleState& ViewModel::vehicle_state(const std::string& vehicle, double now_s) {
+  auto [it, inserted] = vehicles_.try_emplace(vehicle);
+  if (inserted) {
+    if (current_.empty()) current_ = vehicle;
+    add_event(now_s, Severity::kNormal, "vehicle " + vehicle + " seen");
+  }
+  return it->second;
+}
+
+const ViewModel::VehicleState* ViewModel::current_state() const {
+  auto it = vehicles_.find(current_);
+  return it == vehicles_.end() ? nullptr : &it->second;
+}
+
+LinkState ViewModel::link_state(const VehicleState& v, double now_s) const {
+  if (!v.have_telemetry) return LinkState::kNoData;
+  const double age = now_s - v.telemetry_s;
+  if (age > config_.lost_after_s) return LinkState::kLost;
+  if (age > config_.stale_after_s) return LinkState::kStale;
+  return LinkState::kOk;
+}
+
+// Loss is reported where time passes for the station: heartbeat(), called every frame.
+// Recovery is reported by the telemetry that ends it.
+void ViewModel::check_links(double now_s) {
+  for (auto& [id, v] : vehicles_) {
+    if (v.link_lost_reported || link_state(v, now_s) != LinkState::kLost) continue;
+    v.link_lost_reported = true;
+    add_event(now_s, Severity::kAlarm,
+              prefix(id) + "link lost: no telemetry for " + fixed(now_s - v.telemetry_s, 1) + " s");
+  }
+}
+
+void ViewModel::count_seq(VehicleState& v, std::uint32_t seq) {
+  auto received = [&v] { v.seq_lost.push_back(false); };
+  if (!v.have_telemetry) {
+    received();
+  } else {
+    if (seq == v.telemetry.seq) return;  // duplicate
+    if (seq_went_back(v.telemetry.seq, seq)) {
+      v.seq_lost.clear();
+      v.lost_count = 0;
+      received();
+    } else {
+      const std::size_t missed = std::min<std::size_t>(
+          static_cast<std::uint32_t>(seq - v.telemetry.seq) - 1U, kLossWindow);
+      for (std::size_t i = 0; i < missed; ++i) {
+        v.seq_lost.push_back(true);
+        ++v.lost_count;
+      }
+      received();
+    }
+  }
+  while (v.seq_lost.size() > kLossWindow) {
+    if (v.seq_lost.front()) --v.lost_count;
+    v.seq_lost.pop_front();
+  }
+}
+
+void ViewModel::on_telemetry(const std::string& vehicle, const Telemetry& t, double now_s) {
+  VehicleState& v = vehicle_state(vehicle, now_s);
+  if (v.link_lost_reported) {
+    v.link_lost_reported = false;
+    add_event(now_s, Severity::kGood,
+              prefix(vehicle) + "link recovered after " + fixed(now_s - v.telemetry_s, 1) +
+                  " s without telemetry");
+  }
+  if (v.have_telemetry && t.mode != v.telemetry.mode) {
+    add_event(now_s, mode_severity(t.mode),
+              prefix(vehicle) + to_string(v.telemetry.mode) + " -> " + to_string(t.mode));
+  }
+  if (v.have_telemetry && seq_went_back(v.telemetry.seq, t.seq)) {
+    add_event(now_s, Severity::kWarning,
+              prefix(vehicle) + "telemetry sequence went back (" + std::to_string(v.telemetry.seq) +
+                  " -> " + std::to_string(t.seq) + "): agent restarted?");
+  }
+  count_seq(v, t.seq);
+
+  v.heading_chart.push_back(
+      {now_s, rad_to_deg(wrap_2pi(t.heading_rad)), rad_to_deg(wrap_2pi(t.reference_rad))});
+  v.rudder_chart.push_back({now_s, rad_to_deg(t.rudder_cmd_rad), 0.0});
+  trim_chart(v.heading_chart, now_s - config_.chart_window_s);
+  trim_chart(v.rudder_chart, now_s - config_.chart_window_s);
+
+  v.telemetry = t;
+  v.telemetry_s = now_s;
+  v.have_telemetry = true;
+}
+
+void ViewModel::on_identification(const std::string& vehicle, const Identification& s,
+                                  double now_s) {
+  VehicleState& v = vehicle_state(vehicle, now_s);
+  const bool same_experiment =
+      v.have_identification && v.identification.experiment_id == s.experiment_id;
+  if (!same_experiment || v.identification.phase != s.phase) {
+    const std::string experiment = "experiment " + std::to_string(s.experiment_id);
+    std::string text;
+    if (gives_up(s.phase)) {
+      text = experiment + " " + to_string(s.phase) + (s.reason.empty() ? "" : ": " + s.reason);
+    } else if (same_experiment) {
+      text = experiment + ": " + to_string(v.identification.phase) + " -> " + to_string(s.phase);
+    } else {
+      text = experiment + ": " + to_string(s.phase);
+    }
+    add_event(now_s, phase_severity(s.phase), prefix(vehicle) + text);
+  }
+  v.identification = s;
+  v.have_identification = true;
+}
+
+void ViewModel::on_proposal(const std::string& vehicle, const Proposal& p, double now_s) {
+  VehicleState& v = vehicle_state(vehicle, now_s);
+  const std::string name = "proposal " + std::to_string(p.proposal_id);
+  if (!v.proposal || v.proposal->proposal_id != p.proposal_id) {
+    if (p.state == ProposalState::kPending) {
+      add_event(now_s, Severity::kGood,
+                prefix(vehicle) + "new gains " + name + " from experiment " +
+                    std::to_string(p.experiment_id) + ": 'a' approve, 'r' reject");
+    } else {
+      add_event(now_s, Severity::kNormal, prefix(vehicle) + name + " (" + to_string(p.state) + ")");
+    }
+  } else if (v.proposal->state != p.state) {
+    add_event(now_s, p.state == ProposalState::kApproved ? Severity::kGood : Severity::kNormal,
+              prefix(vehicle) + name + " " + to_string(p.state));
+  }
+  v.proposal = p;
+
+  const bool confirming =
+      overlay_ == Overlay::kConfirmApprove || overlay_ == Overlay::kConfirmReject;
+  if (confirming && vehicle == confirm_vehicle_ &&
+      (p.proposal_id != confirm_proposal_id_ || p.state != ProposalState::kPending)) {
+    const std::string captured = "proposal " + std::to_string(confirm_proposal_id_);
+    const std::string why = p.proposal_id != confirm_proposal_id_
+                                ? name + " arrived"
+                                : captured + " is now " + to_string(p.state);
+    close_overlay();
+    add_event(
+        now_s, Severity::kWarning,
+        prefix(vehicle) + why + " while confirming " + captured + ": dialog closed, nothing sent");
+  }
+}
+
+void ViewModel::on_active_gains(const std::string& vehicle, const ActiveGains& g, double now_s) {
+  VehicleState& v = vehicle_state(vehicle, now_s);
+  if (!v.have_active_gains || v.active_gains.source_proposal_id != g.source_proposal_id) {
+    if (g.source_proposal_id == 0) {
+      add_event(now_s, Severity::kNormal,
+                prefix(vehicle) + "active gains: from the agent's configuration");
+    } else {
+      add_event(now_s, Severity::kGood,
+                prefix(vehicle) + "active gains: proposal " + std::to_string(g.source_proposal_id));
+    }
+  }
+  v.active_gains = g;
+  v.have_active_gains = true;
+}
+
+void ViewModel::on_ack(const std::string& vehicle, const Ack& a, double now_s) {
+  if (a.sender != config_.sender) return;
+  auto it = sent_.find(a.command_id);
+  if (it == sent_.end()) return;  // a heartbeat, or an answer already shown
+  const SentCommand sent = it->second;
+  sent_.erase(it);
+  if (pending_id_ == a.command_id) pending_id_.reset();
+
+  std::string text = prefix(sent.vehicle.empty() ? vehicle : sent.vehicle) + "agent " +
+                     (a.accepted ? "accepted " : "rejected ") + to_string(sent.kind) +
+                     (sent.detail.empty() ? "" : " " + sent.detail);
+  if (!a.reason.empty()) text += a.accepted ? " (" + a.reason + ")" : ": " + a.reason;
+  Severity severity = Severity::kGood;
+  if (!a.accepted) {
+    severity = sent.kind == CommandKind::kAbort ? Severity::kAlarm : Severity::kWarning;
+  }
+  add_event(now_s, severity, std::move(text));
+}
+
+void ViewModel::on_status(const std::string& vehicle, const AgentStatus& s, double now_s) {
+  VehicleState& v = vehicle_state(vehicle, now_s);
+  const bool was_healthy = !v.status || v.status->compass_healthy;
+  if (was_healthy && !s.compass_healthy) {
+    add_event(now_s, Severity::kAlarm, prefix(vehicle) + "compass unhealthy");
+  } else if (v.status && !was_healthy && s.compass_healthy) {
+    add_event(now_s, Severity::kGood, prefix(vehicle) + "compass healthy again");
+  }
+  if (v.status && s.overruns > v.status->overruns) {
+    add_event(now_s, Severity::kWarning,
+              prefix(vehicle) + "control loop overruns: " + std::to_string(s.overruns));
+  }
+  v.status = s;
+}
+
+// ---- Events ------------------------------------------------------------------------------
+
+void ViewModel::add_event(double now_s, Severity severity, std::string text) {
+  events_.push_back({now_s, severity, std::move(text)});
+  while (events_.size() > std::max<std::size_t>(config_.max_events, 1)) events_.pop_front();
+}
+
+// Names the vehicle once the station knows more than one.
+std::string ViewModel::prefix(const std::string& vehicle) const {
+  if (vehicles_.size() < 2 || vehicle.empty()) return "";
+  return vehicle + ": ";
+}
+
+bool ViewModel::experiment_running() const {
+  return std::any_of(vehicles_.begin(), vehicles_.end(), [](const auto& entry) {
+    return entry.second.have_telemetry && entry.second.telemetry.mode == Mode::kSelfOscillation;
+  });
+}
+
+// ---- Keys --------------------------------------------------------------------------------
+
+std::vector<CommandOut> ViewModel::on_key(int key, double now_s) {
+  switch (overlay_) {
+    case Overlay::kNone:
+      return main_key(key, now_s);
+    case Overlay::kHelp:
+      help_key(key);
+      return {};
+    case Overlay::kConfirmApprove:
+    case Overlay::kConfirmReject:
+    case Overlay::kConfirmQuit:
+      return confirm_key(key, now_s);
+    case Overlay::kHeadingForm:
+    case Overlay::kManualForm:
+    case Overlay::kExperimentForm:
+      return form_key(key, now_s);
+    case Overlay::kVehiclePicker:
+      picker_key(key, now_s);
+      return {};
+  }
+  return {};
+}
+
+bool ViewModel::commands_allowed(double now_s) {
+  if (config_.replay) {
+    add_event(now_s, Severity::kWarning, kReplayDisabled);
+    return false;
+  }
+  if (current_.empty()) {
+    add_event(now_s, Severity::kWarning, "no vehicle seen yet: nothing sent");
+    return false;
+  }
+  return true;
+}
+
+std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
+  switch (key) {
+    case '?':
+      overlay_ = Overlay::kHelp;
+      title_ = prompt_ = "keys";
+      overlay_lines_ = help_lines();
+      return {};
+    case 'q':
+      if (config_.replay || !experiment_running()) {
+        quit_ = true;
+      } else {
+        overlay_ = Overlay::kConfirmQuit;
+        title_ = prompt_ =
+            "an experiment is running: without this station's heartbeat the agent aborts it. "
+            "Quit? (y: quit, any other key: stay)";
+      }
+      return {};
+    case 'v':
+      overlay_ = Overlay::kVehiclePicker;
+      title_ = prompt_ = vehicles_.empty() ? "no vehicle seen yet" : "pick the vehicle";
+      picker_index_ = 0;
+      for (const auto& entry : vehicles_) {
+        if (entry.first == current_) break;
+        ++picker_index_;
+      }
+      if (picker_index_ >= vehicles_.size()) picker_index_ = 0;
+      return {};
+    case 'h':
+    case 'e':
+    case 'x':
+    case 'i':
+    case 'm':
+    case 'f':
+    case 'a':
+    case 'r':
+      break;
+    default:
+      return {};
+  }
+  if (!commands_allowed(now_s)) return {};
+
+  const VehicleState* v = current_state();
+  CommandOut c;
+  c.vehicle_id = current_;
+  switch (key) {
+    case 'h':
+      open_form(Overlay::kHeadingForm, "new heading [deg] (Enter sends, Esc cancels)",
+                {{"heading [deg]", "", true}});
+      return {};
+    case 'e':
+      open_form(Overlay::kExperimentForm, "relay experiment (Enter starts, Esc cancels)",
+                {{"relay [deg]", general(config_.relay_deg), true},
+                 {"hysteresis [deg]", general(config_.hysteresis_deg), false},
+                 {"half-periods", std::to_string(config_.half_periods), false},
+                 {"time limit [s]", general(config_.time_limit_s), false}});
+      return {};
+    case 'm':
+      if (v == nullptr || !v->have_telemetry) {
+        add_event(now_s, Severity::kWarning,
+                  "manual rudder: no telemetry yet, the rudder limit is unknown");
+        return {};
+      }
+      open_form(Overlay::kManualForm,
+                "manual rudder [deg], within +/-" +
+                    fixed(rad_to_deg(v->telemetry.rudder_max_rad), 1) +
+                    " (Enter sends, Esc cancels)",
+                {{"rudder [deg]", "", true}});
+      return {};
+    case 'x':
+      c.kind = CommandKind::kAbort;
+      return send(c, "abort", "", now_s);
+    case 'i':
+      c.kind = CommandKind::kIdle;
+      return send(c, "idle", "", now_s);
+    case 'f':
+      if (v == nullptr || !v->have_telemetry) {
+        add_event(now_s, Severity::kWarning, "estimator: no telemetry yet, nothing sent");
+        return {};
+      }
+      c.kind = CommandKind::kSetEstimator;
+      c.estimator = v->telemetry.estimator == Estimator::kKalman ? Estimator::kEulerBackward
+                                                                 : Estimator::kKalman;
+      return send(c, std::string("estimator switch to ") + to_string(c.estimator),
+                  to_string(c.estimator), now_s);
+    case 'a':
+      open_confirm(Overlay::kConfirmApprove, now_s);
+      return {};
+    case 'r':
+      open_confirm(Overlay::kConfirmReject, now_s);
+      return {};
+    default:
+      return {};
+  }
+}
+
+void ViewModel::help_key(int key) {
+  if (key == kKeyEscape || key == '?' || key == kKeyEnter) close_overlay();
+}
+
+void ViewModel::open_confirm(Overlay overlay, double now_s) {
+  const VehicleState* v = current_state();
+  if (v == nullptr || !v->proposal || v->proposal->state != ProposalState::kPending) {
+    add_event(now_s, Severity::kWarning, "no pending proposal");
+    return;
+  }
+  const Proposal& p = *v->proposal;
+  overlay_ = overlay;
+  confirm_vehicle_ = current_;
+  confirm_proposal_id_ = p.proposal_id;
+  const bool approve = overlay == Overlay::kConfirmApprove;
+  title_ = prompt_ = std::string(approve ? "approve" : "reject") + " proposal " +
+                     std::to_string(p.proposal_id) + " (experiment " +
+                     std::to_string(p.experiment_id) + ") for " + current_ +
+                     "? (y: " + (approve ? "approve" : "reject") + ", any other key: cancel)";
+  overlay_lines_.clear();
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%-10s %12s    %12s  %9s", "gain", "active", "proposed", "change");
+  overlay_lines_.emplace_back(buf);
+  for (const GainRow& row : gain_rows(v)) {
+    const std::string change = row.change_percent ? (row.change_percent.value() >= 0.0 ? "+" : "") +
+                                                        fixed(row.change_percent.value(), 1) + " %"
+                                                  : "n/a";
+    const char* unit = row.name == "|r| limit" ? "  deg/s" : "";
+    std::snprintf(buf, sizeof buf, "%-10s %12s -> %12s  %9s%s", row.name.c_str(),
+                  significant(row.active).c_str(), significant(row.proposed.value_or(0.0)).c_str(),
+                  change.c_str(), unit);
+    overlay_lines_.emplace_back(buf);
+  }
+  std::snprintf(buf, sizeof buf,
+                "predicted: overshoot %.2f %%, first maximum %.1f s, settling %.1f s",
+                100.0 * p.predicted_overshoot, p.predicted_first_max_s, p.predicted_settling_s);
+  overlay_lines_.emplace_back(buf);
+}
+
+std::vector<CommandOut> ViewModel::confirm_key(int key, double now_s) {
+  const Overlay overlay = overlay_;
+  const std::string vehicle = confirm_vehicle_;
+  const std::uint32_t id = confirm_proposal_id_;
+  close_overlay();
+  if (overlay == Overlay::kConfirmQuit) {
+    if (key == 'y') quit_ = true;
+    return {};
+  }
+  const bool approve = overlay == Overlay::kConfirmApprove;
+  const std::string what =
+      std::string(approve ? "approval" : "rejection") + " of proposal " + std::to_string(id);
+  if (key != 'y') {
+    add_event(now_s, Severity::kNormal, prefix(vehicle) + what + " cancelled");
+    return {};
+  }
+  // on_proposal closes the dialog when the proposal changes; checked again for safety.
+  auto it = vehicles_.find(vehicle);
+  if (it == vehicles_.end() || !it->second.proposal || it->second.proposal->proposal_id != id ||
+      it->second.proposal->state != ProposalState::kPending) {
+    add_event(
+        now_s, Severity::kWarning,
+        prefix(vehicle) + "proposal " + std::to_string(id) + " is no longer pending: nothing sent");
+    return {};
+  }
+  CommandOut c;
+  c.vehicle_id = vehicle;
+  c.kind = approve ? CommandKind::kApprove : CommandKind::kReject;
+  c.proposal_id = id;
+  return send(c, what, std::to_string(id), now_s);
+}
+
+void ViewModel::picker_key(int key, double now_s) {
+  if (key == kKeyEscape) {
+    close_overlay();
+  } else if (key == kKeyUp) {
+    if (picker_index_ > 0) --picker_index_;
+  } else if (key == kKeyDown) {
+    if (picker_index_ + 1 < vehicles_.size()) ++picker_index_;
+  } else if (key == kKeyEnter) {
+    if (picker_index_ < vehicles_.size()) {
+      auto it = std::next(vehicles_.begin(), static_cast<std::ptrdiff_t>(picker_index_));
+      if (it->first != current_) {
+        current_ = it->first;
+        add_event(now_s, Severity::kNormal, "now showing " + current_);
+      }
+    }
+    close_overlay();
+  }
+}
+
+void ViewModel::open_form(Overlay overlay, std::string title, std::vector<FormField> fields) {
+  overlay_ = overlay;
+  title_ = prompt_ = std::move(title);
+  overlay_lines_.clear();
+  form_ = std::move(fields);
+  form_index_ = 0;
+}
+
+void ViewModel::close_overlay() {
+  overlay_ = Overlay::kNone;
+  title_.clear();
+  prompt_.clear();
+  overlay_lines_.clear();
+  form_.clear();
+  form_index_ = 0;
+  confirm_vehicle_.clear();
+  confirm_proposal_id_ = 0;
+}
+
+std::vector<CommandOut> ViewModel::form_key(int key, double now_s) {
+  const std::size_t n = form_.size();
+  if (key == kKeyEscape) {
+    close_overlay();
+  } else if (key == kKeyEnter) {
+    return submit_form(now_s);
+  } else if (key == kKeyUp) {
+    form_index_ = (form_index_ + n - 1) % n;
+  } else if (key == kKeyDown || key == kKeyTab) {
+    form_index_ = (form_index_ + 1) % n;
+  } else if (key == kKeyBackspace || key == '\b') {
+    std::string& text = form_[form_index_].text;
+    if (!text.empty()) text.pop_back();
+    prompt_ = title_;
+  } else if ((key >= '0' && key <= '9') || key == '.' || key == '-') {
+    std::string& text = form_[form_index_].text;
+    if (text.size() < kFieldMaxChars) text.push_back(static_cast<char>(key));
+    prompt_ = title_;
+  }
+  return {};
+}
+
+std::vector<CommandOut> ViewModel::submit_form(double now_s) {
+  CommandOut c;
+  c.vehicle_id = current_;
+  auto number_error = [this](const FormField& field, const std::string& rule) {
+    prompt_ = field.label + ": " + (field.text.empty() ? "empty" : "'" + field.text + "'") +
+              " is not " + rule;
+  };
+
+  if (overlay_ == Overlay::kHeadingForm) {
+    const std::optional<double> deg = parse_number(form_[0].text);
+    if (!deg) {
+      number_error(form_[0], "a number");
+      return {};
+    }
+    c.kind = CommandKind::kSetHeading;
+    c.heading_rad = wrap_2pi(deg_to_rad(*deg));
+    close_overlay();
+    return send(c, "heading " + fixed(rad_to_deg(c.heading_rad), 1) + " deg",
+                fixed(rad_to_deg(c.heading_rad), 1) + " deg", now_s);
+  }
+
+  if (overlay_ == Overlay::kManualForm) {
+    const VehicleState* v = current_state();
+    const std::optional<double> deg = parse_number(form_[0].text);
+    if (!deg) {
+      number_error(form_[0], "a number");
+      return {};
+    }
+    if (v == nullptr || !v->have_telemetry) {
+      prompt_ = "rudder [deg]: no telemetry, the rudder limit is unknown";
+      return {};
+    }
+    const double max_deg = rad_to_deg(v->telemetry.rudder_max_rad);
+    if (std::abs(*deg) > max_deg + kRudderToleranceDeg) {
+      prompt_ = form_[0].label + ": " + form_[0].text + " is outside +/-" + fixed(max_deg, 1);
+      return {};
+    }
+    c.kind = CommandKind::kManualRudder;
+    c.rudder_rad = deg_to_rad(*deg);
+    close_overlay();
+    return send(c, "manual rudder " + fixed(*deg, 1) + " deg", fixed(*deg, 1) + " deg", now_s);
+  }
+
+  // Experiment form: relay, hysteresis, half-periods, time limit.
+  std::optional<double> values[4];
+  for (std::size_t i : {0U, 1U, 3U}) {
+    values[i] = parse_number(form_[i].text);
+    if (!values[i] || *values[i] <= 0.0) {
+      form_index_ = i;
+      number_error(form_[i], "a positive number");
+      return {};
+    }
+  }
+  const std::optional<int> half_periods = parse_int(form_[2].text);
+  if (!half_periods || *half_periods < 2 || *half_periods > 50) {
+    form_index_ = 2;
+    number_error(form_[2], "a whole number from 2 to 50");
+    return {};
+  }
+  c.kind = CommandKind::kStartExperiment;
+  c.relay_rudder_rad = deg_to_rad(*values[0]);
+  c.hysteresis_rad = deg_to_rad(*values[1]);
+  c.half_periods_required = static_cast<std::uint32_t>(*half_periods);
+  c.time_limit_s = *values[3];
+  const std::string what = "experiment start (relay " + general(*values[0]) + " deg, hysteresis " +
+                           general(*values[1]) + " deg, " + std::to_string(*half_periods) +
+                           " half-periods, " + general(*values[3]) + " s)";
+  close_overlay();
+  return send(c, what, "", now_s);
+}
+
+std::vector<CommandOut> ViewModel::send(CommandOut command, std::string what, std::string detail,
+                                        double now_s) {
+  command.command_id = next_command_id_++;
+  add_event(now_s, Severity::kNormal,
+            prefix(command.vehicle_id) + "sent " + to_string(command.kind) +
+                (detail.empty() ? "" : " " + detail));
+  sent_[command.command_id] = {command.vehicle_id, command.kind, std::move(what),
+                               std::move(detail)};
+  while (sent_.size() > kSentKept) sent_.erase(sent_.begin());
+  pending_id_ = command.command_id;
+  pending_since_s_ = now_s;
+  return {command};
+}
+
+std::optional<CommandOut> ViewModel::heartbeat(double now_s) {
+  check_links(now_s);
+  if (config_.replay || current_.empty()) return std::nullopt;
+  if (last_heartbeat_s_ && now_s - *last_heartbeat_s_ < kHeartbeatPeriodS) return std::nullopt;
+  last_heartbeat_s_ = now_s;
+  CommandOut c;
+  c.vehicle_id = current_;
+  c.kind = CommandKind::kHeartbeat;
+  c.command_id = next_command_id_++;
+  return c;
+}
+
+// ---- Screen ------------------------------------------------------------------------------
+
+std::vector<GainRow> ViewModel::gain_rows(const VehicleState* v) const {
+  Gains active;
+  if (v != nullptr && v->have_active_gains) active = v->active_gains.gains;
+  const Gains* proposed = nullptr;
+  if (v != nullptr && v->proposal && v->proposal->state == ProposalState::kPending) {
+    proposed = &v->proposal->gains;
+  }
+  struct Spec {
+    const char* name;
+    double Gains::*field;
+    double scale;
+  };
+  const Spec specs[] = {
+      {"K_I", &Gains::k_i, 1.0},
+      {"K_P", &Gains::k_p, 1.0},
+      {"K_D", &Gains::k_d, 1.0},
+      {"k_rr comp", &Gains::drag_comp, 1.0},
+      {"|r| limit", &Gains::yaw_rate_limit_rps, rad_to_deg(1.0)},
+      {"tau*", &Gains::bias_torque, 1.0},
+  };
+  std::vector<GainRow> rows;
+  for (const Spec& s : specs) {
+    GainRow r;
+    r.name = s.name;
+    const double a = active.*s.field;
+    r.active = a * s.scale;
+    if (proposed != nullptr) {
+      const double p = proposed->*s.field;
+      r.proposed = p * s.scale;
+      if (a != 0.0) r.change_percent = 100.0 * (p - a) / std::abs(a);
+    }
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+Screen ViewModel::screen(double now_s) const {
+  Screen s;
+  s.vehicle_id = current_;
+  s.mode = "NO DATA";
+  s.recording = config_.recording;
+  s.replay = config_.replay;
+
+  const VehicleState* v = current_state();
+  if (v != nullptr) {
+    s.link = link_state(*v, now_s);
+    s.link_severity = link_severity(s.link);
+    if (v->have_telemetry) {
+      const Telemetry& t = v->telemetry;
+      s.link_age_s = now_s - v->telemetry_s;
+      s.mode = to_string(t.mode);
+      s.mode_severity = s.link == LinkState::kLost ? Severity::kAlarm : mode_severity(t.mode);
+      if (!v->seq_lost.empty()) {
+        s.loss_percent =
+            100.0 * static_cast<double>(v->lost_count) / static_cast<double>(v->seq_lost.size());
+      }
+      s.have_telemetry = true;
+      s.heading_deg = rad_to_deg(wrap_2pi(t.heading_rad));
+      s.reference_deg = rad_to_deg(wrap_2pi(t.reference_rad));
+      s.error_deg = rad_to_deg(heading_error(t.reference_rad, t.heading_rad));
+      s.yaw_rate_dps = rad_to_deg(t.yaw_rate_rps);
+      s.rudder_deg = rad_to_deg(t.rudder_cmd_rad);
+      s.rudder_max_deg = rad_to_deg(t.rudder_max_rad);
+      s.estimator = to_string(t.estimator);
+      s.compass_age_s = t.compass_age_s;
+      s.relay_state = to_string(t.relay);
+      s.relay_output_deg = rad_to_deg(t.relay_output_rad);
+      s.relay_input_deg = rad_to_deg(t.relay_input_rad);
+      s.relay_hysteresis_deg = rad_to_deg(t.relay_hysteresis_rad);
+      const double oldest = now_s - config_.chart_window_s;
+      s.heading_chart = window(v->heading_chart, oldest);
+      s.rudder_chart = window(v->rudder_chart, oldest);
+    }
+    if (v->have_identification) {
+      const Identification& id = v->identification;
+      s.have_identification = true;
+      s.identification = id;
+      s.phase = to_string(id.phase);
+      s.progress =
+          id.required == 0
+              ? 0.0
+              : std::clamp(static_cast<double>(id.collected) / static_cast<double>(id.required),
+                           0.0, 1.0);
+      s.phase_severity = phase_severity(id.phase);
+    }
+    s.proposal = v->proposal;
+    s.have_active_gains = v->have_active_gains;
+    s.active_source_proposal_id = v->active_gains.source_proposal_id;
+    s.status = v->status;
+  }
+  s.gains = gain_rows(v);
+  s.events.assign(events_.begin(), events_.end());
+
+  s.overlay = overlay_;
+  s.prompt = prompt_;
+  s.overlay_lines = overlay_lines_;
+  s.form = form_;
+  for (std::size_t i = 0; i < s.form.size(); ++i) s.form[i].selected = i == form_index_;
+  std::size_t index = 0;
+  for (const auto& [id, vs] : vehicles_) {
+    VehicleRow row;
+    row.vehicle_id = id;
+    row.link = link_state(vs, now_s);
+    row.age_s = vs.have_telemetry ? now_s - vs.telemetry_s : 0.0;
+    row.mode = vs.have_telemetry ? to_string(vs.telemetry.mode) : "NO DATA";
+    row.selected = overlay_ == Overlay::kVehiclePicker && index == picker_index_;
+    row.current = id == current_;
+    s.vehicles.push_back(std::move(row));
+    ++index;
+  }
+
+  if (pending_id_) {
+    auto it = sent_.find(*pending_id_);
+    if (it != sent_.end()) {
+      s.pending = prefix(it->second.vehicle) + it->second.what + " sent, waiting for the agent";
+      const double waited = now_s - pending_since_s_;
+      if (waited >= kNoAnswerAfterS) s.pending += " (no answer for " + fixed(waited, 0) + " s)";
+    }
+  }
+
+  switch (overlay_) {
+    case Overlay::kNone:
+      s.footer = config_.replay ? kReplayFooter : kMainFooter;
+      break;
+    case Overlay::kHelp:
+      s.footer = "Esc close";
+      break;
+    case Overlay::kConfirmApprove:
+    case Overlay::kConfirmReject:
+    case Overlay::kConfirmQuit:
+      s.footer = "y confirm  any other key cancels";
+      break;
+    case Overlay::kHeadingForm:
+    case Overlay::kManualForm:
+      s.footer = "0-9 . - type  Backspace delete  Enter send  Esc cancel";
+      break;
+    case Overlay::kExperimentForm:
+      s.footer = "Up/Down/Tab field  0-9 . - type  Backspace delete  Enter start  Esc cancel";
+      break;
+    case Overlay::kVehiclePicker:
+      s.footer = "Up/Down move  Enter select  Esc close";
+      break;
+  }
+  return s;
+}
+
+}  // namespace helmtune::ground

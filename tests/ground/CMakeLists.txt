@@ -1,0 +1,3 @@
+# Ground station: the view-model against given telemetry and keys (no terminal).
+file(GLOB ground_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+helmtune_add_tests(helmtune_ground_tests SOURCES ${ground_test_sources} LIBS helmtune_ground_core)
