@@ -1,0 +1,247 @@
+#include "dds_adapter.hpp"
+
+namespace helmtune::ground {
+
+Mode from_msg(msg::Mode m) {
+  switch (m) {
+    case msg::MODE_IDLE:
+      return Mode::kIdle;
+    case msg::MODE_MANUAL:
+      return Mode::kManual;
+    case msg::MODE_HEADING_HOLD:
+      return Mode::kHeadingHold;
+    case msg::MODE_SELF_OSCILLATION:
+      return Mode::kSelfOscillation;
+    case msg::MODE_FAILSAFE:
+      return Mode::kFailsafe;
+  }
+  return Mode::kFailsafe;
+}
+
+RelayState from_msg(msg::RelayState s) {
+  switch (s) {
+    case msg::RELAY_OFF:
+      return RelayState::kOff;
+    case msg::RELAY_HIGH:
+      return RelayState::kHigh;
+    case msg::RELAY_LOW:
+      return RelayState::kLow;
+  }
+  return RelayState::kOff;
+}
+
+Estimator from_msg(msg::Estimator e) {
+  switch (e) {
+    case msg::ESTIMATOR_EULER_BACKWARD:
+      return Estimator::kEulerBackward;
+    case msg::ESTIMATOR_KALMAN:
+      return Estimator::kKalman;
+  }
+  return Estimator::kKalman;
+}
+
+Phase from_msg(msg::IdentificationPhase p) {
+  switch (p) {
+    case msg::PHASE_NOT_STARTED:
+      return Phase::kNotStarted;
+    case msg::PHASE_COLLECTING:
+      return Phase::kCollecting;
+    case msg::PHASE_CONVERGED:
+      return Phase::kConverged;
+    case msg::PHASE_IDENTIFIED:
+      return Phase::kIdentified;
+    case msg::PHASE_FAILED:
+      return Phase::kFailed;
+    case msg::PHASE_ABORTED:
+      return Phase::kAborted;
+  }
+  return Phase::kFailed;
+}
+
+ProposalState from_msg(msg::ProposalState s) {
+  switch (s) {
+    case msg::PROPOSAL_PENDING:
+      return ProposalState::kPending;
+    case msg::PROPOSAL_APPROVED:
+      return ProposalState::kApproved;
+    case msg::PROPOSAL_REJECTED:
+      return ProposalState::kRejected;
+    case msg::PROPOSAL_SUPERSEDED:
+      return ProposalState::kSuperseded;
+  }
+  return ProposalState::kSuperseded;
+}
+
+CommandKind from_msg(msg::CommandKind k) {
+  switch (k) {
+    case msg::CMD_SET_HEADING:
+      return CommandKind::kSetHeading;
+    case msg::CMD_START_EXPERIMENT:
+      return CommandKind::kStartExperiment;
+    case msg::CMD_ABORT:
+      return CommandKind::kAbort;
+    case msg::CMD_APPROVE_PROPOSAL:
+      return CommandKind::kApprove;
+    case msg::CMD_REJECT_PROPOSAL:
+      return CommandKind::kReject;
+    case msg::CMD_SET_ESTIMATOR:
+      return CommandKind::kSetEstimator;
+    case msg::CMD_MANUAL_RUDDER:
+      return CommandKind::kManualRudder;
+    case msg::CMD_IDLE:
+      return CommandKind::kIdle;
+    case msg::CMD_HEARTBEAT:
+      return CommandKind::kHeartbeat;
+  }
+  return CommandKind::kHeartbeat;
+}
+
+msg::CommandKind to_msg(CommandKind k) {
+  switch (k) {
+    case CommandKind::kSetHeading:
+      return msg::CMD_SET_HEADING;
+    case CommandKind::kStartExperiment:
+      return msg::CMD_START_EXPERIMENT;
+    case CommandKind::kAbort:
+      return msg::CMD_ABORT;
+    case CommandKind::kApprove:
+      return msg::CMD_APPROVE_PROPOSAL;
+    case CommandKind::kReject:
+      return msg::CMD_REJECT_PROPOSAL;
+    case CommandKind::kSetEstimator:
+      return msg::CMD_SET_ESTIMATOR;
+    case CommandKind::kManualRudder:
+      return msg::CMD_MANUAL_RUDDER;
+    case CommandKind::kIdle:
+      return msg::CMD_IDLE;
+    case CommandKind::kHeartbeat:
+      return msg::CMD_HEARTBEAT;
+  }
+  return msg::CMD_HEARTBEAT;
+}
+
+msg::Estimator to_msg(Estimator e) {
+  return e == Estimator::kEulerBackward ? msg::ESTIMATOR_EULER_BACKWARD : msg::ESTIMATOR_KALMAN;
+}
+
+Telemetry from_msg(const msg::Telemetry& m) {
+  Telemetry t;
+  t.loop_time_s = m.loop_time_s();
+  t.mode = from_msg(m.mode());
+  t.heading_rad = m.heading_rad();
+  t.reference_rad = m.reference_rad();
+  t.heading_error_rad = m.heading_error_rad();
+  t.yaw_rate_rps = m.yaw_rate_rps();
+  t.rudder_cmd_rad = m.rudder_cmd_rad();
+  t.rudder_max_rad = m.rudder_max_rad();
+  t.relay = from_msg(m.relay_state());
+  t.relay_input_rad = m.relay_input_rad();
+  t.relay_output_rad = m.relay_output_rad();
+  t.relay_hysteresis_rad = m.relay_hysteresis_rad();
+  t.estimator = from_msg(m.estimator());
+  t.compass_age_s = m.compass_age_s();
+  t.seq = m.seq();
+  return t;
+}
+
+Identification from_msg(const msg::IdentificationStatus& m) {
+  Identification s;
+  s.experiment_id = m.experiment_id();
+  s.phase = from_msg(m.phase());
+  s.collected = m.half_periods_collected();
+  s.required = m.half_periods_required();
+  s.spread_amplitude = m.spread_amplitude();
+  s.spread_period = m.spread_period();
+  s.spread_hysteresis = m.spread_hysteresis();
+  s.spread_threshold = m.spread_threshold();
+  s.amplitude_rad = m.amplitude_rad();
+  s.offset_rad = m.offset_rad();
+  s.period_s = m.period_s();
+  s.hysteresis_measured_rad = m.hysteresis_measured_rad();
+  s.time_high_s = m.time_high_s();
+  s.time_low_s = m.time_low_s();
+  s.bias_torque = m.bias_torque();
+  s.elapsed_s = m.elapsed_s();
+  s.time_limit_s = m.time_limit_s();
+  s.reason = m.reason();
+  return s;
+}
+
+Gains from_msg(const msg::GainsSet& m) {
+  Gains g;
+  g.k_i = m.k_i();
+  g.k_p = m.k_p();
+  g.k_d = m.k_d();
+  g.drag_comp = m.drag_comp();
+  g.yaw_rate_limit_rps = m.yaw_rate_limit_rps();
+  g.bias_torque = m.bias_torque();
+  return g;
+}
+
+Proposal from_msg(const msg::GainsProposal& m) {
+  Proposal p;
+  p.proposal_id = m.proposal_id();
+  p.experiment_id = m.experiment_id();
+  p.inertia = m.inertia();
+  p.quadratic_drag = m.quadratic_drag();
+  p.linear_drag = m.linear_drag();
+  p.bias_torque = m.bias_torque();
+  p.omega_rps = m.omega_rps();
+  p.gains = from_msg(m.gains());
+  p.design_frequency_rps = m.design_frequency_rps();
+  p.predicted_overshoot = m.predicted_overshoot();
+  p.predicted_first_max_s = m.predicted_first_max_s();
+  p.predicted_settling_s = m.predicted_settling_s();
+  p.state = from_msg(m.state());
+  return p;
+}
+
+ActiveGains from_msg(const msg::ActiveGains& m) {
+  ActiveGains a;
+  a.gains = from_msg(m.gains());
+  a.source_proposal_id = m.source_proposal_id();
+  return a;
+}
+
+Ack from_msg(const msg::CommandAck& m) {
+  Ack a;
+  a.command_id = m.command_id();
+  a.sender = m.sender();
+  a.kind = from_msg(m.kind());
+  a.accepted = m.result() == msg::RESULT_ACCEPTED;
+  a.reason = m.reason();
+  return a;
+}
+
+AgentStatus from_msg(const msg::AgentStatus& m) {
+  AgentStatus s;
+  s.version = m.version();
+  s.uptime_s = m.uptime_s();
+  s.compass_healthy = m.compass_healthy();
+  s.simulated = m.simulated();
+  s.speed_factor = m.speed_factor();
+  s.overruns = m.overruns();
+  return s;
+}
+
+msg::Command to_msg(const CommandOut& c, const std::string& sender, std::int64_t stamp_ns) {
+  msg::Command m;
+  m.vehicle_id(c.vehicle_id);
+  m.command_id(c.command_id);
+  m.sender(sender);
+  m.kind(to_msg(c.kind));
+  m.heading_rad(c.heading_rad);
+  m.rudder_rad(c.rudder_rad);
+  m.proposal_id(c.proposal_id);
+  m.estimator(to_msg(c.estimator));
+  m.relay_rudder_rad(c.relay_rudder_rad);
+  m.hysteresis_rad(c.hysteresis_rad);
+  m.half_periods_required(c.half_periods_required);
+  m.spread_threshold(0.0);
+  m.time_limit_s(c.time_limit_s);
+  m.safety_band_rad(0.0);
+  m.stamp_ns(stamp_ns);
+  return m;
+}
+
+}  // namespace helmtune::ground

@@ -1,0 +1,840 @@
+#include "screen_draw.hpp"
+
+#include <curses.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace helmtune::ground {
+namespace {
+
+// ---- ncurses macros -----------------------------------------------------------------------
+// COLOR_PAIR and the ACS_* line characters are macros that cast; they are used only here.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wold-style-cast"
+attr_t pair_attr(short pair) { return static_cast<attr_t>(COLOR_PAIR(pair)); }
+chtype hline_char() { return ACS_HLINE; }
+chtype vline_char() { return ACS_VLINE; }
+chtype corner_ul() { return ACS_ULCORNER; }
+chtype corner_ur() { return ACS_URCORNER; }
+chtype corner_ll() { return ACS_LLCORNER; }
+chtype corner_lr() { return ACS_LRCORNER; }
+#pragma GCC diagnostic pop
+
+enum Pair : short { kPairGood = 1, kPairWarning, kPairAlarm, kPairHeading, kPairReference };
+
+bool g_color = false;
+
+attr_t severity_attr(Severity s) {
+  if (g_color) {
+    switch (s) {
+      case Severity::kNormal:
+        return A_NORMAL;
+      case Severity::kGood:
+        return pair_attr(kPairGood);
+      case Severity::kWarning:
+        return pair_attr(kPairWarning) | A_BOLD;
+      case Severity::kAlarm:
+        return pair_attr(kPairAlarm) | A_BOLD;
+    }
+    return A_NORMAL;
+  }
+  switch (s) {
+    case Severity::kNormal:
+      return A_NORMAL;
+    case Severity::kGood:
+      return A_BOLD;
+    case Severity::kWarning:
+      return A_BOLD | A_UNDERLINE;
+    case Severity::kAlarm:
+      return A_BOLD | A_STANDOUT;
+  }
+  return A_NORMAL;
+}
+
+// Two-character marker so that severity reads without colour.
+const char* severity_marker(Severity s) {
+  switch (s) {
+    case Severity::kWarning:
+      return "! ";
+    case Severity::kAlarm:
+      return "!!";
+    case Severity::kNormal:
+    case Severity::kGood:
+      break;
+  }
+  return "  ";
+}
+
+attr_t series_attr(short pair) { return g_color ? pair_attr(pair) : A_NORMAL; }
+
+// ---- text -----------------------------------------------------------------------------------
+
+std::string fmt(const char* format, ...) __attribute__((format(printf, 1, 2)));
+std::string fmt(const char* format, ...) {
+  char buffer[256];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(buffer, sizeof buffer, format, args);
+  va_end(args);
+  return buffer;
+}
+
+std::string number(double v) { return fmt("%.5g", v); }
+
+std::string percent(double fraction) { return fmt("%.1f%%", fraction * 100.0); }
+
+// Signed angle in (-180, 180].
+double wrap180(double deg) {
+  double v = std::fmod(deg + 180.0, 360.0);
+  if (v < 0.0) v += 360.0;
+  return v - 180.0;
+}
+
+double wrap360(double deg) {
+  double v = std::fmod(deg, 360.0);
+  if (v < 0.0) v += 360.0;
+  return v >= 359.95 ? 0.0 : v;
+}
+
+int rows() { return getmaxy(stdscr); }
+int cols() { return getmaxx(stdscr); }
+
+struct Rect {
+  int y = 0, x = 0, h = 0, w = 0;
+};
+
+// Text at (y, x), clipped to `width` columns and the screen; returns the column after it.
+int put(int y, int x, int width, std::string_view text, attr_t attr = A_NORMAL) {
+  if (y < 0 || y >= rows() || x < 0 || x >= cols()) return x;
+  const int n = std::min({width, cols() - x, static_cast<int>(text.size())});
+  if (n <= 0) return x;
+  attr_set(attr, 0, nullptr);
+  mvaddnstr(y, x, text.data(), n);
+  attr_set(A_NORMAL, 0, nullptr);
+  return x + n;
+}
+
+// Appends to a line being written left to right inside `r` (one row).
+class Line {
+ public:
+  Line(int y, int x, int right) : y_(y), x_(x), right_(right) {}
+  Line& add(std::string_view text, attr_t attr = A_NORMAL) {
+    x_ = put(y_, x_, right_ - x_, text, attr);
+    return *this;
+  }
+  Line& gap(int n = 1) {
+    x_ = std::min(right_, x_ + n);
+    return *this;
+  }
+  int x() const { return x_; }
+
+ private:
+  int y_, x_, right_;
+};
+
+void fill(Rect r, char c = ' ') {
+  const std::string blank(static_cast<std::size_t>(std::max(0, r.w)), c);
+  for (int y = r.y; y < r.y + r.h; ++y) put(y, r.x, r.w, blank);
+}
+
+// A frame with `title` on its top edge; returns the inside.
+Rect frame(Rect r, std::string_view title, attr_t title_attr = A_BOLD) {
+  if (r.h < 2 || r.w < 4) return {r.y, r.x, 0, 0};
+  const int bottom = r.y + r.h - 1, right = r.x + r.w - 1;
+  if (bottom >= rows() || right >= cols()) return {r.y, r.x, 0, 0};
+  mvhline(r.y, r.x + 1, hline_char(), r.w - 2);
+  mvhline(bottom, r.x + 1, hline_char(), r.w - 2);
+  mvvline(r.y + 1, r.x, vline_char(), r.h - 2);
+  mvvline(r.y + 1, right, vline_char(), r.h - 2);
+  mvaddch(r.y, r.x, corner_ul());
+  mvaddch(r.y, right, corner_ur());
+  mvaddch(bottom, r.x, corner_ll());
+  mvaddch(bottom, right, corner_lr());
+  if (!title.empty()) {
+    put(r.y, r.x + 2, r.w - 4, " ", A_NORMAL);
+    const int end = put(r.y, r.x + 3, r.w - 6, title, title_attr);
+    put(r.y, end, 1, " ");
+  }
+  return {r.y + 1, r.x + 1, r.h - 2, r.w - 2};
+}
+
+// One column of padding left and right.
+Rect inset(Rect r) { return {r.y, r.x + 1, r.h, std::max(0, r.w - 2)}; }
+
+// ---- bars and charts --------------------------------------------------------------------------
+
+int cell(double v, double lo, double hi, int n) {
+  if (n <= 1 || hi <= lo) return 0;
+  const double f = (v - lo) / (hi - lo);
+  return std::clamp(static_cast<int>(std::lround(f * (n - 1))), 0, n - 1);
+}
+
+// "[-----|==#---]": the commanded rudder from -max to +max.
+std::string rudder_bar(double value, double max, int n) {
+  if (n < 3) return {};
+  std::string bar(static_cast<std::size_t>(n), '-');
+  const int zero = cell(0.0, -max, max, n), at = cell(value, -max, max, n);
+  for (int i = std::min(zero, at); i <= std::max(zero, at); ++i) bar[static_cast<std::size_t>(i)] = '=';
+  bar[static_cast<std::size_t>(zero)] = '|';
+  bar[static_cast<std::size_t>(at)] = '#';
+  return "[" + bar + "]";
+}
+
+// "[---(---|-o-)---]": the relay input against the band +-x_a; '<'/'>' when off the scale.
+std::string relay_bar(double input, double band, int n) {
+  if (n < 5) return {};
+  const double range = std::max({2.0 * band, 1.0});
+  std::string bar(static_cast<std::size_t>(n), '-');
+  bar[static_cast<std::size_t>(cell(0.0, -range, range, n))] = '|';
+  if (band > 0.0) {
+    bar[static_cast<std::size_t>(cell(-band, -range, range, n))] = '(';
+    bar[static_cast<std::size_t>(cell(band, -range, range, n))] = ')';
+  }
+  char marker = 'o';
+  if (input < -range) marker = '<';
+  if (input > range) marker = '>';
+  bar[static_cast<std::size_t>(cell(input, -range, range, n))] = marker;
+  return "[" + bar + "]";
+}
+
+// "[#####.....]" of a fraction 0..1.
+std::string progress_bar(double fraction, int n) {
+  if (n < 1) return {};
+  const int done = std::clamp(static_cast<int>(std::lround(fraction * n)), 0, n);
+  return "[" + std::string(static_cast<std::size_t>(done), '#') +
+         std::string(static_cast<std::size_t>(n - done), '.') + "]";
+}
+
+struct Series {
+  std::vector<std::pair<double, double>> points;  // (t, value)
+  char glyph = '*';
+  attr_t attr = A_NORMAL;
+};
+
+// A strip chart over [t0, t1] and [lo, hi]: a label column on the left, then per column the
+// range of each series in that column (the envelope when samples are denser than columns).
+void strip_chart(Rect r, const std::vector<Series>& series, double t0, double t1, double lo,
+                 double hi, std::string (*label)(double), const double* zero_line) {
+  constexpr int kLabelWidth = 7;
+  if (r.h < 2 || r.w < kLabelWidth + 8) return;
+  const int px = r.x + kLabelWidth, pw = r.w - kLabelWidth;
+  put(r.y, r.x, kLabelWidth - 1, label(hi));
+  put(r.y + r.h - 1, r.x, kLabelWidth - 1, label(lo));
+  if (r.h >= 5) put(r.y + (r.h - 1) / 2, r.x, kLabelWidth - 1, label((lo + hi) / 2.0));
+  for (int y = r.y; y < r.y + r.h; ++y) put(y, px - 1, 1, ":");
+  auto row_of = [&](double v) { return r.y + (r.h - 1) - cell(v, lo, hi, r.h); };
+  if (zero_line != nullptr && *zero_line > lo && *zero_line < hi) {
+    put(row_of(*zero_line), px, pw, std::string(static_cast<std::size_t>(pw), '.'));
+  }
+  for (const Series& s : series) {
+    std::vector<double> low(static_cast<std::size_t>(pw), HUGE_VAL);
+    std::vector<double> high(static_cast<std::size_t>(pw), -HUGE_VAL);
+    for (const auto& [t, v] : s.points) {
+      if (t < t0 || t > t1) continue;
+      const auto c = static_cast<std::size_t>(cell(t, t0, t1, pw));
+      low[c] = std::min(low[c], v);
+      high[c] = std::max(high[c], v);
+    }
+    const char glyph[2] = {s.glyph, '\0'};
+    for (int c = 0; c < pw; ++c) {
+      const auto i = static_cast<std::size_t>(c);
+      if (low[i] > high[i]) continue;
+      for (int y = row_of(high[i]); y <= row_of(low[i]); ++y) put(y, px + c, 1, glyph, s.attr);
+    }
+  }
+}
+
+std::string heading_label(double v) { return fmt("%5.1f", wrap360(v)); }
+std::string rudder_label(double v) { return fmt("%+4.0f", v); }
+
+void heading_chart(Rect r, const Screen& s, const DrawContext& ctx) {
+  if (s.heading_chart.empty()) return;
+  // Around the newest reference so that a chart crossing north stays continuous.
+  const double centre = s.heading_chart.back().b;
+  Series heading{{}, '*', series_attr(kPairHeading) | A_BOLD};
+  Series reference{{}, '-', series_attr(kPairReference)};
+  double lo = HUGE_VAL, hi = -HUGE_VAL;
+  const double t0 = ctx.now_s - ctx.chart_window_s;
+  for (const ChartPoint& p : s.heading_chart) {
+    const double a = centre + wrap180(p.a - centre), b = centre + wrap180(p.b - centre);
+    heading.points.emplace_back(p.t_s, a);
+    reference.points.emplace_back(p.t_s, b);
+    if (p.t_s < t0) continue;
+    lo = std::min({lo, a, b});
+    hi = std::max({hi, a, b});
+  }
+  if (lo > hi) return;
+  const double pad = std::max(5.0 - (hi - lo) / 2.0, (hi - lo) * 0.05);
+  strip_chart(r, {reference, heading}, t0, ctx.now_s, lo - pad, hi + pad, heading_label,
+              nullptr);
+}
+
+double rudder_scale(const Screen& s) { return s.rudder_max_deg > 0.0 ? s.rudder_max_deg : 35.0; }
+
+void rudder_chart(Rect r, const Screen& s, const DrawContext& ctx) {
+  Series rudder{{}, '#', series_attr(kPairHeading)};
+  for (const ChartPoint& p : s.rudder_chart) rudder.points.emplace_back(p.t_s, p.a);
+  const double max = rudder_scale(s), zero = 0.0;
+  strip_chart(r, {rudder}, ctx.now_s - ctx.chart_window_s, ctx.now_s, -max, max, rudder_label,
+              &zero);
+}
+
+// ---- panels -----------------------------------------------------------------------------------
+
+const char* link_text(LinkState l) {
+  switch (l) {
+    case LinkState::kNoData:
+      return "NO DATA";
+    case LinkState::kOk:
+      return "LINK OK";
+    case LinkState::kStale:
+      return "LINK STALE";
+    case LinkState::kLost:
+      return "LINK LOST";
+  }
+  return "LINK ?";
+}
+
+Severity link_severity(LinkState l) {
+  switch (l) {
+    case LinkState::kNoData:
+      return Severity::kWarning;
+    case LinkState::kOk:
+      return Severity::kGood;
+    case LinkState::kStale:
+      return Severity::kWarning;
+    case LinkState::kLost:
+      return Severity::kAlarm;
+  }
+  return Severity::kNormal;
+}
+
+void header(const Screen& s, const DrawContext& ctx) {
+  const int w = cols();
+  Line line(0, 0, w);
+  if (w >= 100) line.add("helmtune ", A_BOLD);
+  line.add(s.vehicle_id.empty() ? "(no vehicle)" : s.vehicle_id, A_BOLD).gap(2);
+  const Severity ms = s.mode_severity;
+  std::string mode = " " + s.mode + " ";
+  if (ms == Severity::kAlarm) mode = "!!" + mode + "!!";
+  if (ms == Severity::kWarning) mode = "!" + mode + "!";
+  line.add(mode, severity_attr(ms) | A_REVERSE | A_BOLD).gap(2);
+  const Severity ls = link_severity(s.link);
+  line.add(std::string(ls == Severity::kAlarm ? "!!" : "") + link_text(s.link), severity_attr(ls));
+  if (s.link != LinkState::kNoData) {
+    line.add(fmt(" %.1fs loss %.0f%%", s.link_age_s, s.loss_percent),
+             s.loss_percent >= 10.0 ? severity_attr(Severity::kWarning) : A_NORMAL);
+  }
+  std::string right;
+  if (s.replay) right += "REPLAY ";
+  if (s.recording) right += "REC ";
+  right += ctx.clock;
+  const int rx = std::max(line.x() + 1, w - static_cast<int>(right.size()));
+  Line tail(0, rx, w);
+  if (s.replay) tail.add("REPLAY", A_REVERSE | A_BOLD).gap();
+  if (s.recording) tail.add("REC", severity_attr(Severity::kAlarm)).gap();
+  tail.add(ctx.clock);
+}
+
+std::string heading_numbers(const Screen& s) {
+  return fmt("%5.1f  ref %5.1f  err %+6.1f  r %+5.1f/s", wrap360(s.heading_deg),
+             wrap360(s.reference_deg), s.error_deg, s.yaw_rate_dps);
+}
+
+// Compass age is a warning when at least two compass periods old.
+Severity compass_severity(const Screen& s) {
+  return s.compass_age_s >= 2.0 ? Severity::kAlarm
+                                : (s.compass_age_s >= 1.0 ? Severity::kWarning : Severity::kNormal);
+}
+
+void heading_panel(Rect r, const Screen& s, const DrawContext& ctx) {
+  if (r.h <= 0) return;
+  if (!s.have_telemetry) {
+    put(r.y, r.x, r.w, "waiting for telemetry", severity_attr(Severity::kWarning));
+    return;
+  }
+  Line line(r.y, r.x, r.x + r.w);
+  line.add("hdg ").add(heading_numbers(s), A_BOLD).gap(2).add(s.estimator).gap(2);
+  const Severity cs = compass_severity(s);
+  line.add(fmt("%scmp %.1fs", cs == Severity::kNormal ? "" : "!", s.compass_age_s),
+           severity_attr(cs));
+  heading_chart({r.y + 1, r.x, r.h - 1, r.w}, s, ctx);
+}
+
+void rudder_line(int y, int x, int w, const Screen& s) {
+  const double max = rudder_scale(s);
+  const std::string value = fmt(" %+6.1f deg", s.rudder_deg);
+  const std::string lo = fmt("%+.0f ", -max), hi = fmt(" %+.0f", max);
+  const int bar = w - static_cast<int>(value.size() + lo.size() + hi.size()) - 2;
+  Line line(y, x, x + w);
+  line.add(lo).add(rudder_bar(s.rudder_deg, max, bar)).add(hi).add(value, A_BOLD);
+}
+
+void rudder_panel(Rect r, const Screen& s, const DrawContext& ctx) {
+  if (r.h <= 0 || !s.have_telemetry) return;
+  rudder_line(r.y, r.x, r.w, s);
+  if (r.h >= 3) rudder_chart({r.y + 1, r.x, r.h - 1, r.w}, s, ctx);
+}
+
+void relay_line(int y, int x, int w, const Screen& s, bool labels) {
+  Line line(y, x, x + w);
+  const bool on = s.relay_state != "OFF" && !s.relay_state.empty();
+  if (labels) line.add("RELAY ", A_BOLD);
+  line.add(s.relay_state.empty() ? "-" : s.relay_state,
+           on ? severity_attr(Severity::kWarning) : A_NORMAL)
+      .gap();
+  line.add(fmt("out %+5.1f in %+5.1f", s.relay_output_deg, s.relay_input_deg)).gap();
+  const std::string band = fmt(" x_a %.1f", s.relay_hysteresis_deg);
+  const int bar = x + w - line.x() - static_cast<int>(band.size()) - 2;
+  line.add(relay_bar(s.relay_input_deg, s.relay_hysteresis_deg, std::min(bar, 41)))
+      .add(band);
+}
+
+Severity spread_severity(double spread, double threshold) {
+  if (threshold < 0.0) return Severity::kNormal;
+  return spread <= threshold ? Severity::kGood : Severity::kWarning;
+}
+
+void spreads_line(Line& line, const Screen& s) {
+  const Identification& id = s.identification;
+  const bool known = id.spread_threshold >= 0.0;
+  auto one = [&](const char* name, double v) {
+    line.add(name).add(known ? percent(v) : "--", severity_attr(spread_severity(v, id.spread_threshold)))
+        .gap();
+  };
+  line.add("spread ");
+  one("X ", id.spread_amplitude);
+  one("T ", id.spread_period);
+  one("x_a ", id.spread_hysteresis);
+  line.add(known ? "<= " + percent(id.spread_threshold) : "threshold --");
+}
+
+void ident_lines(Rect r, const Screen& s, bool labels) {
+  if (r.h <= 0) return;
+  if (!s.have_identification) {
+    Line(r.y, r.x, r.x + r.w).add(labels ? "IDENT " : "", A_BOLD).add("no experiment yet");
+    return;
+  }
+  const Identification& id = s.identification;
+  int y = r.y;
+  {
+    Line line(y++, r.x, r.x + r.w);
+    if (labels) line.add("IDENT ", A_BOLD);
+    line.add(fmt("exp %u ", id.experiment_id))
+        .add(s.phase, severity_attr(s.phase_severity) | A_BOLD)
+        .gap();
+    const std::string tail = fmt(" %u/%u  t %.0f/%.0f s", id.collected, id.required,
+                                 id.elapsed_s, id.time_limit_s);
+    const int bar = std::min(20, r.x + r.w - line.x() - static_cast<int>(tail.size()) - 2);
+    line.add(progress_bar(s.progress, bar)).add(tail);
+  }
+  if (y < r.y + r.h) {
+    Line line(y++, r.x, r.x + r.w);
+    if (labels) line.gap(6);
+    spreads_line(line, s);
+  }
+  if (y < r.y + r.h) {
+    Line line(y++, r.x, r.x + r.w);
+    if (labels) line.gap(6);
+    line.add(fmt("X_m %.2f  T %.2f s  x_a* %.2f  off %+.2f  bias %.4g",
+                 id.amplitude_rad * 180.0 / 3.14159265358979323846, id.period_s,
+                 id.hysteresis_measured_rad * 180.0 / 3.14159265358979323846,
+                 id.offset_rad * 180.0 / 3.14159265358979323846, id.bias_torque));
+  }
+  if (y < r.y + r.h && r.h >= 5) {
+    put(y++, r.x + (labels ? 6 : 0), r.w, fmt("t_high %.2f s  t_low %.2f s  (angles deg)",
+                                             id.time_high_s, id.time_low_s));
+  }
+  if (y < r.y + r.h && !id.reason.empty()) {
+    const Severity sev = id.phase == Phase::kFailed || id.phase == Phase::kAborted
+                             ? Severity::kAlarm
+                             : Severity::kNormal;
+    Line line(y++, r.x, r.x + r.w);
+    if (labels) line.gap(6);
+    line.add(std::string(severity_marker(sev)) + "reason: " + id.reason, severity_attr(sev));
+  }
+}
+
+const char* proposal_state_text(ProposalState p) {
+  switch (p) {
+    case ProposalState::kPending:
+      return "PENDING";
+    case ProposalState::kApproved:
+      return "APPROVED";
+    case ProposalState::kRejected:
+      return "REJECTED";
+    case ProposalState::kSuperseded:
+      return "SUPERSEDED";
+  }
+  return "?";
+}
+
+Severity proposal_severity(ProposalState p) {
+  return p == ProposalState::kPending    ? Severity::kWarning
+         : p == ProposalState::kApproved ? Severity::kGood
+                                         : Severity::kNormal;
+}
+
+std::string active_source(const Screen& s) {
+  return s.active_source_proposal_id == 0 ? "config"
+                                          : fmt("#%u", s.active_source_proposal_id);
+}
+
+void proposal_summary(Line& line, const Screen& s) {
+  if (!s.proposal) {
+    line.add("no proposal");
+    return;
+  }
+  const Proposal& p = *s.proposal;
+  line.add(fmt("proposal #%u ", p.proposal_id), A_BOLD)
+      .add(proposal_state_text(p.state), severity_attr(proposal_severity(p.state)) | A_BOLD);
+}
+
+std::string change_text(const GainRow& row) {
+  return row.change_percent ? fmt("%+.1f%%", *row.change_percent) : "";
+}
+
+void gains_panel(Rect r, const Screen& s) {
+  if (r.h <= 0) return;
+  int y = r.y;
+  const int right = r.x + r.w;
+  {
+    Line line(y++, r.x, right);
+    line.add("active from ").add(s.have_active_gains ? active_source(s) : "--", A_BOLD).gap(3);
+    proposal_summary(line, s);
+    if (s.proposal) line.add(fmt(" (exp %u)", s.proposal->experiment_id));
+  }
+  if (y < r.y + r.h) {
+    put(y++, r.x, r.w, fmt("%-10s %10s %10s %8s", "gain", "active", "proposed", "change"), A_BOLD);
+  }
+  for (const GainRow& row : s.gains) {
+    if (y >= r.y + r.h) return;
+    const bool changed = row.change_percent && std::fabs(*row.change_percent) >= 0.05;
+    Line line(y++, r.x, right);
+    line.add(fmt("%-10s %10s ", row.name.c_str(), number(row.active).c_str()))
+        .add(fmt("%10s %8s", row.proposed ? number(*row.proposed).c_str() : "-",
+                 change_text(row).c_str()),
+             changed ? A_BOLD : A_NORMAL);
+  }
+  if (!s.proposal) return;
+  const Proposal& p = *s.proposal;
+  if (y < r.y + r.h) {
+    put(y++, r.x, r.w,
+        fmt("model I_r %.4g  k_rr %.4g  k_r %.3g  tau* %.4g  w %.3f", p.inertia,
+            p.quadratic_drag, p.linear_drag, p.bias_torque, p.omega_rps));
+  }
+  if (y < r.y + r.h) {
+    put(y++, r.x, r.w,
+        fmt("design w_d %.3f: Mp %.2f%%  t_max %.1f s  t_s %.1f s",
+            p.design_frequency_rps, p.predicted_overshoot * 100.0, p.predicted_first_max_s,
+            p.predicted_settling_s));
+  }
+}
+
+// Compact gains: a title line, then two gains per line, then the model.
+int gains_compact(int y, int bottom, const Screen& s) {
+  const int w = cols();
+  if (y >= bottom) return y;
+  {
+    Line line(y++, 0, w);
+    line.add("GAINS ", A_BOLD).add("act ").add(s.have_active_gains ? active_source(s) : "--").gap(2);
+    proposal_summary(line, s);
+    if (s.proposal) {
+      const Proposal& p = *s.proposal;
+      line.add(fmt("  w_d %.2f Mp %.1f%% tmax %.1fs", p.design_frequency_rps,
+                   p.predicted_overshoot * 100.0, p.predicted_first_max_s));
+    }
+  }
+  const int half = w / 2;
+  for (std::size_t i = 0; i < s.gains.size() && y < bottom; i += 2) {
+    for (std::size_t j = i; j < std::min(i + 2, s.gains.size()); ++j) {
+      const GainRow& row = s.gains[j];
+      const int x = (j == i) ? 0 : half;
+      std::string text = fmt(" %-9s %9s", row.name.c_str(), number(row.active).c_str());
+      if (row.proposed) text += fmt(" >%9s %s", number(*row.proposed).c_str(), change_text(row).c_str());
+      put(y, x, half - 1, text, row.proposed ? A_BOLD : A_NORMAL);
+    }
+    ++y;
+  }
+  if (s.proposal && y < bottom) {
+    const Proposal& p = *s.proposal;
+    put(y++, 0, w,
+        fmt(" model I_r %.5g  k_rr %.5g  k_r %.4g  tau* %.4g", p.inertia, p.quadratic_drag,
+            p.linear_drag, p.bias_torque));
+  }
+  return y;
+}
+
+std::string event_time(double t_s, const DrawContext& ctx) {
+  const auto wall = static_cast<std::time_t>(std::floor(t_s + ctx.wall_minus_mono_s));
+  std::tm tm{};
+  localtime_r(&wall, &tm);
+  char buffer[16];
+  std::strftime(buffer, sizeof buffer, "%H:%M:%S", &tm);
+  return buffer;
+}
+
+void events_panel(Rect r, const Screen& s, const DrawContext& ctx) {
+  if (r.h <= 0) return;
+  const auto shown = std::min(s.events.size(), static_cast<std::size_t>(r.h));
+  int y = r.y;
+  for (std::size_t i = s.events.size() - shown; i < s.events.size(); ++i) {
+    const Event& e = s.events[i];
+    Line line(y++, r.x, r.x + r.w);
+    line.add(event_time(e.t_s, ctx), A_DIM).gap();
+    line.add(std::string(severity_marker(e.severity)) + " " + e.text, severity_attr(e.severity));
+  }
+}
+
+// The key legend ("h heading  e experiment  ...") made to fit: single spaces between the
+// items, then each description shortened to the same length ('?' shows them in full).
+std::string fit_footer(const std::string& legend, int width) {
+  if (static_cast<int>(legend.size()) <= width) return legend;
+  std::vector<std::string> items;
+  for (std::size_t at = 0; at < legend.size();) {
+    const std::size_t next = legend.find("  ", at);
+    const std::string item = legend.substr(at, next == std::string::npos ? next : next - at);
+    if (!item.empty() && item != " ") items.push_back(item.substr(item.find_first_not_of(' ')));
+    if (next == std::string::npos) break;
+    at = next + 2;
+  }
+  for (std::size_t keep = 12; keep > 0; --keep) {
+    std::string out;
+    for (const std::string& item : items) {
+      const std::size_t space = item.find(' ');
+      const std::string key = item.substr(0, space);
+      const std::string text = space == std::string::npos ? "" : item.substr(space + 1, keep);
+      out += (out.empty() ? "" : " ") + key + (text.empty() ? "" : " " + text);
+    }
+    if (static_cast<int>(out.size()) <= width) return out;
+  }
+  return legend;
+}
+
+void status_and_footer(const Screen& s) {
+  const int w = cols(), h = rows();
+  if (!s.pending.empty()) put(h - 2, 0, w, "> " + s.pending, A_BOLD);
+  std::string footer = fit_footer(s.footer, w);
+  footer.resize(static_cast<std::size_t>(std::max(w, 0)), ' ');
+  put(h - 1, 0, w, footer, A_REVERSE);
+}
+
+// ---- layouts ----------------------------------------------------------------------------------
+
+void wide_layout(const Screen& s, const DrawContext& ctx) {
+  const int w = cols(), body = rows() - 3;  // header, status, footer
+  const int left_w = w / 2, right_w = w - left_w;
+  // Left: heading (the rest), rudder, relay. Right: identification, gains, events (the rest).
+  const int relay_h = 3, rudder_h = std::clamp(body / 4, 3, 8);
+  const int heading_h = body - relay_h - rudder_h;
+  int y = 1;
+  heading_panel(inset(frame({y, 0, heading_h, left_w}, "HEADING  * heading  - reference")), s,
+                ctx);
+  y += heading_h;
+  rudder_panel(inset(frame({y, 0, rudder_h, left_w}, "RUDDER")), s, ctx);
+  y += rudder_h;
+  const Rect relay = frame({y, 0, relay_h, left_w}, "RELAY");
+  if (s.have_telemetry && relay.h > 0) relay_line(relay.y, relay.x + 1, relay.w - 2, s, false);
+  const int ident_h = 8, gains_h = std::min(12, body - ident_h - 4);
+  ident_lines(inset(frame({1, left_w, ident_h, right_w}, "IDENTIFICATION")), s, false);
+  gains_panel(inset(frame({1 + ident_h, left_w, gains_h, right_w}, "GAINS")), s);
+  events_panel(inset(frame({1 + ident_h + gains_h, left_w, body - ident_h - gains_h, right_w},
+                           "EVENTS")),
+               s, ctx);
+}
+
+void compact_layout(const Screen& s, const DrawContext& ctx) {
+  const int w = cols(), bottom = rows() - 2;  // status and footer below
+  int y = 1;
+  // Fixed lines: heading 1, rudder 1, relay 1, identification 3, gains up to 5; the chart
+  // and the events share what is left.
+  const int gains_lines = 2 + static_cast<int>((s.gains.size() + 1) / 2);
+  const int fixed = 1 + 1 + 1 + 3 + gains_lines;
+  const int spare = std::max(0, bottom - y - fixed);
+  const int chart_h = spare >= 6 ? spare / 2 : 0;
+  if (!s.have_telemetry) {
+    put(y++, 0, w, "HDG   waiting for telemetry", severity_attr(Severity::kWarning));
+  } else {
+    Line line(y++, 0, w);
+    line.add("HDG   ", A_BOLD).add(heading_numbers(s), A_BOLD).gap().add(s.estimator).gap();
+    const Severity cs = compass_severity(s);
+    line.add(fmt("%scmp %.1fs", cs == Severity::kNormal ? "" : "!", s.compass_age_s),
+             severity_attr(cs));
+  }
+  if (chart_h > 0) {
+    heading_chart({y, 0, chart_h, w}, s, ctx);
+    y += chart_h;
+  }
+  if (y < bottom && s.have_telemetry) {
+    put(y, 0, 6, "RUD   ", A_BOLD);
+    rudder_line(y, 6, w - 6, s);
+  }
+  ++y;
+  if (y < bottom && s.have_telemetry) relay_line(y, 0, w, s, true);
+  ++y;
+  ident_lines({y, 0, std::min(3, bottom - y), w}, s, true);
+  y += 3;
+  y = gains_compact(y, bottom, s);
+  if (y < bottom) {
+    put(y, 0, w, std::string(static_cast<std::size_t>(w), '-'));
+    put(y, 2, 8, " EVENTS ", A_BOLD);
+    ++y;
+  }
+  events_panel({y, 0, bottom - y, w}, s, ctx);
+}
+
+// ---- overlays ---------------------------------------------------------------------------------
+
+struct BoxLine {
+  std::string text;
+  attr_t attr = A_NORMAL;
+};
+
+// The view-model's prompt says what the keys do; the box adds the form fields and the rows.
+std::vector<BoxLine> overlay_content(const Screen& s) {
+  std::vector<BoxLine> out;
+  if (!s.prompt.empty()) {
+    out.push_back({s.prompt, A_BOLD});
+    out.push_back({""});
+  }
+  switch (s.overlay) {
+    case Overlay::kNone:
+    case Overlay::kHelp:
+    case Overlay::kConfirmApprove:
+    case Overlay::kConfirmReject:
+    case Overlay::kConfirmQuit:
+      break;
+    case Overlay::kHeadingForm:
+    case Overlay::kManualForm:
+    case Overlay::kExperimentForm: {
+      std::size_t label_w = 0;
+      for (const FormField& f : s.form) label_w = std::max(label_w, f.label.size());
+      for (const FormField& f : s.form) {
+        std::string label = f.label;
+        label.resize(label_w, ' ');
+        std::string value = f.text + (f.selected ? "_" : "");
+        value.resize(std::max<std::size_t>(value.size(), 12), ' ');
+        out.push_back({(f.selected ? "> " : "  ") + label + "  [" + value + "]",
+                       f.selected ? A_REVERSE : A_NORMAL});
+      }
+      if (!s.overlay_lines.empty()) out.push_back({""});
+      break;
+    }
+    case Overlay::kVehiclePicker:
+      for (const VehicleRow& v : s.vehicles) {
+        out.push_back({fmt("%s %-16s %-10s %5.1fs %-16s", v.current ? "*" : " ",
+                           v.vehicle_id.c_str(), link_text(v.link), v.age_s, v.mode.c_str()),
+                       v.selected ? A_REVERSE : severity_attr(link_severity(v.link))});
+      }
+      if (s.vehicles.empty()) out.push_back({"no vehicle seen yet"});
+      if (!s.overlay_lines.empty()) out.push_back({""});
+      break;
+  }
+  for (const std::string& l : s.overlay_lines) out.push_back({l});
+  while (!out.empty() && out.back().text.empty()) out.pop_back();
+  return out;
+}
+
+// Lines longer than `width` broken at spaces (or hard when a word is longer).
+std::vector<BoxLine> wrap(const std::vector<BoxLine>& lines, std::size_t width) {
+  std::vector<BoxLine> out;
+  for (const BoxLine& l : lines) {
+    std::string rest = l.text;
+    while (rest.size() > width) {
+      std::size_t cut = rest.rfind(' ', width);
+      if (cut == std::string::npos || cut == 0) cut = width;
+      out.push_back({rest.substr(0, cut), l.attr});
+      rest = rest.substr(cut);
+      if (!rest.empty() && rest.front() == ' ') rest.erase(0, 1);
+    }
+    out.push_back({rest, l.attr});
+  }
+  return out;
+}
+
+const char* overlay_title(Overlay o) {
+  switch (o) {
+    case Overlay::kNone:
+      return "";
+    case Overlay::kHelp:
+      return "HELP";
+    case Overlay::kConfirmApprove:
+      return "CONFIRM APPROVE";
+    case Overlay::kConfirmReject:
+      return "CONFIRM REJECT";
+    case Overlay::kConfirmQuit:
+      return "CONFIRM QUIT";
+    case Overlay::kHeadingForm:
+      return "SET HEADING";
+    case Overlay::kManualForm:
+      return "MANUAL RUDDER";
+    case Overlay::kExperimentForm:
+      return "START EXPERIMENT";
+    case Overlay::kVehiclePicker:
+      return "VEHICLES";
+  }
+  return "";
+}
+
+void overlay(const Screen& s) {
+  if (s.overlay == Overlay::kNone) return;
+  const std::vector<BoxLine> content =
+      wrap(overlay_content(s), static_cast<std::size_t>(std::max(10, cols() - 6)));
+  int width = 24;
+  for (const BoxLine& l : content) width = std::max(width, static_cast<int>(l.text.size()));
+  const int w = std::min(width + 4, cols() - 2);
+  const int h = std::min(static_cast<int>(content.size()) + 2, rows() - 2);
+  const Rect box{(rows() - h) / 2, (cols() - w) / 2, h, w};
+  fill(box);
+  const Rect inside = frame(box, overlay_title(s.overlay));
+  for (int i = 0; i < inside.h && i < static_cast<int>(content.size()); ++i) {
+    const BoxLine& l = content[static_cast<std::size_t>(i)];
+    put(inside.y + i, inside.x + 1, inside.w - 2, l.text, l.attr);
+  }
+}
+
+}  // namespace
+
+bool init_colors() {
+  const char* no_color = std::getenv("NO_COLOR");
+  g_color = has_colors() && (no_color == nullptr || no_color[0] == '\0');
+  if (!g_color) return false;
+  start_color();
+  use_default_colors();
+  init_pair(kPairGood, COLOR_GREEN, -1);
+  init_pair(kPairWarning, COLOR_YELLOW, -1);
+  init_pair(kPairAlarm, COLOR_RED, -1);
+  init_pair(kPairHeading, COLOR_CYAN, -1);
+  init_pair(kPairReference, COLOR_MAGENTA, -1);
+  return true;
+}
+
+void draw_screen(const Screen& s, const DrawContext& ctx) {
+  erase();
+  if (rows() < 12 || cols() < 40) {
+    put(0, 0, cols(), "helmtune-ground: terminal too small", A_BOLD);
+    put(1, 0, cols(), s.mode + " " + link_text(s.link));
+  } else {
+    header(s, ctx);
+    if (cols() >= 120 && rows() >= 30) {
+      wide_layout(s, ctx);
+    } else {
+      compact_layout(s, ctx);
+    }
+    status_and_footer(s);
+    overlay(s);
+  }
+  wnoutrefresh(stdscr);
+  doupdate();
+}
+
+}  // namespace helmtune::ground
