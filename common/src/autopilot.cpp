@@ -242,16 +242,28 @@ std::string Autopilot::start_experiment(const ExperimentParams& params) {
   if (mode_ == Mode::kSelfOscillation) return "an experiment is already running";
   if (mode_ == Mode::kFailsafe) return "in failsafe: hold a heading first";
   if (!compass_healthy()) return "no fresh compass heading: cannot run an experiment";
+  // Everything is checked and built before anything changes: a refusal leaves the last
+  // experiment's record as it was.
+  std::optional<OscillationMonitor> monitor;
+  std::unique_ptr<Relay> relay;
   try {
     params.validate(config_.rudder_max_rad);
-    monitor_ = OscillationMonitor(params.monitor);
-    relay_ = std::make_unique<Relay>(params.relay_rudder_rad, params.hysteresis_rad);
+    monitor.emplace(params.monitor);
+    relay = std::make_unique<Relay>(params.relay_rudder_rad, params.hysteresis_rad);
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
+  const double reference =
+      mode_ == Mode::kHeadingHold ? reference_rad_ : wrap_2pi(last_compass_heading_rad_);
+  const double e = heading_error(reference, last_compass_heading_rad_);
+  if (std::abs(e) > 0.5 * params.monitor.safety_band_rad) {
+    return "heading error " + format_deg(e) + " is more than half the safety band of +-" +
+           format_deg(params.monitor.safety_band_rad) + ": let the heading settle first";
+  }
+  monitor_ = std::move(*monitor);
+  relay_ = std::move(relay);
   experiment_ = params;
-  if (mode_ != Mode::kHeadingHold) reference_rad_ = wrap_2pi(last_compass_heading_rad_);
-  const double e = heading_error(reference_rad_, last_compass_heading_rad_);
+  reference_rad_ = reference;
   relay_->reset(e);
   monitor_.start(config_.propeller_n2 * params.relay_rudder_rad, e, relay_->state());
   ++experiment_id_;

@@ -200,6 +200,21 @@ TEST(AutopilotModes, PropellerChangeDuringAnExperimentAbortsIt) {
   EXPECT_DOUBLE_EQ(ap.config().propeller_n2, 30.0);
 }
 
+TEST(AutopilotModes, ExperimentIsRefusedWhileTheHeadingIsFarFromTheReference) {
+  SimulatedTrial trial(charlie_vessel(), charlie_autopilot());
+  Autopilot& ap = trial.autopilot();
+  trial.run_for(1.0);
+  ASSERT_EQ(ap.set_heading(deg_to_rad(90.0)), "");  // from 0 deg: 90 deg to go
+  trial.run_for(1.0);
+  const std::string why = ap.start_experiment(ap.config().experiment);
+  EXPECT_NE(why.find("let the heading settle"), std::string::npos) << why;
+  EXPECT_EQ(ap.mode(), Mode::kHeadingHold);
+  EXPECT_EQ(ap.experiment_id(), 0u);
+  EXPECT_EQ(ap.experiment_progress().phase, MonitorPhase::kIdle);
+  trial.run_for(40.0);
+  EXPECT_EQ(ap.start_experiment(ap.config().experiment), "");
+}
+
 TEST(AutopilotModes, RefusalsChangeNothing) {
   SimulatedTrial trial(charlie_vessel(), charlie_autopilot());
   Autopilot& ap = trial.autopilot();

@@ -234,6 +234,15 @@ class GroundE2e : public ::testing::Test {
     type("90");
     keys("Enter");
     ASSERT_TRUE(wait_for_text("HEADING_HOLD", 30s));
+    // The agent refuses an experiment until the heading has come close to the reference.
+    const std::regex err_field(R"(err\s+([-+]?[0-9]+\.[0-9]))");
+    ASSERT_TRUE(wait_for(
+        [&](const std::string& s) {
+          std::smatch m;
+          return std::regex_search(s, m, err_field) && std::abs(std::stod(m[1].str())) < 5.0;
+        },
+        60s))
+        << "the heading did not settle on 90 deg";
   }
 
   // Starts an experiment with the form's defaults; returns the pending proposal's id.
