@@ -331,6 +331,12 @@ int run(int argc, char** argv) {
   ViewModelConfig config;
   config.sender = options.sender.empty() ? default_sender() : options.sender;
   config.lost_after_s = options.link_timeout_s;
+  // The agent answers a repeated (sender, command_id) without executing it: a restarted
+  // station with the same name must not start again at 1.
+  config.first_command_id = static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(
+          std::chrono::system_clock::now().time_since_epoch())
+          .count());
   config.stale_after_s = std::min(config.stale_after_s, options.link_timeout_s / 2.0);
   if (!options.config_file.empty()) {
     try {
