@@ -7,6 +7,7 @@
 //   for (auto& command : commands.take_all()) handle(command);
 #pragma once
 
+#include "helmtune/transport/cdr.hpp"
 #include "helmtune/transport/node.hpp"
 #include "helmtune/transport/qos.hpp"
 #include "helmtune/transport/reader.hpp"
