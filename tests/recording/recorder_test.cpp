@@ -1,0 +1,194 @@
+// The black-box recorder: schemas, channels and CDR bytes as the MCAP reader sees them,
+// rotation, and the disk-space floor.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <regex>
+
+#include "helmtune/recording/recorder.hpp"
+
+namespace helmtune::recording {
+namespace {
+
+namespace fs = std::filesystem;
+
+class RecorderTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("helmtune-recorder-" + std::to_string(getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  RecorderOptions options() const {
+    RecorderOptions o;
+    o.directory = dir_;
+    o.vehicle_id = "charlie";
+    o.min_free_bytes = 1;
+    o.header = {{"vehicle_id", "charlie"}, {"agent_version", "0.1.0"}, {"config", "{}"}};
+    return o;
+  }
+
+  static msg::Telemetry telemetry(std::uint32_t seq) {
+    msg::Telemetry t;
+    t.vehicle_id("charlie");
+    t.seq(seq);
+    t.loop_time_s(0.125 * seq);
+    t.heading_rad(0.01 * seq);
+    return t;
+  }
+
+  fs::path dir_;
+};
+
+constexpr std::uint64_t kT0 = 1'765'000'000'000'000'000;  // Dec 2025, ns since the epoch
+
+TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
+  Recorder rec(options());
+  for (std::uint32_t i = 0; i < 100; ++i) rec.record(telemetry(i), kT0 + i * 125'000'000ull);
+  msg::Command c;
+  c.vehicle_id("charlie");
+  c.sender("ground-1");
+  c.command_id(5);
+  c.kind(msg::CMD_START_EXPERIMENT);
+  rec.record(c, kT0 + 1'000'000'000);
+  rec.close();
+  const RecorderStatus st = rec.status();
+  ASSERT_EQ(st.files.size(), 1u);
+  EXPECT_EQ(st.messages, 101u);
+  EXPECT_EQ(st.dropped, 0u);
+  EXPECT_TRUE(std::regex_match(st.files[0].filename().string(),
+                               std::regex(R"(charlie_agent_\d{8}T\d{6}Z\.mcap)")))
+      << st.files[0];
+
+  mcap::Reader reader;
+  reader.open(st.files[0]);
+  EXPECT_TRUE(reader.used_summary());
+  EXPECT_TRUE(reader.warnings().empty());
+  std::map<std::string, std::uint16_t> channel_of;
+  for (const auto& [id, ch] : reader.channels()) {
+    channel_of[ch.topic] = id;
+    EXPECT_EQ(ch.message_encoding, "cdr");
+    const mcap::Schema& schema = reader.schemas().at(ch.schema_id);
+    EXPECT_EQ(schema.encoding, "omgidl");
+    EXPECT_EQ(schema.data, idl_text());
+  }
+  ASSERT_EQ(channel_of.size(), 7u);
+  EXPECT_EQ(reader.schemas().at(reader.channels().at(channel_of["helmtune/telemetry"]).schema_id).name,
+            "helmtune::msg::Telemetry");
+  ASSERT_EQ(reader.metadata().size(), 1u);
+  EXPECT_EQ(reader.metadata()[0].name, "helmtune");
+  EXPECT_EQ(reader.metadata()[0].metadata.at("agent_version"), "0.1.0");
+  EXPECT_EQ(reader.statistics().message_count, 101u);
+  EXPECT_EQ(reader.statistics().channel_message_counts.at(channel_of["helmtune/telemetry"]), 100u);
+  EXPECT_EQ(reader.statistics().message_start_time, kT0);
+
+  std::uint32_t expected_seq = 0;
+  int commands = 0;
+  for (const mcap::Message& m : reader.read_messages()) {
+    if (m.channel_id == channel_of["helmtune/telemetry"]) {
+      msg::Telemetry t;
+      ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), t));
+      EXPECT_EQ(t, telemetry(expected_seq));
+      EXPECT_EQ(m.log_time, kT0 + expected_seq * 125'000'000ull);
+      EXPECT_EQ(m.sequence, expected_seq);
+      ++expected_seq;
+    } else {
+      msg::Command back;
+      ASSERT_EQ(m.channel_id, channel_of["helmtune/command"]);
+      ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), back));
+      EXPECT_EQ(back, c);
+      ++commands;
+    }
+  }
+  EXPECT_EQ(expected_seq, 100u);
+  EXPECT_EQ(commands, 1);
+}
+
+TEST_F(RecorderTest, RotatesBySizeAndDurationEveryFileComplete) {
+  RecorderOptions o = options();
+  // A file holds the IDL once per channel: measure that overhead with an empty file first.
+  std::uint64_t empty_size = 0;
+  {
+    Recorder empty(o);
+    empty.close();
+    empty_size = fs::file_size(empty.status().files.at(0));
+    fs::remove_all(dir_);
+  }
+  o.rotate_bytes = empty_size + 16 * 1024;
+  o.chunk_bytes = 4 * 1024;
+  Recorder rec(o);
+  // 2000 samples over 250 s; a new file every 16 KiB.
+  for (std::uint32_t i = 0; i < 2000; ++i) {
+    rec.record(telemetry(i), kT0 + 1'000'000'000ull + i * 125'000'000ull);
+    if (i % 200 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  rec.close();
+  const RecorderStatus st = rec.status();
+  ASSERT_GE(st.files.size(), 3u);
+  std::uint64_t total = 0;
+  for (const fs::path& f : st.files) {
+    mcap::Reader r;
+    r.open(f);
+    EXPECT_TRUE(r.used_summary()) << f;
+    EXPECT_EQ(r.channels().size(), 7u);
+    // Rotation happens at the first message past the size: at most one chunk beyond it, plus
+    // the summary (which repeats the schemas).
+    EXPECT_LT(fs::file_size(f), o.rotate_bytes + o.chunk_bytes + empty_size) << f;
+    total += r.statistics().message_count;
+  }
+  EXPECT_EQ(total + st.dropped, 2000u);
+  EXPECT_EQ(st.dropped, 0u);
+
+  o.rotate_bytes = 1ull << 30;
+  o.rotate_seconds = 60.0;
+  fs::remove_all(dir_);
+  Recorder by_time(o);
+  for (std::uint32_t i = 0; i < 1000; ++i) by_time.record(telemetry(i), kT0 + i * 125'000'000ull);
+  by_time.close();
+  EXPECT_EQ(by_time.status().files.size(), 3u);  // 125 s: 0-60, 60-120, 120-125
+}
+
+TEST_F(RecorderTest, BelowTheDiskFloorRecordingDoesNotStartOrStops) {
+  RecorderOptions o = options();
+  o.min_free_bytes = std::numeric_limits<std::uint64_t>::max();
+  try {
+    Recorder rec(o);
+    FAIL() << "recording started below the floor";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("below the floor"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(RecorderTest, AFileCutOffStillReadsUpToTheCut) {
+  RecorderOptions o = options();
+  o.chunk_bytes = 2 * 1024;
+  fs::path file;
+  {
+    Recorder rec(o);
+    for (std::uint32_t i = 0; i < 500; ++i) rec.record(telemetry(i), kT0 + i * 125'000'000ull);
+    rec.close();
+    file = rec.status().files.at(0);
+  }
+  // As if the power went at 60 % of the file: no summary, no footer, half a record.
+  const auto size = fs::file_size(file);
+  fs::resize_file(file, size * 6 / 10);
+  mcap::Reader r;
+  r.open(file);
+  EXPECT_FALSE(r.used_summary());
+  EXPECT_FALSE(r.warnings().empty());
+  const auto messages = r.read_messages();
+  EXPECT_GT(messages.size(), 200u);
+  EXPECT_LT(messages.size(), 500u);
+  for (std::size_t i = 0; i < messages.size(); ++i) {
+    msg::Telemetry t;
+    ASSERT_TRUE(transport::from_cdr(messages[i].data.data(), messages[i].data.size(), t));
+    EXPECT_EQ(t.seq(), i);  // nothing lost before the cut, nothing invented after it
+  }
+}
+
+}  // namespace
+}  // namespace helmtune::recording
