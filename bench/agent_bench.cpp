@@ -1,6 +1,7 @@
 // helmtune-agent over one minute of loop time: end-to-end telemetry latency (agent write to
 // client receive, loopback DDS on one machine, both stamps CLOCK_MONOTONIC), telemetry loss,
-// and the agent's CPU time and peak memory. The minute holds a heading and runs a relay
+// and the agent's CPU time and peak memory, black box recording on. The minute holds a
+// heading and runs a relay
 // experiment, with a heartbeat every second as a ground station would send.
 //   agent_bench [--seconds S] [--speed K] [--domain N]
 #include <signal.h>
@@ -76,7 +77,8 @@ int main(int argc, char** argv) {
     if (!std::freopen("/dev/null", "w", stdout)) _exit(126);
     execl(HELMTUNE_AGENT, HELMTUNE_AGENT, "--config", config.c_str(), "--speed", spd.c_str(),
           "--duration", dur.c_str(), "--domain", dom.c_str(), "--vehicle", vehicle.c_str(),
-          "--state-dir", state.c_str(), static_cast<char*>(nullptr));
+          "--state-dir", state.c_str(), "--record-dir", (state / "logs").c_str(),
+          static_cast<char*>(nullptr));
     _exit(127);
   }
 

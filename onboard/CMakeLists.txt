@@ -2,7 +2,8 @@ add_subdirectory(agent)
 find_package(CLI11 REQUIRED)
 
 add_executable(helmtune-agent agent_main.cpp dds_adapter.cpp)
-target_link_libraries(helmtune-agent PRIVATE helmtune_agent_core helmtune_transport CLI11::CLI11
+target_link_libraries(helmtune-agent PRIVATE helmtune_agent_core helmtune_transport
+                      helmtune_recording CLI11::CLI11
                       helmtune_warnings)
 
 add_executable(helmtune-sim sim_main.cpp)

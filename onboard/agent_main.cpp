@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdio>
 #include <ctime>
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -18,6 +19,7 @@
 #include "helmtune/agent/gains_store.hpp"
 #include "helmtune/agent/supervisor.hpp"
 #include "helmtune/agent/vehicle_io.hpp"
+#include "helmtune/recording/recorder.hpp"
 #include "helmtune/transport/transport.hpp"
 
 namespace {
@@ -38,6 +40,13 @@ std::int64_t mono_ns() {
   timespec ts{};
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// Log time of the recordings: ns since the Unix epoch.
+std::uint64_t unix_ns() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
 }
 
 double thread_cpu_s() {
@@ -95,7 +104,8 @@ int main(int argc, char** argv) {
   double speed = 1.0;
   double duration_s = 0.0;
   int domain = -1;
-  std::string vehicle, state_dir;
+  std::string vehicle, state_dir, record_dir;
+  bool no_record = false;
   app.add_option("-c,--config", config_path, "configuration file (JSON)");
   app.add_option("--speed", speed, "simulation speed-up: the loop runs on simulated time")
       ->check(CLI::Range(0.01, 1000.0));
@@ -105,6 +115,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 232));
   app.add_option("--vehicle", vehicle, "vehicle id (overrides the configuration)");
   app.add_option("--state-dir", state_dir, "directory of the approved gains");
+  app.add_option("--record-dir", record_dir, "directory of the recordings (overrides the config)");
+  app.add_flag("--no-record", no_record, "do not record (the black box is on by default)");
   CLI11_PARSE(app, argc, argv);
 
   helmtune::agent::AgentConfig config;
@@ -117,6 +129,8 @@ int main(int argc, char** argv) {
   if (domain >= 0) config.dds.domain_id = domain;
   if (!vehicle.empty()) config.vehicle_id = vehicle;
   if (!state_dir.empty()) config.state_dir = state_dir;
+  if (!record_dir.empty()) config.recording.directory = record_dir;
+  if (no_record) config.recording.enabled = false;
   const std::string& vid = config.vehicle_id;
 
   try {
@@ -149,6 +163,34 @@ int main(int argc, char** argv) {
     tp::Writer<helmtune::msg::AgentStatus> status_w(node);
     tp::Reader<helmtune::msg::Command> command_r(node);
 
+    // The black box. A recorder that cannot start is reported; the vehicle still runs.
+    std::unique_ptr<helmtune::recording::Recorder> recorder;
+    if (config.recording.enabled) {
+      helmtune::recording::RecorderOptions ro;
+      ro.directory = config.recording.directory;
+      ro.vehicle_id = vid;
+      ro.role = "agent";
+      ro.rotate_bytes = static_cast<std::uint64_t>(config.recording.rotate_mb * 1048576.0);
+      ro.rotate_seconds = 60.0 * config.recording.rotate_minutes;
+      ro.min_free_bytes = static_cast<std::uint64_t>(config.recording.min_free_mb * 1048576.0);
+      ro.header = {{"vehicle_id", vid},
+                   {"agent_version", kVersion},
+                   {"config_file", config_path},
+                   {"config", config.source_text},
+                   {"speed_factor", format_speed(speed)}};
+      try {
+        recorder = std::make_unique<helmtune::recording::Recorder>(ro);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "helmtune-agent: warning: not recording: %s\n", e.what());
+      }
+    }
+    std::string last_record_warning;
+    // Publishes and records: the recording holds exactly the CDR that went out.
+    auto publish = [&](auto& writer, const auto& m) {
+      writer.write(m);
+      if (recorder) recorder->record(m, unix_ns());
+    };
+
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
 
@@ -180,6 +222,7 @@ int main(int argc, char** argv) {
       // Commands first, so that the step sees their effect; one ack each.
       for (const helmtune::msg::Command& m : command_r.take_all()) {
         if (m.vehicle_id() != vid) continue;
+        if (recorder) recorder->record(m, unix_ns());
         helmtune::agent::CommandRequest req;
         std::string err;
         helmtune::agent::CommandReply reply;
@@ -189,7 +232,7 @@ int main(int argc, char** argv) {
           reply = {m.command_id(), m.sender(), helmtune::agent::CommandKind::kHeartbeat, false,
                    err};
         }
-        ack_w.write(helmtune::agent::to_msg(reply, vid, mono_ns()));
+        publish(ack_w, helmtune::agent::to_msg(reply, vid, mono_ns()));
         if (req.kind != helmtune::agent::CommandKind::kHeartbeat || !reply.accepted) {
           log_line(sim_t, std::string(to_string(reply.kind)) + " from " + reply.sender + ": " +
                               (reply.accepted ? "accepted" : "rejected: " + reply.reason));
@@ -207,12 +250,12 @@ int main(int argc, char** argv) {
       const helmtune::Autopilot& ap = sup.autopilot();
       for (const auto& e : sup.autopilot().take_events()) log_line(e.time_s, e.text);
 
-      telemetry_w.write(helmtune::agent::to_msg(ap, vid, mono_ns(), seq++));
+      publish(telemetry_w, helmtune::agent::to_msg(ap, vid, mono_ns(), seq++));
       if (ap.experiment_progressed()) {
-        ident_w.write(helmtune::agent::identification_msg(ap, vid, mono_ns()));
+        publish(ident_w, helmtune::agent::identification_msg(ap, vid, mono_ns()));
       }
       if (sup.take_proposal_changed() && sup.proposal()) {
-        proposal_w.write(helmtune::agent::to_msg(*sup.proposal(), vid, mono_ns()));
+        publish(proposal_w, helmtune::agent::to_msg(*sup.proposal(), vid, mono_ns()));
       }
       if (auto g = sup.take_gains_to_persist()) {
         g->approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
@@ -225,7 +268,7 @@ int main(int argc, char** argv) {
         }
       }
       if (sup.take_active_gains_changed()) {
-        gains_w.write(helmtune::agent::to_msg(sup.active_gains(), vid, mono_ns()));
+        publish(gains_w, helmtune::agent::to_msg(sup.active_gains(), vid, mono_ns()));
       }
       // Health is for people: at its rate on the wall clock, whatever the simulation speed.
       if (link_t >= next_status_s) {
@@ -249,7 +292,12 @@ int main(int argc, char** argv) {
         s.ground_stations_seen(static_cast<std::uint32_t>(sup.ground_stations_seen()));
         const double since = sup.since_ground_contact_s(link_t);
         s.last_ground_contact_s(std::isfinite(since) ? since : -1.0);
-        status_w.write(s);
+        publish(status_w, s);
+        if (recorder) {
+          const std::string w = recorder->status().warning;
+          if (!w.empty() && w != last_record_warning) log_line(sim_t, "warning: " + w);
+          last_record_warning = w;
+        }
       }
       stats.add_cpu(thread_cpu_s() - cpu0);
     }
@@ -258,7 +306,8 @@ int main(int argc, char** argv) {
     sup.autopilot().set_idle();
     const double t_end = simulation.vessel().time_s();
     rudder.command_rudder(sup.step(t_end, heading.latest_heading(), mono_s() - wall0));
-    telemetry_w.write(helmtune::agent::to_msg(sup.autopilot(), vid, mono_ns(), seq++));
+    publish(telemetry_w, helmtune::agent::to_msg(sup.autopilot(), vid, mono_ns(), seq++));
+    if (recorder) recorder->close();
     log_line(t_end, "stopped: rudder centred");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "helmtune-agent: %s\n", e.what());

@@ -13,11 +13,14 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "helmtune/mcap/mcap.hpp"
 #include "helmtune/transport/transport.hpp"
 
 namespace {
@@ -52,6 +55,7 @@ class AgentFixture : public ::testing::Test {
     config_["simulation"]["wave"]["torque_std_v_rad"] = 0.0;
     config_["safety"]["ground_link_timeout_s"] = 2.0;
     config_["state_dir"] = (dir_ / "state").string();
+    config_["recording"]["directory"] = (dir_ / "logs").string();
   }
   void TearDown() override {
     stop_agent();
@@ -284,6 +288,53 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   // SIGTERM: rudder centred, clean exit; the restart comes back on the approved gains.
   EXPECT_EQ(stop_agent(SIGTERM), 0) << agent_log();
   EXPECT_NE(agent_log().find("stopped: rudder centred"), std::string::npos);
+
+  // The black box holds the trial: every command this client sent, an ack for each, the
+  // proposal in both states, telemetry without gaps, and the config in the header.
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir_ / "logs")) files.push_back(e.path());
+  ASSERT_EQ(files.size(), 1u);
+  helmtune::mcap::Reader log;
+  log.open(files[0]);
+  EXPECT_TRUE(log.used_summary());
+  EXPECT_TRUE(log.warnings().empty());
+  std::map<std::string, std::uint16_t> channel;
+  for (const auto& [cid, ch] : log.channels()) channel[ch.topic] = cid;
+  ASSERT_EQ(log.metadata().size(), 1u);
+  EXPECT_EQ(log.metadata()[0].metadata.at("vehicle_id"), vehicle_);
+  EXPECT_NE(log.metadata()[0].metadata.at("config").find("\"recording\""), std::string::npos);
+  std::set<std::uint64_t> commands, acks;
+  std::vector<msg::ProposalState> proposal_states;
+  std::uint32_t last_seq = 0;
+  std::uint64_t telemetry = 0, gaps = 0;
+  for (const helmtune::mcap::Message& m : log.read_messages()) {
+    if (m.channel_id == channel["helmtune/command"]) {
+      msg::Command c;
+      ASSERT_TRUE(tp::from_cdr(m.data.data(), m.data.size(), c));
+      if (c.sender() == "test-ground" && c.kind() != msg::CMD_HEARTBEAT) {
+        commands.insert(c.command_id());
+      }
+    } else if (m.channel_id == channel["helmtune/command_ack"]) {
+      msg::CommandAck a;
+      ASSERT_TRUE(tp::from_cdr(m.data.data(), m.data.size(), a));
+      if (a.sender() == "test-ground" && a.kind() != msg::CMD_HEARTBEAT) acks.insert(a.command_id());
+    } else if (m.channel_id == channel["helmtune/proposal"]) {
+      msg::GainsProposal p;
+      ASSERT_TRUE(tp::from_cdr(m.data.data(), m.data.size(), p));
+      proposal_states.push_back(p.state());
+    } else if (m.channel_id == channel["helmtune/telemetry"]) {
+      msg::Telemetry t;
+      ASSERT_TRUE(tp::from_cdr(m.data.data(), m.data.size(), t));
+      if (telemetry++ > 0 && t.seq() != last_seq + 1) ++gaps;
+      last_seq = t.seq();
+    }
+  }
+  EXPECT_EQ(commands.size(), 5u);  // heading, start, wrong approve, approve, reject
+  EXPECT_EQ(acks, commands);
+  EXPECT_EQ(proposal_states,
+            (std::vector<msg::ProposalState>{msg::PROPOSAL_PENDING, msg::PROPOSAL_APPROVED}));
+  EXPECT_GT(telemetry, 400u);
+  EXPECT_EQ(gaps, 0u);
   start_agent(40.0);
   Client late(vehicle_, "late-ground");
   const auto restored = late.wait_for(late.gains_r, [](auto&) { return true; }, 10s);

@@ -131,6 +131,7 @@ class GroundE2e : public ::testing::Test {
     config["rudder"]["rate_deg_s"] = 1000.0;
     config["simulation"]["wave"]["torque_std_v_rad"] = 0.0;
     config["state_dir"] = (dir_ / "state").string();
+    config["recording"]["directory"] = (dir_ / "logs").string();
     config_path_ = (dir_ / "agent.json").string();
     std::ofstream(config_path_) << config.dump(2);
   }

@@ -147,10 +147,15 @@ TEST_F(ConfigTest, OptionalKeysTakeTheirDefaults) {
   json j = charlie_json();
   j.erase("dds");
   j.erase("safety");
+  j.erase("recording");
   j.erase("status_rate_hz");
   write(j.dump());
   const AgentConfig c = load_config(file_);
   const AgentConfig defaults;
+  EXPECT_TRUE(c.recording.enabled);
+  EXPECT_EQ(fs::path(c.recording.directory), dir_ / "logs");
+  EXPECT_DOUBLE_EQ(c.recording.rotate_mb, 256.0);
+  EXPECT_DOUBLE_EQ(c.recording.min_free_mb, 512.0);
   EXPECT_DOUBLE_EQ(c.status_rate_hz, defaults.status_rate_hz);
   EXPECT_DOUBLE_EQ(c.safety.ground_link_timeout_s, defaults.safety.ground_link_timeout_s);
   EXPECT_EQ(c.dds.domain_id, defaults.dds.domain_id);
@@ -233,6 +238,10 @@ TEST_F(ConfigTest, OutOfRangeNamesKeyValueAndRange) {
             file_ + ": dds.domain_id must be an integer in [0, 232], got 300");
   EXPECT_EQ(error_for([](json& j) { j["status_rate_hz"] = 20; }),
             file_ + ": status_rate_hz must be in (0, 8] (control_rate_hz), got 20");
+  EXPECT_EQ(error_for([](json& j) { j["recording"]["rotate_mb"] = 0; }),
+            file_ + ": recording.rotate_mb must be in (0, 1e+06], got 0");
+  EXPECT_EQ(error_for([](json& j) { j["recording"]["enabled"] = "yes"; }),
+            file_ + ": recording.enabled must be true or false, got \"yes\"");
 }
 
 TEST_F(ConfigTest, NonIntegerCountIsRefused) {

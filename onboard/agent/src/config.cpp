@@ -270,7 +270,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   const Section top(root, "", &source_name,
                     {"vehicle_id", "control_rate_hz", "status_rate_hz", "state_dir",
                      "propeller_n2_v", "rudder", "compass", "estimator", "experiment", "design",
-                     "prior_model", "initial_gains", "simulation", "safety", "dds"});
+                     "prior_model", "initial_gains", "simulation", "safety", "dds",
+                     "recording"});
   AgentConfig c;
   AutopilotConfig& a = c.autopilot;
   VesselSimConfig& v = c.simulation;
@@ -371,6 +372,23 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
     c.dds.network = dds.boolean_or("network", c.dds.network);
   }
   c.dds.profiles_file = resolve(c.dds.profiles_file, source_name);
+  if (top.has("recording")) {
+    const Section rec = top.section(
+        "recording", {"enabled", "directory", "rotate_mb", "rotate_minutes", "min_free_mb"});
+    c.recording.enabled = rec.boolean_or("enabled", c.recording.enabled);
+    c.recording.directory = rec.string_or("directory", c.recording.directory);
+    if (c.recording.directory.empty()) {
+      rec.fail("directory", "must be a non-empty path", root.at("recording").at("directory"));
+    }
+    c.recording.rotate_mb = rec.number_or("rotate_mb", c.recording.rotate_mb,
+                                          open_closed(0.0, 1e6));
+    c.recording.rotate_minutes = rec.number_or("rotate_minutes", c.recording.rotate_minutes,
+                                               open_closed(0.0, 1440.0));
+    c.recording.min_free_mb = rec.number_or("min_free_mb", c.recording.min_free_mb,
+                                            closed(0.0, 1e7));
+  }
+  c.recording.directory = resolve(c.recording.directory, source_name);
+  c.source_text = json_text;
 
   // The common validators check what the key ranges above cannot (and guard against a
   // range here drifting from theirs).

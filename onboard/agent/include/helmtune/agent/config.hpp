@@ -23,6 +23,15 @@ struct DdsConfig {
   bool network = false;                  // code-configured transport: all interfaces
 };
 
+// The black box (idl/recording): every message published and command received.
+struct RecordingConfig {
+  bool enabled = true;
+  std::string directory = "logs";        // relative: to the configuration file
+  double rotate_mb = 256.0;              // a new file beyond this size
+  double rotate_minutes = 60.0;          // or after this long
+  double min_free_mb = 512.0;            // stop recording below this free disk space
+};
+
 struct AgentConfig {
   std::string vehicle_id = "charlie";
   double control_rate_hz = 8.0;
@@ -32,6 +41,8 @@ struct AgentConfig {
   SafetyConfig safety;
   DdsConfig dds;
   std::string state_dir = "state";       // approved gains live here (relative: to the file)
+  RecordingConfig recording;
+  std::string source_text;               // the file as read, for the recording's header
 };
 
 // Throws ConfigError. `path` is used for messages and to resolve relative paths.
