@@ -219,7 +219,17 @@ int main(int argc, char** argv) {
       const double cpu0 = thread_cpu_s();
       const double link_t = wake - wall0;
 
-      // Commands first, so that the step sees their effect; one ack each.
+      simulation.advance_to(sim_t);
+      // A bad propeller reading keeps the last good n^2; it is reported once, not per step.
+      const std::string propeller_err = sup.autopilot().set_propeller_n2(propeller.propeller_n2());
+      if (propeller_err != last_propeller_err && !propeller_err.empty()) {
+        log_line(sim_t, "warning: " + propeller_err);
+      }
+      last_propeller_err = propeller_err;
+      rudder.command_rudder(sup.step(sim_t, heading.latest_heading(), link_t));
+      // Commands after the step: the step has taken in the newest sensor data (the first
+      // compass sample included), and what a command changes is published below and acts
+      // from the next step on. One ack each.
       for (const helmtune::msg::Command& m : command_r.take_all()) {
         if (m.vehicle_id() != vid) continue;
         if (recorder) recorder->record(m, unix_ns());
@@ -238,15 +248,6 @@ int main(int argc, char** argv) {
                               (reply.accepted ? "accepted" : "rejected: " + reply.reason));
         }
       }
-
-      simulation.advance_to(sim_t);
-      // A bad propeller reading keeps the last good n^2; it is reported once, not per step.
-      const std::string propeller_err = sup.autopilot().set_propeller_n2(propeller.propeller_n2());
-      if (propeller_err != last_propeller_err && !propeller_err.empty()) {
-        log_line(sim_t, "warning: " + propeller_err);
-      }
-      last_propeller_err = propeller_err;
-      rudder.command_rudder(sup.step(sim_t, heading.latest_heading(), link_t));
       const helmtune::Autopilot& ap = sup.autopilot();
       for (const auto& e : sup.autopilot().take_events()) log_line(e.time_s, e.text);
 

@@ -222,7 +222,6 @@ void Autopilot::change_mode(Mode mode, const std::string& why, AutopilotEvent::S
     event(sev, std::string(to_string(mode_)) + " -> " + to_string(mode) + ": " + why);
   }
   mode_ = mode;
-  telemetry_.mode = mode;
 }
 
 void Autopilot::event(AutopilotEvent::Severity severity, std::string text) {
@@ -308,7 +307,6 @@ std::string Autopilot::set_manual(double rudder_rad) {
 std::string Autopilot::set_estimator(EstimatorKind kind) {
   if (kind == estimator_kind_) return {};
   estimator_kind_ = kind;
-  telemetry_.estimator = kind;
   if (mode_ == Mode::kHeadingHold) {
     const HeadingEstimate& est = kind == EstimatorKind::kKalman ? kf_.estimate() : eb_.estimate();
     controller_.reset(rudder_rad_, est.heading_rad, est.yaw_rate_rps);

@@ -4,5 +4,7 @@ helmtune_add_tests(helmtune_agent_process_tests SOURCES agent_process_test.cpp
                    LIBS helmtune_transport helmtune_mcap nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_agent_process_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                           HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>")
+                           HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"
+                           HELMTUNE_MCAP_TS_DIR="${PROJECT_SOURCE_DIR}/tests/mcap/ts")
+target_include_directories(helmtune_agent_process_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/mcap)
 add_dependencies(helmtune_agent_process_tests helmtune-agent)

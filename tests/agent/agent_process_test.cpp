@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "helmtune/mcap/mcap.hpp"
+#include "mcap_ts.hpp"
 #include "helmtune/transport/transport.hpp"
 
 namespace {
@@ -335,6 +336,26 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
             (std::vector<msg::ProposalState>{msg::PROPOSAL_PENDING, msg::PROPOSAL_APPROVED}));
   EXPECT_GT(telemetry, 400u);
   EXPECT_EQ(gaps, 0u);
+
+  // The independent reader, the official @mcap/core, sees the same file.
+  ASSERT_EQ(helmtune::mcap_ts::ensure_mcap_core(HELMTUNE_MCAP_TS_DIR), "");
+  const auto [status, out] = helmtune::mcap_ts::run(
+      "node " + helmtune::mcap_ts::quote(std::string(HELMTUNE_MCAP_TS_DIR) + "/read_mcap.mjs") +
+      " " + helmtune::mcap_ts::quote(files[0].string()));
+  ASSERT_EQ(status, 0) << out;
+  const nlohmann::json official = nlohmann::json::parse(out).at("indexed");
+  EXPECT_EQ(official.at("used_summary"), true);
+  ASSERT_EQ(official.at("channels").size(), 7u);
+  for (const auto& c : official.at("channels")) {
+    EXPECT_EQ(c.at("message_encoding"), "cdr");
+    EXPECT_EQ(c.at("schema_name").get<std::string>().rfind("helmtune::msg::", 0), 0u);
+  }
+  for (const auto& sc : official.at("schemas")) EXPECT_EQ(sc.at("encoding"), "omgidl");
+  for (const auto& [topic, cid] : channel) {
+    EXPECT_EQ(official.at("message_counts").value(topic, -1),
+              static_cast<long long>(log.statistics().channel_message_counts.at(cid)))
+        << topic;
+  }
   start_agent(40.0);
   Client late(vehicle_, "late-ground");
   const auto restored = late.wait_for(late.gains_r, [](auto&) { return true; }, 10s);

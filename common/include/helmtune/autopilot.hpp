@@ -110,6 +110,7 @@ class Autopilot {
   std::vector<AutopilotEvent> take_events();
 
   Mode mode() const { return mode_; }
+  // What the last step() did: one consistent snapshot (a command takes effect at the next).
   const AutopilotTelemetry& telemetry() const { return telemetry_; }
   const MonitorProgress& experiment_progress() const { return monitor_.progress(); }
   OscillationMeasurement experiment_measurement() const { return monitor_.measurement(); }
