@@ -7,3 +7,7 @@ target_link_libraries(agent_bench PRIVATE helmtune_transport helmtune_warnings)
 target_compile_definitions(agent_bench PRIVATE HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>")
 add_dependencies(agent_bench helmtune-agent)
+
+add_executable(bench_recording recording_bench.cpp)
+target_link_libraries(bench_recording PRIVATE helmtune_mcap helmtune_transport benchmark::benchmark
+                      helmtune_warnings)

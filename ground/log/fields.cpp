@@ -1,0 +1,284 @@
+#include "fields.hpp"
+
+#include <array>
+
+namespace helmtune::log {
+
+void Row::add(std::string name, double v) {
+  std::array<char, 32> buf{};
+  const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  put(std::move(name), std::string(buf.data(), res.ptr));
+}
+
+std::string enum_name(msg::Mode v) {
+  switch (v) {
+    case msg::MODE_IDLE:
+      return "MODE_IDLE";
+    case msg::MODE_MANUAL:
+      return "MODE_MANUAL";
+    case msg::MODE_HEADING_HOLD:
+      return "MODE_HEADING_HOLD";
+    case msg::MODE_SELF_OSCILLATION:
+      return "MODE_SELF_OSCILLATION";
+    case msg::MODE_FAILSAFE:
+      return "MODE_FAILSAFE";
+  }
+  return std::to_string(static_cast<int>(v));
+}
+
+std::string enum_name(msg::RelayState v) {
+  switch (v) {
+    case msg::RELAY_OFF:
+      return "RELAY_OFF";
+    case msg::RELAY_HIGH:
+      return "RELAY_HIGH";
+    case msg::RELAY_LOW:
+      return "RELAY_LOW";
+  }
+  return std::to_string(static_cast<int>(v));
+}
+
+std::string enum_name(msg::Estimator v) {
+  switch (v) {
+    case msg::ESTIMATOR_EULER_BACKWARD:
+      return "ESTIMATOR_EULER_BACKWARD";
+    case msg::ESTIMATOR_KALMAN:
+      return "ESTIMATOR_KALMAN";
+  }
+  return std::to_string(static_cast<int>(v));
+}
+
+std::string enum_name(msg::IdentificationPhase v) {
+  switch (v) {
+    case msg::PHASE_NOT_STARTED:
+      return "PHASE_NOT_STARTED";
+    case msg::PHASE_COLLECTING:
+      return "PHASE_COLLECTING";
+    case msg::PHASE_CONVERGED:
+      return "PHASE_CONVERGED";
+    case msg::PHASE_IDENTIFIED:
+      return "PHASE_IDENTIFIED";
+    case msg::PHASE_FAILED:
+      return "PHASE_FAILED";
+    case msg::PHASE_ABORTED:
+      return "PHASE_ABORTED";
+  }
+  return std::to_string(static_cast<int>(v));
+}
+
+std::string enum_name(msg::ProposalState v) {
+  switch (v) {
+    case msg::PROPOSAL_PENDING:
+      return "PROPOSAL_PENDING";
+    case msg::PROPOSAL_APPROVED:
+      return "PROPOSAL_APPROVED";
+    case msg::PROPOSAL_REJECTED:
+      return "PROPOSAL_REJECTED";
+    case msg::PROPOSAL_SUPERSEDED:
+      return "PROPOSAL_SUPERSEDED";
+  }
+  return std::to_string(static_cast<int>(v));
+}
+
+std::string enum_name(msg::CommandKind v) {
+  switch (v) {
+    case msg::CMD_SET_HEADING:
+      return "CMD_SET_HEADING";
+    case msg::CMD_START_EXPERIMENT:
+      return "CMD_START_EXPERIMENT";
+    case msg::CMD_ABORT:
+      return "CMD_ABORT";
+    case msg::CMD_APPROVE_PROPOSAL:
+      return "CMD_APPROVE_PROPOSAL";
+    case msg::CMD_REJECT_PROPOSAL:
+      return "CMD_REJECT_PROPOSAL";
+    case msg::CMD_SET_ESTIMATOR:
+      return "CMD_SET_ESTIMATOR";
+    case msg::CMD_MANUAL_RUDDER:
+      return "CMD_MANUAL_RUDDER";
+    case msg::CMD_IDLE:
+      return "CMD_IDLE";
+    case msg::CMD_HEARTBEAT:
+      return "CMD_HEARTBEAT";
+  }
+  return std::to_string(static_cast<int>(v));
+}
+
+std::string enum_name(msg::CommandResult v) {
+  switch (v) {
+    case msg::RESULT_ACCEPTED:
+      return "RESULT_ACCEPTED";
+    case msg::RESULT_REJECTED:
+      return "RESULT_REJECTED";
+  }
+  return std::to_string(static_cast<int>(v));
+}
+
+void fields(const msg::Telemetry& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("stamp_ns", m.stamp_ns());
+  r.add("loop_time_s", m.loop_time_s());
+  r.add("mode", m.mode());
+  r.add("heading_rad", m.heading_rad());
+  r.add("reference_rad", m.reference_rad());
+  r.add("heading_error_rad", m.heading_error_rad());
+  r.add("yaw_rate_rps", m.yaw_rate_rps());
+  r.add("rudder_cmd_rad", m.rudder_cmd_rad());
+  r.add("rudder_max_rad", m.rudder_max_rad());
+  r.add("relay_state", m.relay_state());
+  r.add("relay_input_rad", m.relay_input_rad());
+  r.add("relay_output_rad", m.relay_output_rad());
+  r.add("relay_hysteresis_rad", m.relay_hysteresis_rad());
+  r.add("estimator", m.estimator());
+  r.add("compass_age_s", m.compass_age_s());
+  r.add("seq", m.seq());
+}
+
+void fields(const msg::IdentificationStatus& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("stamp_ns", m.stamp_ns());
+  r.add("experiment_id", m.experiment_id());
+  r.add("phase", m.phase());
+  r.add("half_periods_collected", m.half_periods_collected());
+  r.add("half_periods_required", m.half_periods_required());
+  r.add("spread_amplitude", m.spread_amplitude());
+  r.add("spread_period", m.spread_period());
+  r.add("spread_hysteresis", m.spread_hysteresis());
+  r.add("spread_threshold", m.spread_threshold());
+  r.add("amplitude_rad", m.amplitude_rad());
+  r.add("offset_rad", m.offset_rad());
+  r.add("period_s", m.period_s());
+  r.add("hysteresis_measured_rad", m.hysteresis_measured_rad());
+  r.add("time_high_s", m.time_high_s());
+  r.add("time_low_s", m.time_low_s());
+  r.add("bias_torque", m.bias_torque());
+  r.add("elapsed_s", m.elapsed_s());
+  r.add("time_limit_s", m.time_limit_s());
+  r.add("reason", m.reason());
+}
+
+void fields(const msg::GainsProposal& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("proposal_id", m.proposal_id());
+  r.add("experiment_id", m.experiment_id());
+  r.add("inertia", m.inertia());
+  r.add("quadratic_drag", m.quadratic_drag());
+  r.add("linear_drag", m.linear_drag());
+  r.add("bias_torque", m.bias_torque());
+  r.add("omega_rps", m.omega_rps());
+  r.add("gains.k_i", m.gains().k_i());
+  r.add("gains.k_p", m.gains().k_p());
+  r.add("gains.k_d", m.gains().k_d());
+  r.add("gains.drag_comp", m.gains().drag_comp());
+  r.add("gains.yaw_rate_limit_rps", m.gains().yaw_rate_limit_rps());
+  r.add("gains.bias_torque", m.gains().bias_torque());
+  r.add("design_frequency_rps", m.design_frequency_rps());
+  r.add("predicted_overshoot", m.predicted_overshoot());
+  r.add("predicted_first_max_s", m.predicted_first_max_s());
+  r.add("predicted_settling_s", m.predicted_settling_s());
+  r.add("state", m.state());
+  r.add("stamp_ns", m.stamp_ns());
+}
+
+void fields(const msg::ActiveGains& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("gains.k_i", m.gains().k_i());
+  r.add("gains.k_p", m.gains().k_p());
+  r.add("gains.k_d", m.gains().k_d());
+  r.add("gains.drag_comp", m.gains().drag_comp());
+  r.add("gains.yaw_rate_limit_rps", m.gains().yaw_rate_limit_rps());
+  r.add("gains.bias_torque", m.gains().bias_torque());
+  r.add("source_proposal_id", m.source_proposal_id());
+  r.add("since_ns", m.since_ns());
+}
+
+void fields(const msg::Command& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("command_id", m.command_id());
+  r.add("sender", m.sender());
+  r.add("kind", m.kind());
+  r.add("heading_rad", m.heading_rad());
+  r.add("rudder_rad", m.rudder_rad());
+  r.add("proposal_id", m.proposal_id());
+  r.add("estimator", m.estimator());
+  r.add("relay_rudder_rad", m.relay_rudder_rad());
+  r.add("hysteresis_rad", m.hysteresis_rad());
+  r.add("half_periods_required", m.half_periods_required());
+  r.add("spread_threshold", m.spread_threshold());
+  r.add("time_limit_s", m.time_limit_s());
+  r.add("safety_band_rad", m.safety_band_rad());
+  r.add("stamp_ns", m.stamp_ns());
+}
+
+void fields(const msg::CommandAck& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("command_id", m.command_id());
+  r.add("sender", m.sender());
+  r.add("kind", m.kind());
+  r.add("result", m.result());
+  r.add("reason", m.reason());
+  r.add("stamp_ns", m.stamp_ns());
+}
+
+void fields(const msg::AgentStatus& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("stamp_ns", m.stamp_ns());
+  r.add("version", m.version());
+  r.add("uptime_s", m.uptime_s());
+  r.add("loop_period_mean_s", m.loop_period_mean_s());
+  r.add("loop_period_jitter_s", m.loop_period_jitter_s());
+  r.add("loop_period_max_s", m.loop_period_max_s());
+  r.add("overruns", m.overruns());
+  r.add("cpu_per_step_mean_s", m.cpu_per_step_mean_s());
+  r.add("cpu_per_step_max_s", m.cpu_per_step_max_s());
+  r.add("compass_healthy", m.compass_healthy());
+  r.add("compass_age_s", m.compass_age_s());
+  r.add("simulated", m.simulated());
+  r.add("speed_factor", m.speed_factor());
+  r.add("ground_stations_seen", m.ground_stations_seen());
+  r.add("last_ground_contact_s", m.last_ground_contact_s());
+}
+
+std::string_view topic_of(transport::MessageType type) {
+  return with_type(type, []<typename T>() { return transport::MessageTraits<T>::kTopic; });
+}
+
+std::vector<std::string> csv_header(transport::MessageType type) {
+  return with_type(type, []<typename T>() {
+    Row row;
+    row.add("log_time_ns", std::uint64_t{0});
+    fields(T{}, row);
+    return row.names();
+  });
+}
+
+std::optional<transport::MessageType> channel_type(
+    const mcap::Channel& channel, const std::map<std::uint16_t, mcap::Schema>& schemas) {
+  if (channel.message_encoding != "cdr") return std::nullopt;
+  const auto schema = schemas.find(channel.schema_id);
+  if (schema == schemas.end()) return std::nullopt;
+  for (const transport::MessageType type : kAllTypes) {
+    if (channel.topic == topic_of(type) && schema->second.name == transport::type_name(type)) {
+      return type;
+    }
+  }
+  return std::nullopt;
+}
+
+std::string csv_quote(const std::string& field) {
+  std::string out = "\"";
+  for (const char c : field) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  out += '"';
+  return out;
+}
+
+std::string undecodable(const mcap::Channel& channel, const mcap::Message& message) {
+  return channel.topic + " message " + std::to_string(message.sequence) + " at log time " +
+         std::to_string(message.log_time) + " ns (" + utc_time(message.log_time) + ", " +
+         std::to_string(message.data.size()) + " bytes): cannot decode, skipped";
+}
+
+}  // namespace helmtune::log

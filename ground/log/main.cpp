@@ -1,0 +1,109 @@
+// helmtune-log: info, export, report and replay of recorded trials (MCAP black-box files).
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <csignal>
+#include <iostream>
+
+#include "log_core.hpp"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void on_signal(int) { g_stop = true; }
+
+// The reader's messages already start with the path; it is said once.
+int fail(const std::string& file, std::string reason) {
+  if (reason.rfind(file + ": ", 0) == 0) reason.erase(0, file.size() + 2);
+  std::cerr << "helmtune-log: " << file << ": " << reason << "\n";
+  return 1;
+}
+
+void print_warnings(const std::vector<std::string>& warnings) {
+  for (const std::string& w : warnings) std::cout << "warning: " << w << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"helmtune-log: inspect, export, plot and replay recorded helmtune trials (MCAP)"};
+  app.require_subcommand(1);
+
+  std::vector<std::string> info_files;
+  CLI::App* info = app.add_subcommand("info", "vehicle, times, topics, experiments of each file");
+  info->add_option("FILE", info_files, "MCAP recording(s)")->required();
+
+  std::string export_file, export_dir;
+  CLI::App* exp = app.add_subcommand("export", "one CSV per topic");
+  exp->add_option("FILE", export_file, "MCAP recording")->required();
+  exp->add_option("--csv", export_dir, "output directory (created if missing)")->required();
+
+  std::string report_file, report_dir;
+  CLI::App* rep = app.add_subcommand("report", "SVG plots, rudder PSD per estimator, index.html");
+  rep->add_option("FILE", report_file, "MCAP recording")->required();
+  rep->add_option("--out", report_dir, "output directory (created if missing)")->required();
+
+  std::string replay_file;
+  helmtune::log::ReplayOptions replay_options;
+  CLI::App* rpl = app.add_subcommand("replay", "republish every message on its topic (DDS)");
+  rpl->add_option("FILE", replay_file, "MCAP recording")->required();
+  rpl->add_option("--rate", replay_options.rate, "times the recorded timing")
+      ->check(CLI::PositiveNumber);
+  rpl->add_option("--domain", replay_options.domain_id,
+                  "DDS domain (default HELMTUNE_DOMAIN_ID or 0)")
+      ->check(CLI::Range(0, 232));
+  rpl->add_flag("--loop", replay_options.loop, "start again at the end");
+  rpl->add_option("--wait-readers", replay_options.wait_readers_s,
+                  "wait up to this many seconds for a telemetry reader before starting");
+
+  CLI11_PARSE(app, argc, argv);
+
+  if (info->parsed()) {
+    int rc = 0;
+    for (std::size_t i = 0; i < info_files.size(); ++i) {
+      try {
+        if (i > 0) std::cout << "\n";
+        helmtune::log::print_info(helmtune::log::read_info(info_files[i]), std::cout);
+      } catch (const std::exception& e) {
+        rc = fail(info_files[i], e.what());
+      }
+    }
+    return rc;
+  }
+  if (exp->parsed()) {
+    try {
+      const auto result = helmtune::log::export_csv(export_file, export_dir);
+      for (const auto& f : result.files) std::cout << "wrote " << f.string() << "\n";
+      std::cout << result.rows << " rows\n";
+      print_warnings(result.warnings);
+    } catch (const std::exception& e) {
+      return fail(export_file, e.what());
+    }
+    return 0;
+  }
+  if (rep->parsed()) {
+    try {
+      const auto result = helmtune::log::write_report(report_file, report_dir);
+      for (const auto& f : result.files) std::cout << "wrote " << f.string() << "\n";
+      std::cout << helmtune::log::psd_summary(result) << "\n";
+      print_warnings(result.warnings);
+    } catch (const std::exception& e) {
+      return fail(report_file, e.what());
+    }
+    return 0;
+  }
+  if (rpl->parsed()) {
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    try {
+      const std::uint64_t n =
+          helmtune::log::replay(replay_file, replay_options, &g_stop, std::cout);
+      std::cout << n << " messages replayed\n";
+    } catch (const std::exception& e) {
+      return fail(replay_file, e.what());
+    }
+    return 0;
+  }
+  return 0;
+}

@@ -1,0 +1,421 @@
+// helmtune-log on a synthetic recording: info figures, CSV export, the report's PSD, errors
+// on bad and truncated files, and replay onto a live DDS reader.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "helmtune/recording/recorder.hpp"
+#include "helmtune/transport/transport.hpp"
+#include "log_core.hpp"
+
+namespace helmtune::log {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::uint64_t kT0 = 1'765'000'000'000'000'000;  // Dec 2025, ns since the epoch
+constexpr std::uint64_t kStepNs = 125'000'000;            // 8 Hz
+constexpr std::uint32_t kTelemetryCount = 1600;           // 200 s
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::uint64_t at(double t_s) { return kT0 + static_cast<std::uint64_t>(std::llround(t_s * 1e9)); }
+
+std::string vehicle() { return "logtest-" + std::to_string(getpid()); }
+
+double heading_at(std::uint32_t i) { return 1.5 + 0.1 * std::sin(0.01 * i); }
+
+// 0-80 s heading hold on EB with a noisy rudder, 80-110 s the relay experiment, 110-200 s
+// heading hold on KF with a smooth rudder; experiment 1 identified, proposal 7 approved.
+fs::path make_recording(const fs::path& dir) {
+  recording::RecorderOptions o;
+  o.directory = dir;
+  o.vehicle_id = vehicle();
+  o.min_free_bytes = 1;
+  o.queue_capacity = 100000;
+  o.header = {{"vehicle_id", vehicle()}, {"agent_version", "0.1.0-test"}, {"config", "{}"}};
+  recording::Recorder rec(o);
+
+  std::mt19937 rng(42);
+  std::normal_distribution<double> noise(0.0, 2.0 * kDeg);
+  for (std::uint32_t i = 0; i < kTelemetryCount; ++i) {
+    const double t = 0.125 * i;
+    msg::Telemetry m;
+    m.vehicle_id(vehicle());
+    m.stamp_ns(static_cast<std::int64_t>(i) * 125'000'000);
+    m.loop_time_s(t);
+    m.seq(i);
+    m.heading_rad(heading_at(i));
+    m.reference_rad(1.5);
+    m.rudder_max_rad(35.0 * kDeg);
+    if (t < 80.0) {
+      m.mode(msg::MODE_HEADING_HOLD);
+      m.estimator(msg::ESTIMATOR_EULER_BACKWARD);
+      m.rudder_cmd_rad(noise(rng));
+    } else if (t < 110.0) {
+      m.mode(msg::MODE_SELF_OSCILLATION);
+      m.estimator(msg::ESTIMATOR_EULER_BACKWARD);
+      const bool high = static_cast<int>((t - 80.0) / 5.0) % 2 == 0;
+      m.relay_state(high ? msg::RELAY_HIGH : msg::RELAY_LOW);
+      m.rudder_cmd_rad((high ? 20.0 : -20.0) * kDeg);
+      m.relay_output_rad(20.0 * kDeg);
+      m.relay_hysteresis_rad(5.0 * kDeg);
+    } else {
+      m.mode(msg::MODE_HEADING_HOLD);
+      m.estimator(msg::ESTIMATOR_KALMAN);
+      m.rudder_cmd_rad(3.0 * kDeg * std::sin(2.0 * std::numbers::pi * 0.05 * t));
+    }
+    rec.record(m, at(t));
+  }
+  for (int k = 0; k < 200; ++k) {
+    msg::AgentStatus s;
+    s.vehicle_id(vehicle());
+    s.version("0.1.0-test");
+    s.uptime_s(k);
+    rec.record(s, at(k + 0.5));
+  }
+  for (std::uint32_t k = 0; k <= 5; ++k) {
+    msg::IdentificationStatus s;
+    s.vehicle_id(vehicle());
+    s.experiment_id(1);
+    s.half_periods_collected(k);
+    s.half_periods_required(4);
+    s.phase(k < 4 ? msg::PHASE_COLLECTING : k == 4 ? msg::PHASE_CONVERGED : msg::PHASE_IDENTIFIED);
+    rec.record(s, at(80.0 + 5.0 * k + 0.01));
+  }
+  msg::GainsProposal p;
+  p.vehicle_id(vehicle());
+  p.proposal_id(7);
+  p.experiment_id(1);
+  p.inertia(12.5);
+  p.quadratic_drag(3.25);
+  p.bias_torque(0.75);
+  p.gains().k_i(0.125);
+  p.state(msg::PROPOSAL_PENDING);
+  rec.record(p, at(105.5));
+  p.state(msg::PROPOSAL_APPROVED);
+  rec.record(p, at(150.02));
+  msg::ActiveGains g;
+  g.vehicle_id(vehicle());
+  rec.record(g, at(0.001));
+  g.source_proposal_id(7);
+  g.gains().k_i(0.125);
+  rec.record(g, at(150.03));
+  const std::pair<double, msg::CommandKind> commands[] = {{1.0, msg::CMD_SET_HEADING},
+                                                          {80.0, msg::CMD_START_EXPERIMENT},
+                                                          {150.0, msg::CMD_APPROVE_PROPOSAL}};
+  std::uint64_t id = 1;
+  for (const auto& [t, kind] : commands) {
+    msg::Command c;
+    c.vehicle_id(vehicle());
+    c.command_id(id);
+    c.sender("desk, \"A\"");
+    c.kind(kind);
+    c.proposal_id(kind == msg::CMD_APPROVE_PROPOSAL ? 7 : 0);
+    rec.record(c, at(t));
+    msg::CommandAck a;
+    a.vehicle_id(vehicle());
+    a.command_id(id++);
+    a.sender(c.sender());
+    a.kind(kind);
+    a.result(msg::RESULT_ACCEPTED);
+    rec.record(a, at(t + 0.005));
+  }
+  rec.close();
+  return rec.status().files.at(0);
+}
+
+struct ToolRun {
+  int status = -1;
+  std::string output;
+};
+
+ToolRun run(const std::string& args) {
+  ToolRun r;
+  FILE* p = popen((std::string(HELMTUNE_LOG) + " " + args + " 2>&1").c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cell += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        cell += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(cell);
+      cell.clear();
+    } else if (c != '\r') {
+      cell += c;
+    }
+  }
+  out.push_back(cell);
+  return out;
+}
+
+std::vector<std::string> read_lines(const fs::path& file) {
+  std::ifstream in(file);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+class LogTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() / ("helmtune-log-" + std::to_string(getpid())));
+    fs::remove_all(*dir_);
+    file_ = new fs::path(make_recording(*dir_ / "rec"));
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete file_;
+    delete dir_;
+  }
+  static const TopicInfo& topic(const LogInfo& info, const std::string& name) {
+    for (const TopicInfo& t : info.topics) {
+      if (t.topic == name) return t;
+    }
+    static const TopicInfo none;
+    ADD_FAILURE() << "no topic " << name;
+    return none;
+  }
+
+  static fs::path* dir_;
+  static fs::path* file_;
+};
+
+fs::path* LogTest::dir_ = nullptr;
+fs::path* LogTest::file_ = nullptr;
+
+TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
+  const LogInfo info = read_info(*file_);
+  EXPECT_EQ(info.vehicle_id, vehicle());
+  EXPECT_EQ(info.agent_version, "0.1.0-test");
+  EXPECT_EQ(info.start_ns, kT0);
+  EXPECT_NEAR(info.duration_s, 199.875, 1e-6);
+  EXPECT_EQ(info.file_bytes, fs::file_size(*file_));
+  EXPECT_EQ(info.messages, 1600u + 200u + 6u + 2u + 2u + 3u + 3u);
+  EXPECT_EQ(info.topics.size(), 7u);
+  EXPECT_EQ(topic(info, "helmtune/telemetry").count, kTelemetryCount);
+  EXPECT_NEAR(topic(info, "helmtune/telemetry").rate_hz, 8.0, 0.08);
+  EXPECT_EQ(topic(info, "helmtune/agent_status").count, 200u);
+  EXPECT_NEAR(topic(info, "helmtune/agent_status").rate_hz, 1.0, 0.01);
+  EXPECT_EQ(topic(info, "helmtune/identification").count, 6u);
+  EXPECT_EQ(topic(info, "helmtune/proposal").count, 2u);
+  EXPECT_EQ(topic(info, "helmtune/active_gains").count, 2u);
+  EXPECT_EQ(topic(info, "helmtune/command").count, 3u);
+  EXPECT_EQ(topic(info, "helmtune/command_ack").count, 3u);
+  ASSERT_EQ(info.experiments.size(), 1u);
+  const ExperimentInfo& e = info.experiments[0];
+  EXPECT_EQ(e.experiment_id, 1u);
+  EXPECT_EQ(e.phase, "PHASE_IDENTIFIED");
+  ASSERT_TRUE(e.proposal.has_value());
+  EXPECT_EQ(e.proposal->proposal_id, 7u);
+  EXPECT_DOUBLE_EQ(e.proposal->inertia, 12.5);
+  EXPECT_DOUBLE_EQ(e.proposal->quadratic_drag, 3.25);
+  EXPECT_DOUBLE_EQ(e.proposal->bias_torque, 0.75);
+  EXPECT_EQ(e.proposal->state, "PROPOSAL_APPROVED");
+  EXPECT_TRUE(info.warnings.empty());
+
+  std::ostringstream out;
+  print_info(info, out);
+  EXPECT_NE(out.str().find("experiment 1: PHASE_IDENTIFIED, I_r 12.5 k_rr 3.25 tau* 0.75, "
+                           "proposal 7 PROPOSAL_APPROVED"),
+            std::string::npos)
+      << out.str();
+  EXPECT_NE(out.str().find("2025-12-06T05:46:40.000Z"), std::string::npos) << out.str();
+}
+
+TEST_F(LogTest, InfoThroughTheExecutable) {
+  const ToolRun r = run("info " + file_->string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("vehicle:       " + vehicle()), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("helmtune/telemetry"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1600 msgs     8.000 Hz"), std::string::npos) << r.output;
+}
+
+TEST_F(LogTest, NotMcapIsAnErrorNamingTheFile) {
+  const fs::path bad = *dir_ / "not-mcap.txt";
+  std::ofstream(bad) << "this is not an MCAP file\n";
+  EXPECT_THROW(read_info(bad), mcap::Error);
+  const ToolRun r = run("info " + bad.string());
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_EQ(r.output.rfind("helmtune-log: " + bad.string() + ": ", 0), 0u) << r.output;
+}
+
+TEST_F(LogTest, TruncatedRecordingStillGivesInfoWithAWarning) {
+  const fs::path cut = *dir_ / "cut.mcap";
+  fs::copy_file(*file_, cut, fs::copy_options::overwrite_existing);
+  fs::resize_file(cut, fs::file_size(cut) * 6 / 10);
+  const LogInfo info = read_info(cut);
+  EXPECT_FALSE(info.warnings.empty());
+  EXPECT_GT(topic(info, "helmtune/telemetry").count, 100u);
+  EXPECT_LT(topic(info, "helmtune/telemetry").count, kTelemetryCount);
+  const ToolRun r = run("info " + cut.string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("\nwarning: "), std::string::npos) << r.output;
+}
+
+TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
+  const fs::path out = *dir_ / "csv" / "nested";
+  const ExportResult result = export_csv(*file_, out);
+  EXPECT_EQ(result.files.size(), 7u);
+  EXPECT_EQ(result.rows, 1816u);
+  EXPECT_TRUE(result.warnings.empty());
+  for (const char* name :
+       {"telemetry.csv", "identification.csv", "proposal.csv", "active_gains.csv", "command.csv",
+        "command_ack.csv", "agent_status.csv"}) {
+    EXPECT_TRUE(fs::exists(out / name)) << name;
+  }
+  const std::vector<std::string> lines = read_lines(out / "telemetry.csv");
+  ASSERT_EQ(lines.size(), kTelemetryCount + 1);
+  const std::vector<std::string> expected = {"log_time_ns",
+                                             "vehicle_id",
+                                             "stamp_ns",
+                                             "loop_time_s",
+                                             "mode",
+                                             "heading_rad",
+                                             "reference_rad",
+                                             "heading_error_rad",
+                                             "yaw_rate_rps",
+                                             "rudder_cmd_rad",
+                                             "rudder_max_rad",
+                                             "relay_state",
+                                             "relay_input_rad",
+                                             "relay_output_rad",
+                                             "relay_hysteresis_rad",
+                                             "estimator",
+                                             "compass_age_s",
+                                             "seq"};
+  EXPECT_EQ(split_csv_line(lines[0]), expected);
+  const std::vector<std::string> row = split_csv_line(lines[11]);
+  ASSERT_EQ(row.size(), expected.size());
+  EXPECT_EQ(std::stoull(row[0]), kT0 + 10 * kStepNs);
+  EXPECT_EQ(row[1], vehicle());
+  EXPECT_EQ(std::stod(row[5]), heading_at(10));
+  EXPECT_DOUBLE_EQ(std::stod(row[3]), 1.25);
+  EXPECT_EQ(row[4], "MODE_HEADING_HOLD");
+  EXPECT_EQ(row[15], "ESTIMATOR_EULER_BACKWARD");
+  EXPECT_EQ(std::stoul(row[17]), 10u);
+  EXPECT_EQ(split_csv_line(read_lines(out / "telemetry.csv")[761])[11], "RELAY_LOW");
+
+  const std::vector<std::string> proposal = read_lines(out / "proposal.csv");
+  ASSERT_EQ(proposal.size(), 3u);
+  const std::vector<std::string> header = split_csv_line(proposal[0]);
+  EXPECT_EQ(header[9], "gains.k_i");
+  EXPECT_EQ(header[14], "gains.bias_torque");
+  EXPECT_DOUBLE_EQ(std::stod(split_csv_line(proposal[1])[9]), 0.125);
+  EXPECT_EQ(split_csv_line(proposal[2])[header.size() - 2], "PROPOSAL_APPROVED");
+
+  const std::vector<std::string> command = read_lines(out / "command.csv");
+  ASSERT_EQ(command.size(), 4u);
+  EXPECT_NE(command[1].find(",\"desk, \"\"A\"\"\","), std::string::npos) << command[1];
+  EXPECT_EQ(split_csv_line(command[1])[3], "desk, \"A\"");
+  EXPECT_EQ(split_csv_line(command[3])[4], "CMD_APPROVE_PROPOSAL");
+}
+
+TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {
+  const fs::path out = *dir_ / "report";
+  const ReportResult result = write_report(*file_, out);
+  for (const char* name :
+       {"heading.svg", "rudder.svg", "relay.svg", "rudder_psd.svg", "index.html"}) {
+    ASSERT_TRUE(fs::exists(out / name)) << name;
+    EXPECT_GT(fs::file_size(out / name), 500u) << name;
+  }
+  ASSERT_EQ(result.psd.size(), 2u);
+  const PsdCurve& eb = result.psd[0].estimator == "EB" ? result.psd[0] : result.psd[1];
+  const PsdCurve& kf = result.psd[0].estimator == "KF" ? result.psd[0] : result.psd[1];
+  EXPECT_EQ(eb.estimator, "EB");
+  EXPECT_EQ(kf.estimator, "KF");
+  EXPECT_NEAR(eb.segment_length_s, 80.0, 1e-9);
+  EXPECT_NEAR(kf.segment_length_s, 90.0, 1e-9);
+  EXPECT_EQ(eb.frequency_hz.size(), 65u);
+  // White noise of 2 deg at 8 Hz: 4 deg^2 / 4 Hz; the filter passes most of 2..4 Hz.
+  EXPECT_GT(eb.upper_band_mean, 0.3);
+  EXPECT_LT(eb.upper_band_mean, 1.5);
+  EXPECT_LT(kf.upper_band_mean, 1e-3 * eb.upper_band_mean);
+  EXPECT_EQ(psd_summary(result).rfind("psd upper-band EB ", 0), 0u) << psd_summary(result);
+
+  std::ifstream html_in(out / "index.html");
+  const std::string html((std::istreambuf_iterator<char>(html_in)),
+                         std::istreambuf_iterator<char>());
+  for (const char* name : {"heading.svg", "rudder.svg", "relay.svg", "rudder_psd.svg"}) {
+    EXPECT_NE(html.find(std::string("src=\"") + name + "\""), std::string::npos) << name;
+  }
+  EXPECT_EQ(html.find("http://"), std::string::npos);
+  std::ifstream relay_in(out / "relay.svg");
+  const std::string relay((std::istreambuf_iterator<char>(relay_in)),
+                          std::istreambuf_iterator<char>());
+  EXPECT_NE(relay.find("experiment 1: PHASE_IDENTIFIED, I_r 12.5, k_rr 3.25, tau* 0.75"),
+            std::string::npos);
+
+  const ToolRun r = run("report " + file_->string() + " --out " + (*dir_ / "report2").string());
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("psd upper-band EB "), std::string::npos) << r.output;
+}
+
+TEST_F(LogTest, ReplayPublishesTheRecordedTelemetry) {
+  const int domain = 1 + static_cast<int>(getpid() % transport::kMaxDomainId);
+  transport::Node node(domain, "log-test");
+  transport::Reader<msg::Telemetry> reader(node);
+
+  std::vector<std::string> args = {
+      HELMTUNE_LOG,           "replay", file_->string(),  "--rate", "20", "--domain",
+      std::to_string(domain), "--loop", "--wait-readers", "10"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, HELMTUNE_LOG, nullptr, nullptr, argv.data(), environ), 0);
+
+  int ours = 0;
+  int consistent = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (ours < 100 && std::chrono::steady_clock::now() < deadline) {
+    reader.wait_for_data(std::chrono::milliseconds(200));
+    for (const msg::Telemetry& t : reader.take_all()) {
+      if (t.vehicle_id() != vehicle()) continue;
+      ++ours;
+      if (t.heading_rad() == heading_at(t.seq()) && t.seq() < kTelemetryCount) ++consistent;
+    }
+  }
+  kill(pid, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  EXPECT_GE(ours, 100);
+  EXPECT_EQ(consistent, ours);
+}
+
+}  // namespace
+}  // namespace helmtune::log
