@@ -1,6 +1,7 @@
 // helmtune-ground: the ncurses ground station. Every 100 ms: drain the DDS readers into the
 // view-model, feed it the pending keys, send its commands (resending unacknowledged ones) and
-// heartbeats, and draw its screen.
+// heartbeats, and draw its screen. --record writes everything received and sent to MCAP files;
+// --replay FILE shows a recording on the same screen, driven by the replay clock.
 #include <curses.h>
 #include <unistd.h>
 
@@ -16,6 +17,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <thread>
@@ -26,7 +28,9 @@
 
 #include "dds_adapter.hpp"
 #include "helmtune/ground/view_model.hpp"
+#include "helmtune/recording/recorder.hpp"
 #include "helmtune/transport/transport.hpp"
+#include "replay.hpp"
 #include "screen_draw.hpp"
 
 namespace helmtune::ground {
@@ -63,8 +67,14 @@ double wall_minus_mono_s() {
   return wall - mono_s();
 }
 
-std::string clock_text() {
-  const std::time_t now = std::time(nullptr);
+// Log time of the recordings: ns since the Unix epoch.
+std::uint64_t unix_ns() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
+std::string clock_text(std::time_t now = std::time(nullptr)) {
   std::tm tm{};
   localtime_r(&now, &tm);
   char buffer[16];
@@ -165,7 +175,18 @@ struct Options {
   std::string sender;
   std::string config_file;
   double link_timeout_s = 3.0;
+  bool record = false;
+  std::string record_dir = "logs";
+  std::string replay_file;
 };
+
+// Events of the front end (recorder, replay), shown among the view-model's by time.
+void merge_events(Screen& s, const std::vector<Event>& extra) {
+  if (extra.empty()) return;
+  s.events.insert(s.events.end(), extra.begin(), extra.end());
+  std::stable_sort(s.events.begin(), s.events.end(),
+                   [](const Event& a, const Event& b) { return a.t_s < b.t_s; });
+}
 
 // A command sent and not acknowledged yet.
 struct Outstanding {
@@ -176,7 +197,8 @@ struct Outstanding {
 
 class Station {
  public:
-  Station(const Options& options, ViewModelConfig config)
+  Station(const Options& options, ViewModelConfig config,
+          std::unique_ptr<recording::Recorder> recorder)
       : sender_(config.sender),
         preselect_(options.vehicle),
         window_s_(config.chart_window_s),
@@ -188,7 +210,8 @@ class Station {
         acks_(node_),
         status_(node_),
         commands_(node_),
-        vm_(std::move(config)) {}
+        recorder_(std::move(recorder)),
+        vm_(with_recording(std::move(config), recorder_ != nullptr)) {}
 
   int run() {
     Terminal terminal;
@@ -198,25 +221,55 @@ class Station {
       drain(now);
       read_keys(now);
       if (std::optional<CommandOut> beat = vm_.heartbeat(now)) {
-        commands_.write(to_msg(*beat, sender_, mono_ns()));
+        write(to_msg(*beat, sender_, mono_ns()));
       }
       resend(now);
+      Screen s = vm_.screen(now);
+      check_recorder(now, s);
+      merge_events(s, events_);
       DrawContext ctx;
       ctx.color = terminal.color();
       ctx.now_s = now;
       ctx.chart_window_s = window_s_;
       ctx.wall_minus_mono_s = wall_minus_mono_s();
       ctx.clock = clock_text();
-      draw_screen(vm_.screen(now), ctx);
+      draw_screen(s, ctx);
       next_frame += kFramePeriod;
       const auto late = Clock::now();
       if (next_frame < late) next_frame = late;  // behind (suspended): no burst of frames
       std::this_thread::sleep_until(next_frame);
     }
+    if (recorder_) recorder_->close();
     return 0;
   }
 
  private:
+  static ViewModelConfig with_recording(ViewModelConfig config, bool recording) {
+    config.recording = recording;
+    return config;
+  }
+
+  template <typename T>
+  void record(const T& m) {
+    if (recorder_) recorder_->record(m, unix_ns());
+  }
+
+  void write(const msg::Command& command) {
+    commands_.write(command);
+    record(command);
+  }
+
+  // REC follows the recorder; why it stopped becomes an event, once.
+  void check_recorder(double now, Screen& s) {
+    if (!recorder_) return;
+    const recording::RecorderStatus status = recorder_->status();
+    s.recording = status.recording;
+    if (!status.warning.empty() && status.warning != recorder_warning_) {
+      events_.push_back({now, Severity::kAlarm, status.warning});
+    }
+    recorder_warning_ = status.warning;
+  }
+
   static transport::NodeOptions make_node(const Options& options) {
     transport::NodeOptions node;
     node.domain_id = options.domain;
@@ -233,23 +286,30 @@ class Station {
     return true;
   }
 
+  // Everything received is recorded, also what the screen does not show.
   void drain(double now) {
     for (const auto& m : telemetry_.take_all()) {
+      record(m);
       if (admit(m.vehicle_id())) vm_.on_telemetry(m.vehicle_id(), from_msg(m), now);
     }
     for (const auto& m : identification_.take_all()) {
+      record(m);
       if (admit(m.vehicle_id())) vm_.on_identification(m.vehicle_id(), from_msg(m), now);
     }
     for (const auto& m : proposals_.take_all()) {
+      record(m);
       if (admit(m.vehicle_id())) vm_.on_proposal(m.vehicle_id(), from_msg(m), now);
     }
     for (const auto& m : gains_.take_all()) {
+      record(m);
       if (admit(m.vehicle_id())) vm_.on_active_gains(m.vehicle_id(), from_msg(m), now);
     }
     for (const auto& m : status_.take_all()) {
+      record(m);
       if (admit(m.vehicle_id())) vm_.on_status(m.vehicle_id(), from_msg(m), now);
     }
     for (const auto& m : acks_.take_all()) {
+      record(m);
       if (m.sender() != sender_) continue;  // answers to other stations
       outstanding_.erase(m.command_id());
       // A resent command is acknowledged again: the view-model hears of it once.
@@ -270,7 +330,7 @@ class Station {
 
   void send(const CommandOut& c, double now) {
     const msg::Command command = to_msg(c, sender_, mono_ns());
-    commands_.write(command);
+    write(command);
     if (c.kind != CommandKind::kHeartbeat) {
       outstanding_[c.command_id] = {command, now, now + kResendPeriodS};
     }
@@ -284,7 +344,7 @@ class Station {
         continue;
       }
       if (now >= o.next_send_s) {
-        commands_.write(o.command);  // same command_id: executed once
+        write(o.command);  // same command_id: executed once
         o.next_send_s = now + kResendPeriodS;
       }
       ++it;
@@ -303,9 +363,131 @@ class Station {
   transport::Reader<msg::CommandAck> acks_;
   transport::Reader<msg::AgentStatus> status_;
   transport::Writer<msg::Command> commands_;
+  std::unique_ptr<recording::Recorder> recorder_;
+  std::string recorder_warning_;
   ViewModel vm_;
+  std::vector<Event> events_;
   std::map<std::uint64_t, Outstanding> outstanding_;
   std::deque<std::uint64_t> acked_;
+};
+
+// --replay: the recording fed to a view-model in replay mode up to the replay clock, which
+// is also its "now". The transport keys are taken here; the others go to the view-model.
+class Replayer {
+ public:
+  Replayer(ReplayFile file, ViewModelConfig config, const std::string& path)
+      : messages_(std::move(file.messages)),
+        controller_(build_index(messages_)),
+        config_(std::move(config)),
+        window_s_(config_.chart_window_s),
+        vm_(std::make_unique<ViewModel>(config_)) {
+    const double start = to_seconds(controller_.start_ns());
+    const double length = to_seconds(controller_.end_ns() - controller_.start_ns());
+    events_.push_back({start, Severity::kNormal,
+                       "replay of " + path + ": " + std::to_string(messages_.size()) +
+                           " messages, " + duration_text(length)});
+    for (const std::string& w : file.warnings) {
+      events_.push_back({start, Severity::kWarning, "replay: " + w});
+    }
+  }
+
+  int run() {
+    Terminal terminal;
+    auto last = Clock::now();
+    auto next_frame = last;
+    while (!g_stop.load() && !vm_->quit_requested()) {
+      const auto wall = Clock::now();
+      controller_.advance(std::chrono::duration<double>(wall - last).count());
+      last = wall;
+      read_keys();
+      catch_up();
+      const double now = to_seconds(controller_.position_ns());
+      Screen s = vm_->screen(now);
+      merge_events(s, events_);
+      s.pending = controller_.timeline(COLS - 2);  // the status line, unused in replay
+      DrawContext ctx;
+      ctx.color = terminal.color();
+      ctx.now_s = now;
+      ctx.chart_window_s = window_s_;
+      ctx.wall_minus_mono_s = 0.0;  // log time is wall-clock time
+      ctx.clock = clock_text(static_cast<std::time_t>(now));
+      draw_screen(s, ctx);
+      next_frame += kFramePeriod;
+      const auto late = Clock::now();
+      if (next_frame < late) next_frame = late;
+      std::this_thread::sleep_until(next_frame);
+    }
+    return 0;
+  }
+
+ private:
+  void read_keys() {
+    for (int ch = getch(); ch != ERR; ch = getch()) {
+      if (transport_key(ch)) continue;
+      const std::optional<int> key = map_key(ch);
+      if (!key) continue;
+      catch_up();  // the view-model answers at the position the key was pressed
+      vm_->on_key(*key, to_seconds(controller_.position_ns()));
+    }
+  }
+
+  bool transport_key(int ch) {
+    switch (ch) {
+      case ' ':
+        controller_.toggle_pause();
+        return true;
+      case '.':
+        controller_.step();
+        return true;
+      case ',':
+      case '<':
+        controller_.seek_by(-10.0);
+        return true;
+      case '>':
+        controller_.seek_by(10.0);
+        return true;
+      case '[':
+        controller_.seek_by(-60.0);
+        return true;
+      case ']':
+        controller_.seek_by(60.0);
+        return true;
+      case 'n':
+        if (!controller_.next_mark()) {
+          events_.push_back({to_seconds(controller_.position_ns()), Severity::kNormal,
+                             "replay: no later mode change or experiment start"});
+        }
+        return true;
+      case '+':
+      case '=':
+        controller_.faster();
+        return true;
+      case '-':
+        controller_.slower();
+        return true;
+      default:
+        return false;
+    }
+  }
+
+  // Feeds the messages due; behind the messages fed (a seek back), starts over from the
+  // beginning of the file.
+  void catch_up() {
+    const std::size_t due = controller_.due();
+    if (due < fed_) {
+      vm_ = std::make_unique<ViewModel>(config_);
+      fed_ = 0;
+    }
+    for (; fed_ < due; ++fed_) feed(*vm_, messages_[fed_]);
+  }
+
+  std::vector<ReplayMessage> messages_;
+  ReplayController controller_;
+  ViewModelConfig config_;
+  double window_s_;
+  std::unique_ptr<ViewModel> vm_;
+  std::size_t fed_ = 0;
+  std::vector<Event> events_;
 };
 
 int run(int argc, char** argv) {
@@ -322,11 +504,21 @@ int run(int argc, char** argv) {
   app.add_option("--link-timeout", options.link_timeout_s,
                  "telemetry older than this shows the link as LOST [s]")
       ->check(CLI::PositiveNumber);
+  CLI::Option* record =
+      app.add_option("--record", options.record_dir,
+                     "record everything received and sent to MCAP files in DIR (default: logs)")
+          ->expected(0, 1);
+  app.add_option("--replay", options.replay_file,
+                 "show a recording (MCAP file of the agent or of a station) instead of DDS")
+      ->check(CLI::ExistingFile)
+      ->excludes(record);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  options.record = record->count() > 0;
+  if (options.record_dir.empty()) options.record_dir = "logs";
 
   ViewModelConfig config;
   config.sender = options.sender.empty() ? default_sender() : options.sender;
@@ -346,6 +538,18 @@ int run(int argc, char** argv) {
       return kExitUsage;
     }
   }
+  if (!options.replay_file.empty()) {
+    config.replay = true;
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    try {
+      Replayer replayer(load_replay(options.replay_file), std::move(config), options.replay_file);
+      return replayer.run();
+    } catch (const std::exception& e) {
+      std::cerr << "helmtune-ground: " << e.what() << "\n";
+      return 1;
+    }
+  }
   if (options.domain < 0) {
     try {
       options.domain = transport::default_domain_id();
@@ -357,8 +561,22 @@ int run(int argc, char** argv) {
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  std::unique_ptr<recording::Recorder> recorder;
+  if (options.record) {
+    recording::RecorderOptions ro;
+    ro.directory = options.record_dir;
+    ro.vehicle_id = options.vehicle.empty() ? "all" : options.vehicle;
+    ro.role = "ground";
+    ro.header = {{"vehicle_id", ro.vehicle_id}, {"sender", config.sender}};
+    try {
+      recorder = std::make_unique<recording::Recorder>(ro);
+    } catch (const std::exception& e) {
+      std::cerr << "helmtune-ground: cannot record: " << e.what() << "\n";
+      return 1;
+    }
+  }
   try {
-    Station station(options, std::move(config));
+    Station station(options, std::move(config), std::move(recorder));
     return station.run();
   } catch (const std::exception& e) {
     std::cerr << "helmtune-ground: " << e.what() << "\n";

@@ -1,0 +1,10 @@
+# The ground station's replay: the controller and the file loading as unit tests, and
+# helmtune-ground --replay / --record end to end in a detached tmux session.
+helmtune_add_tests(helmtune_ground_replay_tests
+                   SOURCES replay_test.cpp ${PROJECT_SOURCE_DIR}/ground/app/replay.cpp
+                           ${PROJECT_SOURCE_DIR}/ground/app/dds_adapter.cpp
+                   LIBS helmtune_ground_core helmtune_recording helmtune_transport)
+target_include_directories(helmtune_ground_replay_tests PRIVATE ${PROJECT_SOURCE_DIR}/ground/app)
+target_compile_definitions(helmtune_ground_replay_tests PRIVATE
+                           HELMTUNE_GROUND="$<TARGET_FILE:helmtune-ground>")
+add_dependencies(helmtune_ground_replay_tests helmtune-ground)
