@@ -304,20 +304,6 @@ const char* link_text(LinkState l) {
   return "LINK ?";
 }
 
-Severity link_severity(LinkState l) {
-  switch (l) {
-    case LinkState::kNoData:
-      return Severity::kWarning;
-    case LinkState::kOk:
-      return Severity::kGood;
-    case LinkState::kStale:
-      return Severity::kWarning;
-    case LinkState::kLost:
-      return Severity::kAlarm;
-  }
-  return Severity::kNormal;
-}
-
 void header(const Screen& s, const DrawContext& ctx) {
   const int w = cols();
   Line line(0, 0, w);
@@ -328,7 +314,7 @@ void header(const Screen& s, const DrawContext& ctx) {
   if (ms == Severity::kAlarm) mode = "!!" + mode + "!!";
   if (ms == Severity::kWarning) mode = "!" + mode + "!";
   line.add(mode, severity_attr(ms) | A_REVERSE | A_BOLD).gap(2);
-  const Severity ls = link_severity(s.link);
+  const Severity ls = s.link_severity;
   line.add(std::string(ls == Severity::kAlarm ? "!!" : "") + link_text(s.link), severity_attr(ls));
   if (s.link != LinkState::kNoData) {
     line.add(fmt(" %.1fs loss %.0f%%", s.link_age_s, s.loss_percent),

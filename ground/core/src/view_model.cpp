@@ -137,20 +137,6 @@ Severity phase_severity(Phase p) {
   return Severity::kNormal;
 }
 
-Severity link_severity(LinkState l) {
-  switch (l) {
-    case LinkState::kNoData:
-      return Severity::kNormal;
-    case LinkState::kOk:
-      return Severity::kGood;
-    case LinkState::kStale:
-      return Severity::kWarning;
-    case LinkState::kLost:
-      return Severity::kAlarm;
-  }
-  return Severity::kNormal;
-}
-
 // Sequence numbers compare modulo 2^32; a step back means the agent restarted.
 bool seq_went_back(std::uint32_t previous, std::uint32_t seq) {
   return static_cast<std::uint32_t>(seq - previous) > 0x80000000U;
@@ -190,6 +176,20 @@ std::vector<std::string> help_lines() {
 }
 
 }  // namespace
+
+Severity link_severity(LinkState l) {
+  switch (l) {
+    case LinkState::kNoData:
+      return Severity::kNormal;
+    case LinkState::kOk:
+      return Severity::kGood;
+    case LinkState::kStale:
+      return Severity::kWarning;
+    case LinkState::kLost:
+      return Severity::kAlarm;
+  }
+  return Severity::kNormal;
+}
 
 const char* to_string(Mode m) {
   switch (m) {

@@ -111,6 +111,8 @@ struct CommandOut {
 
 enum class Severity { kNormal, kGood, kWarning, kAlarm };
 enum class LinkState { kNoData, kOk, kStale, kLost };
+// How a link state is shown: OK good, STALE warning, LOST alarm, no data yet normal.
+Severity link_severity(LinkState link);
 
 struct ChartPoint {
   double t_s = 0.0;                  // local receive time
