@@ -5,6 +5,7 @@ helmtune_add_tests(helmtune_agent_process_tests SOURCES agent_process_test.cpp
 target_compile_definitions(helmtune_agent_process_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"
-                           HELMTUNE_MCAP_TS_DIR="${PROJECT_SOURCE_DIR}/tests/mcap/ts")
+                           HELMTUNE_MCAP_TS_DIR="${PROJECT_SOURCE_DIR}/tests/mcap/ts"
+                           HELMTUNE_LOG="$<TARGET_FILE:helmtune-log>")
 target_include_directories(helmtune_agent_process_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/mcap)
-add_dependencies(helmtune_agent_process_tests helmtune-agent)
+add_dependencies(helmtune_agent_process_tests helmtune-agent helmtune-log)

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <map>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -362,6 +363,47 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   ASSERT_TRUE(restored.has_value()) << agent_log();
   EXPECT_EQ(restored->source_proposal_id(), id);
   EXPECT_DOUBLE_EQ(restored->gains().k_i(), proposal->gains().k_i());
+}
+
+// A recorded trial with a heading hold on each estimator: helmtune-log report finds both
+// segments and the KF rudder is quieter over the upper half-band (Fig. 8).
+TEST_F(AgentFixture, RecordedTrialReportShowsTheKalmanRudderQuieter) {
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(accepted(client.heading(90.0)));
+  double t = 0.0;
+  auto hold_until = [&](double loop_time_s) {
+    const auto reached = client.wait_for(
+        client.telemetry_r, [&](auto& m) { return m.loop_time_s() > loop_time_s; }, 20s);
+    ASSERT_TRUE(reached.has_value()) << agent_log();
+    t = reached->loop_time_s();
+  };
+  hold_until(40.0);
+  for (const msg::Estimator e : {msg::ESTIMATOR_EULER_BACKWARD, msg::ESTIMATOR_KALMAN}) {
+    msg::Command c;
+    c.kind(msg::CMD_SET_ESTIMATOR);
+    c.estimator(e);
+    ASSERT_TRUE(accepted(client.send(c)));
+    hold_until(t + 100.0);
+  }
+  ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+  std::vector<fs::path> files;
+  for (const auto& f : fs::directory_iterator(dir_ / "logs")) files.push_back(f.path());
+  ASSERT_EQ(files.size(), 1u);
+
+  const fs::path out = dir_ / "report";
+  const auto [status, text] = helmtune::mcap_ts::run(
+      std::string(HELMTUNE_LOG) + " report " + helmtune::mcap_ts::quote(files[0].string()) +
+      " --out " + helmtune::mcap_ts::quote(out.string()) + " 2>&1");
+  ASSERT_EQ(status, 0) << text;
+  std::smatch eb, kf;
+  ASSERT_TRUE(std::regex_search(text, eb, std::regex(R"(EB ([0-9.eE+-]+) deg\^2/Hz)"))) << text;
+  ASSERT_TRUE(std::regex_search(text, kf, std::regex(R"(KF ([0-9.eE+-]+) deg\^2/Hz)"))) << text;
+  EXPECT_LT(std::stod(kf[1].str()), 0.5 * std::stod(eb[1].str())) << text;
+  for (const char* f : {"index.html", "heading.svg", "rudder.svg", "relay.svg", "rudder_psd.svg"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  }
 }
 
 TEST_F(AgentFixture, RejectionAndStaleApprovalAreRefusedWithReasons) {
