@@ -6,5 +6,8 @@ helmtune_add_tests(helmtune_ground_replay_tests
                    LIBS helmtune_ground_core helmtune_recording helmtune_transport)
 target_include_directories(helmtune_ground_replay_tests PRIVATE ${PROJECT_SOURCE_DIR}/ground/app)
 target_compile_definitions(helmtune_ground_replay_tests PRIVATE
-                           HELMTUNE_GROUND="$<TARGET_FILE:helmtune-ground>")
-add_dependencies(helmtune_ground_replay_tests helmtune-ground)
+                           HELMTUNE_GROUND="$<TARGET_FILE:helmtune-ground>"
+                           HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"
+                           HELMTUNE_CTL="$<TARGET_FILE:helmtune-ctl>"
+                           HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(helmtune_ground_replay_tests helmtune-ground helmtune-agent helmtune-ctl)

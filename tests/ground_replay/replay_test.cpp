@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <regex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -461,6 +462,57 @@ TEST_F(GroundReplayE2e, SeeksToModeChangesAndShowsTheRecordingThere) {
 
   keys("q");
   EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s)) << "q did not quit";
+}
+
+// A trial recorded by the agent itself, driven with helmtune-ctl (heading, experiment,
+// approval), replayed: the experiment and the approved proposal are on the screen where
+// the recording has them.
+TEST_F(GroundReplayE2e, ReplaysAnAgentRecordedTrialWithItsApproval) {
+  const std::string vehicle = "rva" + std::to_string(getpid());
+  const std::string domain = std::to_string(1 + getpid() % 232);
+  const std::string ctl = quote(HELMTUNE_CTL) + " --domain " + domain + " --vehicle " + vehicle +
+                          " --timeout 10 ";
+  std::string pid = run(
+      quote(HELMTUNE_AGENT) + " --config " + quote(std::string(HELMTUNE_SOURCE_DIR) +
+                                                   "/config/charlie.json") +
+      " --speed 40 --duration 1200 --domain " + domain + " --vehicle " + vehicle +  // ends itself
+      " --state-dir " +
+      quote((dir_ / "state").string()) + " --record-dir " + quote((dir_ / "logs").string()) +
+      " >" + quote((dir_ / "agent.log").string()) + " 2>&1 & echo $!");
+  while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+  ASSERT_FALSE(pid.empty());
+  EXPECT_NE(run(ctl + "heading 90").find("ACCEPTED"), std::string::npos);
+  std::this_thread::sleep_for(3s);  // 120 s of loop time: the heading settles
+  EXPECT_NE(run(ctl + "experiment").find("ACCEPTED"), std::string::npos);
+  const std::string proposal =
+      run(ctl + "watch --topics proposal --count 1 --duration 30 --heartbeat");
+  std::smatch id;
+  ASSERT_TRUE(std::regex_search(proposal, id, std::regex(R"(id=([0-9]+))"))) << proposal;
+  EXPECT_NE(run(ctl + "approve " + id[1].str()).find("ACCEPTED"), std::string::npos);
+  std::this_thread::sleep_for(500ms);
+  run("kill " + pid + "; while kill -0 " + pid + " 2>/dev/null; do sleep 0.1; done");
+  const fs::path file = only_file(dir_ / "logs");
+  ASSERT_FALSE(file.empty());
+  {
+    helmtune::mcap::Reader closed;  // the agent stopped cleanly: a complete file
+    closed.open(file);
+    EXPECT_TRUE(closed.used_summary());
+  }
+
+  ASSERT_NO_FATAL_FAILURE(start_ground("--replay " + quote(file.string())));
+  ASSERT_TRUE(wait_for_all({"REPLAY 00:00:0"}));
+  keys("Space");
+  ASSERT_TRUE(wait_for_all({"PAUSED"}));
+  keys("n");  // IDLE -> HEADING_HOLD
+  ASSERT_TRUE(wait_for_all({"HEADING_HOLD"}));
+  keys("n");  // the experiment starts
+  ASSERT_TRUE(wait_for_all({"SELF_OSCILLATION", "COLLECTING"})) << "not at the experiment";
+  keys("]");  // to the end of the recording
+  ASSERT_TRUE(wait_for_all({"END", "HEADING_HOLD", "IDENTIFIED",
+                            "proposal #" + id[1].str() + " APPROVED"}))
+      << "the approval is not on the screen";
+  keys("q");
+  EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s));
 }
 
 TEST_F(GroundReplayE2e, PlaysOnAndStopsAtTheEnd) {
