@@ -3,6 +3,11 @@ function(helmtune_add_tests name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main helmtune_warnings)
+  if(HELMTUNE_SANITIZE)
+    # GCC 12 with the sanitizers reports maybe-uninitialized inside std::regex's std::function
+    # members (a false positive of the instrumented optimiser, not our code).
+    target_compile_options(${name} PRIVATE -Wno-maybe-uninitialized)
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
