@@ -815,7 +815,8 @@ TEST_F(ViewModelTest, RejectedAbortIsAnAlarm) {
   const auto cmds = vm_.on_key('x', 1.0);
   ASSERT_EQ(cmds.size(), 1U);
   vm_.on_ack("usv1", {cmds[0].command_id, "ground", CommandKind::kAbort, false, "busy"}, 1.1);
-  const Event* e = find_event(vm_.screen(1.1), "agent rejected ABORT: busy");
+  const Screen s = vm_.screen(1.1);  // find_event points into it
+  const Event* e = find_event(s, "agent rejected ABORT: busy");
   ASSERT_NE(e, nullptr);
   EXPECT_EQ(e->severity, Severity::kAlarm);
 }
