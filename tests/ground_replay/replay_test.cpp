@@ -482,8 +482,11 @@ TEST_F(GroundReplayE2e, ReplaysAnAgentRecordedTrialWithItsApproval) {
   while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
   ASSERT_FALSE(pid.empty());
   EXPECT_NE(run(ctl + "heading 90").find("ACCEPTED"), std::string::npos);
-  std::this_thread::sleep_for(3s);  // 120 s of loop time: the heading settles
-  EXPECT_NE(run(ctl + "experiment").find("ACCEPTED"), std::string::npos);
+  // The agent refuses the experiment until the heading has settled: ask again until it
+  // accepts (about 2 s of wall time at 40x, more on a loaded machine).
+  const std::string started = run("for i in $(seq 40); do " + ctl +
+                                  "experiment && break; sleep 0.5; done 2>&1");
+  EXPECT_NE(started.find("ACCEPTED"), std::string::npos) << started;
   const std::string proposal =
       run(ctl + "watch --topics proposal --count 1 --duration 30 --heartbeat");
   std::smatch id;
