@@ -46,6 +46,12 @@ void VesselSimConfig::validate() const {
           "finite");
   require(std::isfinite(initial_yaw_rate_rps), "initial_yaw_rate_rps", initial_yaw_rate_rps,
           "finite");
+  for (const CompassOutage& o : compass_outages) {
+    require(std::isfinite(o.start_s) && o.start_s >= 0.0, "compass_outages.start_s", o.start_s,
+            ">= 0");
+    require(std::isfinite(o.duration_s) && o.duration_s > 0.0, "compass_outages.duration_s",
+            o.duration_s, "> 0");
+  }
 }
 
 SimulatedVessel::SimulatedVessel(const VesselSimConfig& config)
@@ -134,6 +140,10 @@ double SimulatedVessel::heading_at(double t_s) const {
 }
 
 void SimulatedVessel::deliver_compass(double t_sample_s) {
+  next_compass_s_ = t_sample_s + 1.0 / config_.compass.rate_hz;
+  for (const CompassOutage& o : config_.compass_outages) {
+    if (t_sample_s >= o.start_s && t_sample_s < o.start_s + o.duration_s) return;
+  }
   double psi = heading_at(t_sample_s - config_.compass.delay_s);
   if (config_.compass.noise_std_rad > 0.0) psi += config_.compass.noise_std_rad * normal_(rng_);
   const double q = config_.compass.quantisation_rad;
@@ -141,7 +151,6 @@ void SimulatedVessel::deliver_compass(double t_sample_s) {
   compass_.heading_rad = wrap_2pi(psi);
   compass_.stamp_s = t_sample_s;
   compass_.seq += 1;
-  next_compass_s_ = t_sample_s + 1.0 / config_.compass.rate_hz;
 }
 
 }  // namespace helmtune

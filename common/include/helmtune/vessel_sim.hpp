@@ -32,6 +32,13 @@ struct WaveConfig {
   double correlation_time_s = 2.0;
 };
 
+// A window of simulated time in which the compass delivers nothing (a test of the
+// agent's stale-compass failsafe).
+struct CompassOutage {
+  double start_s = 0.0;
+  double duration_s = 0.0;
+};
+
 struct VesselSimConfig {
   YawModel truth;                       // includes the constant bias torque
   double propeller_n2 = 36.0;           // n^2 [V], constant (Section 1.1)
@@ -42,6 +49,7 @@ struct VesselSimConfig {
   double initial_heading_rad = 0.0;
   double initial_yaw_rate_rps = 0.0;
   std::uint64_t seed = 1;
+  std::vector<CompassOutage> compass_outages;  // no compass samples inside these
 
   void validate() const;                // throws std::invalid_argument naming the field
 };

@@ -261,6 +261,15 @@ std::string resolve(const std::string& path, const std::string& source) {
 
 }  // namespace
 
+const char* to_string(LinkLossAction action) {
+  switch (action) {
+    case LinkLossAction::kContinue: return "continue";
+    case LinkLossAction::kHeadingHold: return "heading_hold";
+    case LinkLossAction::kIdle: return "idle";
+  }
+  return "?";
+}
+
 AgentConfig parse_config(const std::string& json_text, const std::string& source_name) {
   const json root = parse_strict(json_text, source_name);
   if (!root.is_object()) {

@@ -12,9 +12,21 @@
 
 namespace helmtune::agent {
 
+// What the agent does when no ground station has been heard for ground_link_timeout_s
+// (the failsafe actions of ArduPilot's GCS failsafe, per mode). A running experiment is
+// always aborted to heading hold.
+enum class LinkLossAction {
+  kContinue,     // stay in the mode
+  kHeadingHold,  // hold the heading the boat has now
+  kIdle,         // rudder centred
+};
+const char* to_string(LinkLossAction action);  // "continue", "heading_hold", "idle"
+
 struct SafetyConfig {
-  double ground_link_timeout_s = 10.0;   // no ground station heard for this long: abort
-                                         // a running experiment
+  double ground_link_timeout_s = 10.0;   // no ground station heard for this long: act
+  LinkLossAction manual_link_loss = LinkLossAction::kHeadingHold;      // or kIdle
+  LinkLossAction heading_hold_link_loss = LinkLossAction::kContinue;   // or kIdle
+  double command_max_age_s = 5.0;        // a command older than this is refused as expired
 };
 
 struct DdsConfig {
