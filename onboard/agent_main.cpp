@@ -1,6 +1,7 @@
-// helmtune-agent: the onboard process. Runs the autopilot at a fixed rate on absolute
-// deadlines, on the simulated vessel until real sensors are wired, and speaks DDS: telemetry,
-// identification status, gains proposal and active gains, command acks and agent status.
+// helmtune-agent: the onboard process. Runs the supervisor at a fixed rate on absolute
+// deadlines, on the vehicle the config describes (the simulated vessel until real sensors
+// are wired), and speaks DDS: telemetry, identification status, gains proposal and active
+// gains, command acks and agent status. Whatever ends it, the last rudder command is 0.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
@@ -8,6 +9,8 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstring>
+#include <cstdlib>
 #include <cstdio>
 #include <ctime>
 #include <memory>
@@ -24,8 +27,24 @@
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
+// The signal that asked for the stop (0: none).
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int sig) { g_stop = sig; }
+
+// Every signal that would otherwise end the process without a safe stop stops it safely;
+// SIGPIPE (a closed stdout) is ignored.
+void install_signal_handlers() {
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1, SIGUSR2}) {
+    sigaction(sig, &sa, nullptr);
+  }
+  struct sigaction ignore {};
+  ignore.sa_handler = SIG_IGN;
+  sigemptyset(&ignore.sa_mask);
+  sigaction(SIGPIPE, &ignore, nullptr);
+}
 
 constexpr const char* kVersion = "0.1.0";
 
@@ -96,75 +115,176 @@ void log_line(double t_s, const std::string& text) {
   std::fflush(stdout);
 }
 
+// Centres the rudder when it goes out of scope, however that happens (an exception, an
+// early return): the structural half of the safe stop. Never throws.
+class RudderCentring {
+ public:
+  explicit RudderCentring(helmtune::agent::RudderActuator& rudder) : rudder_(rudder) {}
+  RudderCentring(const RudderCentring&) = delete;
+  RudderCentring& operator=(const RudderCentring&) = delete;
+  ~RudderCentring() {
+    try {
+      rudder_.command_rudder(0.0);
+    } catch (...) {
+      std::fprintf(stderr, "helmtune-agent: the rudder could not be centred\n");
+    }
+  }
+
+ private:
+  helmtune::agent::RudderActuator& rudder_;
+};
+
+struct Options {
+  std::string config_path = "config/charlie.json";
+  double speed = 1.0;
+  double duration_s = 0.0;
+  helmtune::agent::ConfigOverrides overrides;
+};
+
+int run(const Options& opt, const helmtune::agent::AgentConfig& config);
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"helmtune-agent: onboard identification and heading control"};
-  std::string config_path = "config/charlie.json";
-  double speed = 1.0;
-  double duration_s = 0.0;
+  Options opt;
   int domain = -1;
   std::string vehicle, state_dir, record_dir;
-  bool no_record = false;
-  app.add_option("-c,--config", config_path, "configuration file (JSON)");
-  app.add_option("--speed", speed, "simulation speed-up: the loop runs on simulated time")
-      ->check(CLI::Range(0.01, 1000.0));
-  app.add_option("--duration", duration_s, "stop after this much loop time [s] (0: run)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--domain", domain, "DDS domain id (overrides the configuration)")
-      ->check(CLI::Range(0, 232));
+  auto finite_positive = CLI::Validator(
+      [](std::string& v) -> std::string {
+        const double x = std::strtod(v.c_str(), nullptr);
+        return std::isfinite(x) && x > 0.0 ? std::string() : "must be a finite number > 0";
+      },
+      "FINITE > 0");
+  auto finite_non_negative = CLI::Validator(
+      [](std::string& v) -> std::string {
+        const double x = std::strtod(v.c_str(), nullptr);
+        return std::isfinite(x) && x >= 0.0 ? std::string() : "must be a finite number >= 0";
+      },
+      "FINITE >= 0");
+  app.add_option("-c,--config", opt.config_path, "configuration file (JSON)");
+  app.add_option("--speed", opt.speed, "simulation speed-up: the loop runs on simulated time")
+      ->check(finite_positive & CLI::Range(0.01, 1000.0));
+  app.add_option("--duration", opt.duration_s, "stop after this much loop time [s] (0: run)")
+      ->check(finite_non_negative);
+  app.add_option("--domain", domain, "DDS domain id (overrides the configuration)");
   app.add_option("--vehicle", vehicle, "vehicle id (overrides the configuration)");
   app.add_option("--state-dir", state_dir, "directory of the approved gains");
   app.add_option("--record-dir", record_dir, "directory of the recordings (overrides the config)");
-  app.add_flag("--no-record", no_record, "do not record (the black box is on by default)");
-  CLI11_PARSE(app, argc, argv);
+  app.add_flag("--no-record", opt.overrides.no_record,
+               "do not record (the black box is on by default)");
+  for (CLI::Option* o : app.get_options()) o->take_last();  // a repeated option: the last wins
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;  // --help: 0; every bad option: 2, like a bad config
+  }
+  if (app.count("--domain") > 0) opt.overrides.domain_id = domain;
+  if (app.count("--vehicle") > 0) opt.overrides.vehicle_id = vehicle;
+  if (app.count("--state-dir") > 0) opt.overrides.state_dir = state_dir;
+  if (app.count("--record-dir") > 0) opt.overrides.record_dir = record_dir;
 
   helmtune::agent::AgentConfig config;
   try {
-    config = helmtune::agent::load_config(config_path);
+    config = helmtune::agent::load_config(opt.config_path);
+    helmtune::agent::apply_overrides(config, opt.overrides);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "helmtune-agent: %s\n", e.what());
     return 2;
   }
-  if (domain >= 0) config.dds.domain_id = domain;
-  if (!vehicle.empty()) config.vehicle_id = vehicle;
-  if (!state_dir.empty()) config.state_dir = state_dir;
-  if (!record_dir.empty()) config.recording.directory = record_dir;
-  if (no_record) config.recording.enabled = false;
+  return run(opt, config);
+}
+
+namespace {
+
+int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
+  namespace ag = helmtune::agent;
+  namespace tp = helmtune::transport;
   const std::string& vid = config.vehicle_id;
+  const double speed = opt.speed;
+  install_signal_handlers();
+
+  std::unique_ptr<ag::Vehicle> vehicle;
+  try {
+    vehicle = ag::make_vehicle(config);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "helmtune-agent: vehicle: %s\n", e.what());
+    return 1;
+  }
+  ag::RudderActuator& rudder = vehicle->rudder();
+  const RudderCentring centring(rudder);
+
+  std::optional<ag::Supervisor> sup;
+  std::unique_ptr<helmtune::recording::Recorder> recorder;
+  std::optional<tp::Node> node;
+  std::optional<tp::Writer<helmtune::msg::Telemetry>> telemetry_w;
+  std::optional<tp::Writer<helmtune::msg::IdentificationStatus>> ident_w;
+  std::optional<tp::Writer<helmtune::msg::GainsProposal>> proposal_w;
+  std::optional<tp::Writer<helmtune::msg::ActiveGains>> gains_w;
+  std::optional<tp::Writer<helmtune::msg::CommandAck>> ack_w;
+  std::optional<tp::Writer<helmtune::msg::AgentStatus>> status_w;
+  std::optional<tp::Reader<helmtune::msg::Command>> command_r;
+  std::uint32_t seq = 0;
+  double loop_t = 0.0;
+  std::string failure;  // why the loop ended early, if it did
+
+  // Publishes and records: the recording holds exactly the CDR that went out.
+  auto publish = [&](auto& writer, const auto& m) {
+    if (writer) writer->write(m);
+    if (recorder) recorder->record(m, unix_ns());
+  };
+  // What a step gave out, except the rudder: published, recorded, logged.
+  auto publish_step = [&](const ag::StepOutput& out) {
+    const helmtune::Autopilot& ap = sup->autopilot();
+    for (const ag::CommandReply& r : out.replies) {
+      publish(ack_w, ag::to_msg(r, vid, mono_ns()));
+      if (r.kind != ag::CommandKind::kHeartbeat || !r.accepted) {
+        log_line(ap.telemetry().time_s, std::string(to_string(r.kind)) + " from " + r.sender +
+                                            ": " +
+                                            (r.accepted ? "accepted" : "rejected: " + r.reason));
+      }
+    }
+    for (const ag::SupervisorEvent& e : out.events) {
+      log_line(e.time_s, (e.severity == helmtune::AutopilotEvent::Severity::kInfo ? "" : "warning: ") +
+                             e.text);
+    }
+    publish(telemetry_w, ag::to_msg(ap, vid, mono_ns(), seq++));
+    if (out.identification_progressed) {
+      publish(ident_w, ag::identification_msg(ap, vid, mono_ns()));
+    }
+    if (out.proposal_changed && sup->proposal()) {
+      publish(proposal_w, ag::to_msg(*sup->proposal(), vid, mono_ns()));
+    }
+    if (out.active_gains_changed) {
+      publish(gains_w, ag::to_msg(sup->active_gains(), vid, mono_ns()));
+    }
+  };
 
   try {
-    helmtune::agent::GainsStore store(config.state_dir);
+    ag::GainsStore store(config.state_dir);
     std::string restore_error;
-    const std::optional<helmtune::agent::StoredGains> restored = store.load(&restore_error);
+    const std::optional<ag::StoredGains> restored = store.load(&restore_error);
     if (!restore_error.empty()) {
       std::fprintf(stderr, "helmtune-agent: warning: %s; using the configured gains\n",
                    restore_error.c_str());
     }
-    helmtune::agent::Supervisor sup(config, restored);
-    // The vehicle behind its interfaces; the simulated vessel until sensors are wired.
-    helmtune::agent::SimulatedVehicle simulation(config.simulation);
-    helmtune::agent::HeadingSource& heading = simulation;
-    helmtune::agent::RudderActuator& rudder = simulation;
-    helmtune::agent::PropellerRate& propeller = simulation;
+    sup.emplace(config, restored);
 
-    namespace tp = helmtune::transport;
     tp::NodeOptions node_options;
     node_options.domain_id = config.dds.domain_id;
     node_options.name = "helmtune-agent/" + vid;
     node_options.profiles_file = config.dds.profiles_file;
     node_options.transport = config.dds.network ? tp::Transport::Network : tp::Transport::Local;
-    tp::Node node(node_options);
-    tp::Writer<helmtune::msg::Telemetry> telemetry_w(node);
-    tp::Writer<helmtune::msg::IdentificationStatus> ident_w(node);
-    tp::Writer<helmtune::msg::GainsProposal> proposal_w(node);
-    tp::Writer<helmtune::msg::ActiveGains> gains_w(node);
-    tp::Writer<helmtune::msg::CommandAck> ack_w(node);
-    tp::Writer<helmtune::msg::AgentStatus> status_w(node);
-    tp::Reader<helmtune::msg::Command> command_r(node);
+    node.emplace(node_options);
+    telemetry_w.emplace(*node);
+    ident_w.emplace(*node);
+    proposal_w.emplace(*node);
+    gains_w.emplace(*node);
+    ack_w.emplace(*node);
+    status_w.emplace(*node);
+    command_r.emplace(*node);
 
     // The black box. A recorder that cannot start is reported; the vehicle still runs.
-    std::unique_ptr<helmtune::recording::Recorder> recorder;
     if (config.recording.enabled) {
       helmtune::recording::RecorderOptions ro;
       ro.directory = config.recording.directory;
@@ -175,7 +295,7 @@ int main(int argc, char** argv) {
       ro.min_free_bytes = static_cast<std::uint64_t>(config.recording.min_free_mb * 1048576.0);
       ro.header = {{"vehicle_id", vid},
                    {"agent_version", kVersion},
-                   {"config_file", config_path},
+                   {"config_file", opt.config_path},
                    {"config", config.source_text},
                    {"speed_factor", format_speed(speed)}};
       try {
@@ -185,95 +305,74 @@ int main(int argc, char** argv) {
       }
     }
     std::string last_record_warning;
-    // Publishes and records: the recording holds exactly the CDR that went out.
-    auto publish = [&](auto& writer, const auto& m) {
-      writer.write(m);
-      if (recorder) recorder->record(m, unix_ns());
-    };
-
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
 
     log_line(0.0, std::string("helmtune-agent ") + kVersion + " vehicle " + vid + " domain " +
-                      std::to_string(node.domain_id()) + (restored ? ", restored proposal " +
-                      std::to_string(restored->proposal_id) + " gains" : ", configured gains") +
-                      ", simulated vessel at " + format_speed(speed) + "x real time");
+                      std::to_string(node->domain_id()) +
+                      (restored ? ", restored proposal " + std::to_string(restored->proposal_id) +
+                                      " gains"
+                                : ", configured gains") +
+                      ", " + vehicle->describe() + " at " + format_speed(speed) +
+                      "x real time");
 
     const double period_s = 1.0 / config.control_rate_hz;
     const double status_every_s = 1.0 / config.status_rate_hz;
     const double wall0 = mono_s();
     double next_status_s = 0.0;
     double last_wake = wall0;
-    std::uint32_t seq = 0;
-    std::string last_propeller_err;
     LoopStats stats;
-    for (std::uint64_t k = 0; !g_stop; ++k) {
+    std::optional<ag::SaveOutcome> save_done;
+    for (std::uint64_t k = 0; g_stop == 0; ++k) {
       const double sim_t = static_cast<double>(k) * period_s;
-      if (duration_s > 0.0 && sim_t > duration_s) break;
+      if (opt.duration_s > 0.0 && sim_t > opt.duration_s) break;
       const double deadline = wall0 + sim_t / speed;
       sleep_until(deadline);
+      if (g_stop != 0) break;
       const double wake = mono_s();
       if (k > 0) stats.add_period(wake - last_wake);
       if (wake > deadline + period_s / speed) ++stats.overruns;
       last_wake = wake;
       const double cpu0 = thread_cpu_s();
-      const double link_t = wake - wall0;
 
-      simulation.advance_to(sim_t);
-      // A bad propeller reading keeps the last good n^2; it is reported once, not per step.
-      const std::string propeller_err = sup.autopilot().set_propeller_n2(propeller.propeller_n2());
-      if (propeller_err != last_propeller_err && !propeller_err.empty()) {
-        log_line(sim_t, "warning: " + propeller_err);
-      }
-      last_propeller_err = propeller_err;
-      rudder.command_rudder(sup.step(sim_t, heading.latest_heading(), link_t));
-      // Commands after the step: the step has taken in the newest sensor data (the first
-      // compass sample included), and what a command changes is published below and acts
-      // from the next step on. One ack each.
-      for (const helmtune::msg::Command& m : command_r.take_all()) {
+      vehicle->advance_to(sim_t);
+      ag::StepInput in;
+      in.now_s = vehicle->now_s();
+      in.compass = vehicle->heading().latest_heading();
+      in.propeller_n2 = vehicle->propeller().propeller_n2();
+      in.link_s = wake - wall0;
+      in.save = std::exchange(save_done, std::nullopt);
+      for (const helmtune::msg::Command& m : command_r->take_all()) {
         if (m.vehicle_id() != vid) continue;
         if (recorder) recorder->record(m, unix_ns());
-        helmtune::agent::CommandRequest req;
+        ag::CommandRequest req;
         std::string err;
-        helmtune::agent::CommandReply reply;
-        if (helmtune::agent::from_msg(m, req, err)) {
-          reply = sup.handle(req, link_t);
+        if (ag::from_msg(m, req, err)) {
+          in.commands.push_back(std::move(req));
         } else {
-          reply = {m.command_id(), m.sender(), helmtune::agent::CommandKind::kHeartbeat, false,
-                   err};
-        }
-        publish(ack_w, helmtune::agent::to_msg(reply, vid, mono_ns()));
-        if (req.kind != helmtune::agent::CommandKind::kHeartbeat || !reply.accepted) {
-          log_line(sim_t, std::string(to_string(reply.kind)) + " from " + reply.sender + ": " +
-                              (reply.accepted ? "accepted" : "rejected: " + reply.reason));
+          publish(ack_w, ag::to_msg(ag::CommandReply{m.command_id(), m.sender(),
+                                                     ag::CommandKind::kHeartbeat, false, err},
+                                    vid, mono_ns()));
         }
       }
-      const helmtune::Autopilot& ap = sup.autopilot();
-      for (const auto& e : sup.autopilot().take_events()) log_line(e.time_s, e.text);
-
-      publish(telemetry_w, helmtune::agent::to_msg(ap, vid, mono_ns(), seq++));
-      if (ap.experiment_progressed()) {
-        publish(ident_w, helmtune::agent::identification_msg(ap, vid, mono_ns()));
-      }
-      if (sup.take_proposal_changed() && sup.proposal()) {
-        publish(proposal_w, helmtune::agent::to_msg(*sup.proposal(), vid, mono_ns()));
-      }
-      if (auto g = sup.take_gains_to_persist()) {
-        g->approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                                  std::chrono::system_clock::now().time_since_epoch())
-                                  .count();
+      const ag::StepOutput out = sup->step(in);
+      loop_t = sup->autopilot().telemetry().time_s;
+      rudder.command_rudder(out.rudder_rad);
+      publish_step(out);
+      if (out.gains_to_save) {
+        ag::StoredGains g = *out.gains_to_save;
+        g.approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                 std::chrono::system_clock::now().time_since_epoch())
+                                 .count();
         try {
-          store.save(*g);
+          store.save(g);
+          save_done = ag::SaveOutcome{true, {}};
         } catch (const std::exception& e) {
-          log_line(sim_t, std::string("warning: approved gains not saved: ") + e.what());
+          save_done = ag::SaveOutcome{false, e.what()};
         }
-      }
-      if (sup.take_active_gains_changed()) {
-        publish(gains_w, helmtune::agent::to_msg(sup.active_gains(), vid, mono_ns()));
       }
       // Health is for people: at its rate on the wall clock, whatever the simulation speed.
-      if (link_t >= next_status_s) {
-        next_status_s = link_t + status_every_s;
+      if (in.link_s >= next_status_s) {
+        next_status_s = in.link_s + status_every_s;
+        const helmtune::Autopilot& ap = sup->autopilot();
         helmtune::msg::AgentStatus s;
         s.vehicle_id(vid);
         s.stamp_ns(mono_ns());
@@ -286,33 +385,60 @@ int main(int argc, char** argv) {
         s.cpu_per_step_mean_s(stats.n ? stats.cpu_sum / static_cast<double>(stats.n) : 0.0);
         s.cpu_per_step_max_s(stats.cpu_max);
         s.compass_healthy(ap.compass_healthy());
-        s.compass_age_s(std::isfinite(ap.telemetry().compass_age_s) ? ap.telemetry().compass_age_s
-                                                                    : -1.0);
-        s.simulated(true);
+        s.compass_age_s(std::isfinite(ap.telemetry().compass_age_s)
+                            ? ap.telemetry().compass_age_s
+                            : -1.0);
+        s.simulated(vehicle->simulated());
         s.speed_factor(speed);
-        s.ground_stations_seen(static_cast<std::uint32_t>(sup.ground_stations_seen()));
-        const double since = sup.since_ground_contact_s(link_t);
+        s.ground_stations_seen(static_cast<std::uint32_t>(sup->ground_stations_seen()));
+        const double since = sup->since_ground_contact_s(in.link_s);
         s.last_ground_contact_s(std::isfinite(since) ? since : -1.0);
         publish(status_w, s);
         if (recorder) {
           const std::string w = recorder->status().warning;
-          if (!w.empty() && w != last_record_warning) log_line(sim_t, "warning: " + w);
+          if (!w.empty() && w != last_record_warning) log_line(loop_t, "warning: " + w);
           last_record_warning = w;
         }
       }
       stats.add_cpu(thread_cpu_s() - cpu0);
     }
-
-    // Safe stop: rudder centred and announced; approved gains are already on disk.
-    sup.autopilot().set_idle();
-    const double t_end = simulation.vessel().time_s();
-    rudder.command_rudder(sup.step(t_end, heading.latest_heading(), mono_s() - wall0));
-    publish(telemetry_w, helmtune::agent::to_msg(sup.autopilot(), vid, mono_ns(), seq++));
-    if (recorder) recorder->close();
-    log_line(t_end, "stopped: rudder centred");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "helmtune-agent: %s\n", e.what());
-    return 1;
+    failure = e.what();
   }
-  return 0;
+
+  // The safe stop, whatever ended the loop: rudder centred, sent, published and recorded;
+  // each part on its own so that one failing does not skip the others.
+  std::string why = failure.empty() ? "stopped" : "stopped by an error";
+  if (g_stop != 0) why = std::string("stopped by signal ") + strsignal(g_stop);
+  if (!failure.empty()) std::fprintf(stderr, "helmtune-agent: %s\n", failure.c_str());
+  std::string centre_error;
+  if (sup) {
+    ag::StepOutput out = sup->stop(why, std::nullopt);
+    try {
+      rudder.command_rudder(out.rudder_rad);
+    } catch (const std::exception& e) {
+      centre_error = e.what();
+    }
+    try {
+      publish_step(out);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "helmtune-agent: final telemetry not published: %s\n", e.what());
+    }
+  } else {
+    try {
+      rudder.command_rudder(0.0);
+    } catch (const std::exception& e) {
+      centre_error = e.what();
+    }
+  }
+  if (recorder) recorder->close();
+  if (centre_error.empty() && rudder.last_command_rad() == 0.0) {
+    log_line(loop_t, why + ": rudder centred");
+  } else {
+    log_line(loop_t, why + ": the rudder could NOT be confirmed centred" +
+                         (centre_error.empty() ? std::string() : ": " + centre_error));
+  }
+  return failure.empty() ? 0 : 1;
 }
+
+}  // namespace

@@ -161,7 +161,8 @@ msg::GainsProposal to_msg(const ProposalRecord& r, const std::string& vehicle_id
   m.predicted_first_max_s(p.predicted.first_maximum_s);
   m.predicted_settling_s(p.predicted.settling_time_s);
   switch (r.state) {
-    case ProposalState::kPending: m.state(msg::PROPOSAL_PENDING); break;
+    case ProposalState::kPending:
+    case ProposalState::kApproving: m.state(msg::PROPOSAL_PENDING); break;
     case ProposalState::kApproved: m.state(msg::PROPOSAL_APPROVED); break;
     case ProposalState::kRejected: m.state(msg::PROPOSAL_REJECTED); break;
   }

@@ -66,6 +66,7 @@ void AutopilotConfig::validate() const {
   if (!(compass_stale_s > 0.0 && compass_stale_s <= 60.0)) {
     fail("compass_stale_s", compass_stale_s, "in (0, 60]");
   }
+  if (!(max_step_s > 0.0 && max_step_s <= 10.0)) fail("max_step_s", max_step_s, "in (0, 10]");
   prior_model.validate();
   initial_gains.validate();
   experiment.validate(rudder_max_rad);
@@ -93,13 +94,16 @@ bool Autopilot::compass_healthy() const {
 
 double Autopilot::step(double now_s, const CompassSample& latest) {
   experiment_progressed_ = false;
-  if (!std::isfinite(now_s) || (started_ && now_s < now_s_)) return rudder_rad_;
-  const double dt = started_ ? now_s - now_s_ : 0.0;
-  now_s_ = now_s;
-  started_ = true;
+  double dt = 0.0;
+  if (std::isfinite(now_s)) {
+    if (started_) dt = std::clamp(now_s - now_s_, 0.0, config_.max_step_s);
+    if (!started_ || now_s > now_s_) now_s_ = now_s;
+    started_ = true;
+  }
 
   const CompassSample* fresh = nullptr;
-  if (latest.seq != 0 && latest.seq != last_seq_ && std::isfinite(latest.heading_rad)) {
+  if (latest.seq != 0 && latest.seq != last_seq_ && std::isfinite(latest.heading_rad) &&
+      std::isfinite(latest.stamp_s)) {
     fresh = &latest;
     last_seq_ = latest.seq;
     last_compass_stamp_s_ = latest.stamp_s;
@@ -116,12 +120,15 @@ double Autopilot::step(double now_s, const CompassSample& latest) {
   if ((mode_ == Mode::kHeadingHold || mode_ == Mode::kSelfOscillation) && !compass_healthy()) {
     std::ostringstream why;
     why << "compass stale for more than " << config_.compass_stale_s << " s";
-    if (mode_ == Mode::kSelfOscillation) {
-      monitor_.abort(MonitorFailure::kAborted, "aborted: " + why.str());
-      experiment_progressed_ = true;
-    }
-    change_mode(Mode::kFailsafe, why.str() + ": rudder centred",
-                AutopilotEvent::Severity::kError);
+    failsafe(why.str());
+  }
+  const bool closed_loop = mode_ == Mode::kHeadingHold || mode_ == Mode::kSelfOscillation;
+  if (closed_loop && !(std::isfinite(est.heading_rad) && std::isfinite(est.yaw_rate_rps))) {
+    failsafe(std::string("non-finite ") + to_string(estimator_kind_) + " estimate (heading " +
+             std::to_string(est.heading_rad) + " rad, yaw rate " +
+             std::to_string(est.yaw_rate_rps) + " rad/s)");
+  } else if (closed_loop && !std::isfinite(reference_rad_)) {
+    failsafe("non-finite heading reference");
   }
 
   double rudder = 0.0;
@@ -140,14 +147,30 @@ double Autopilot::step(double now_s, const CompassSample& latest) {
       rudder = relay_step(last_compass_heading_rad_, dt, fresh != nullptr);
       break;
   }
+  if (!std::isfinite(rudder)) {
+    failsafe(std::string("non-finite rudder command in ") + to_string(mode_));
+    rudder = 0.0;
+  }
   rudder_rad_ = std::clamp(rudder, -config_.rudder_max_rad, config_.rudder_max_rad);
+  // An estimator that has gone non-finite starts again from the next compass sample.
+  if (!std::isfinite(kf_.estimate().yaw_rate_rps) || !std::isfinite(kf_.estimate().heading_rad)) {
+    kf_.reset();
+  }
+  if (!std::isfinite(eb_.estimate().yaw_rate_rps)) eb_.reset();
 
+  update_telemetry(est);
+  return rudder_rad_;
+}
+
+void Autopilot::update_telemetry(const HeadingEstimate& est) {
   AutopilotTelemetry& t = telemetry_;
   t.time_s = now_s_;
   t.mode = mode_;
   t.heading_rad = est.heading_rad;
   t.reference_rad = reference_rad_;
-  t.heading_error_rad = est.valid ? heading_error(reference_rad_, est.heading_rad) : 0.0;
+  t.heading_error_rad = est.valid && std::isfinite(est.heading_rad)
+                            ? heading_error(reference_rad_, est.heading_rad)
+                            : 0.0;
   t.yaw_rate_rps = est.yaw_rate_rps;
   t.rudder_cmd_rad = rudder_rad_;
   t.relay_state = mode_ == Mode::kSelfOscillation && relay_ ? relay_->state() : 0;
@@ -158,7 +181,26 @@ double Autopilot::step(double now_s, const CompassSample& latest) {
   t.compass_valid = have_compass_;
   t.compass_age_s = have_compass_ ? now_s_ - last_compass_stamp_s_
                                   : std::numeric_limits<double>::infinity();
+}
+
+double Autopilot::safe_stop(const std::string& why) {
+  experiment_progressed_ = false;
+  if (mode_ == Mode::kSelfOscillation) {
+    monitor_.abort(MonitorFailure::kAborted, "aborted: " + why);
+    experiment_progressed_ = true;
+  }
+  change_mode(Mode::kIdle, why + ": rudder centred");
+  rudder_rad_ = 0.0;
+  update_telemetry(estimator_kind_ == EstimatorKind::kKalman ? kf_.estimate() : eb_.estimate());
   return rudder_rad_;
+}
+
+void Autopilot::failsafe(const std::string& why) {
+  if (mode_ == Mode::kSelfOscillation) {
+    monitor_.abort(MonitorFailure::kAborted, "aborted: " + why);
+    experiment_progressed_ = true;
+  }
+  change_mode(Mode::kFailsafe, why + ": rudder centred", AutopilotEvent::Severity::kError);
 }
 
 double Autopilot::relay_step(double heading_rad, double dt_s, bool new_sample) {

@@ -183,6 +183,56 @@ TEST(AutopilotModes, CompassLossGoesToFailsafeAndAbortsTheExperiment) {
   EXPECT_EQ(ap.mode(), Mode::kFailsafe);
 }
 
+// A non-finite estimate (here from an absurd but finite propeller reading that overflows
+// the Kalman filter's torque) centres the rudder and says why, instead of holding the last.
+TEST(AutopilotModes, NonFiniteEstimateGoesToFailsafeWithTheRudderCentred) {
+  SimulatedTrial trial(charlie_vessel(), charlie_autopilot());
+  Autopilot& ap = trial.autopilot();
+  trial.run_for(1.0);
+  ASSERT_EQ(ap.set_heading(1.0), "");
+  trial.run_for(2.0);
+  ASSERT_NE(ap.telemetry().rudder_cmd_rad, 0.0);
+  ASSERT_EQ(ap.set_propeller_n2(1e308), "");
+  trial.run_for(0.5);
+  EXPECT_EQ(ap.mode(), Mode::kFailsafe);
+  EXPECT_DOUBLE_EQ(ap.telemetry().rudder_cmd_rad, 0.0);
+  bool said = false;
+  for (const AutopilotEvent& e : ap.take_events()) {
+    said = said || (e.text.find("non-finite KF estimate") != std::string::npos &&
+                    e.severity == AutopilotEvent::Severity::kError);
+  }
+  EXPECT_TRUE(said);
+  // The filter starts again from the next samples: with a sane propeller the heading can be
+  // held again.
+  ASSERT_EQ(ap.set_propeller_n2(36.0), "");
+  trial.run_for(2.0);
+  EXPECT_TRUE(std::isfinite(ap.telemetry().yaw_rate_rps));
+  EXPECT_EQ(ap.set_heading(1.0), "");
+  EXPECT_EQ(ap.mode(), Mode::kHeadingHold);
+}
+
+// A clock that steps back or stalls gives a zero step, never the stale rudder; the safe stop
+// needs no clock at all.
+TEST(AutopilotModes, ClockSteppingBackNeverHoldsAStaleRudderAndStopCentres) {
+  Autopilot ap(charlie_autopilot());
+  CompassSample c;
+  c.heading_rad = 0.5;
+  c.stamp_s = 10.0;
+  c.seq = 1;
+  ap.step(10.0, c);
+  ASSERT_EQ(ap.set_manual(deg_to_rad(20.0)), "");
+  EXPECT_DOUBLE_EQ(ap.step(10.125, c), deg_to_rad(20.0));
+  ASSERT_EQ(ap.set_idle(), "");
+  EXPECT_DOUBLE_EQ(ap.step(10.125 - 1e-13, c), 0.0);  // slightly "earlier": still applied
+  ASSERT_EQ(ap.set_manual(deg_to_rad(-25.0)), "");
+  EXPECT_DOUBLE_EQ(ap.step(5.0, c), deg_to_rad(-25.0));
+  EXPECT_DOUBLE_EQ(ap.telemetry().time_s, 10.125);  // time never runs backwards
+  EXPECT_DOUBLE_EQ(ap.safe_stop("stopped"), 0.0);
+  EXPECT_EQ(ap.mode(), Mode::kIdle);
+  EXPECT_DOUBLE_EQ(ap.telemetry().rudder_cmd_rad, 0.0);
+  EXPECT_EQ(ap.telemetry().mode, Mode::kIdle);
+}
+
 TEST(AutopilotModes, PropellerChangeDuringAnExperimentAbortsIt) {
   SimulatedTrial trial(charlie_vessel(), charlie_autopilot());
   Autopilot& ap = trial.autopilot();

@@ -20,6 +20,8 @@ AgentConfig test_config() {
 }
 
 // The supervisor in closed loop with the simulated vessel; the link clock is the loop clock.
+// Approved gains are "saved" in the step after they are asked for, successfully unless
+// `save_fails` says why not.
 class Harness {
  public:
   explicit Harness(const AgentConfig& c = test_config(),
@@ -27,18 +29,45 @@ class Harness {
       : sup(c, restored), vessel(c.simulation) {
     step();
   }
-  void step() {
+  StepOutput step(std::vector<CommandRequest> commands = {}) {
     vessel.advance(t - vessel.time_s());
-    vessel.command_rudder(sup.step(t, vessel.compass(), t));
+    StepInput in;
+    in.now_s = t;
+    in.compass = vessel.compass();
+    in.propeller_n2 = vessel.propeller_n2();
+    in.link_s = t;
+    in.commands = std::move(commands);
+    if (save_asked && auto_save) {
+      in.save = save_fails.empty() ? SaveOutcome{true, {}} : SaveOutcome{false, save_fails};
+      save_asked = false;
+    }
+    StepOutput out = sup.step(in);
+    vessel.command_rudder(out.rudder_rad);
+    if (out.gains_to_save) {
+      saved.push_back(*out.gains_to_save);
+      save_asked = true;
+    }
+    for (const auto& e : out.events) events.push_back(e.text);
     t += 0.125;
+    return out;
   }
   void run(double s) {
     for (double end = t + s; t < end;) step();
   }
+  // Sends one command and returns its reply, waiting up to two steps (an approval is
+  // answered once its save is done).
   CommandReply send(CommandRequest c) {
     c.sender = c.sender.empty() ? "ground-1" : c.sender;
     c.command_id = c.command_id ? c.command_id : ++next_id;
-    return sup.handle(c, t);
+    std::vector<CommandRequest> cmds{c};
+    for (int i = 0; i < 3; ++i) {
+      const StepOutput out = step(std::move(cmds));
+      cmds.clear();
+      for (const CommandReply& r : out.replies) {
+        if (r.command_id == c.command_id && r.sender == c.sender) return r;
+      }
+    }
+    return {c.command_id, c.sender, c.kind, false, "no reply"};
   }
   CommandReply send(CommandKind kind) {
     CommandRequest c;
@@ -57,6 +86,12 @@ class Harness {
     c.proposal_id = id;
     return send(c);
   }
+  bool has_event(const std::string& fragment) const {
+    for (const auto& e : events) {
+      if (e.find(fragment) != std::string::npos) return true;
+    }
+    return false;
+  }
   // Runs an experiment to its proposal, with heartbeats every second.
   bool experiment() {
     if (!send(CommandKind::kStartExperiment).accepted) return false;
@@ -71,6 +106,11 @@ class Harness {
   SimulatedVessel vessel;
   double t = 0.0;
   std::uint64_t next_id = 0;
+  bool auto_save = true;
+  bool save_asked = false;
+  std::string save_fails;
+  std::vector<StoredGains> saved;
+  std::vector<std::string> events;
 };
 
 TEST(Supervisor, ModeTransitionsFromIdle) {
@@ -133,7 +173,6 @@ TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {
   h.run(20.0);
   const HeadingGains before = h.sup.active_gains().gains;
   ASSERT_TRUE(h.experiment());
-  EXPECT_TRUE(h.sup.take_proposal_changed());
   const ProposalRecord p = *h.sup.proposal();
   EXPECT_EQ(p.proposal_id, 1u);
   EXPECT_EQ(p.state, ProposalState::kPending);
@@ -143,19 +182,16 @@ TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
   EXPECT_FALSE(h.decide(CommandKind::kApprove, 2).accepted);
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
-  (void)h.sup.take_active_gains_changed();
 
   const CommandReply ok = h.decide(CommandKind::kApprove, 1);
   ASSERT_TRUE(ok.accepted) << ok.reason;
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, p.proposal.gains.k_i);
   EXPECT_EQ(h.sup.active_gains().source_proposal_id, 1u);
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kApproved);
-  EXPECT_TRUE(h.sup.take_active_gains_changed());
-  const auto persist = h.sup.take_gains_to_persist();
-  ASSERT_TRUE(persist.has_value());
-  EXPECT_EQ(persist->proposal_id, 1u);
-  EXPECT_EQ(persist->approved_by, "ground-1");
-  EXPECT_DOUBLE_EQ(persist->gains.k_p, p.proposal.gains.k_p);
+  ASSERT_EQ(h.saved.size(), 1u);
+  EXPECT_EQ(h.saved[0].proposal_id, 1u);
+  EXPECT_EQ(h.saved[0].approved_by, "ground-1");
+  EXPECT_DOUBLE_EQ(h.saved[0].gains.k_p, p.proposal.gains.k_p);
   // Approving twice or rejecting afterwards is refused.
   EXPECT_NE(h.decide(CommandKind::kApprove, 1).reason.find("already approved"), std::string::npos);
   EXPECT_FALSE(h.decide(CommandKind::kReject, 1).accepted);
@@ -237,6 +273,181 @@ TEST(Supervisor, RestartComesBackOnTheRestoredGains) {
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
   EXPECT_EQ(h.sup.proposal()->proposal_id, 8u);  // ids never repeat across restarts
+}
+
+
+// The ack of an approval comes only with the gains on disk, in the step they switch.
+TEST(Supervisor, ApprovalIsAnsweredAndAppliedOnlyOnceTheGainsAreSaved) {
+  Harness h;
+  ASSERT_TRUE(h.heading(45.0).accepted);
+  h.run(20.0);
+  ASSERT_TRUE(h.experiment());
+  const HeadingGains before = h.sup.active_gains().gains;
+  const HeadingGains proposed = h.sup.proposal()->proposal.gains;
+  h.auto_save = false;
+  CommandRequest approve;
+  approve.kind = CommandKind::kApprove;
+  approve.proposal_id = 1;
+  approve.sender = "ground-1";
+  approve.command_id = 900;
+  StepOutput out = h.step({approve});
+  EXPECT_TRUE(out.replies.empty());
+  ASSERT_TRUE(out.gains_to_save.has_value());
+  EXPECT_EQ(out.gains_to_save->proposal_id, 1u);
+  EXPECT_TRUE(out.proposal_changed);
+  EXPECT_EQ(h.sup.proposal()->state, ProposalState::kApproving);
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
+
+  // While saving: a repeat is not executed again and not answered; other proposal commands
+  // and a new experiment are refused.
+  CommandRequest reject;
+  reject.kind = CommandKind::kReject;
+  reject.proposal_id = 1;
+  reject.sender = "ground-2";
+  reject.command_id = 5;
+  CommandRequest start;
+  start.kind = CommandKind::kStartExperiment;
+  start.sender = "ground-2";
+  start.command_id = 6;
+  out = h.step({approve, reject, start});
+  EXPECT_FALSE(out.gains_to_save.has_value());
+  ASSERT_EQ(out.replies.size(), 2u);
+  EXPECT_FALSE(out.replies[0].accepted);
+  EXPECT_NE(out.replies[0].reason.find("already being approved"), std::string::npos)
+      << out.replies[0].reason;
+  EXPECT_FALSE(out.replies[1].accepted);
+  EXPECT_NE(out.replies[1].reason.find("being saved"), std::string::npos) << out.replies[1].reason;
+  h.run(2.0);
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
+
+  // The save completes: ack and switch in the same step.
+  h.save_asked = true;
+  h.auto_save = true;
+  out = h.step();
+  ASSERT_EQ(out.replies.size(), 1u);
+  EXPECT_EQ(out.replies[0].command_id, 900u);
+  EXPECT_TRUE(out.replies[0].accepted) << out.replies[0].reason;
+  EXPECT_TRUE(out.active_gains_changed);
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, proposed.k_i);
+  EXPECT_EQ(h.sup.proposal()->state, ProposalState::kApproved);
+  // A later repeat gets the same answer.
+  out = h.step({approve});
+  ASSERT_EQ(out.replies.size(), 1u);
+  EXPECT_TRUE(out.replies[0].accepted);
+  EXPECT_FALSE(out.gains_to_save.has_value());
+}
+
+TEST(Supervisor, AFailedSaveRejectsTheApprovalAndKeepsTheOldGains) {
+  Harness h;
+  ASSERT_TRUE(h.heading(45.0).accepted);
+  h.run(20.0);
+  ASSERT_TRUE(h.experiment());
+  const HeadingGains before = h.sup.active_gains().gains;
+  h.save_fails = "cannot write state/approved_gains.json.tmp: No space left on device";
+  const CommandReply r = h.decide(CommandKind::kApprove, 1);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_NE(r.reason.find("old gains kept"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("No space left on device"), std::string::npos) << r.reason;
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
+  EXPECT_EQ(h.sup.active_gains().source_proposal_id, 0u);
+  EXPECT_EQ(h.sup.proposal()->state, ProposalState::kPending);  // may be approved again
+  EXPECT_TRUE(h.has_event("No space left on device"));
+  h.save_fails.clear();
+  EXPECT_TRUE(h.decide(CommandKind::kApprove, 1).accepted);
+  EXPECT_EQ(h.sup.active_gains().source_proposal_id, 1u);
+}
+
+// Link loss per mode (safety.*_link_loss): MANUAL holds the heading it has by default.
+TEST(Supervisor, LostLinkInManualHoldsTheCurrentHeading) {
+  Harness h;
+  h.run(2.0);
+  CommandRequest manual;
+  manual.kind = CommandKind::kManualRudder;
+  manual.rudder_rad = deg_to_rad(20.0);
+  ASSERT_TRUE(h.send(manual).accepted);
+  h.run(9.5);
+  EXPECT_EQ(h.sup.autopilot().mode(), Mode::kManual);
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().telemetry().rudder_cmd_rad, deg_to_rad(20.0));
+  h.run(1.0);
+  EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
+  EXPECT_TRUE(h.sup.ground_link_lost());
+  EXPECT_TRUE(h.has_event("ground link lost (no ground station heard for 10 s): MANUAL -> "
+                          "HEADING_HOLD on"));
+  // The boat stops turning: the reference is the heading at the loss, and the heading
+  // settles near it instead of circling.
+  const double reference = h.sup.autopilot().telemetry().reference_rad;
+  h.run(60.0);
+  EXPECT_LT(std::abs(heading_error(reference, h.vessel.true_heading_rad())), deg_to_rad(5.0));
+  EXPECT_LT(std::abs(h.vessel.true_yaw_rate_rps()), deg_to_rad(1.0));
+  // Contact again: one "restored" event; the mode is the operator's to change.
+  h.send(CommandKind::kHeartbeat);
+  EXPECT_FALSE(h.sup.ground_link_lost());
+  EXPECT_TRUE(h.has_event("ground link restored"));
+  EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
+}
+
+TEST(Supervisor, LinkLossActionsAreConfigurable) {
+  AgentConfig c = test_config();
+  c.safety.manual_link_loss = LinkLossAction::kIdle;
+  c.safety.heading_hold_link_loss = LinkLossAction::kIdle;
+  {
+    Harness h(c);
+    h.run(2.0);
+    CommandRequest manual;
+    manual.kind = CommandKind::kManualRudder;
+    manual.rudder_rad = deg_to_rad(20.0);
+    ASSERT_TRUE(h.send(manual).accepted);
+    h.run(10.5);
+    EXPECT_EQ(h.sup.autopilot().mode(), Mode::kIdle);
+    EXPECT_DOUBLE_EQ(h.sup.autopilot().telemetry().rudder_cmd_rad, 0.0);
+    EXPECT_TRUE(h.has_event("MANUAL -> IDLE"));
+  }
+  {
+    Harness h(c);
+    ASSERT_TRUE(h.heading(30.0).accepted);
+    h.run(10.5);
+    EXPECT_EQ(h.sup.autopilot().mode(), Mode::kIdle);
+    EXPECT_TRUE(h.has_event("HEADING_HOLD -> IDLE"));
+  }
+  {
+    Harness h;  // default: heading hold continues, and says so
+    ASSERT_TRUE(h.heading(30.0).accepted);
+    h.run(10.5);
+    EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
+    EXPECT_TRUE(h.has_event("HEADING_HOLD continues"));
+    const std::size_t n = h.events.size();
+    h.run(30.0);  // one event per loss, not one per step
+    EXPECT_EQ(h.events.size(), n);
+  }
+}
+
+// The stop centres the rudder whatever the clocks say (the stop once used a time 1e-13 s
+// before the loop's and got the old rudder back).
+TEST(Supervisor, StopCentresTheRudderAndAnswersAPendingApproval) {
+  Harness h;
+  ASSERT_TRUE(h.heading(45.0).accepted);
+  h.run(20.0);
+  ASSERT_TRUE(h.experiment());
+  h.auto_save = false;
+  CommandRequest approve;
+  approve.kind = CommandKind::kApprove;
+  approve.proposal_id = 1;
+  approve.sender = "ground-1";
+  approve.command_id = 77;
+  h.step({approve});
+  CommandRequest manual;
+  manual.kind = CommandKind::kManualRudder;
+  manual.rudder_rad = deg_to_rad(20.0);
+  ASSERT_TRUE(h.send(manual).accepted);
+  h.run(1.0);
+  const StepOutput out = h.sup.stop("stopped by signal Terminated", std::nullopt);
+  EXPECT_DOUBLE_EQ(out.rudder_rad, 0.0);
+  EXPECT_EQ(h.sup.autopilot().mode(), Mode::kIdle);
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().telemetry().rudder_cmd_rad, 0.0);
+  ASSERT_EQ(out.replies.size(), 1u);
+  EXPECT_EQ(out.replies[0].command_id, 77u);
+  EXPECT_FALSE(out.replies[0].accepted);
+  EXPECT_NE(out.replies[0].reason.find("before the save completed"), std::string::npos);
 }
 
 }  // namespace

@@ -39,6 +39,7 @@ struct AutopilotConfig {
   double propeller_n2 = 36.0;         // n^2 [V]
   double rudder_max_rad = 0.611;      // 35 deg
   double compass_stale_s = 2.0;       // older than this: failsafe
+  double max_step_s = 0.5;            // dt between steps is clamped to [0, max_step_s]
   EstimatorKind estimator = EstimatorKind::kKalman;
   double compass_noise_std_rad = 0.0087;
   double torque_noise_std = 3.0;      // KF process noise: unmodelled torque [V rad]
@@ -86,8 +87,15 @@ class Autopilot {
   explicit Autopilot(const AutopilotConfig& config);
 
   // One control step at `now_s` with the latest compass sample (new when its seq changed).
-  // Returns the rudder command [rad]. Never throws.
+  // dt is the time since the previous step clamped to [0, max_step_s]: a clock that stalls
+  // or steps back gives a zero step, never a skipped one. Returns the rudder command [rad].
+  // A non-finite estimate, reference or rudder puts the autopilot in FAILSAFE (rudder
+  // centred). Never throws.
   double step(double now_s, const CompassSample& latest);
+
+  // The safe stop: IDLE with the rudder centred, at once and whatever the clocks say.
+  // Returns the rudder command, 0; the telemetry says so.
+  double safe_stop(const std::string& why);
 
   // Commands. Each either applies completely and returns an empty string, or changes
   // nothing and returns the reason it was refused.
@@ -128,6 +136,8 @@ class Autopilot {
                    AutopilotEvent::Severity severity = AutopilotEvent::Severity::kInfo);
   void finish_experiment();
   void event(AutopilotEvent::Severity severity, std::string text);
+  void failsafe(const std::string& why);
+  void update_telemetry(const HeadingEstimate& est);
   double relay_step(double heading_rad, double dt_s, bool new_sample);
 
   AutopilotConfig config_;

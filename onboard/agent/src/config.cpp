@@ -410,6 +410,31 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   return c;
 }
 
+void apply_overrides(AgentConfig& c, const ConfigOverrides& o) {
+  if (o.domain_id) {
+    if (*o.domain_id < 0 || *o.domain_id > 232) {
+      throw ConfigError("--domain must be in [0, 232], got " + std::to_string(*o.domain_id));
+    }
+    c.dds.domain_id = *o.domain_id;
+  }
+  if (o.vehicle_id) {
+    if (!valid_vehicle_id(*o.vehicle_id)) {
+      throw ConfigError("--vehicle must be 1 to 64 letters, digits, '_' or '-', got \"" +
+                        *o.vehicle_id + "\"");
+    }
+    c.vehicle_id = *o.vehicle_id;
+  }
+  if (o.state_dir) {
+    if (o.state_dir->empty()) throw ConfigError("--state-dir must be a non-empty path");
+    c.state_dir = *o.state_dir;
+  }
+  if (o.record_dir) {
+    if (o.record_dir->empty()) throw ConfigError("--record-dir must be a non-empty path");
+    c.recording.directory = *o.record_dir;
+  }
+  if (o.no_record) c.recording.enabled = false;
+}
+
 AgentConfig load_config(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw ConfigError(path + ": is a directory");

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 #include "helmtune/angles.hpp"
 
@@ -46,6 +47,7 @@ const char* to_string(CommandKind kind) {
 const char* to_string(ProposalState state) {
   switch (state) {
     case ProposalState::kPending: return "pending";
+    case ProposalState::kApproving: return "being approved";
     case ProposalState::kApproved: return "approved";
     case ProposalState::kRejected: return "rejected";
   }
@@ -65,13 +67,25 @@ double Supervisor::since_ground_contact_s(double link_s) const {
                                : link_s - last_contact_s_;
 }
 
-CommandReply Supervisor::handle(const CommandRequest& c, double link_s) {
-  const auto key = std::make_pair(c.sender, c.command_id);
-  senders_[c.sender] = link_s;
+void Supervisor::heard(const std::string& sender, double link_s) {
+  senders_[sender] = link_s;
   last_contact_s_ = link_s;
-  if (auto it = replies_.find(key); it != replies_.end()) return it->second;
+}
 
-  const std::string reason = execute(c);
+std::optional<CommandReply> Supervisor::handle(const CommandRequest& c, double link_s,
+                                               StepOutput& out) {
+  const auto key = std::make_pair(c.sender, c.command_id);
+  heard(c.sender, link_s);
+  if (auto it = replies_.find(key); it != replies_.end()) return it->second;
+  // A repeat of the approval being saved: answered when the save completes.
+  if (pending_approval_ && pending_approval_->command.sender == c.sender &&
+      pending_approval_->command.command_id == c.command_id) {
+    return std::nullopt;
+  }
+
+  const std::string reason = execute(c, out);
+  // An approval that started its save is answered when the save completes.
+  if (reason.empty() && c.kind == CommandKind::kApprove) return std::nullopt;
   CommandReply reply{c.command_id, c.sender, c.kind, reason.empty(), reason};
   replies_.emplace(key, reply);
   reply_order_.push_back(key);
@@ -82,7 +96,7 @@ CommandReply Supervisor::handle(const CommandRequest& c, double link_s) {
   return reply;
 }
 
-std::string Supervisor::execute(const CommandRequest& c) {
+std::string Supervisor::execute(const CommandRequest& c, StepOutput& out) {
   switch (c.kind) {
     case CommandKind::kSetHeading:
       if (!(std::isfinite(c.heading_rad) && c.heading_rad >= 0.0 && c.heading_rad < 2 * kPi)) {
@@ -90,6 +104,7 @@ std::string Supervisor::execute(const CommandRequest& c) {
       }
       return autopilot_.set_heading(c.heading_rad);
     case CommandKind::kStartExperiment: {
+      if (pending_approval_) return "approved gains are being saved; start the experiment after";
       ExperimentParams p = config_.autopilot.experiment;
       auto pick = [](double v, double& into, const char* name) -> std::string {
         if (!std::isfinite(v) || v < 0.0) {
@@ -121,9 +136,9 @@ std::string Supervisor::execute(const CommandRequest& c) {
     case CommandKind::kAbort:
       return autopilot_.abort_experiment("operator command from " + c.sender);
     case CommandKind::kApprove:
-      return approve(c);
+      return approve(c, out);
     case CommandKind::kReject:
-      return reject(c);
+      return reject(c, out);
     case CommandKind::kSetEstimator:
       return autopilot_.set_estimator(c.estimator);
     case CommandKind::kManualRudder:
@@ -150,55 +165,181 @@ std::string Supervisor::check_proposal_id(std::uint32_t id) const {
   return {};
 }
 
-std::string Supervisor::approve(const CommandRequest& c) {
+// The approval is answered once the gains are on disk (finish_approval); until then the
+// proposal is APPROVING and the old gains stay in force.
+std::string Supervisor::approve(const CommandRequest& c, StepOutput& out) {
   if (std::string err = check_proposal_id(c.proposal_id); !err.empty()) return err;
+  if (autopilot_.mode() == Mode::kSelfOscillation) {
+    return "an experiment is running; gains not changed";
+  }
   const Proposal& p = proposal_->proposal;
-  const YawModel model = p.identified.model();
-  if (std::string err = autopilot_.apply_gains(p.gains, model); !err.empty()) return err;
-  proposal_->state = ProposalState::kApproved;
-  active_source_id_ = proposal_->proposal_id;
   StoredGains stored;
   stored.gains = p.gains;
-  stored.model = model;
+  stored.model = p.identified.model();
   stored.proposal_id = proposal_->proposal_id;
   stored.experiment_id = p.experiment_id;
   stored.approved_by = c.sender;
-  to_persist_ = stored;
-  proposal_changed_ = true;
-  active_changed_ = true;
+  try {
+    stored.gains.validate();
+    stored.model.validate();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  proposal_->state = ProposalState::kApproving;
+  pending_approval_ = PendingApproval{c, stored};
+  out.gains_to_save = stored;
+  out.proposal_changed = true;
   return {};
 }
 
-std::string Supervisor::reject(const CommandRequest& c) {
+void Supervisor::finish_approval(const SaveOutcome& save, StepOutput& out) {
+  if (!pending_approval_) return;
+  PendingApproval done = std::move(*pending_approval_);
+  pending_approval_.reset();
+  std::string reason;
+  if (!save.ok) {
+    reason = "approved gains not saved, old gains kept: " + save.error;
+  } else {
+    reason = autopilot_.apply_gains(done.stored.gains, done.stored.model);
+  }
+  const std::uint32_t id = done.stored.proposal_id;
+  if (proposal_ && proposal_->proposal_id == id) {
+    proposal_->state = reason.empty() ? ProposalState::kApproved : ProposalState::kPending;
+    out.proposal_changed = true;
+  }
+  if (reason.empty()) {
+    active_source_id_ = id;
+    out.active_gains_changed = true;
+  } else {
+    event(out, AutopilotEvent::Severity::kError, "store", reason);
+  }
+  CommandReply reply{done.command.command_id, done.command.sender, done.command.kind,
+                     reason.empty(), reason};
+  const auto key = std::make_pair(done.command.sender, done.command.command_id);
+  replies_[key] = reply;
+  out.replies.push_back(std::move(reply));
+}
+
+std::string Supervisor::reject(const CommandRequest& c, StepOutput& out) {
   if (std::string err = check_proposal_id(c.proposal_id); !err.empty()) return err;
   proposal_->state = ProposalState::kRejected;
-  proposal_changed_ = true;
+  out.proposal_changed = true;
   return {};
 }
 
-void Supervisor::adopt_new_proposal() {
+void Supervisor::adopt_new_proposal(StepOutput& out) {
   std::optional<Proposal> p = autopilot_.take_proposal();
   if (!p) return;
   proposal_ = ProposalRecord{next_proposal_id_++, ProposalState::kPending, *p};
-  proposal_changed_ = true;
+  out.proposal_changed = true;
 }
 
-double Supervisor::step(double now_s, const CompassSample& compass, double link_s) {
-  const double rudder = autopilot_.step(now_s, compass);
-  adopt_new_proposal();
-  if (autopilot_.mode() == Mode::kSelfOscillation &&
-      since_ground_contact_s(link_s) > config_.safety.ground_link_timeout_s) {
-    std::ostringstream why;
-    why << "no ground station heard for " << config_.safety.ground_link_timeout_s << " s";
-    autopilot_.abort_experiment(why.str());
+void Supervisor::event(StepOutput& out, AutopilotEvent::Severity severity, const char* source,
+                       std::string text) {
+  out.events.push_back({severity, autopilot_.telemetry().time_s, source, std::move(text)});
+}
+
+void Supervisor::collect_events(StepOutput& out) {
+  for (AutopilotEvent& e : autopilot_.take_events()) {
+    out.events.push_back({e.severity, e.time_s, "autopilot", std::move(e.text)});
   }
-  return rudder;
 }
 
-bool Supervisor::take_proposal_changed() { return std::exchange(proposal_changed_, false); }
-bool Supervisor::take_active_gains_changed() { return std::exchange(active_changed_, false); }
-std::optional<StoredGains> Supervisor::take_gains_to_persist() {
-  return std::exchange(to_persist_, std::nullopt);
+// The ground-link failsafe, once per loss (ArduPilot's GCS failsafe, per mode): an
+// experiment is aborted to heading hold; MANUAL and HEADING_HOLD do what the config says.
+void Supervisor::watch_ground_link(double link_s, StepOutput& out) {
+  if (start_link_s_ < 0.0) start_link_s_ = link_s;
+  const double since = last_contact_s_ < 0.0 ? link_s - start_link_s_ : link_s - last_contact_s_;
+  const double timeout = config_.safety.ground_link_timeout_s;
+  if (since <= timeout) {
+    if (link_lost_) {
+      link_lost_ = false;
+      event(out, AutopilotEvent::Severity::kInfo, "link", "ground link restored");
+    }
+    return;
+  }
+  if (link_lost_) return;
+  link_lost_ = true;
+  std::ostringstream why;
+  why << "no ground station heard for " << timeout << " s";
+  const Mode mode = autopilot_.mode();
+  std::string action = "no action in " + std::string(to_string(mode));
+  auto go_idle = [&] {
+    autopilot_.set_idle();
+    action = std::string(to_string(mode)) + " -> IDLE";
+  };
+  switch (mode) {
+    case Mode::kSelfOscillation:
+      autopilot_.abort_experiment(why.str());
+      action = "experiment aborted, holding the heading";
+      break;
+    case Mode::kManual:
+      if (config_.safety.manual_link_loss == LinkLossAction::kIdle) {
+        go_idle();
+      } else {
+        const double heading = autopilot_.telemetry().heading_rad;
+        if (autopilot_.set_heading(heading).empty()) {
+          action = "MANUAL -> HEADING_HOLD on " + deg(heading);
+        } else {
+          go_idle();  // no fresh heading to hold
+        }
+      }
+      break;
+    case Mode::kHeadingHold:
+      if (config_.safety.heading_hold_link_loss == LinkLossAction::kIdle) {
+        go_idle();
+      } else {
+        action = "HEADING_HOLD continues";
+      }
+      break;
+    case Mode::kIdle:
+    case Mode::kFailsafe:
+      break;
+  }
+  event(out, AutopilotEvent::Severity::kWarning, "link",
+        "ground link lost (" + why.str() + "): " + action);
+}
+
+StepOutput Supervisor::step(const StepInput& in) {
+  StepOutput out;
+  if (!initial_gains_published_) {
+    initial_gains_published_ = true;
+    out.active_gains_changed = true;
+  }
+  if (in.save) finish_approval(*in.save, out);
+  // A bad propeller reading keeps the last good n^2.
+  if (std::string err = autopilot_.set_propeller_n2(in.propeller_n2); !err.empty()) {
+    if (err != last_propeller_error_) event(out, AutopilotEvent::Severity::kWarning, "vehicle", err);
+    last_propeller_error_ = err;
+  } else {
+    last_propeller_error_.clear();
+  }
+  out.rudder_rad = autopilot_.step(in.now_s, in.compass);
+  out.identification_progressed = autopilot_.experiment_progressed();
+  adopt_new_proposal(out);
+  for (const Heartbeat& h : in.heartbeats) heard(h.sender, in.link_s);
+  for (const CommandRequest& c : in.commands) {
+    if (std::optional<CommandReply> reply = handle(c, in.link_s, out)) {
+      out.replies.push_back(std::move(*reply));
+    }
+  }
+  watch_ground_link(in.link_s, out);
+  out.identification_progressed = out.identification_progressed ||
+                                  autopilot_.experiment_progressed();
+  collect_events(out);
+  return out;
+}
+
+StepOutput Supervisor::stop(const std::string& why, const std::optional<SaveOutcome>& save) {
+  StepOutput out;
+  if (pending_approval_) {
+    finish_approval(save.value_or(SaveOutcome{false, "the agent stopped before the save completed"}),
+                    out);
+  }
+  out.rudder_rad = autopilot_.safe_stop(why);
+  out.identification_progressed = autopilot_.experiment_progressed();
+  collect_events(out);
+  return out;
 }
 
 }  // namespace helmtune::agent

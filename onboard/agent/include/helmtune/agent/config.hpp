@@ -4,6 +4,7 @@
 // file and radians here.
 #pragma once
 
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -56,6 +57,15 @@ struct AgentConfig {
   RecordingConfig recording;
   std::string source_text;               // the file as read, for the recording's header
 };
+
+// Command-line values that replace the file's.
+struct ConfigOverrides {
+  std::optional<int> domain_id;
+  std::optional<std::string> vehicle_id, state_dir, record_dir;
+  bool no_record = false;
+};
+// Throws ConfigError naming the option.
+void apply_overrides(AgentConfig& config, const ConfigOverrides& o);
 
 // Throws ConfigError. `path` is used for messages and to resolve relative paths.
 AgentConfig load_config(const std::string& path);

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
@@ -56,8 +57,9 @@ struct CommandReply {
 };
 
 // A newer experiment replaces an undecided proposal; approving the old id is then refused
-// as stale.
-enum class ProposalState { kPending, kApproved, kRejected };
+// as stale. APPROVING: the approved gains are being written to disk; the ack and the
+// switch to them come in the step the write completes.
+enum class ProposalState { kPending, kApproving, kApproved, kRejected };
 const char* to_string(ProposalState state);
 
 struct ProposalRecord {
@@ -71,54 +73,106 @@ struct ActiveGainsRecord {
   std::uint32_t source_proposal_id = 0;  // 0: from the configuration
 };
 
+// A ground station's "I am here", on its own topic.
+struct Heartbeat {
+  std::string sender;
+  std::uint64_t session = 0;
+  std::int64_t stamp_ns = 0;
+};
+
+// The outcome of writing approved gains to disk (off the control thread).
+struct SaveOutcome {
+  bool ok = false;
+  std::string error;
+};
+
+// Everything one control step takes in.
+struct StepInput {
+  double now_s = 0.0;                     // the vehicle's clock (simulated time in simulation)
+  CompassSample compass;                  // newest sample; new when its seq changed
+  double propeller_n2 = 0.0;              // n^2 as measured now [V]
+  double link_s = 0.0;                    // wall clock the ground link is judged on
+  std::vector<CommandRequest> commands;   // received since the last step, oldest first
+  std::vector<Heartbeat> heartbeats;
+  std::optional<SaveOutcome> save;        // result of the save asked for by an earlier step
+};
+
+struct SupervisorEvent {
+  AutopilotEvent::Severity severity = AutopilotEvent::Severity::kInfo;
+  double time_s = 0.0;
+  std::string source;                     // "autopilot", "link", "command", "store", "agent"
+  std::string text;
+};
+
+// Everything one control step gives out: to actuate, publish, record and persist.
+struct StepOutput {
+  double rudder_rad = 0.0;
+  std::vector<CommandReply> replies;      // one per command, possibly steps later (approvals)
+  std::vector<SupervisorEvent> events;
+  bool identification_progressed = false;
+  bool proposal_changed = false;
+  bool active_gains_changed = false;
+  std::optional<StoredGains> gains_to_save;  // write these; pass the outcome back in `save`
+};
+
 class Supervisor {
  public:
   // `restored`: the last approved gains from disk, used instead of the configured ones.
   Supervisor(const AgentConfig& config, const std::optional<StoredGains>& restored);
 
-  // Applies one command completely or not at all; exactly one reply per call. A repeated
-  // (sender, command_id) gets the first reply again and is not executed twice.
-  // `link_s` is the wall clock the ground link is judged on (it differs from the loop's time
-  // when the simulation runs faster than real time).
-  CommandReply handle(const CommandRequest& command, double link_s);
+  // One control step: the autopilot on the newest sensor data, then the commands (what a
+  // command changes acts from the next step on), then the ground-link watchdog.
+  StepOutput step(const StepInput& in);
 
-  // One control step; returns the rudder command [rad].
-  double step(double now_s, const CompassSample& compass, double link_s);
+  // The safe stop: rudder centred at once, whatever the clocks say; a pending approval is
+  // answered with `save` if its write finished, else refused.
+  StepOutput stop(const std::string& why, const std::optional<SaveOutcome>& save);
 
-  // Outputs to publish/persist; each flag is cleared by reading it.
-  bool take_proposal_changed();
-  bool take_active_gains_changed();
-  std::optional<StoredGains> take_gains_to_persist();
-
-  Autopilot& autopilot() { return autopilot_; }
   const Autopilot& autopilot() const { return autopilot_; }
   const std::optional<ProposalRecord>& proposal() const { return proposal_; }
   // The autopilot's gains, with the proposal they came from.
   ActiveGainsRecord active_gains() const {
     return {autopilot_.active_gains(), active_source_id_};
   }
+  bool approving() const { return pending_approval_.has_value(); }
   std::size_t ground_stations_seen() const { return senders_.size(); }
   // Seconds (wall clock) since any ground station was last heard; infinite if never.
   double since_ground_contact_s(double link_s) const;
+  bool ground_link_lost() const { return link_lost_; }
 
  private:
-  std::string execute(const CommandRequest& c);
-  std::string approve(const CommandRequest& c);
-  std::string reject(const CommandRequest& c);
+  // The reply, or nullopt when it comes later (an approval waiting for its save).
+  std::optional<CommandReply> handle(const CommandRequest& c, double link_s, StepOutput& out);
+  void heard(const std::string& sender, double link_s);
+  std::string execute(const CommandRequest& c, StepOutput& out);
+  std::string approve(const CommandRequest& c, StepOutput& out);
+  std::string reject(const CommandRequest& c, StepOutput& out);
   std::string check_proposal_id(std::uint32_t id) const;
-  void adopt_new_proposal();
+  void finish_approval(const SaveOutcome& save, StepOutput& out);
+  void adopt_new_proposal(StepOutput& out);
+  void watch_ground_link(double link_s, StepOutput& out);
+  void collect_events(StepOutput& out);
+  void event(StepOutput& out, AutopilotEvent::Severity severity, const char* source,
+             std::string text);
 
   AgentConfig config_;
   Autopilot autopilot_;
   std::optional<ProposalRecord> proposal_;
   std::uint32_t active_source_id_ = 0;  // 0: from the configuration
   std::uint32_t next_proposal_id_ = 1;
-  bool proposal_changed_ = false;
-  bool active_changed_ = true;  // publish the initial gains once
-  std::optional<StoredGains> to_persist_;
+  bool initial_gains_published_ = false;
+  // The approval waiting for its save: the command to answer, the gains to switch to.
+  struct PendingApproval {
+    CommandRequest command;
+    StoredGains stored;
+  };
+  std::optional<PendingApproval> pending_approval_;
 
   std::map<std::string, double> senders_;  // last time heard, per ground station
+  double start_link_s_ = -1.0;
   double last_contact_s_ = -1.0;
+  bool link_lost_ = false;
+  std::string last_propeller_error_;
   // Replies to recent commands, for duplicates; bounded.
   std::map<std::pair<std::string, std::uint64_t>, CommandReply> replies_;
   std::deque<std::pair<std::string, std::uint64_t>> reply_order_;

@@ -1,7 +1,11 @@
 // The vehicle as the agent sees it: a heading source, a rudder actuator and the propeller
 // rate. Real sensors and actuators implement these; until they are wired, the simulated
-// vessel does, and the loop advances it to its own time each step.
+// vessel does, and the loop advances it to its own time each step. The agent builds its
+// vehicle from the config (make_vehicle) and sees only these interfaces.
 #pragma once
+
+#include <memory>
+#include <string>
 
 #include "helmtune/compass.hpp"
 #include "helmtune/vessel_sim.hpp"
@@ -18,7 +22,10 @@ class HeadingSource {
 class RudderActuator {
  public:
   virtual ~RudderActuator() = default;
+  // Throws std::runtime_error if the command could not be sent.
   virtual void command_rudder(double rudder_rad) = 0;
+  // The last command the actuator accepted [rad] (0 before the first).
+  virtual double last_command_rad() const = 0;
 };
 
 class PropellerRate {
@@ -27,15 +34,40 @@ class PropellerRate {
   virtual double propeller_n2() const = 0;  // n^2 [V]
 };
 
-class SimulatedVehicle final : public HeadingSource, public RudderActuator, public PropellerRate {
+// A whole vehicle: its three interfaces and its clock.
+class Vehicle {
+ public:
+  virtual ~Vehicle() = default;
+  virtual HeadingSource& heading() = 0;
+  virtual RudderActuator& rudder() = 0;
+  virtual PropellerRate& propeller() = 0;
+  // Brings the vehicle up to loop time `t_s` (the simulation integrates to it).
+  virtual void advance_to(double t_s) = 0;
+  // The vehicle's own clock, the time base of its samples' stamps.
+  virtual double now_s() const = 0;
+  virtual bool simulated() const = 0;
+  virtual std::string describe() const = 0;  // for the start-up line
+};
+
+class SimulatedVehicle final : public Vehicle,
+                               public HeadingSource,
+                               public RudderActuator,
+                               public PropellerRate {
  public:
   explicit SimulatedVehicle(const VesselSimConfig& config) : vessel_(config) {}
 
+  HeadingSource& heading() override { return *this; }
+  RudderActuator& rudder() override { return *this; }
+  PropellerRate& propeller() override { return *this; }
   // Advances the simulation to loop time `t_s` (no-op for a time already passed).
-  void advance_to(double t_s) { vessel_.advance(t_s - vessel_.time_s()); }
+  void advance_to(double t_s) override { vessel_.advance(t_s - vessel_.time_s()); }
+  double now_s() const override { return vessel_.time_s(); }
+  bool simulated() const override { return true; }
+  std::string describe() const override { return "simulated vessel"; }
 
   CompassSample latest_heading() const override { return vessel_.compass(); }
   void command_rudder(double rudder_rad) override { vessel_.command_rudder(rudder_rad); }
+  double last_command_rad() const override { return vessel_.rudder_command_rad(); }
   double propeller_n2() const override { return vessel_.propeller_n2(); }
 
   const SimulatedVessel& vessel() const { return vessel_; }
@@ -43,5 +75,9 @@ class SimulatedVehicle final : public HeadingSource, public RudderActuator, publ
  private:
   SimulatedVessel vessel_;
 };
+
+struct AgentConfig;
+// The vehicle the config describes (today: the simulated vessel of its `simulation`).
+std::unique_ptr<Vehicle> make_vehicle(const AgentConfig& config);
 
 }  // namespace helmtune::agent

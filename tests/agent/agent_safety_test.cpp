@@ -1,0 +1,150 @@
+// The agent's safe stop and failsafes, as a process: whatever ends it, the last rudder it
+// commands (as its black box records) is 0; a lost ground link puts MANUAL in heading hold.
+#include <fcntl.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "agent_harness.hpp"
+
+namespace {
+
+using namespace helmtune::agent_test;
+namespace fs = std::filesystem;
+namespace msg = helmtune::msg;
+using namespace std::chrono_literals;
+
+class AgentSafety : public AgentFixture {
+ protected:
+  // The agent steering 20 deg of manual rudder, seen in its telemetry.
+  void steer_manual(Client& client, double deg = 20.0) {
+    ASSERT_TRUE(client.wait_matched()) << agent_log();
+    msg::Command c;
+    c.kind(msg::CMD_MANUAL_RUDDER);
+    c.rudder_rad(rad(deg));
+    ASSERT_TRUE(accepted(client.send(c))) << agent_log();
+    const auto t = client.wait_for(
+        client.telemetry_r,
+        [&](auto& m) { return std::abs(m.rudder_cmd_rad() - rad(deg)) < 1e-9; }, 5s);
+    ASSERT_TRUE(t.has_value()) << agent_log();
+  }
+
+  // The last telemetry sample the agent recorded.
+  std::optional<msg::Telemetry> last_recorded_telemetry() const {
+    const auto all = recorded<msg::Telemetry>(dir_ / "logs", "helmtune/telemetry");
+    if (all.empty()) return std::nullopt;
+    return all.back();
+  }
+
+  void expect_centred_stop(const std::string& what) {
+    const auto last = last_recorded_telemetry();
+    ASSERT_TRUE(last.has_value()) << what;
+    EXPECT_DOUBLE_EQ(last->rudder_cmd_rad(), 0.0) << what;
+    EXPECT_EQ(last->mode(), msg::MODE_IDLE) << what;
+    EXPECT_NE(agent_log().find(": rudder centred"), std::string::npos) << what << agent_log();
+  }
+};
+
+// SIGTERM, SIGINT, SIGHUP, SIGQUIT, SIGUSR1: a clean exit with the rudder centred, sent and
+// recorded (all once left the rudder at 20 deg or killed the agent without a stop).
+TEST_F(AgentSafety, EverySignalStopsWithTheRudderCentred) {
+  for (const int sig : {SIGTERM, SIGINT, SIGHUP, SIGQUIT, SIGUSR1}) {
+    SCOPED_TRACE(strsignal(sig));
+    fs::remove_all(dir_ / "logs");
+    fs::remove(dir_ / "agent.log");
+    start_agent(4.0);
+    {
+      Client client(vehicle_);
+      steer_manual(client);
+    }
+    EXPECT_EQ(stop_agent(sig), 0) << agent_log();
+    expect_centred_stop(strsignal(sig));
+    EXPECT_NE(agent_log().find(std::string("stopped by signal ") + strsignal(sig)),
+              std::string::npos)
+        << agent_log();
+  }
+}
+
+// A closed stdout (SIGPIPE on the next log line) does not kill the agent.
+TEST_F(AgentSafety, AClosedStdoutIsIgnoredAndTheStopStillCentres) {
+  int fds[2];
+  ASSERT_EQ(pipe(fds), 0);
+  start_agent(4.0, {}, {}, fds[1]);
+  close(fds[1]);
+  close(fds[0]);  // nobody reads the agent's output any more
+  Client client(vehicle_);
+  steer_manual(client);  // logs a line into the closed pipe
+  msg::Command c;
+  c.kind(msg::CMD_MANUAL_RUDDER);
+  c.rudder_rad(rad(-25.0));
+  ASSERT_TRUE(accepted(client.send(c)));
+  ASSERT_EQ(waitpid(pid_, nullptr, WNOHANG), 0) << "the agent died";
+  EXPECT_EQ(stop_agent(SIGTERM), 0);
+  const auto last = last_recorded_telemetry();
+  ASSERT_TRUE(last.has_value());
+  EXPECT_DOUBLE_EQ(last->rudder_cmd_rad(), 0.0);
+}
+
+TEST_F(AgentSafety, DurationEndsWithTheRudderCentred) {
+  start_agent(10.0, {}, {"--duration", "40"});
+  Client client(vehicle_);
+  steer_manual(client);
+  EXPECT_EQ(wait_exit(20s), 0) << agent_log();
+  expect_centred_stop("--duration");
+  const auto last = last_recorded_telemetry();
+  ASSERT_TRUE(last.has_value());
+  EXPECT_NEAR(last->loop_time_s(), 40.0, 0.2);
+}
+
+TEST_F(AgentSafety, BadCommandLineValuesAreRefusedBeforeTheStart) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string fragment;
+  };
+  const std::vector<Case> cases = {
+      {{"--vehicle", std::string(300, 'v')}, "--vehicle"},
+      {{"--vehicle", "bad id"}, "--vehicle"},
+      {{"--duration", "nan"}, "--duration"},
+      {{"--duration", "-1"}, "--duration"},
+      {{"--speed", "nan"}, "--speed"},
+      {{"--speed", "inf"}, "--speed"},
+      {{"--state-dir", ""}, "--state-dir"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args[0] + " " + c.args[1]);
+    fs::remove(dir_ / "agent.log");
+    start_agent(1.0, {}, c.args);
+    const int status = wait_exit(10s);
+    EXPECT_EQ(status, 2) << agent_log();
+    EXPECT_NE(agent_log().find(c.fragment), std::string::npos) << agent_log();
+    EXPECT_FALSE(fs::exists(dir_ / "logs")) << "started anyway";
+  }
+}
+
+// MANUAL without a ground station: after safety.ground_link_timeout_s (2 s here) the agent
+// holds the heading it has instead of circling on 20 deg of rudder.
+TEST_F(AgentSafety, LostGroundLinkInManualHoldsTheHeading) {
+  start_agent(4.0);
+  Client client(vehicle_);
+  steer_manual(client);
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto hold = client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.mode() == msg::MODE_HEADING_HOLD; }, 10s,
+      /*keep_alive=*/false);
+  ASSERT_TRUE(hold.has_value()) << agent_log();
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GT(waited, 1.5);
+  EXPECT_LT(waited, 4.0);
+  EXPECT_NE(agent_log().find("ground link lost (no ground station heard for 2 s): MANUAL -> "
+                             "HEADING_HOLD"),
+            std::string::npos)
+      << agent_log();
+  // It steers back towards the heading it had: the rudder leaves the manual 20 deg.
+  const auto steering = client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.rudder_cmd_rad() < rad(10.0); }, 10s, false);
+  EXPECT_TRUE(steering.has_value());
+}
+
+}  // namespace
