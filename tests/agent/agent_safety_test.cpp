@@ -1,6 +1,10 @@
 // The agent's safe stop and failsafes, as a process: whatever ends it, the last rudder it
 // commands (as its black box records) is 0; a lost ground link puts MANUAL in heading hold.
 #include <fcntl.h>
+#include <sys/mount.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <cmath>
 #include <string>
@@ -145,6 +149,91 @@ TEST_F(AgentSafety, LostGroundLinkInManualHoldsTheHeading) {
   const auto steering = client.wait_for(
       client.telemetry_r, [](auto& t) { return t.rudder_cmd_rad() < rad(10.0); }, 10s, false);
   EXPECT_TRUE(steering.has_value());
+}
+
+
+// An experiment to its proposal on a fresh agent; returns the proposal.
+std::optional<msg::GainsProposal> run_experiment(Client& client, const std::string& log) {
+  if (!client.wait_matched()) return std::nullopt;
+  if (!accepted(client.heading(90.0))) return std::nullopt;
+  client.wait_for(client.telemetry_r, [](auto& t) { return t.loop_time_s() > 20.0; }, 10s);
+  for (int i = 0; i < 20; ++i) {  // until the heading has settled enough to start
+    if (accepted(client.send(msg::CMD_START_EXPERIMENT))) break;
+    client.wait_for(client.telemetry_r, [](auto&) { return false; }, 200ms);
+  }
+  auto p = client.wait_for(
+      client.proposal_r, [](auto& m) { return m.state() == msg::PROPOSAL_PENDING; }, 30s);
+  if (!p) ADD_FAILURE() << "no proposal\n" << log;
+  return p;
+}
+
+// kill -9 right after the ACCEPTED ack of an approval: the restart comes back on exactly
+// those gains, every time (the ack once preceded the write and lost them 9 times of 9).
+TEST_F(AgentSafety, AnAcknowledgedApprovalSurvivesKillNine) {
+  for (int trial = 0; trial < 3; ++trial) {
+    SCOPED_TRACE("trial " + std::to_string(trial));
+    start_agent(40.0);
+    std::uint32_t id = 0;
+    double k_i = 0.0;
+    {
+      Client client(vehicle_, "kill-ground-" + std::to_string(trial));
+      const auto p = run_experiment(client, agent_log());
+      ASSERT_TRUE(p.has_value());
+      id = p->proposal_id();
+      k_i = p->gains().k_i();
+      const auto ack = client.decide(msg::CMD_APPROVE_PROPOSAL, id);
+      ASSERT_TRUE(accepted(ack)) << agent_log();
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+      pid_ = -1;
+    }
+    start_agent(40.0);
+    Client late(vehicle_, "late-ground-" + std::to_string(trial));
+    const auto g = late.wait_for(late.gains_r, [](auto&) { return true; }, 10s);
+    ASSERT_TRUE(g.has_value()) << agent_log();
+    EXPECT_EQ(g->source_proposal_id(), id);
+    EXPECT_DOUBLE_EQ(g->gains().k_i(), k_i);
+    EXPECT_EQ(stop_agent(SIGTERM), 0);
+  }
+}
+
+// A full disk: the approval is refused with the reason, the old gains stay in force and on
+// disk, and the proposal can be approved again once there is room.
+TEST_F(AgentSafety, ApprovalOnAFullDiskIsRefusedAndTheOldGainsKept) {
+  const fs::path state = dir_ / "state";
+  fs::create_directories(state);
+  if (::mount("tmpfs", state.c_str(), "tmpfs", 0, "size=16k") != 0) {
+    GTEST_SKIP() << "cannot mount a tmpfs at " << state << ": " << std::strerror(errno);
+  }
+  struct Unmount {
+    fs::path p;
+    ~Unmount() { ::umount2(p.c_str(), MNT_DETACH); }
+  } unmount{state};
+  {
+    std::ofstream fill(state / "filler", std::ios::binary);
+    const std::string block(1024, 'x');
+    while (fill.write(block.data(), static_cast<std::streamsize>(block.size())) && fill.flush()) {
+    }
+  }
+  start_agent(40.0);
+  Client client(vehicle_);
+  const auto p = run_experiment(client, agent_log());
+  ASSERT_TRUE(p.has_value());
+  const auto ack = client.decide(msg::CMD_APPROVE_PROPOSAL, p->proposal_id());
+  ASSERT_TRUE(ack.has_value()) << agent_log();
+  EXPECT_EQ(ack->result(), msg::RESULT_REJECTED);
+  EXPECT_NE(ack->reason().find("No space left on device"), std::string::npos) << ack->reason();
+  EXPECT_NE(ack->reason().find("old gains kept"), std::string::npos) << ack->reason();
+  const auto gains = client.wait_for(client.gains_r, [](auto&) { return true; }, 5s);
+  ASSERT_TRUE(gains.has_value());
+  EXPECT_EQ(gains->source_proposal_id(), 0u);
+  std::vector<std::string> left;  // nothing but the filler: no gains file, no temporary file
+  for (const auto& e : fs::directory_iterator(state)) left.push_back(e.path().filename());
+  EXPECT_EQ(left, std::vector<std::string>{"filler"});
+  // Room again: the same proposal is approved.
+  fs::remove(state / "filler");
+  EXPECT_TRUE(accepted(client.decide(msg::CMD_APPROVE_PROPOSAL, p->proposal_id())));
+  EXPECT_TRUE(fs::exists(state / "approved_gains.json"));
 }
 
 }  // namespace
