@@ -7,12 +7,14 @@
 #include <cerrno>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
 #include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -22,7 +24,8 @@ namespace {
 using nlohmann::json;
 
 constexpr const char* kFileName = "approved_gains.json";
-constexpr int kFormatVersion = 1;
+constexpr const char* kTempSuffix = ".tmp";
+constexpr int kFormatVersion = 2;  // 1: a single record at the top level, still read
 
 std::string errno_text(int err) { return std::generic_category().message(err); }
 
@@ -48,7 +51,6 @@ int write_all(int fd, const std::string& text) {
 
 json to_json(const StoredGains& g) {
   return json{
-      {"format_version", kFormatVersion},
       {"gains",
        {{"k_i_v_rad_per_rad_s", g.gains.k_i},
         {"k_p_v_rad_per_rad", g.gains.k_p},
@@ -66,6 +68,14 @@ json to_json(const StoredGains& g) {
       {"approved_by", g.approved_by},
       {"approved_unix_ms", g.approved_unix_ms},
   };
+}
+
+json to_json(const GainsHistory& h) {
+  json history = json::array();
+  for (const StoredGains& g : h.previous) history.push_back(to_json(g));
+  return json{{"format_version", kFormatVersion},
+              {"current", to_json(*h.current)},
+              {"history", std::move(history)}};
 }
 
 // Reading a stored file: any problem is a std::runtime_error naming the key.
@@ -105,6 +115,21 @@ class Reader {
     if (!v.is_string()) throw std::runtime_error(name(key) + " is not a string: " + v.dump());
     return v.get<std::string>();
   }
+  // The elements of an array of objects, each checked for `keys` and named key[i].
+  std::vector<Reader> objects(const std::string& key, std::size_t max_size,
+                              const std::set<std::string>& keys) const {
+    const json& v = at(key);
+    if (!v.is_array()) throw std::runtime_error(name(key) + " is not an array");
+    if (v.size() > max_size) {
+      throw std::runtime_error(name(key) + " has " + std::to_string(v.size()) +
+                               " entries, at most " + std::to_string(max_size));
+    }
+    std::vector<Reader> out;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      out.emplace_back(v[i], name(key) + "[" + std::to_string(i) + "]", keys);
+    }
+    return out;
+  }
 
  private:
   std::string name(const std::string& key = {}) const {
@@ -116,17 +141,12 @@ class Reader {
   std::string path_;
 };
 
-StoredGains from_json(const json& j) {
-  const Reader top(j, "",
-                   {"format_version", "gains", "model", "proposal_id", "experiment_id",
-                    "approved_by", "approved_unix_ms"});
-  if (top.unsigned_integer("format_version", std::numeric_limits<int>::max()) !=
-      static_cast<std::uint64_t>(kFormatVersion)) {
-    throw std::runtime_error("format_version " + top.at("format_version").dump() +
-                             " is not supported (expected " + std::to_string(kFormatVersion) + ")");
-  }
+const std::set<std::string> kRecordKeys = {"gains",         "model",       "proposal_id",
+                                           "experiment_id", "approved_by", "approved_unix_ms"};
+
+StoredGains record_from(const Reader& r) {
   StoredGains s;
-  const Reader gains = top.object(
+  const Reader gains = r.object(
       "gains", {"k_i_v_rad_per_rad_s", "k_p_v_rad_per_rad", "k_d_v_rad_s_per_rad",
                 "drag_compensation_v_rad_s2", "yaw_rate_limit_rad_s", "bias_torque_v_rad"});
   s.gains.k_i = gains.number("k_i_v_rad_per_rad_s");
@@ -135,17 +155,17 @@ StoredGains from_json(const json& j) {
   s.gains.drag_compensation = gains.number("drag_compensation_v_rad_s2");
   s.gains.yaw_rate_limit_rps = gains.number("yaw_rate_limit_rad_s");
   s.gains.bias_torque = gains.number("bias_torque_v_rad");
-  const Reader model = top.object("model", {"inertia_v_rad_s2", "quadratic_drag_v_rad_s2",
-                                            "linear_drag_v_rad_s", "bias_torque_v_rad"});
+  const Reader model = r.object("model", {"inertia_v_rad_s2", "quadratic_drag_v_rad_s2",
+                                          "linear_drag_v_rad_s", "bias_torque_v_rad"});
   s.model.inertia = model.number("inertia_v_rad_s2");
   s.model.quadratic_drag = model.number("quadratic_drag_v_rad_s2");
   s.model.linear_drag = model.number("linear_drag_v_rad_s");
   s.model.bias_torque = model.number("bias_torque_v_rad");
   constexpr auto kU32 = std::numeric_limits<std::uint32_t>::max();
-  s.proposal_id = static_cast<std::uint32_t>(top.unsigned_integer("proposal_id", kU32));
-  s.experiment_id = static_cast<std::uint32_t>(top.unsigned_integer("experiment_id", kU32));
-  s.approved_by = top.string("approved_by");
-  s.approved_unix_ms = static_cast<std::int64_t>(top.unsigned_integer(
+  s.proposal_id = static_cast<std::uint32_t>(r.unsigned_integer("proposal_id", kU32));
+  s.experiment_id = static_cast<std::uint32_t>(r.unsigned_integer("experiment_id", kU32));
+  s.approved_by = r.string("approved_by");
+  s.approved_unix_ms = static_cast<std::int64_t>(r.unsigned_integer(
       "approved_unix_ms", static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())));
   try {
     s.gains.validate();
@@ -156,6 +176,86 @@ StoredGains from_json(const json& j) {
   return s;
 }
 
+GainsHistory from_json(const json& j) {
+  if (!j.is_object()) throw std::runtime_error("the top level is not an object");
+  if (!j.contains("format_version")) throw std::runtime_error("missing key format_version");
+  const json& version = j.at("format_version");
+  if (!version.is_number_unsigned() ||
+      (version.get<std::uint64_t>() != 1 && version.get<std::uint64_t>() != 2)) {
+    throw std::runtime_error("format_version " + version.dump() +
+                             " is not supported (expected 1 or 2)");
+  }
+  GainsHistory h;
+  if (version.get<std::uint64_t>() == 1) {
+    std::set<std::string> keys = kRecordKeys;
+    keys.insert("format_version");
+    h.current = record_from(Reader(j, "", keys));
+    return h;
+  }
+  const Reader top(j, "", {"format_version", "current", "history"});
+  h.current = record_from(top.object("current", kRecordKeys));
+  for (const Reader& r : top.objects("history", GainsStore::kHistoryDepth, kRecordKeys)) {
+    h.previous.push_back(record_from(r));
+  }
+  return h;
+}
+
+// What is on disk: nothing, a history, or a file that was rejected. `unreadable` tells a
+// file that could not be read (replacing it could lose a good one) from one that was read
+// and did not parse.
+struct ReadOutcome {
+  GainsHistory history;
+  std::string error;
+  bool unreadable = false;
+};
+
+ReadOutcome read_history(const std::string& file) {
+  ReadOutcome out;
+  auto reject = [&](const std::string& why, bool unreadable) {
+    out.error = file + ": " + why;
+    out.unreadable = unreadable;
+    return out;
+  };
+  std::error_code ec;
+  const auto status = std::filesystem::status(file, ec);
+  if (status.type() == std::filesystem::file_type::not_found) return out;
+  if (ec) return reject(ec.message(), true);
+  if (status.type() != std::filesystem::file_type::regular) {
+    return reject("not a regular file", true);
+  }
+
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return reject("cannot open: " + errno_text(errno), true);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return reject("cannot read", true);
+
+  json j;
+  try {
+    j = json::parse(text.str());
+  } catch (const json::parse_error& e) {
+    return reject("invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what(), false);
+  }
+  try {
+    out.history = from_json(j);
+  } catch (const std::exception& e) {
+    return reject(e.what(), false);
+  }
+  return out;
+}
+
+void validate_for_saving(const StoredGains& g, const std::string& path) {
+  try {
+    g.gains.validate();
+    g.model.validate();
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("refusing to save invalid gains to " + path + ": " + e.what());
+  }
+  if (g.approved_unix_ms < 0) {
+    throw std::runtime_error("refusing to save gains with a negative approval time to " + path);
+  }
+}
+
 }  // namespace
 
 GainsStore::GainsStore(std::string directory) : dir_(std::move(directory)) {
@@ -164,22 +264,52 @@ GainsStore::GainsStore(std::string directory) : dir_(std::move(directory)) {
 
 std::string GainsStore::path() const { return (std::filesystem::path(dir_) / kFileName).string(); }
 
+std::string GainsStore::temp_path() const { return path() + kTempSuffix; }
+
 void GainsStore::save(const StoredGains& g) const {
   const std::string final_path = path();
-  const std::string tmp_path = final_path + ".tmp";
-  try {
-    g.gains.validate();
-    g.model.validate();
-  } catch (const std::invalid_argument& e) {
-    throw std::runtime_error("refusing to save invalid gains to " + final_path + ": " + e.what());
+  validate_for_saving(g, final_path);
+  ReadOutcome old = read_history(final_path);
+  if (old.unreadable) throw std::runtime_error("cannot save over " + old.error);
+  GainsHistory next;
+  next.current = g;
+  if (old.history.current) {
+    next.previous.reserve(kHistoryDepth);
+    next.previous.push_back(std::move(*old.history.current));
+    for (StoredGains& p : old.history.previous) {
+      if (next.previous.size() == kHistoryDepth) break;
+      next.previous.push_back(std::move(p));
+    }
   }
-  if (g.approved_unix_ms < 0) {
-    throw std::runtime_error("refusing to save gains with a negative approval time to " +
-                             final_path);
-  }
-  const std::string text = to_json(g).dump(2) + "\n";
+  write(next);
+}
 
-  const int fd = ::open(tmp_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+StoredGains GainsStore::revert() const {
+  ReadOutcome old = read_history(path());
+  if (!old.error.empty()) throw std::runtime_error("cannot revert: " + old.error);
+  if (!old.history.current) {
+    throw std::runtime_error("nothing to revert to: no approved gains in " + path());
+  }
+  if (old.history.previous.empty()) {
+    throw std::runtime_error("nothing to revert to: " + path() + " holds only proposal " +
+                             std::to_string(old.history.current->proposal_id));
+  }
+  GainsHistory next;
+  next.current = std::move(old.history.previous.front());
+  next.previous.assign(std::make_move_iterator(old.history.previous.begin() + 1),
+                       std::make_move_iterator(old.history.previous.end()));
+  write(next);
+  return *next.current;
+}
+
+void GainsStore::write(const GainsHistory& h) const {
+  const std::string final_path = path();
+  const std::string tmp_path = temp_path();
+  const std::string text = to_json(h).dump(2) + "\n";
+
+  // O_NOFOLLOW: a symbolic link planted at the temporary name is refused, not written through.
+  const int fd =
+      ::open(tmp_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
   if (fd < 0) throw_errno("cannot create", tmp_path, errno);
   int err = write_all(fd, text);
   const char* failed = "cannot write";
@@ -210,35 +340,35 @@ void GainsStore::save(const StoredGains& g) const {
 }
 
 std::optional<StoredGains> GainsStore::load(std::string* error) const {
-  if (error != nullptr) error->clear();
-  const std::string file = path();
-  auto reject = [&](const std::string& why) -> std::optional<StoredGains> {
-    if (error != nullptr) *error = file + ": " + why;
-    return std::nullopt;
-  };
-  std::error_code ec;
-  const auto status = std::filesystem::status(file, ec);
-  if (status.type() == std::filesystem::file_type::not_found) return std::nullopt;
-  if (ec) return reject(ec.message());
-  if (status.type() != std::filesystem::file_type::regular) return reject("not a regular file");
+  GainsHistory h = load_history(error);
+  return std::move(h.current);
+}
 
-  std::ifstream in(file, std::ios::binary);
-  if (!in) return reject("cannot open: " + errno_text(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return reject("cannot read");
+GainsHistory GainsStore::load_history(std::string* error) const {
+  ReadOutcome r = read_history(path());
+  if (error != nullptr) *error = r.error;
+  return std::move(r.history);
+}
 
-  json j;
-  try {
-    j = json::parse(text.str());
-  } catch (const json::parse_error& e) {
-    return reject("invalid JSON at byte " + std::to_string(e.byte) + ": " + e.what());
+std::vector<std::string> GainsStore::recover() const {
+  std::vector<std::string> lines;
+  const std::string tmp = temp_path();
+  struct stat st {};
+  if (::lstat(tmp.c_str(), &st) != 0) {
+    if (errno != ENOENT) lines.push_back("cannot inspect " + tmp + ": " + errno_text(errno));
+    return lines;
   }
-  try {
-    return from_json(j);
-  } catch (const std::exception& e) {
-    return reject(e.what());
+  if (!S_ISREG(st.st_mode)) {
+    lines.push_back(tmp + " is not a regular file; left in place (saves fail until it is gone)");
+    return lines;
   }
+  if (::unlink(tmp.c_str()) != 0) {
+    lines.push_back("cannot remove " + tmp + " left by an interrupted save: " + errno_text(errno));
+    return lines;
+  }
+  lines.push_back("removed " + tmp + " (" + std::to_string(st.st_size) +
+                  " bytes) left by an interrupted save");
+  return lines;
 }
 
 }  // namespace helmtune::agent
