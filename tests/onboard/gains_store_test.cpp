@@ -1,6 +1,6 @@
 // Approved gains on disk: exact round trip, atomic replacement, rejection of files that are
 // partial, corrupt or hold invalid values, the history and revert, recovery of leftovers, a
-// full disk, and kill -9 in the middle of saves.
+// full disk, the saver thread, and kill -9 in the middle of saves.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <poll.h>
@@ -21,6 +21,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -564,6 +565,163 @@ TEST_F(GainsStoreFullDiskTest, SaveOnAFullDiskThrowsAndKeepsTheOldFile) {
   EXPECT_EQ(previous_ids(h), std::vector<std::uint32_t>{1});
 }
 
+TEST_F(GainsStoreFullDiskTest, AsyncSaveOnAFullDiskReportsTheError) {
+  if (!mounted_) GTEST_SKIP() << skip_reason_;
+  const GainsStore store(dir_.string());
+  store.save(numbered(1));
+  ASSERT_EQ(fill(), ENOSPC);
+  AsyncGainsSaver saver(store);
+  ASSERT_EQ(saver.submit(numbered(2)), 1u);
+  const auto r = saver.wait(std::chrono::seconds(10));
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->ticket, 1u);
+  EXPECT_FALSE(r->ok);
+  EXPECT_EQ(r->error, "cannot write " + store.temp_path() + ": No space left on device");
+  EXPECT_FALSE(r->current.has_value());
+  expect_same(*store.load(), numbered(1));
+  EXPECT_FALSE(fs::exists(store.temp_path()));
+}
+
+// Results of `n` jobs, in the order the saver gives them.
+std::vector<AsyncGainsSaver::Result> wait_for(AsyncGainsSaver& saver, int n) {
+  std::vector<AsyncGainsSaver::Result> out;
+  for (int i = 0; i < n; ++i) {
+    auto r = saver.wait(std::chrono::seconds(10));
+    if (!r) break;
+    out.push_back(std::move(*r));
+  }
+  return out;
+}
+
+TEST_F(GainsStoreTest, AsyncResultsArriveInTicketOrder) {
+  const GainsStore store(dir_.string());
+  AsyncGainsSaver saver(store);
+  EXPECT_FALSE(saver.poll().has_value());
+  EXPECT_FALSE(saver.busy());
+  EXPECT_EQ(saver.submit(numbered(1)), 1u);
+  EXPECT_EQ(saver.submit(numbered(2)), 2u);
+  EXPECT_EQ(saver.submit(numbered(3)), 3u);
+  const auto results = wait_for(saver, 3);
+  ASSERT_EQ(results.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(results[i].ticket, i + 1);
+    EXPECT_TRUE(results[i].ok) << results[i].error;
+    EXPECT_EQ(results[i].error, "");
+    ASSERT_TRUE(results[i].current.has_value());
+    expect_same(*results[i].current, numbered(static_cast<std::uint32_t>(i + 1)));
+  }
+  EXPECT_FALSE(saver.busy());
+  EXPECT_FALSE(saver.poll().has_value());
+  const GainsHistory h = store.load_history();
+  ASSERT_TRUE(h.current.has_value());
+  EXPECT_EQ(h.current->proposal_id, 3u);
+  EXPECT_EQ(previous_ids(h), (std::vector<std::uint32_t>{2, 1}));
+}
+
+// A FIFO at the temporary name makes the save block in open() until a reader comes: a disk
+// that hangs. submit() and poll() must still return, and the queue must stay bounded.
+TEST_F(GainsStoreTest, AsyncSubmitDoesNotWaitForTheDisk) {
+  const GainsStore store(dir_.string());
+  ASSERT_EQ(::mkfifo(store.temp_path().c_str(), 0644), 0) << std::strerror(errno);
+  AsyncGainsSaver saver(store);
+  const auto start = std::chrono::steady_clock::now();
+  for (std::uint64_t t = 1; t <= AsyncGainsSaver::kMaxPending; ++t) {
+    EXPECT_EQ(saver.submit(numbered(static_cast<std::uint32_t>(t))), t);
+  }
+  EXPECT_EQ(saver.submit(numbered(99)), 0u);  // full: the caller refuses the approval
+  EXPECT_EQ(saver.submit_revert(), 0u);
+  EXPECT_FALSE(saver.poll().has_value());
+  EXPECT_FALSE(saver.wait(std::chrono::milliseconds(20)).has_value());
+  EXPECT_TRUE(saver.busy());
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(1));
+
+  // The disk comes back: the first save hits the FIFO (fsync fails), the rest go through.
+  const int reader = ::open(store.temp_path().c_str(), O_RDONLY | O_NONBLOCK);
+  ASSERT_GE(reader, 0) << std::strerror(errno);
+  const auto results = wait_for(saver, static_cast<int>(AsyncGainsSaver::kMaxPending));
+  ::close(reader);
+  ASSERT_EQ(results.size(), AsyncGainsSaver::kMaxPending);
+  EXPECT_EQ(results[0].ticket, 1u);
+  EXPECT_FALSE(results[0].ok);
+  EXPECT_EQ(results[0].error, "cannot fsync " + store.temp_path() + ": Invalid argument");
+  for (std::size_t i = 1; i < results.size(); ++i) {
+    EXPECT_EQ(results[i].ticket, i + 1);
+    EXPECT_TRUE(results[i].ok) << results[i].error;
+  }
+  EXPECT_EQ(saver.submit(numbered(6)), 6u);
+  ASSERT_TRUE(saver.wait(std::chrono::seconds(10)).has_value());
+  const GainsHistory h = store.load_history();
+  ASSERT_TRUE(h.current.has_value());
+  EXPECT_EQ(h.current->proposal_id, 6u);
+  EXPECT_EQ(previous_ids(h), (std::vector<std::uint32_t>{5, 4, 3, 2}));
+}
+
+TEST_F(GainsStoreTest, AsyncFailingSaveReportsTheError) {
+  const GainsStore store(dir_.string());
+  store.save(numbered(1));
+  AsyncGainsSaver saver(store);
+  // The directory is replaced by a file.
+  fs::remove_all(dir_);
+  write_file(dir_, "not a directory");
+  ASSERT_EQ(saver.submit(numbered(2)), 1u);
+  auto r = saver.wait(std::chrono::seconds(10));
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->ticket, 1u);
+  EXPECT_FALSE(r->ok);
+  EXPECT_EQ(r->error, "cannot create " + store.temp_path() + ": Not a directory");
+
+  fs::remove(dir_);
+  fs::create_directories(dir_);
+  ASSERT_EQ(saver.submit(numbered(3)), 2u);
+  r = saver.wait(std::chrono::seconds(10));
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->ticket, 2u);
+  EXPECT_TRUE(r->ok) << r->error;
+  expect_same(*store.load(), numbered(3));
+}
+
+TEST_F(GainsStoreTest, AsyncRevert) {
+  const GainsStore store(dir_.string());
+  store.save(numbered(1));
+  store.save(numbered(2));
+  AsyncGainsSaver saver(store);
+  ASSERT_EQ(saver.submit_revert(), 1u);
+  ASSERT_EQ(saver.submit_revert(), 2u);
+  const auto results = wait_for(saver, 2);
+  ASSERT_EQ(results.size(), 2u);
+  EXPECT_TRUE(results[0].ok) << results[0].error;
+  ASSERT_TRUE(results[0].current.has_value());
+  expect_same(*results[0].current, numbered(1));
+  EXPECT_FALSE(results[1].ok);
+  EXPECT_EQ(results[1].error, "nothing to revert to: " + store.path() + " holds only proposal 1");
+  expect_same(*store.load(), numbered(1));
+}
+
+TEST_F(GainsStoreTest, AsyncDestructorCompletesQueuedSaves) {
+  const GainsStore store(dir_.string());
+  // The first save blocks on a FIFO until a reader opens it, well after the destructor began.
+  ASSERT_EQ(::mkfifo(store.temp_path().c_str(), 0644), 0) << std::strerror(errno);
+  int reader = -1;
+  std::thread unblock;
+  {
+    AsyncGainsSaver saver(store);
+    for (std::uint32_t id = 1; id <= 5; ++id) ASSERT_EQ(saver.submit(numbered(id)), id);
+    unblock = std::thread([&reader, path = store.temp_path()] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      reader = ::open(path.c_str(), O_RDONLY | O_NONBLOCK);
+    });
+  }
+  unblock.join();
+  // Closed only now, so that the blocked save never writes into a FIFO without a reader.
+  ASSERT_GE(reader, 0) << std::strerror(errno);
+  ::close(reader);
+  const GainsHistory h = store.load_history();
+  ASSERT_TRUE(h.current.has_value());
+  expect_same(*h.current, numbered(5));
+  EXPECT_EQ(previous_ids(h), (std::vector<std::uint32_t>{4, 3, 2}));
+  EXPECT_FALSE(fs::exists(store.temp_path()));
+}
+
 // Child of the kill test: saves proposal ids from `first` on, and reports "saved N\n" on
 // `fd` after each save returns. Never returns.
 [[noreturn]] void save_forever(const std::string& dir, std::uint32_t first, int fd) {
@@ -590,9 +748,9 @@ std::uint32_t last_saved(const std::string& text) {
 TEST_F(GainsStoreTest, KillDuringSavesNeverLosesOrTearsTheFile) {
   const GainsStore store(dir_.string());
   std::mt19937 rng(20240611);
-  std::uniform_int_distribution<int> delay_us(0, 50000);
+  std::uniform_int_distribution<int> delay_us(0, 20000);
   constexpr int kTrials = 30;
-  int reported_trials = 0;
+  int in_flight_landed = 0;
   int leftovers = 0;
   std::uint32_t on_disk = 0;
   for (int trial = 0; trial < kTrials; ++trial) {
@@ -605,18 +763,23 @@ TEST_F(GainsStoreTest, KillDuringSavesNeverLosesOrTearsTheFile) {
       save_forever(dir_.string(), on_disk + 1, fds[1]);
     }
     ::close(fds[1]);
-    // Read while the child saves, so that it never waits on a full pipe.
+    // Read while the child saves, so that it never waits on a full pipe. The clock starts at
+    // its first save, so that a slow machine still gets kills in the middle of saves.
     std::string reported;
     char buf[4096];
+    auto read_some = [&](int timeout_ms) {
+      pollfd p{fds[0], POLLIN, 0};
+      if (::poll(&p, 1, timeout_ms) <= 0) return;
+      const ssize_t n = ::read(fds[0], buf, sizeof buf);
+      if (n > 0) reported.append(buf, static_cast<std::size_t>(n));
+    };
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (reported.find('\n') == std::string::npos && std::chrono::steady_clock::now() < give_up) {
+      read_some(100);
+    }
     const auto kill_at =
         std::chrono::steady_clock::now() + std::chrono::microseconds(delay_us(rng));
-    while (std::chrono::steady_clock::now() < kill_at) {
-      pollfd p{fds[0], POLLIN, 0};
-      if (::poll(&p, 1, 0) > 0) {
-        const ssize_t n = ::read(fds[0], buf, sizeof buf);
-        if (n > 0) reported.append(buf, static_cast<std::size_t>(n));
-      }
-    }
+    while (std::chrono::steady_clock::now() < kill_at) read_some(0);
     ASSERT_EQ(::kill(child, SIGKILL), 0);
     int status = 0;
     ASSERT_EQ(::waitpid(child, &status, 0), child);
@@ -627,31 +790,30 @@ TEST_F(GainsStoreTest, KillDuringSavesNeverLosesOrTearsTheFile) {
     ::close(fds[0]);
 
     const std::uint32_t saved = last_saved(reported);
-    if (saved > 0) ++reported_trials;
+    ASSERT_GT(saved, on_disk) << "trial " << trial << ": the child reported no save";
     std::string error;
     const GainsHistory h = store.load_history(&error);
     ASSERT_EQ(error, "") << "trial " << trial;
-    if (saved > 0 || on_disk > 0) {
-      ASSERT_TRUE(h.current.has_value()) << "trial " << trial;
-      // Everything reported is on disk; at most the save in flight went further.
-      EXPECT_GE(h.current->proposal_id, std::max(saved, on_disk)) << "trial " << trial;
-      EXPECT_LE(h.current->proposal_id, std::max(saved, on_disk) + 1) << "trial " << trial;
-      // No approval in between was lost: the history counts down one by one.
-      for (std::size_t k = 0; k < h.previous.size(); ++k) {
-        EXPECT_EQ(h.previous[k].proposal_id, h.current->proposal_id - 1 - k) << "trial " << trial;
-      }
-      expect_same(*h.current, numbered(h.current->proposal_id));
-      on_disk = h.current->proposal_id;
+    ASSERT_TRUE(h.current.has_value()) << "trial " << trial;
+    // Everything reported is on disk; at most the save in flight went further.
+    EXPECT_GE(h.current->proposal_id, saved) << "trial " << trial;
+    EXPECT_LE(h.current->proposal_id, saved + 1) << "trial " << trial;
+    if (h.current->proposal_id > saved) ++in_flight_landed;
+    // No approval in between was lost: the history counts down one by one.
+    ASSERT_EQ(h.previous.size(), std::min<std::size_t>(h.current->proposal_id - 1, 10));
+    for (std::size_t k = 0; k < h.previous.size(); ++k) {
+      EXPECT_EQ(h.previous[k].proposal_id, h.current->proposal_id - 1 - k) << "trial " << trial;
     }
+    expect_same(*h.current, numbered(h.current->proposal_id));
+    on_disk = h.current->proposal_id;
     const std::vector<std::string> lines = store.recover();
     leftovers += static_cast<int>(lines.size());
     EXPECT_LE(lines.size(), 1u);
     EXPECT_FALSE(fs::exists(store.temp_path())) << "trial " << trial;
   }
-  std::cout << "[          ] " << kTrials << " kills, " << reported_trials
-            << " after a reported save, " << leftovers << " left a temporary file, last proposal "
-            << on_disk << "\n";
-  EXPECT_GT(on_disk, 0u);
+  std::cout << "[          ] " << kTrials << " kills, " << in_flight_landed
+            << " with the unreported save on disk, " << leftovers
+            << " left a temporary file, last proposal " << on_disk << "\n";
 }
 
 }  // namespace

@@ -371,4 +371,91 @@ std::vector<std::string> GainsStore::recover() const {
   return lines;
 }
 
+AsyncGainsSaver::AsyncGainsSaver(const GainsStore& store) : store_(store) {
+  for (Slot& s : slots_) s.gains.approved_by.reserve(64);
+  worker_ = std::thread([this] { run(); });
+}
+
+AsyncGainsSaver::~AsyncGainsSaver() {
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  work_cv_.notify_one();
+  worker_.join();
+}
+
+std::uint64_t AsyncGainsSaver::submit(const StoredGains& g) { return enqueue(Job::kSave, &g); }
+
+std::uint64_t AsyncGainsSaver::submit_revert() { return enqueue(Job::kRevert, nullptr); }
+
+std::uint64_t AsyncGainsSaver::enqueue(Job job, const StoredGains* g) {
+  std::uint64_t ticket = 0;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (stopping_ || next_ticket_ - next_poll_ >= kMaxPending) return 0;
+    ticket = next_ticket_++;
+    Slot& s = slot(ticket);
+    s.job = job;
+    if (g != nullptr) s.gains = *g;  // copy-assigns into the reserved capacity
+  }
+  work_cv_.notify_one();
+  return ticket;
+}
+
+std::optional<AsyncGainsSaver::Result> AsyncGainsSaver::poll() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (next_poll_ == done_upto_) return std::nullopt;
+  return take_next();
+}
+
+std::optional<AsyncGainsSaver::Result> AsyncGainsSaver::wait(std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (!done_cv_.wait_for(lock, timeout, [this] { return next_poll_ < done_upto_; })) {
+    return std::nullopt;
+  }
+  return take_next();
+}
+
+bool AsyncGainsSaver::busy() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return done_upto_ < next_ticket_;
+}
+
+AsyncGainsSaver::Result AsyncGainsSaver::take_next() {
+  Result r = std::move(slot(next_poll_).result);
+  ++next_poll_;
+  return r;
+}
+
+void AsyncGainsSaver::run() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    work_cv_.wait(lock, [this] { return stopping_ || done_upto_ < next_ticket_; });
+    if (done_upto_ == next_ticket_) return;  // stopping, and nothing left to write
+    const std::uint64_t ticket = done_upto_;
+    // The slot is this thread's until done_upto_ passes it: submit() writes only new slots
+    // and poll() only finished ones.
+    Slot& s = slot(ticket);
+    lock.unlock();
+    Result r;
+    r.ticket = ticket;
+    try {
+      if (s.job == Job::kSave) {
+        store_.save(s.gains);
+        r.current = s.gains;
+      } else {
+        r.current = store_.revert();
+      }
+      r.ok = true;
+    } catch (const std::exception& e) {
+      r.error = e.what();
+    }
+    s.result = std::move(r);
+    lock.lock();
+    ++done_upto_;
+    done_cv_.notify_all();
+  }
+}
+
 }  // namespace helmtune::agent

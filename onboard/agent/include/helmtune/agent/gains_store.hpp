@@ -10,12 +10,20 @@
 //                "approved_by": "...", "approved_unix_ms": ...},
 //    "history": [ <same record>, ... ]}          // newest first, at most kHistoryDepth
 // A format_version 1 file (one record at the top level) reads as current, empty history.
+//
+// One writer per directory: while an AsyncGainsSaver runs, send every save and revert
+// through it (two writers would share the temporary file).
 #pragma once
 
+#include <array>
+#include <chrono>
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "helmtune/design.hpp"
@@ -72,6 +80,71 @@ class GainsStore {
   void write(const GainsHistory& h) const;
 
   std::string dir_;
+};
+
+// Saves approved gains on a worker thread, so that the control loop never waits for the
+// disk. The caller submits and later polls for the result; only then may it tell the
+// ground station that the gains are approved.
+//
+// submit(), submit_revert(), poll() and busy() take a mutex and notify a condition variable;
+// they make no system call and no allocation beyond copying `approved_by` into a slot that
+// keeps its capacity (64 characters are reserved).
+class AsyncGainsSaver {
+ public:
+  // Tickets submitted and not yet polled: one being written, the others waiting or done.
+  static constexpr std::size_t kMaxPending = 5;
+
+  struct Result {
+    std::uint64_t ticket = 0;
+    bool ok = false;
+    std::string error;                   // when !ok: names the path and the errno text
+    std::optional<StoredGains> current;  // when ok: the gains now current on disk
+  };
+
+  explicit AsyncGainsSaver(const GainsStore& store);  // keeps a copy of the store
+  // Finishes the job in flight and every queued one, then joins: a stop never loses an
+  // approval that was submitted. Blocks as long as the disk does.
+  ~AsyncGainsSaver();
+
+  AsyncGainsSaver(const AsyncGainsSaver&) = delete;
+  AsyncGainsSaver& operator=(const AsyncGainsSaver&) = delete;
+
+  // Queues GainsStore::save(g). Returns the ticket (1, 2, ...), or 0 when kMaxPending
+  // tickets are outstanding: the caller must then refuse the approval.
+  std::uint64_t submit(const StoredGains& g);
+  // Queues GainsStore::revert(), with the same tickets and limit as submit().
+  std::uint64_t submit_revert();
+
+  // The next result in ticket order, or nullopt if it is not ready. Never blocks on disk.
+  std::optional<Result> poll();
+  // Like poll(), but waits up to `timeout` for the next result (tests, shutdown).
+  std::optional<Result> wait(std::chrono::milliseconds timeout);
+  // True while a job is being written or waits to be.
+  bool busy() const;
+
+ private:
+  enum class Job { kSave, kRevert };
+  struct Slot {
+    Job job = Job::kSave;
+    StoredGains gains;
+    Result result;
+  };
+
+  void run();
+  std::uint64_t enqueue(Job job, const StoredGains* g);
+  Slot& slot(std::uint64_t ticket) { return slots_[ticket % kMaxPending]; }
+  Result take_next();
+
+  const GainsStore store_;
+  mutable std::mutex mutex_;
+  std::condition_variable work_cv_;
+  std::condition_variable done_cv_;
+  std::array<Slot, kMaxPending> slots_;
+  std::uint64_t next_ticket_ = 1;  // the next ticket submit() hands out
+  std::uint64_t done_upto_ = 1;    // tickets below this are written (or failed)
+  std::uint64_t next_poll_ = 1;    // the next ticket poll() returns
+  bool stopping_ = false;
+  std::thread worker_;  // last: starts once the rest is initialised
 };
 
 }  // namespace helmtune::agent
