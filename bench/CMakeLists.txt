@@ -11,3 +11,7 @@ add_dependencies(agent_bench helmtune-agent)
 add_executable(bench_recording recording_bench.cpp)
 target_link_libraries(bench_recording PRIVATE helmtune_mcap helmtune_transport benchmark::benchmark
                       helmtune_warnings)
+
+add_executable(bench_gains_store gains_store_bench.cpp)
+target_link_libraries(bench_gains_store PRIVATE helmtune_agent_core benchmark::benchmark
+                      helmtune_warnings)

@@ -377,11 +377,9 @@ AsyncGainsSaver::AsyncGainsSaver(const GainsStore& store) : store_(store) {
 }
 
 AsyncGainsSaver::~AsyncGainsSaver() {
-  {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    stopping_ = true;
-  }
-  work_cv_.notify_one();
+  stopping_.store(true);
+  wake_.fetch_add(1);
+  wake_.notify_one();
   worker_.join();
 }
 
@@ -390,54 +388,57 @@ std::uint64_t AsyncGainsSaver::submit(const StoredGains& g) { return enqueue(Job
 std::uint64_t AsyncGainsSaver::submit_revert() { return enqueue(Job::kRevert, nullptr); }
 
 std::uint64_t AsyncGainsSaver::enqueue(Job job, const StoredGains* g) {
-  std::uint64_t ticket = 0;
-  {
-    const std::lock_guard<std::mutex> lock(mutex_);
-    if (stopping_ || next_ticket_ - next_poll_ >= kMaxPending) return 0;
-    ticket = next_ticket_++;
-    Slot& s = slot(ticket);
-    s.job = job;
-    if (g != nullptr) s.gains = *g;  // copy-assigns into the reserved capacity
-  }
-  work_cv_.notify_one();
+  const std::lock_guard<std::mutex> lock(callers_);
+  const std::uint64_t ticket = next_ticket_.load(std::memory_order_relaxed);
+  if (stopping_.load() || ticket - next_poll_ >= kMaxPending) return 0;
+  // Free: its previous ticket was polled, so the worker is done with it.
+  Slot& s = slot(ticket);
+  s.job = job;
+  if (g != nullptr) s.gains = *g;  // copy-assigns into the reserved capacity
+  next_ticket_.store(ticket + 1, std::memory_order_release);
+  wake_.fetch_add(1, std::memory_order_release);
+  wake_.notify_one();
   return ticket;
 }
 
 std::optional<AsyncGainsSaver::Result> AsyncGainsSaver::poll() {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  if (next_poll_ == done_upto_) return std::nullopt;
+  const std::lock_guard<std::mutex> lock(callers_);
   return take_next();
 }
 
 std::optional<AsyncGainsSaver::Result> AsyncGainsSaver::wait(std::chrono::milliseconds timeout) {
-  std::unique_lock<std::mutex> lock(mutex_);
-  if (!done_cv_.wait_for(lock, timeout, [this] { return next_poll_ < done_upto_; })) {
-    return std::nullopt;
+  std::uint64_t want = 0;
+  {
+    const std::lock_guard<std::mutex> lock(callers_);
+    want = next_poll_;
   }
-  return take_next();
+  {
+    std::unique_lock<std::mutex> lock(done_mutex_);
+    done_cv_.wait_for(lock, timeout, [&] { return done_upto_.load() > want; });
+  }
+  return poll();
 }
 
-bool AsyncGainsSaver::busy() const {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  return done_upto_ < next_ticket_;
-}
+bool AsyncGainsSaver::busy() const { return done_upto_.load() < next_ticket_.load(); }
 
-AsyncGainsSaver::Result AsyncGainsSaver::take_next() {
+std::optional<AsyncGainsSaver::Result> AsyncGainsSaver::take_next() {
+  if (next_poll_ >= done_upto_.load(std::memory_order_acquire)) return std::nullopt;
   Result r = std::move(slot(next_poll_).result);
   ++next_poll_;
   return r;
 }
 
 void AsyncGainsSaver::run() {
-  std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    work_cv_.wait(lock, [this] { return stopping_ || done_upto_ < next_ticket_; });
-    if (done_upto_ == next_ticket_) return;  // stopping, and nothing left to write
-    const std::uint64_t ticket = done_upto_;
-    // The slot is this thread's until done_upto_ passes it: submit() writes only new slots
-    // and poll() only finished ones.
+    const std::uint32_t seen = wake_.load();
+    const std::uint64_t ticket = done_upto_.load(std::memory_order_relaxed);
+    if (ticket == next_ticket_.load(std::memory_order_acquire)) {
+      if (stopping_.load()) return;  // and nothing left to write
+      wake_.wait(seen);
+      continue;
+    }
+    // The slot is this thread's until done_upto_ passes it.
     Slot& s = slot(ticket);
-    lock.unlock();
     Result r;
     r.ticket = ticket;
     try {
@@ -452,8 +453,9 @@ void AsyncGainsSaver::run() {
       r.error = e.what();
     }
     s.result = std::move(r);
-    lock.lock();
-    ++done_upto_;
+    done_upto_.store(ticket + 1, std::memory_order_release);
+    // Taking the mutex orders this wake-up after wait()'s check of done_upto_.
+    { const std::lock_guard<std::mutex> lock(done_mutex_); }
     done_cv_.notify_all();
   }
 }

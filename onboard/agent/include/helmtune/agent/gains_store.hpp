@@ -16,6 +16,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
@@ -86,12 +87,14 @@ class GainsStore {
 // disk. The caller submits and later polls for the result; only then may it tell the
 // ground station that the gains are approved.
 //
-// submit(), submit_revert(), poll() and busy() take a mutex and notify a condition variable;
-// they make no system call and no allocation beyond copying `approved_by` into a slot that
-// keeps its capacity (64 characters are reserved).
+// The worker and the callers share no lock: tickets and results pass through atomic
+// counters and fixed slots, so a worker preempted in the middle of a save cannot hold up
+// the control thread. submit(), submit_revert() and poll() make no system call except a
+// futex wake when the worker sleeps, and no allocation beyond copying `approved_by` into a
+// slot that keeps its capacity (64 characters are reserved). Callers on several threads
+// are serialised by a mutex that only they take.
 class AsyncGainsSaver {
  public:
-  // Tickets submitted and not yet polled: one being written, the others waiting or done.
   static constexpr std::size_t kMaxPending = 5;
 
   struct Result {
@@ -133,17 +136,18 @@ class AsyncGainsSaver {
   void run();
   std::uint64_t enqueue(Job job, const StoredGains* g);
   Slot& slot(std::uint64_t ticket) { return slots_[ticket % kMaxPending]; }
-  Result take_next();
+  std::optional<Result> take_next();
 
   const GainsStore store_;
-  mutable std::mutex mutex_;
-  std::condition_variable work_cv_;
-  std::condition_variable done_cv_;
   std::array<Slot, kMaxPending> slots_;
-  std::uint64_t next_ticket_ = 1;  // the next ticket submit() hands out
-  std::uint64_t done_upto_ = 1;    // tickets below this are written (or failed)
-  std::uint64_t next_poll_ = 1;    // the next ticket poll() returns
-  bool stopping_ = false;
+  std::mutex callers_;                         // serialises callers; the worker never takes it
+  std::uint64_t next_poll_ = 1;                // the next ticket poll() returns (callers_)
+  std::atomic<std::uint64_t> next_ticket_{1};  // the next ticket submit() hands out
+  std::atomic<std::uint64_t> done_upto_{1};    // tickets below this are written (or failed)
+  std::atomic<std::uint32_t> wake_{0};         // bumped to wake the worker
+  std::atomic<bool> stopping_{false};
+  std::mutex done_mutex_;  // for wait() only
+  std::condition_variable done_cv_;
   std::thread worker_;  // last: starts once the rest is initialised
 };
 
