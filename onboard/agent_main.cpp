@@ -227,6 +227,11 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   std::uint32_t seq = 0;
   double loop_t = 0.0;
   std::string failure;  // why the loop ended early, if it did
+  std::string startup_warning;
+  // Approvals are written on a worker thread; its result comes back into a later step.
+  // Declared before the loop's scope so that a stop can wait for a save in flight.
+  std::optional<ag::AsyncGainsSaver> saver;
+  std::uint64_t save_ticket = 0;
 
   // Publishes and records: the recording holds exactly the CDR that went out.
   auto publish = [&](auto& writer, const auto& m) {
@@ -262,6 +267,11 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
 
   try {
     ag::GainsStore store(config.state_dir);
+    // Leftovers of a save a crash interrupted: removed and reported.
+    for (const std::string& line : store.recover()) {
+      std::fprintf(stderr, "helmtune-agent: warning: %s\n", line.c_str());
+      startup_warning = line;
+    }
     std::string restore_error;
     const std::optional<ag::StoredGains> restored = store.load(&restore_error);
     if (!restore_error.empty()) {
@@ -269,6 +279,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                    restore_error.c_str());
     }
     sup.emplace(config, restored);
+    saver.emplace(store);
 
     tp::NodeOptions node_options;
     node_options.domain_id = config.dds.domain_id;
@@ -320,7 +331,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     double next_status_s = 0.0;
     double last_wake = wall0;
     LoopStats stats;
-    std::optional<ag::SaveOutcome> save_done;
+    std::optional<ag::SaveOutcome> save_refused;
     for (std::uint64_t k = 0; g_stop == 0; ++k) {
       const double sim_t = static_cast<double>(k) * period_s;
       if (opt.duration_s > 0.0 && sim_t > opt.duration_s) break;
@@ -339,7 +350,13 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       in.compass = vehicle->heading().latest_heading();
       in.propeller_n2 = vehicle->propeller().propeller_n2();
       in.link_s = wake - wall0;
-      in.save = std::exchange(save_done, std::nullopt);
+      if (save_ticket != 0) {
+        if (std::optional<ag::AsyncGainsSaver::Result> r = saver->poll()) {
+          in.save = ag::SaveOutcome{r->ok, r->error};
+          save_ticket = 0;
+        }
+      }
+      if (save_refused) in.save = std::exchange(save_refused, std::nullopt);
       for (const helmtune::msg::Command& m : command_r->take_all()) {
         if (m.vehicle_id() != vid) continue;
         if (recorder) recorder->record(m, unix_ns());
@@ -362,12 +379,8 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         g.approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
                                  std::chrono::system_clock::now().time_since_epoch())
                                  .count();
-        try {
-          store.save(g);
-          save_done = ag::SaveOutcome{true, {}};
-        } catch (const std::exception& e) {
-          save_done = ag::SaveOutcome{false, e.what()};
-        }
+        save_ticket = saver->submit(g);
+        if (save_ticket == 0) save_refused = ag::SaveOutcome{false, "the gains store is busy"};
       }
       // Health is for people: at its rate on the wall clock, whatever the simulation speed.
       if (in.link_s >= next_status_s) {
@@ -413,9 +426,23 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   if (!failure.empty()) std::fprintf(stderr, "helmtune-agent: %s\n", failure.c_str());
   std::string centre_error;
   if (sup) {
-    ag::StepOutput out = sup->stop(why, std::nullopt);
+    // A save in flight is finished (the saver never drops one) and answered if it completes
+    // soon; the rudder is centred first, in any case.
+    try {
+      rudder.command_rudder(0.0);
+    } catch (const std::exception& e) {
+      centre_error = e.what();
+    }
+    std::optional<ag::SaveOutcome> last_save;
+    if (save_ticket != 0 && saver) {
+      if (auto r = saver->wait(std::chrono::milliseconds(2000))) {
+        last_save = ag::SaveOutcome{r->ok, r->error};
+      }
+    }
+    ag::StepOutput out = sup->stop(why, last_save);
     try {
       rudder.command_rudder(out.rudder_rad);
+      centre_error.clear();
     } catch (const std::exception& e) {
       centre_error = e.what();
     }

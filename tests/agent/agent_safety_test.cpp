@@ -236,4 +236,20 @@ TEST_F(AgentSafety, ApprovalOnAFullDiskIsRefusedAndTheOldGainsKept) {
   EXPECT_TRUE(fs::exists(state / "approved_gains.json"));
 }
 
+
+// What a save cut short by a crash left behind is removed at start and reported.
+TEST_F(AgentSafety, LeftoversOfAnInterruptedSaveAreCleanedAndReported) {
+  fs::create_directories(dir_ / "state");
+  std::ofstream(dir_ / "state" / "approved_gains.json.tmp") << "{\"format_version\": 2, \"cur";
+  std::ofstream(dir_ / "state" / "notes.txt") << "not ours";
+  start_agent(4.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  EXPECT_FALSE(fs::exists(dir_ / "state" / "approved_gains.json.tmp"));
+  EXPECT_TRUE(fs::exists(dir_ / "state" / "notes.txt"));
+  EXPECT_NE(agent_log().find("approved_gains.json.tmp (26 bytes) left by an interrupted save"),
+            std::string::npos)
+      << agent_log();
+}
+
 }  // namespace
