@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -14,7 +15,9 @@
 
 #include "helmtune/agent/config.hpp"
 #include "helmtune/angles.hpp"
+#include "helmtune/estimators.hpp"
 #include "helmtune/trial.hpp"
+#include "helmtune/vessel_sim.hpp"
 
 namespace helmtune::agent {
 namespace {
@@ -229,11 +232,13 @@ TEST_F(ConfigTest, WrongTypeNamesKeyAndValue) {
 
 TEST_F(ConfigTest, OutOfRangeNamesKeyValueAndRange) {
   EXPECT_EQ(error_for([](json& j) { j["compass"]["rate_hz"] = 0; }),
-            file_ + ": compass.rate_hz must be in (0, 100], got 0");
+            file_ + ": compass.rate_hz must be in [0.1, 100], got 0");
   EXPECT_EQ(error_for([](json& j) { j["simulation"]["integration_step_s"] = 0.5; }),
-            file_ + ": simulation.integration_step_s must be in (0, 0.1], got 0.5");
+            file_ + ": simulation.integration_step_s must be in [0.001, 0.1], got 0.5");
   EXPECT_EQ(error_for([](json& j) { j["prior_model"]["inertia_v_rad_s2"] = -200; }),
-            file_ + ": prior_model.inertia_v_rad_s2 must be > 0, got -200");
+            file_ + ": prior_model.inertia_v_rad_s2 must be in [100, 1e+06] (yaw time constant "
+                    "at least one control period (1 / control_rate_hz) with these drags), got "
+                    "-200");
   EXPECT_EQ(error_for([](json& j) { j["dds"]["domain_id"] = 300; }),
             file_ + ": dds.domain_id must be an integer in [0, 232], got 300");
   EXPECT_EQ(error_for([](json& j) { j["status_rate_hz"] = 20; }),
@@ -307,6 +312,444 @@ TEST_F(ConfigTest, MissingFileNamesIt) {
     EXPECT_EQ(std::string(e.what()),
               "cannot open " + (dir_ / "nope.json").string() + ": No such file or directory");
   }
+}
+
+// The number as written in the file (nlohmann would make 1e400 inf and fail unnamed).
+std::string with_literal(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "no " << from;
+    return text;
+  }
+  return text.replace(at, from.size(), to);
+}
+
+TEST_F(ConfigTest, UnrepresentableNumberNamesTheKey) {
+  const std::string text = charlie_json().dump(2);
+  const std::string dbl = " is not a representable number (a double holds magnitudes from "
+                          "2.2e-308 to 1.8e308), got ";
+  EXPECT_EQ(error_for_text(with_literal(text, "\"rate_hz\": 2", "\"rate_hz\": 1e400")),
+            file_ + ": compass.rate_hz" + dbl + "1e400");
+  EXPECT_EQ(error_for_text(with_literal(text, "\"bias_torque_v_rad\": 0", "\"bias_torque_v_rad\": -2E+999")),
+            file_ + ": initial_gains.bias_torque_v_rad" + dbl + "-2E+999");
+  EXPECT_EQ(error_for_text(with_literal(text, "\"delay_s\": 0", "\"delay_s\": 1e-400")),
+            file_ + ": compass.delay_s" + dbl + "1e-400");
+  EXPECT_EQ(error_for_text(with_literal(text, "\"seed\": 7", "\"seed\": 18446744073709551616")),
+            file_ + ": simulation.seed is not a representable number (an integer must fit in "
+                    "64 bits), got 18446744073709551616");
+  EXPECT_EQ(error_for_text(with_literal(text, "\"domain_id\": 0",
+                                        "\"domain_id\": -9223372036854775809")),
+            file_ + ": dds.domain_id is not a representable number (an integer must fit in "
+                    "64 bits), got -9223372036854775809");
+  // Inside an array, and a number inside a string is only text.
+  json j = charlie_json();
+  j["simulation"]["compass_outages"] = json::array({json{{"start_s", 1}, {"duration_s", 2}},
+                                                    json{{"start_s", 3}, {"duration_s", 77}}});
+  j["vehicle_id"] = "x1e400";
+  EXPECT_EQ(error_for_text(with_literal(j.dump(), "\"duration_s\":77", "\"duration_s\":9e9999")),
+            file_ + ": simulation.compass_outages[1].duration_s" + dbl + "9e9999");
+  // The largest values that are representable still reach the key's own range check.
+  EXPECT_EQ(error_for_text(with_literal(text, "\"seed\": 7", "\"seed\": -9223372036854775808")),
+            file_ + ": simulation.seed must be an integer in [0, 2^64), got -9223372036854775808");
+  EXPECT_EQ(error_for_text(with_literal(text, "\"rate_hz\": 2", "\"rate_hz\": 1.7e308")),
+            file_ + ": compass.rate_hz must be in [0.1, 100], got 1.7e+308");
+}
+
+TEST_F(ConfigTest, DeepNestingIsRefusedQuicklyWithItsPosition) {
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_EQ(error_for_text(std::string(100000, '[') + std::string(100000, ']')),
+            file_ + ": nesting deeper than 16 levels at line 1, column 17");
+  std::string objects = "{\n  \"dds\": ";
+  for (int i = 0; i < 100000; ++i) objects += "{\"a\": ";
+  EXPECT_EQ(error_for_text(objects), file_ + ": nesting deeper than 16 levels at line 2, column " +
+                                         std::to_string(10 + 15 * 6));
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(elapsed_s, 0.5);
+
+  // 16 levels are parsed (and the key refused); brackets inside strings do not count.
+  std::string deep = "[[[[[[[[[[[[[[]]]]]]]]]]]]]]";  // levels 3 to 16 under dds.x
+  json j = charlie_json();
+  j["dds"]["x"] = json::parse(deep);
+  j["dds"]["profiles_file"] = std::string(40, '[') + "\"{";
+  EXPECT_NE(error_for_text(j.dump()).find(file_ + ": unknown key dds.x"), std::string::npos);
+  j["dds"]["x"] = json::parse("[" + deep + "]");
+  EXPECT_EQ(error_for_text(j.dump()).rfind(file_ + ": nesting deeper than 16 levels at line 1", 0),
+            0u);
+}
+
+TEST_F(ConfigTest, IntegerBoundsHoldForUnsignedAndFractionalValues) {
+  const std::string measurements = ": experiment.consistent_measurements must be an integer in [2, 50], got ";
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["consistent_measurements"] = 1; }),
+            file_ + measurements + "1");
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["consistent_measurements"] = 0; }),
+            file_ + measurements + "0");
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["consistent_measurements"] = 2.5; }),
+            file_ + measurements + "2.5");
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["consistent_measurements"] = 51; }),
+            file_ + measurements + "51");
+  EXPECT_EQ(error_for([](json& j) { j["dds"]["domain_id"] = -1; }),
+            file_ + ": dds.domain_id must be an integer in [0, 232], got -1");
+  EXPECT_EQ(error_for([](json& j) { j["dds"]["domain_id"] = 0.5; }),
+            file_ + ": dds.domain_id must be an integer in [0, 232], got 0.5");
+  EXPECT_EQ(error_for([](json& j) { j["simulation"]["seed"] = 7.5; }),
+            file_ + ": simulation.seed must be an integer in [0, 2^64), got 7.5");
+  json j = charlie_json();
+  j["experiment"]["consistent_measurements"] = 2;
+  j["dds"]["domain_id"] = 232;
+  j["simulation"]["seed"] = std::numeric_limits<std::uint64_t>::max();
+  const AgentConfig c = parse_config(j.dump(), "inline.json");
+  EXPECT_EQ(c.autopilot.experiment.monitor.required, 2);
+  EXPECT_EQ(c.dds.domain_id, 232);
+  EXPECT_EQ(c.simulation.seed, std::numeric_limits<std::uint64_t>::max());
+}
+
+TEST_F(ConfigTest, CrossChecksNameBothKeys) {
+  EXPECT_EQ(error_for([](json& j) { j["compass"]["stale_s"] = 0.9; }),
+            file_ + ": compass.stale_s must be in [1, 60] (2 / compass.rate_hz), got 0.9");
+  EXPECT_EQ(error_for([](json& j) { j["compass"]["rate_hz"] = 0.5; }),
+            file_ + ": compass.stale_s must be in [4, 60] (2 / compass.rate_hz), got 2");
+  EXPECT_EQ(error_for([](json& j) { j["safety"]["ground_link_timeout_s"] = 1.5; }),
+            file_ + ": safety.ground_link_timeout_s must be in [2, 3600] (two ground heartbeats, "
+                    "1 s apart), got 1.5");
+  EXPECT_EQ(error_for([](json& j) { j["estimator"]["torque_noise_std_v_rad"] = 1e300; }),
+            file_ + ": estimator.torque_noise_std_v_rad must be in [0.001, 21.9911] (the full "
+                    "rudder torque, propeller_n2_v times rudder.max_deg in rad), got 1e+300");
+  // Charlie's prior at 8 Hz: I_r >= (2 k_rr max(0.5, sqrt(21.99 / 800))) / 8 = 100.
+  const std::string inertia =
+      ": prior_model.inertia_v_rad_s2 must be in [100, 1e+06] (yaw time constant at least one "
+      "control period (1 / control_rate_hz) with these drags), got ";
+  EXPECT_EQ(error_for([](json& j) { j["prior_model"]["inertia_v_rad_s2"] = 1e-300; }),
+            file_ + inertia + "1e-300");
+  EXPECT_EQ(error_for([](json& j) { j["prior_model"]["inertia_v_rad_s2"] = 99.9; }),
+            file_ + inertia + "99.9");
+  EXPECT_EQ(error_for([](json& j) { j["control_rate_hz"] = 2; }),
+            file_ +
+                ": prior_model.inertia_v_rad_s2 must be in [400, 1e+06] (yaw time constant at "
+                "least one control period (1 / control_rate_hz) with these drags), got 200");
+  // The simulated truth against the integration step: 0.1 * 2 * 1e5 * 0.5 = 1e4.
+  EXPECT_EQ(error_for([](json& j) {
+              j["simulation"]["integration_step_s"] = 0.1;
+              j["simulation"]["truth"]["quadratic_drag_v_rad_s2"] = 1e5;
+            }),
+            file_ + ": simulation.truth.inertia_v_rad_s2 must be in [10000, 1e+06] (yaw time "
+                    "constant at least simulation.integration_step_s with these drags), got "
+                    "285.51");
+}
+
+TEST_F(ConfigTest, FiniteButAbsurdValuesAreRefused) {
+  EXPECT_EQ(error_for([](json& j) { j["initial_gains"]["k_p_v_rad_per_rad"] = 1e308; }),
+            file_ + ": initial_gains.k_p_v_rad_per_rad must be in [0, 1e+06], got 1e+308");
+  EXPECT_EQ(error_for([](json& j) { j["initial_gains"]["bias_torque_v_rad"] = -2e6; }),
+            file_ + ": initial_gains.bias_torque_v_rad must be in [-1e+06, 1e+06], got -2000000.0");
+  EXPECT_EQ(error_for([](json& j) { j["initial_gains"]["yaw_rate_limit_deg_s"] = 1e-320; }),
+            file_ + ": initial_gains.yaw_rate_limit_deg_s must be in [0.1, 1000], got 1e-320");
+  EXPECT_EQ(error_for([](json& j) { j["prior_model"]["quadratic_drag_v_rad_s2"] = 2e5; }),
+            file_ + ": prior_model.quadratic_drag_v_rad_s2 must be in [0, 100000], got 200000.0");
+  EXPECT_EQ(error_for([](json& j) { j["simulation"]["integration_step_s"] = 1e-9; }),
+            file_ + ": simulation.integration_step_s must be in [0.001, 0.1], got 1e-09");
+  EXPECT_EQ(error_for([](json& j) { j["propeller_n2_v"] = 1e7; }),
+            file_ + ": propeller_n2_v must be in (0, 1e+06], got 10000000.0");
+  EXPECT_EQ(error_for([](json& j) { j["compass"]["noise_std_deg"] = 0.001; }),
+            file_ + ": compass.noise_std_deg must be in [0.01, 10], got 0.001");
+}
+
+// Every end of every closed range loads: none reaches a common validator's own message.
+TEST_F(ConfigTest, EveryRangeEndLoads) {
+  const std::vector<std::function<void(json&)>> edits = {
+      [](json& j) { j["control_rate_hz"] = 1; j["status_rate_hz"] = 1;
+                    j["prior_model"]["quadratic_drag_v_rad_s2"] = 0; },
+      [](json& j) { j["control_rate_hz"] = 100; j["status_rate_hz"] = 100; },
+      [](json& j) { j["propeller_n2_v"] = 1e6; j["estimator"]["torque_noise_std_v_rad"] = 1e-3;
+                    j["prior_model"]["inertia_v_rad_s2"] = 1e6;
+                    j["simulation"]["truth"]["inertia_v_rad_s2"] = 1e6; },
+      [](json& j) { j["rudder"]["max_deg"] = std::nextafter(90.0, 0.0);
+                    j["rudder"]["rate_deg_s"] = 1000; j["experiment"]["relay_deg"] = 89.9; },
+      [](json& j) { j["compass"] = json{{"rate_hz", 0.1}, {"noise_std_deg", 0.01},
+                                        {"quantisation_deg", 10}, {"delay_s", 5},
+                                        {"stale_s", 20}}; },
+      [](json& j) { j["compass"]["rate_hz"] = 100; j["compass"]["noise_std_deg"] = 10;
+                    j["compass"]["stale_s"] = 0.02; j["compass"]["quantisation_deg"] = 0; },
+      [](json& j) { j["compass"]["stale_s"] = 60; },
+      [](json& j) { j["experiment"]["safety_band_deg"] = 180;
+                    j["experiment"]["hysteresis_deg"] = std::nextafter(180.0, 0.0);
+                    j["experiment"]["relay_deg"] = 35; },
+      [](json& j) { j["experiment"]["consistent_measurements"] = 50;
+                    j["experiment"]["max_relative_spread"] = std::nextafter(1.0, 0.0);
+                    j["experiment"]["time_limit_s"] = 3600; },
+      [](json& j) { j["design"] = json{{"omega_rad_s", 10}, {"inertia_margin", 0},
+                                       {"drag_margin", std::nextafter(1.0, 0.0)}}; },
+      [](json& j) { j["prior_model"] = json{{"inertia_v_rad_s2", 1e6},
+                                            {"quadratic_drag_v_rad_s2", 1e5},
+                                            {"linear_drag_v_rad_s", 1e5},
+                                            {"bias_torque_v_rad", -1e6}}; },
+      [](json& j) { j["prior_model"] = json{{"inertia_v_rad_s2", 1e-3},
+                                            {"quadratic_drag_v_rad_s2", 0},
+                                            {"linear_drag_v_rad_s", 0},
+                                            {"bias_torque_v_rad", 1e6}}; },
+      [](json& j) { j["initial_gains"] = json{{"k_i_v_rad_per_rad_s", 1e6},
+                                              {"k_p_v_rad_per_rad", 0},
+                                              {"k_d_v_rad_s_per_rad", 1e6},
+                                              {"drag_compensation_v_rad_s2", 1e5},
+                                              {"yaw_rate_limit_deg_s", 0.1},
+                                              {"bias_torque_v_rad", -1e6}}; },
+      [](json& j) { j["initial_gains"]["k_i_v_rad_per_rad_s"] = 5e-324;
+                    j["initial_gains"]["k_p_v_rad_per_rad"] = 1e6;
+                    j["initial_gains"]["k_d_v_rad_s_per_rad"] = 0;
+                    j["initial_gains"]["yaw_rate_limit_deg_s"] = 1000; },
+      [](json& j) { j["simulation"]["wave"] = json{{"torque_std_v_rad", 0},
+                                                   {"correlation_time_s", 3600}};
+                    j["simulation"]["integration_step_s"] = 0.001;
+                    j["simulation"]["initial_heading_deg"] = std::nextafter(360.0, 0.0);
+                    j["simulation"]["initial_yaw_rate_deg_s"] = -90;
+                    j["simulation"]["seed"] = 0; },
+      [](json& j) { j["simulation"]["truth"] = json{{"inertia_v_rad_s2", 1e6},
+                                                    {"quadratic_drag_v_rad_s2", 1e5},
+                                                    {"linear_drag_v_rad_s", 1e5},
+                                                    {"bias_torque_v_rad", 1e6}};
+                    j["simulation"]["wave"]["torque_std_v_rad"] = 1e6;
+                    j["simulation"]["initial_yaw_rate_deg_s"] = 90; },
+      [](json& j) { j["safety"] = json{{"ground_link_timeout_s", 2}, {"command_max_age_s", 600}};
+                    j["dds"]["domain_id"] = 0; },
+      [](json& j) { j["safety"]["ground_link_timeout_s"] = 3600;
+                    j["recording"] = json{{"rotate_mb", 1e6}, {"rotate_minutes", 1440},
+                                          {"min_free_mb", 1e7}}; },
+      [](json& j) { j["recording"]["min_free_mb"] = 0; },
+  };
+  for (std::size_t i = 0; i < edits.size(); ++i) {
+    json j = charlie_json();
+    edits[i](j);
+    EXPECT_NO_THROW(parse_config(j.dump(), "inline.json")) << "edit " << i << ": " << [&] {
+      try {
+        parse_config(j.dump(), "inline.json");
+      } catch (const std::exception& e) {
+        return std::string(e.what());
+      }
+      return std::string();
+    }();
+  }
+}
+
+TEST_F(ConfigTest, SafetyKeys) {
+  json file = charlie_json();
+  file["safety"] = json{{"ground_link_timeout_s", 4},
+                     {"manual_link_loss", "idle"},
+                     {"heading_hold_link_loss", "idle"},
+                     {"command_max_age_s", 0.5}};
+  AgentConfig c = parse_config(file.dump(), "inline.json");
+  EXPECT_DOUBLE_EQ(c.safety.ground_link_timeout_s, 4.0);
+  EXPECT_EQ(c.safety.manual_link_loss, LinkLossAction::kIdle);
+  EXPECT_EQ(c.safety.heading_hold_link_loss, LinkLossAction::kIdle);
+  EXPECT_DOUBLE_EQ(c.safety.command_max_age_s, 0.5);
+
+  c = load_config(kCharlie);
+  EXPECT_EQ(c.safety.manual_link_loss, LinkLossAction::kHeadingHold);
+  EXPECT_EQ(c.safety.heading_hold_link_loss, LinkLossAction::kContinue);
+  EXPECT_DOUBLE_EQ(c.safety.command_max_age_s, 5.0);
+  const json shipped = charlie_json()["safety"];
+  EXPECT_EQ(shipped, (json{{"ground_link_timeout_s", 10},
+                           {"manual_link_loss", "heading_hold"},
+                           {"heading_hold_link_loss", "continue"},
+                           {"command_max_age_s", 5}}));
+
+  EXPECT_EQ(error_for([](json& j) { j["safety"]["manual_link_loss"] = "continue"; }),
+            file_ + ": safety.manual_link_loss must be \"heading_hold\" or \"idle\", got \"continue\"");
+  EXPECT_EQ(error_for([](json& j) { j["safety"]["heading_hold_link_loss"] = 1; }),
+            file_ + ": safety.heading_hold_link_loss must be \"continue\" or \"idle\", got 1");
+  EXPECT_EQ(error_for([](json& j) { j["safety"]["command_max_age_s"] = 0; }),
+            file_ + ": safety.command_max_age_s must be in (0, 600], got 0");
+  EXPECT_EQ(error_for([](json& j) { j["safety"]["command_max_age_s"] = 601; }),
+            file_ + ": safety.command_max_age_s must be in (0, 600], got 601");
+  EXPECT_NE(error_for([](json& j) { j["safety"]["link_loss"] = "idle"; })
+                .find(file_ + ": unknown key safety.link_loss (expected one of: "
+                              "ground_link_timeout_s, manual_link_loss"),
+            std::string::npos);
+}
+
+TEST_F(ConfigTest, CompassOutages) {
+  json file = charlie_json();
+  EXPECT_TRUE(parse_config(file.dump(), "inline.json").simulation.compass_outages.empty());
+  file["simulation"]["compass_outages"] = json::array(
+      {json{{"start_s", 0}, {"duration_s", 0.5}}, json{{"start_s", 30}, {"duration_s", 12}}});
+  const AgentConfig c = parse_config(file.dump(), "inline.json");
+  ASSERT_EQ(c.simulation.compass_outages.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.simulation.compass_outages[0].start_s, 0.0);
+  EXPECT_DOUBLE_EQ(c.simulation.compass_outages[0].duration_s, 0.5);
+  EXPECT_DOUBLE_EQ(c.simulation.compass_outages[1].start_s, 30.0);
+  EXPECT_DOUBLE_EQ(c.simulation.compass_outages[1].duration_s, 12.0);
+
+  const auto with = [](json outages) {
+    return [outages](json& j) { j["simulation"]["compass_outages"] = outages; };
+  };
+  EXPECT_EQ(error_for(with(json::array({json{{"start_s", 0}, {"duration_s", 1}},
+                                        json{{"start_s", 5}, {"duration_s", 0}}}))),
+            file_ + ": simulation.compass_outages[1].duration_s must be > 0, got 0");
+  EXPECT_EQ(error_for(with(json::array({json{{"start_s", -1}, {"duration_s", 1}}}))),
+            file_ + ": simulation.compass_outages[0].start_s must be >= 0, got -1");
+  EXPECT_EQ(error_for(with(json::array({json{{"start_s", 1}}}))),
+            file_ + ": missing required key simulation.compass_outages[0].duration_s");
+  EXPECT_EQ(error_for(with(json::array({json{{"start_s", 1}, {"duration_s", 1}}, 5}))),
+            file_ + ": simulation.compass_outages[1] must be an object, got 5");
+  EXPECT_NE(error_for(with(json::array({json{{"start", 1}, {"duration_s", 1}}})))
+                .find(file_ + ": unknown key simulation.compass_outages[0].start "),
+            std::string::npos);
+  EXPECT_EQ(error_for(with(json{{"start_s", 1}, {"duration_s", 1}})),
+            file_ + ": simulation.compass_outages must be an array of at most 16 objects, got "
+                    "{\"duration_s\":1,\"start_s\":1}");
+  const json seventeen(17, json{{"start_s", 1}, {"duration_s", 1}});
+  EXPECT_EQ(error_for(with(seventeen)),
+            file_ + ": simulation.compass_outages must be an array of at most 16 objects, got " +
+                seventeen.dump().substr(0, 64) + "...");
+  file["simulation"]["compass_outages"] = json(16, json{{"start_s", 1}, {"duration_s", 1}});
+  EXPECT_EQ(parse_config(file.dump(), "inline.json").simulation.compass_outages.size(), 16u);
+}
+
+TEST_F(ConfigTest, OverridesReplaceTheKeys) {
+  AgentConfig c = load_config(kCharlie);
+  ConfigOverrides o;
+  apply_overrides(c, o);
+  EXPECT_EQ(c.vehicle_id, "charlie");
+  EXPECT_TRUE(c.recording.enabled);
+
+  o.domain_id = 232;
+  o.vehicle_id = "boat_2-B";
+  o.state_dir = "var/../gains";
+  o.record_dir = "/data/logs/";
+  o.no_record = true;
+  apply_overrides(c, o);
+  EXPECT_EQ(c.dds.domain_id, 232);
+  EXPECT_EQ(c.vehicle_id, "boat_2-B");
+  // Relative to the current directory, not to the configuration file.
+  EXPECT_EQ(c.state_dir, (fs::current_path() / "gains").string());
+  EXPECT_EQ(c.recording.directory, "/data/logs/");
+  EXPECT_FALSE(c.recording.enabled);
+}
+
+TEST_F(ConfigTest, OverridesGetTheChecksOfTheirKeys) {
+  const AgentConfig original = load_config(kCharlie);
+  const auto error_for_override = [&](const ConfigOverrides& o) {
+    AgentConfig c = original;
+    try {
+      apply_overrides(c, o);
+    } catch (const ConfigError& e) {
+      // Nothing is applied when one option is refused.
+      EXPECT_EQ(c.vehicle_id, original.vehicle_id);
+      EXPECT_EQ(c.dds.domain_id, original.dds.domain_id);
+      EXPECT_EQ(c.state_dir, original.state_dir);
+      EXPECT_EQ(c.recording.directory, original.recording.directory);
+      EXPECT_EQ(c.recording.enabled, original.recording.enabled);
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << "no ConfigError";
+    return std::string();
+  };
+  ConfigOverrides o;
+  o.no_record = true;
+  o.domain_id = 233;
+  EXPECT_EQ(error_for_override(o), "--domain must be an integer in [0, 232], got 233");
+  o.domain_id = -1;
+  EXPECT_EQ(error_for_override(o), "--domain must be an integer in [0, 232], got -1");
+  o.domain_id.reset();
+
+  o.vehicle_id = "char lie";
+  EXPECT_EQ(error_for_override(o),
+            "--vehicle must be 1 to 64 letters, digits, '_' or '-', got \"char lie\"");
+  o.vehicle_id = "";
+  EXPECT_EQ(error_for_override(o),
+            "--vehicle must be 1 to 64 letters, digits, '_' or '-', got \"\"");
+  o.vehicle_id = std::string(300, 'v');
+  EXPECT_EQ(error_for_override(o), "--vehicle must be 1 to 64 letters, digits, '_' or '-', got \"" +
+                                       std::string(64, 'v') + "...\" (300 characters)");
+  o.vehicle_id = std::string(65, 'v');
+  EXPECT_NE(error_for_override(o).find("(65 characters)"), std::string::npos);
+  o.vehicle_id = "bad\xff";
+  EXPECT_EQ(error_for_override(o),
+            "--vehicle must be 1 to 64 letters, digits, '_' or '-', got \"bad\xEF\xBF\xBD\"");
+  o.vehicle_id.reset();
+
+  o.state_dir = "";
+  EXPECT_EQ(error_for_override(o), "--state-dir must be a non-empty path, got \"\"");
+  o.state_dir.reset();
+  o.record_dir = "";
+  EXPECT_EQ(error_for_override(o), "--record-dir must be a non-empty path, got \"\"");
+
+  // The same rule as the file's key, word for word.
+  EXPECT_EQ(error_for([](json& j) { j["vehicle_id"] = std::string(300, 'v'); }),
+            file_ + ": vehicle_id must be 1 to 64 letters, digits, '_' or '-', got \"" +
+                std::string(64, 'v') + "...\" (300 characters)");
+}
+
+// The smallest prior inertia the file allows, written out from config/README.md.
+double min_prior_inertia(double k_rr, double k_r, double control_rate_hz) {
+  const double full_rudder_torque = 36.0 * deg_to_rad(35.0);
+  const double rate = k_rr > 0.0 ? std::max(0.5, std::sqrt(full_rudder_torque / k_rr)) : 0.5;
+  return std::max(1e-3, (k_r + 2.0 * k_rr * rate) / control_rate_hz);
+}
+
+// For every corner of the allowed box of the Kalman filter's inputs, the filter runs
+// Charlie (the shipped vessel, servo and compass) under full rudder, reversed every 10 s,
+// for three minutes and its estimate stays finite. Without the bounds, 1e-300 for the prior
+// inertia or 1e300 for the torque noise gives NaN within the first step.
+TEST_F(ConfigTest, KalmanFilterStaysFiniteAtEveryCornerOfTheAllowedBox) {
+  int corners = 0;
+  for (const double k_rr : {0.0, 1e5}) {
+    for (const double k_r : {0.0, 1e5}) {
+      for (const auto& [compass_hz, control_hz] :
+           {std::pair{0.1, 1.0}, {0.1, 100.0}, {100.0, 1.0}, {100.0, 100.0}}) {
+        for (const bool smallest_inertia : {true, false}) {
+          for (const double torque_noise : {1e-3, 36.0 * deg_to_rad(35.0)}) {
+            for (const double compass_noise_deg : {0.01, 10.0}) {
+              json j = charlie_json();
+              const double inertia =
+                  smallest_inertia ? min_prior_inertia(k_rr, k_r, control_hz) * (1.0 + 1e-12)
+                                   : 1e6;
+              j["control_rate_hz"] = control_hz;
+              j["compass"]["rate_hz"] = compass_hz;
+              j["compass"]["stale_s"] = 60;
+              j["compass"]["noise_std_deg"] = compass_noise_deg;
+              j["estimator"]["torque_noise_std_v_rad"] = torque_noise;
+              j["prior_model"] = json{{"inertia_v_rad_s2", inertia},
+                                      {"quadratic_drag_v_rad_s2", k_rr},
+                                      {"linear_drag_v_rad_s", k_r},
+                                      {"bias_torque_v_rad", 0}};
+              const AgentConfig c = parse_config(j.dump(), "corner.json");
+              const AutopilotConfig& a = c.autopilot;
+              // As the autopilot builds it.
+              KalmanYawEstimator kf(
+                  KalmanConfig{a.prior_model, a.compass_noise_std_rad, a.torque_noise_std, 0.1});
+              SimulatedVessel vessel(c.simulation);
+              const double dt_s = 1.0 / c.control_rate_hz;
+              std::uint64_t seen = 0;
+              bool finite = true;
+              for (int k = 0; k * dt_s < 180.0 && finite; ++k) {
+                const double rudder_rad =
+                    (std::fmod(k * dt_s, 20.0) < 10.0 ? 1.0 : -1.0) * a.rudder_max_rad;
+                const CompassSample& s = vessel.compass();
+                const HeadingEstimate e =
+                    kf.update(s.seq != seen ? &s : nullptr, a.propeller_n2 * rudder_rad, dt_s);
+                seen = s.seq;
+                finite = std::isfinite(e.heading_rad) && std::isfinite(e.yaw_rate_rps) &&
+                         kf.covariance().allFinite();
+                vessel.command_rudder(rudder_rad);
+                vessel.advance(dt_s);
+              }
+              EXPECT_TRUE(finite) << "I_r " << inertia << " k_rr " << k_rr << " k_r " << k_r
+                                  << " compass " << compass_hz << " Hz control " << control_hz
+                                  << " Hz torque noise " << torque_noise << " compass noise "
+                                  << compass_noise_deg << " deg";
+              ++corners;
+            }
+          }
+        }
+      }
+    }
+  }
+  EXPECT_EQ(corners, 128);
+  // The smallest inertia is the bound: a little less is refused.
+  json j = charlie_json();
+  j["prior_model"]["inertia_v_rad_s2"] = min_prior_inertia(800.0, 0.0, 8.0) * (1.0 - 1e-9);
+  EXPECT_NE(error_for_text(j.dump()).find("prior_model.inertia_v_rad_s2 must be in [100, "),
+            std::string::npos);
 }
 
 }  // namespace

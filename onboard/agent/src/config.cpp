@@ -1,8 +1,11 @@
 #include "helmtune/agent/config.hpp"
 
+#include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
@@ -32,6 +35,22 @@ std::string format_number(double v) {
 
 std::string join_path(const std::string& prefix, const std::string& key) {
   return prefix.empty() ? key : prefix + "." + key;
+}
+
+// A value as quoted in a message: JSON, invalid UTF-8 replaced, a long value cut short.
+std::string shown(const json& v) {
+  constexpr std::size_t kMaxChars = 64;
+  const auto dump = [](const json& j) {
+    return j.dump(-1, ' ', false, json::error_handler_t::replace);
+  };
+  if (v.is_string() && v.get_ref<const std::string&>().size() > kMaxChars) {
+    const std::string& s = v.get_ref<const std::string&>();
+    std::string head = dump(json(s.substr(0, kMaxChars)));
+    head.insert(head.size() - 1, "...");
+    return head + " (" + std::to_string(s.size()) + " characters)";
+  }
+  const std::string text = dump(v);
+  return text.size() > kMaxChars ? text.substr(0, kMaxChars) + "..." : text;
 }
 
 // The allowed values of a number, with the text shown when a value is outside.
@@ -80,10 +99,25 @@ Interval non_negative() {
   i.text = ">= 0";
   return i;
 }
-Interval any_finite() {
-  Interval i;
-  i.text = "a finite number";
-  return i;
+
+// The rules shared by a file's key and the command-line option that replaces it.
+constexpr std::int64_t kDomainMin = 0;
+constexpr std::int64_t kDomainMax = 232;  // the largest domain id Fast DDS maps to ports
+const char* const kVehicleIdRule = "must be 1 to 64 letters, digits, '_' or '-'";
+const char* const kPathRule = "must be a non-empty path";
+
+std::string integer_rule(std::int64_t lo, std::int64_t hi) {
+  return "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+}
+
+bool valid_vehicle_id(const std::string& id) {
+  if (id.empty() || id.size() > 64) return false;
+  for (const char c : id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-';
+    if (!ok) return false;
+  }
+  return true;
 }
 
 // One JSON object of the file: checks its keys against the list it may hold and reads them
@@ -111,6 +145,22 @@ class Section {
     return Section(v, join_path(path_, key), source_, keys);
   }
 
+  // An array of at most `max_size` objects, each one a section named key[i].
+  std::vector<Section> sections(const char* key, std::size_t max_size,
+                                std::initializer_list<const char*> keys) const {
+    const json& v = require(key);
+    if (!v.is_array() || v.size() > max_size) {
+      fail(key, "must be an array of at most " + std::to_string(max_size) + " objects", v);
+    }
+    std::vector<Section> out;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const std::string item = std::string(key) + "[" + std::to_string(i) + "]";
+      if (!v[i].is_object()) fail(item.c_str(), "must be an object", v[i]);
+      out.emplace_back(v[i], join_path(path_, item), source_, keys);
+    }
+    return out;
+  }
+
   double number(const char* key, const Interval& allowed) const {
     const json& v = require(key);
     if (!v.is_number()) fail(key, "must be a number", v);
@@ -124,16 +174,16 @@ class Section {
 
   std::int64_t integer(const char* key, std::int64_t lo, std::int64_t hi) const {
     const json& v = require(key);
-    const std::string allowed =
-        "an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-    if (!v.is_number_integer()) fail(key, "must be " + allowed, v);
+    const std::string rule = integer_rule(lo, hi);
+    if (!v.is_number_integer()) fail(key, rule, v);
     if (v.is_number_unsigned()) {
       const auto u = v.get<std::uint64_t>();
-      if (hi < 0 || u > static_cast<std::uint64_t>(hi)) fail(key, "must be " + allowed, v);
+      if (hi < 0 || u > static_cast<std::uint64_t>(hi)) fail(key, rule, v);
+      if (static_cast<std::int64_t>(u) < lo) fail(key, rule, v);
       return static_cast<std::int64_t>(u);
     }
     const auto x = v.get<std::int64_t>();
-    if (x < lo || x > hi) fail(key, "must be " + allowed, v);
+    if (x < lo || x > hi) fail(key, rule, v);
     return x;
   }
   std::int64_t integer_or(const char* key, std::int64_t fallback, std::int64_t lo,
@@ -155,6 +205,31 @@ class Section {
   std::string string_or(const char* key, const std::string& fallback) const {
     return has(key) ? string(key) : fallback;
   }
+  std::string path(const char* key) const {
+    const std::string p = string(key);
+    if (p.empty()) fail(key, kPathRule, j_.at(key));
+    return p;
+  }
+  std::string path_or(const char* key, const std::string& fallback) const {
+    return has(key) ? path(key) : fallback;
+  }
+
+  // One of the strings of `choices` (name, value); the message lists the names.
+  template <typename T>
+  T choice(const char* key, std::initializer_list<std::pair<const char*, T>> choices) const {
+    const json& v = require(key);
+    std::string names;
+    for (const auto& [name, value] : choices) {
+      if (v.is_string() && v.get_ref<const std::string&>() == name) return value;
+      names += (names.empty() ? "\"" : " or \"") + std::string(name) + "\"";
+    }
+    fail(key, "must be " + names, v);
+  }
+  template <typename T>
+  T choice_or(const char* key, T fallback,
+              std::initializer_list<std::pair<const char*, T>> choices) const {
+    return has(key) ? choice(key, choices) : fallback;
+  }
 
   bool boolean_or(const char* key, bool fallback) const {
     if (!has(key)) return fallback;
@@ -164,7 +239,10 @@ class Section {
   }
 
   [[noreturn]] void fail(const char* key, const std::string& what, const json& got) const {
-    throw ConfigError(*source_ + ": " + join_path(path_, key) + " " + what + ", got " + got.dump());
+    throw ConfigError(*source_ + ": " + join_path(path_, key) + " " + what + ", got " + shown(got));
+  }
+  [[noreturn]] void fail(const char* key, const std::string& what) const {
+    fail(key, what, j_.at(key));
   }
 
  private:
@@ -181,6 +259,98 @@ class Section {
   const std::string* source_;
   std::set<std::string> keys_;
 };
+
+// Deeper nesting is refused before parsing (no config needs more than 4 levels; nlohmann
+// builds a deep tree slowly and recursively).
+constexpr int kMaxDepth = 16;
+
+// One pass over the text without building anything: refuses nesting deeper than kMaxDepth
+// and numbers a double (or, for an integer, 64 bits) cannot hold, naming the key. The
+// parser would make the first slow, and the second inf or a silent float, or fail without
+// naming the key. Syntax errors are left to the parser.
+void prescan(const std::string& text, const std::string& source) {
+  struct Frame {
+    bool object = false;
+    bool expect_key = false;
+    std::string path;      // of this container
+    std::string key;       // object: the key of the current value
+    std::size_t index = 0; // array: the index of the current value
+  };
+  std::vector<Frame> frames;
+  const auto value_path = [&frames]() -> std::string {
+    if (frames.empty()) return "the top-level value";
+    const Frame& f = frames.back();
+    if (f.object) return join_path(f.path, f.key);
+    return f.path + "[" + std::to_string(f.index) + "]";
+  };
+  const auto position = [&text](std::size_t at) {
+    const std::size_t line = 1 + std::count(text.begin(), text.begin() + at, '\n');
+    const std::size_t line_start = text.rfind('\n', at == 0 ? 0 : at - 1);
+    const std::size_t column = line_start == std::string::npos || at == 0 ? at + 1
+                                                                          : at - line_start;
+    return "line " + std::to_string(line) + ", column " + std::to_string(column);
+  };
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const char c = text[i];
+    if (c == '"') {
+      const std::size_t start = i + 1;
+      for (++i; i < n && text[i] != '"'; ++i) {
+        if (text[i] == '\\') ++i;
+      }
+      if (!frames.empty() && frames.back().object && frames.back().expect_key) {
+        frames.back().key = text.substr(start, std::min(i, n) - start);
+        frames.back().expect_key = false;
+      }
+    } else if (c == '{' || c == '[') {
+      if (static_cast<int>(frames.size()) >= kMaxDepth) {
+        throw ConfigError(source + ": nesting deeper than " + std::to_string(kMaxDepth) +
+                          " levels at " + position(i));
+      }
+      std::string path = frames.empty() ? std::string() : value_path();
+      frames.push_back({c == '{', c == '{', std::move(path), {}, 0});
+    } else if (c == '}' || c == ']') {
+      if (!frames.empty()) frames.pop_back();
+    } else if (c == ',') {
+      if (!frames.empty()) {
+        if (frames.back().object) {
+          frames.back().expect_key = true;
+        } else {
+          ++frames.back().index;
+        }
+      }
+    } else if (c == '-' || (c >= '0' && c <= '9')) {
+      std::size_t end = i;
+      bool integer = true;
+      while (end < n && std::strchr("+-.eE0123456789", text[end]) != nullptr) {
+        if (text[end] == '.' || text[end] == 'e' || text[end] == 'E') integer = false;
+        ++end;
+      }
+      const char* first = text.data() + i;
+      const char* last = text.data() + end;
+      std::from_chars_result r{};
+      if (integer && c == '-') {
+        std::int64_t v = 0;
+        r = std::from_chars(first, last, v);
+      } else if (integer) {
+        std::uint64_t v = 0;
+        r = std::from_chars(first, last, v);
+      } else {
+        double v = 0.0;
+        r = std::from_chars(first, last, v);
+      }
+      if (r.ec == std::errc::result_out_of_range && r.ptr == last) {
+        std::string token(first, last);
+        if (token.size() > 64) token = token.substr(0, 64) + "...";
+        throw ConfigError(source + ": " + value_path() + " is not a representable number (" +
+                          (integer ? "an integer must fit in 64 bits"
+                                   : "a double holds magnitudes from 2.2e-308 to 1.8e308") +
+                          "), got " + token);
+      }
+      i = end - 1;
+    }
+  }
+}
 
 // Parses with a callback that rejects duplicate keys (nlohmann keeps the last one silently).
 json parse_strict(const std::string& text, const std::string& source) {
@@ -229,34 +399,53 @@ json parse_strict(const std::string& text, const std::string& source) {
   return j;
 }
 
-YawModel read_model(const Section& s) {
+
+// Bounds of the physical keys (config/README.md gives the reasons).
+constexpr double kMaxInertia = 1e6;    // [V rad s^2]
+constexpr double kMinInertia = 1e-3;
+constexpr double kMaxDrag = 1e5;       // k_rr [V rad s^2], k_r [V rad s]
+constexpr double kMaxTorque = 1e6;     // bias torques, wave torque [V rad]
+constexpr double kMaxGain = 1e6;       // K_I, K_P, K_D
+// The fastest yaw time constant of a model is checked up to this yaw rate at least.
+constexpr double kTimeConstantYawRate = 0.5;  // [rad/s]
+
+// The smallest inertia for which the model's linearised yaw time constant
+// I_r / (k_r + 2 k_rr |r|) is at least `step_s` for every |r| up to the larger of
+// kTimeConstantYawRate and the model's steady turn rate under `torque` (full rudder plus
+// bias): a faster model makes the Kalman filter's (or the simulator's) step diverge.
+double min_inertia(double quadratic_drag, double linear_drag, double torque, double step_s) {
+  double rate = kTimeConstantYawRate;
+  if (quadratic_drag > 0.0) rate = std::max(rate, std::sqrt(torque / quadratic_drag));
+  return std::max(kMinInertia, step_s * (linear_drag + 2.0 * quadratic_drag * rate));
+}
+
+// `torque`: the largest torque the model turns under [V rad]; `step_s`: the step of the
+// filter or simulator that integrates it; `step_note` names where the step comes from.
+YawModel read_model(const Section& s, double torque, double step_s, const std::string& step_note) {
   YawModel m;
-  m.inertia = s.number("inertia_v_rad_s2", positive());
-  m.quadratic_drag = s.number("quadratic_drag_v_rad_s2", non_negative());
-  m.linear_drag = s.number("linear_drag_v_rad_s", non_negative());
-  m.bias_torque = s.number("bias_torque_v_rad", any_finite());
+  m.quadratic_drag = s.number("quadratic_drag_v_rad_s2", closed(0.0, kMaxDrag));
+  m.linear_drag = s.number("linear_drag_v_rad_s", closed(0.0, kMaxDrag));
+  m.bias_torque = s.number("bias_torque_v_rad", closed(-kMaxTorque, kMaxTorque));
+  const double lo =
+      min_inertia(m.quadratic_drag, m.linear_drag, torque + std::abs(m.bias_torque), step_s);
+  const std::string note = lo > kMinInertia
+                               ? "yaw time constant at least " + step_note + " with these drags"
+                               : std::string();
+  m.inertia = s.number("inertia_v_rad_s2", between(lo, false, kMaxInertia, false, note));
   return m;
 }
 
 constexpr std::initializer_list<const char*> kModelKeys = {
     "inertia_v_rad_s2", "quadratic_drag_v_rad_s2", "linear_drag_v_rad_s", "bias_torque_v_rad"};
 
-bool valid_vehicle_id(const std::string& id) {
-  if (id.empty() || id.size() > 64) return false;
-  for (const char c : id) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-';
-    if (!ok) return false;
-  }
-  return true;
-}
-
-std::string resolve(const std::string& path, const std::string& source) {
+std::string resolve(const std::string& path, const std::filesystem::path& base) {
   if (path.empty()) return path;
   const std::filesystem::path p(path);
   if (p.is_absolute()) return p.lexically_normal().string();
-  const std::filesystem::path base = std::filesystem::path(source).parent_path();
   return (base / p).lexically_normal().string();
+}
+std::string resolve(const std::string& path, const std::string& source) {
+  return resolve(path, std::filesystem::path(source).parent_path());
 }
 
 }  // namespace
@@ -271,6 +460,7 @@ const char* to_string(LinkLossAction action) {
 }
 
 AgentConfig parse_config(const std::string& json_text, const std::string& source_name) {
+  prescan(json_text, source_name);
   const json root = parse_strict(json_text, source_name);
   if (!root.is_object()) {
     throw ConfigError(source_name + ": the top level must be a JSON object, got " +
@@ -286,17 +476,13 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   VesselSimConfig& v = c.simulation;
 
   c.vehicle_id = top.string("vehicle_id");
-  if (!valid_vehicle_id(c.vehicle_id)) {
-    top.fail("vehicle_id", "must be 1 to 64 letters, digits, '_' or '-'", root.at("vehicle_id"));
-  }
+  if (!valid_vehicle_id(c.vehicle_id)) top.fail("vehicle_id", kVehicleIdRule);
   c.control_rate_hz = top.number("control_rate_hz", closed(1.0, 100.0));
   c.status_rate_hz = top.number_or("status_rate_hz", c.status_rate_hz,
                                    open_closed(0.0, c.control_rate_hz, "control_rate_hz"));
-  const std::string state_dir = top.string("state_dir");
-  if (state_dir.empty()) top.fail("state_dir", "must be a non-empty path", root.at("state_dir"));
-  c.state_dir = resolve(state_dir, source_name);
+  c.state_dir = resolve(top.path("state_dir"), source_name);
 
-  a.propeller_n2 = top.number("propeller_n2_v", positive());
+  a.propeller_n2 = top.number("propeller_n2_v", open_closed(0.0, 1e6));
   v.propeller_n2 = a.propeller_n2;
 
   const Section rudder = top.section("rudder", {"max_deg", "rate_deg_s"});
@@ -304,26 +490,26 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   a.rudder_max_rad = deg_to_rad(rudder_max_deg);
   v.rudder.max_rad = a.rudder_max_rad;
   v.rudder.rate_rps = deg_to_rad(rudder.number("rate_deg_s", open_closed(0.0, 1000.0)));
+  const double full_rudder_torque = a.propeller_n2 * a.rudder_max_rad;  // [V rad]
 
   const Section compass = top.section(
       "compass", {"rate_hz", "noise_std_deg", "quantisation_deg", "delay_s", "stale_s"});
-  v.compass.rate_hz = compass.number("rate_hz", open_closed(0.0, 100.0));
-  v.compass.noise_std_rad = deg_to_rad(compass.number("noise_std_deg", open_closed(0.0, 10.0)));
+  v.compass.rate_hz = compass.number("rate_hz", closed(0.1, 100.0));
+  v.compass.noise_std_rad = deg_to_rad(compass.number("noise_std_deg", closed(0.01, 10.0)));
   a.compass_noise_std_rad = v.compass.noise_std_rad;
   v.compass.quantisation_rad = deg_to_rad(compass.number("quantisation_deg", closed(0.0, 10.0)));
   v.compass.delay_s = compass.number("delay_s", closed(0.0, 5.0));
-  a.compass_stale_s = compass.number("stale_s", open_closed(0.0, 60.0));
+  // Below two sample periods a healthy compass would look stale between samples.
+  a.compass_stale_s = compass.number(
+      "stale_s", between(2.0 / v.compass.rate_hz, false, 60.0, false, "2 / compass.rate_hz"));
 
   const Section estimator = top.section("estimator", {"kind", "torque_noise_std_v_rad"});
-  const std::string kind = estimator.string("kind");
-  if (kind == "KF") {
-    a.estimator = EstimatorKind::kKalman;
-  } else if (kind == "EB") {
-    a.estimator = EstimatorKind::kEulerBackward;
-  } else {
-    estimator.fail("kind", "must be \"KF\" or \"EB\"", json(kind));
-  }
-  a.torque_noise_std = estimator.number("torque_noise_std_v_rad", positive());
+  a.estimator = estimator.choice<EstimatorKind>(
+      "kind", {{"KF", EstimatorKind::kKalman}, {"EB", EstimatorKind::kEulerBackward}});
+  a.torque_noise_std = estimator.number(
+      "torque_noise_std_v_rad",
+      between(1e-3, false, full_rudder_torque, false, "the full rudder torque, propeller_n2_v "
+                                                      "times rudder.max_deg in rad"));
 
   const Section experiment =
       top.section("experiment", {"relay_deg", "hysteresis_deg", "consistent_measurements",
@@ -344,39 +530,63 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   a.design.inertia_margin = design.number("inertia_margin", closed_open(0.0, 1.0));
   a.design.drag_margin = design.number("drag_margin", closed_open(0.0, 1.0));
 
-  a.prior_model = read_model(top.section("prior_model", kModelKeys));
+  a.prior_model = read_model(top.section("prior_model", kModelKeys), full_rudder_torque,
+                             1.0 / c.control_rate_hz, "one control period (1 / control_rate_hz)");
 
   const Section gains = top.section(
       "initial_gains", {"k_i_v_rad_per_rad_s", "k_p_v_rad_per_rad", "k_d_v_rad_s_per_rad",
                         "drag_compensation_v_rad_s2", "yaw_rate_limit_deg_s", "bias_torque_v_rad"});
   HeadingGains& g = a.initial_gains;
-  g.k_i = gains.number("k_i_v_rad_per_rad_s", positive());
-  g.k_p = gains.number("k_p_v_rad_per_rad", non_negative());
-  g.k_d = gains.number("k_d_v_rad_s_per_rad", non_negative());
-  g.drag_compensation = gains.number("drag_compensation_v_rad_s2", non_negative());
-  g.yaw_rate_limit_rps = deg_to_rad(gains.number("yaw_rate_limit_deg_s", positive()));
-  g.bias_torque = gains.number("bias_torque_v_rad", any_finite());
+  g.k_i = gains.number("k_i_v_rad_per_rad_s", open_closed(0.0, kMaxGain));
+  g.k_p = gains.number("k_p_v_rad_per_rad", closed(0.0, kMaxGain));
+  g.k_d = gains.number("k_d_v_rad_s_per_rad", closed(0.0, kMaxGain));
+  g.drag_compensation = gains.number("drag_compensation_v_rad_s2", closed(0.0, kMaxDrag));
+  g.yaw_rate_limit_rps = deg_to_rad(gains.number("yaw_rate_limit_deg_s", closed(0.1, 1000.0)));
+  g.bias_torque = gains.number("bias_torque_v_rad", closed(-kMaxTorque, kMaxTorque));
 
-  const Section sim =
-      top.section("simulation", {"truth", "wave", "integration_step_s", "initial_heading_deg",
-                                 "initial_yaw_rate_deg_s", "seed"});
-  v.truth = read_model(sim.section("truth", kModelKeys));
+  const Section sim = top.section(
+      "simulation", {"truth", "wave", "integration_step_s", "initial_heading_deg",
+                     "initial_yaw_rate_deg_s", "seed", "compass_outages"});
   const Section wave = sim.section("wave", {"torque_std_v_rad", "correlation_time_s"});
-  v.wave.torque_std = wave.number("torque_std_v_rad", non_negative());
-  v.wave.correlation_time_s = wave.number("correlation_time_s", positive());
-  v.integration_step_s = sim.number("integration_step_s", open_closed(0.0, 0.1));
+  v.wave.torque_std = wave.number("torque_std_v_rad", closed(0.0, kMaxTorque));
+  v.wave.correlation_time_s = wave.number("correlation_time_s", open_closed(0.0, 3600.0));
+  v.integration_step_s = sim.number("integration_step_s", closed(0.001, 0.1));
   v.initial_heading_rad = deg_to_rad(sim.number("initial_heading_deg", closed_open(0.0, 360.0)));
   v.initial_yaw_rate_rps = deg_to_rad(sim.number("initial_yaw_rate_deg_s", closed(-90.0, 90.0)));
+  // The simulated vessel turns under full rudder, its bias and 4 sigma of wave torque.
+  v.truth = read_model(sim.section("truth", kModelKeys),
+                       full_rudder_torque + 4.0 * v.wave.torque_std, v.integration_step_s,
+                       "simulation.integration_step_s");
   v.seed = sim.unsigned_integer("seed");
+  if (sim.has("compass_outages")) {
+    for (const Section& o : sim.sections("compass_outages", 16, {"start_s", "duration_s"})) {
+      CompassOutage outage;
+      outage.start_s = o.number("start_s", non_negative());
+      outage.duration_s = o.number("duration_s", positive());
+      v.compass_outages.push_back(outage);
+    }
+  }
 
   if (top.has("safety")) {
-    const Section safety = top.section("safety", {"ground_link_timeout_s"});
-    c.safety.ground_link_timeout_s = safety.number_or(
-        "ground_link_timeout_s", c.safety.ground_link_timeout_s, open_closed(0.0, 3600.0));
+    const Section safety = top.section("safety", {"ground_link_timeout_s", "manual_link_loss",
+                                                  "heading_hold_link_loss", "command_max_age_s"});
+    // The ground station sends a heartbeat every second: one lost is not a lost link.
+    c.safety.ground_link_timeout_s =
+        safety.number_or("ground_link_timeout_s", c.safety.ground_link_timeout_s,
+                         between(2.0, false, 3600.0, false, "two ground heartbeats, 1 s apart"));
+    c.safety.manual_link_loss = safety.choice_or<LinkLossAction>(
+        "manual_link_loss", c.safety.manual_link_loss,
+        {{"heading_hold", LinkLossAction::kHeadingHold}, {"idle", LinkLossAction::kIdle}});
+    c.safety.heading_hold_link_loss = safety.choice_or<LinkLossAction>(
+        "heading_hold_link_loss", c.safety.heading_hold_link_loss,
+        {{"continue", LinkLossAction::kContinue}, {"idle", LinkLossAction::kIdle}});
+    c.safety.command_max_age_s = safety.number_or("command_max_age_s", c.safety.command_max_age_s,
+                                                  open_closed(0.0, 600.0));
   }
   if (top.has("dds")) {
     const Section dds = top.section("dds", {"domain_id", "profiles_file", "network"});
-    c.dds.domain_id = static_cast<int>(dds.integer_or("domain_id", c.dds.domain_id, 0, 232));
+    c.dds.domain_id =
+        static_cast<int>(dds.integer_or("domain_id", c.dds.domain_id, kDomainMin, kDomainMax));
     c.dds.profiles_file = dds.string_or("profiles_file", c.dds.profiles_file);
     c.dds.network = dds.boolean_or("network", c.dds.network);
   }
@@ -385,10 +595,7 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
     const Section rec = top.section(
         "recording", {"enabled", "directory", "rotate_mb", "rotate_minutes", "min_free_mb"});
     c.recording.enabled = rec.boolean_or("enabled", c.recording.enabled);
-    c.recording.directory = rec.string_or("directory", c.recording.directory);
-    if (c.recording.directory.empty()) {
-      rec.fail("directory", "must be a non-empty path", root.at("recording").at("directory"));
-    }
+    c.recording.directory = rec.path_or("directory", c.recording.directory);
     c.recording.rotate_mb = rec.number_or("rotate_mb", c.recording.rotate_mb,
                                           open_closed(0.0, 1e6));
     c.recording.rotate_minutes = rec.number_or("rotate_minutes", c.recording.rotate_minutes,
@@ -399,8 +606,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   c.recording.directory = resolve(c.recording.directory, source_name);
   c.source_text = json_text;
 
-  // The common validators check what the key ranges above cannot (and guard against a
-  // range here drifting from theirs).
+  // A backstop: the key ranges above are at least as strict as the common validators, so a
+  // message from one of these means the two have drifted apart.
   try {
     a.validate();
     v.validate();
@@ -408,6 +615,34 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
     throw ConfigError(source_name + ": " + e.what());
   }
   return c;
+}
+
+void apply_overrides(AgentConfig& config, const ConfigOverrides& o) {
+  const auto refuse = [](const char* option, const std::string& rule, const json& got) {
+    throw ConfigError(std::string(option) + " " + rule + ", got " + shown(got));
+  };
+  const auto path = [&refuse](const char* option, const std::string& p) {
+    if (p.empty()) refuse(option, kPathRule, json(p));
+    std::error_code ec;
+    const std::filesystem::path cwd = std::filesystem::current_path(ec);
+    if (ec) throw ConfigError(std::string(option) + ": " + ec.message());
+    return resolve(p, cwd);
+  };
+  if (o.domain_id && (*o.domain_id < kDomainMin || *o.domain_id > kDomainMax)) {
+    refuse("--domain", integer_rule(kDomainMin, kDomainMax), json(*o.domain_id));
+  }
+  if (o.vehicle_id && !valid_vehicle_id(*o.vehicle_id)) {
+    refuse("--vehicle", kVehicleIdRule, json(*o.vehicle_id));
+  }
+  std::string state_dir, record_dir;
+  if (o.state_dir) state_dir = path("--state-dir", *o.state_dir);
+  if (o.record_dir) record_dir = path("--record-dir", *o.record_dir);
+
+  if (o.domain_id) config.dds.domain_id = *o.domain_id;
+  if (o.vehicle_id) config.vehicle_id = *o.vehicle_id;
+  if (o.state_dir) config.state_dir = state_dir;
+  if (o.record_dir) config.recording.directory = record_dir;
+  if (o.no_record) config.recording.enabled = false;
 }
 
 AgentConfig load_config(const std::string& path) {

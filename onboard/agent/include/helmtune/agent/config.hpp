@@ -4,6 +4,7 @@
 // file and radians here.
 #pragma once
 
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -60,6 +61,19 @@ struct AgentConfig {
 // Throws ConfigError. `path` is used for messages and to resolve relative paths.
 AgentConfig load_config(const std::string& path);
 AgentConfig parse_config(const std::string& json_text, const std::string& source_name);
+
+// The agent's command-line options that replace a configuration key. Each value gets the
+// checks of its key; relative paths are relative to the current directory.
+struct ConfigOverrides {
+  std::optional<int> domain_id;          // --domain
+  std::optional<std::string> vehicle_id; // --vehicle
+  std::optional<std::string> state_dir;  // --state-dir
+  std::optional<std::string> record_dir; // --record-dir
+  bool no_record = false;                // --no-record
+};
+
+// Throws ConfigError naming the option, e.g. "--domain must be an integer in [0, 232], got -3".
+void apply_overrides(AgentConfig& config, const ConfigOverrides& o);
 
 class ConfigError : public std::runtime_error {
  public:
