@@ -236,9 +236,10 @@ TEST_F(ConfigTest, OutOfRangeNamesKeyValueAndRange) {
   EXPECT_EQ(error_for([](json& j) { j["simulation"]["integration_step_s"] = 0.5; }),
             file_ + ": simulation.integration_step_s must be in [0.001, 0.1], got 0.5");
   EXPECT_EQ(error_for([](json& j) { j["prior_model"]["inertia_v_rad_s2"] = -200; }),
-            file_ + ": prior_model.inertia_v_rad_s2 must be in [100, 1e+06] (yaw time constant "
-                    "at least one control period (1 / control_rate_hz) with these drags), got "
-                    "-200");
+            file_ +
+                ": prior_model.inertia_v_rad_s2 must be in [100, 1e+06] (yaw time constant "
+                "at least one control period (1 / control_rate_hz) with these drags), got "
+                "-200");
   EXPECT_EQ(error_for([](json& j) { j["dds"]["domain_id"] = 300; }),
             file_ + ": dds.domain_id must be an integer in [0, 232], got 300");
   EXPECT_EQ(error_for([](json& j) { j["status_rate_hz"] = 20; }),
@@ -326,25 +327,29 @@ std::string with_literal(std::string text, const std::string& from, const std::s
 
 TEST_F(ConfigTest, UnrepresentableNumberNamesTheKey) {
   const std::string text = charlie_json().dump(2);
-  const std::string dbl = " is not a representable number (a double holds magnitudes from "
-                          "2.2e-308 to 1.8e308), got ";
+  const std::string dbl =
+      " is not a representable number (a double holds magnitudes from "
+      "2.2e-308 to 1.8e308), got ";
   EXPECT_EQ(error_for_text(with_literal(text, "\"rate_hz\": 2", "\"rate_hz\": 1e400")),
             file_ + ": compass.rate_hz" + dbl + "1e400");
-  EXPECT_EQ(error_for_text(with_literal(text, "\"bias_torque_v_rad\": 0", "\"bias_torque_v_rad\": -2E+999")),
+  EXPECT_EQ(error_for_text(
+                with_literal(text, "\"bias_torque_v_rad\": 0", "\"bias_torque_v_rad\": -2E+999")),
             file_ + ": initial_gains.bias_torque_v_rad" + dbl + "-2E+999");
   EXPECT_EQ(error_for_text(with_literal(text, "\"delay_s\": 0", "\"delay_s\": 1e-400")),
             file_ + ": compass.delay_s" + dbl + "1e-400");
   EXPECT_EQ(error_for_text(with_literal(text, "\"seed\": 7", "\"seed\": 18446744073709551616")),
-            file_ + ": simulation.seed is not a representable number (an integer must fit in "
-                    "64 bits), got 18446744073709551616");
-  EXPECT_EQ(error_for_text(with_literal(text, "\"domain_id\": 0",
-                                        "\"domain_id\": -9223372036854775809")),
-            file_ + ": dds.domain_id is not a representable number (an integer must fit in "
-                    "64 bits), got -9223372036854775809");
+            file_ +
+                ": simulation.seed is not a representable number (an integer must fit in "
+                "64 bits), got 18446744073709551616");
+  EXPECT_EQ(
+      error_for_text(with_literal(text, "\"domain_id\": 0", "\"domain_id\": -9223372036854775809")),
+      file_ +
+          ": dds.domain_id is not a representable number (an integer must fit in "
+          "64 bits), got -9223372036854775809");
   // Inside an array, and a number inside a string is only text.
   json j = charlie_json();
-  j["simulation"]["compass_outages"] = json::array({json{{"start_s", 1}, {"duration_s", 2}},
-                                                    json{{"start_s", 3}, {"duration_s", 77}}});
+  j["simulation"]["compass_outages"] = json::array(
+      {json{{"start_s", 1}, {"duration_s", 2}}, json{{"start_s", 3}, {"duration_s", 77}}});
   j["vehicle_id"] = "x1e400";
   EXPECT_EQ(error_for_text(with_literal(j.dump(), "\"duration_s\":77", "\"duration_s\":9e9999")),
             file_ + ": simulation.compass_outages[1].duration_s" + dbl + "9e9999");
@@ -379,7 +384,8 @@ TEST_F(ConfigTest, DeepNestingIsRefusedQuicklyWithItsPosition) {
 }
 
 TEST_F(ConfigTest, IntegerBoundsHoldForUnsignedAndFractionalValues) {
-  const std::string measurements = ": experiment.consistent_measurements must be an integer in [2, 50], got ";
+  const std::string measurements =
+      ": experiment.consistent_measurements must be an integer in [2, 50], got ";
   EXPECT_EQ(error_for([](json& j) { j["experiment"]["consistent_measurements"] = 1; }),
             file_ + measurements + "1");
   EXPECT_EQ(error_for([](json& j) { j["experiment"]["consistent_measurements"] = 0; }),
@@ -410,11 +416,13 @@ TEST_F(ConfigTest, CrossChecksNameBothKeys) {
   EXPECT_EQ(error_for([](json& j) { j["compass"]["rate_hz"] = 0.5; }),
             file_ + ": compass.stale_s must be in [4, 60] (2 / compass.rate_hz), got 2");
   EXPECT_EQ(error_for([](json& j) { j["safety"]["ground_link_timeout_s"] = 1.5; }),
-            file_ + ": safety.ground_link_timeout_s must be in [2, 3600] (two ground heartbeats, "
-                    "1 s apart), got 1.5");
+            file_ +
+                ": safety.ground_link_timeout_s must be in [2, 3600] (two ground heartbeats, "
+                "1 s apart), got 1.5");
   EXPECT_EQ(error_for([](json& j) { j["estimator"]["torque_noise_std_v_rad"] = 1e300; }),
-            file_ + ": estimator.torque_noise_std_v_rad must be in [0.001, 21.9911] (the full "
-                    "rudder torque, propeller_n2_v times rudder.max_deg in rad), got 1e+300");
+            file_ +
+                ": estimator.torque_noise_std_v_rad must be in [0.001, 21.9911] (the full "
+                "rudder torque, propeller_n2_v times rudder.max_deg in rad), got 1e+300");
   // Charlie's prior at 8 Hz: I_r >= (2 k_rr max(0.5, sqrt(21.99 / 800))) / 8 = 100.
   const std::string inertia =
       ": prior_model.inertia_v_rad_s2 must be in [100, 1e+06] (yaw time constant at least one "
@@ -432,9 +440,10 @@ TEST_F(ConfigTest, CrossChecksNameBothKeys) {
               j["simulation"]["integration_step_s"] = 0.1;
               j["simulation"]["truth"]["quadratic_drag_v_rad_s2"] = 1e5;
             }),
-            file_ + ": simulation.truth.inertia_v_rad_s2 must be in [10000, 1e+06] (yaw time "
-                    "constant at least simulation.integration_step_s with these drags), got "
-                    "285.51");
+            file_ +
+                ": simulation.truth.inertia_v_rad_s2 must be in [10000, 1e+06] (yaw time "
+                "constant at least simulation.integration_step_s with these drags), got "
+                "285.51");
 }
 
 TEST_F(ConfigTest, FiniteButAbsurdValuesAreRefused) {
@@ -457,63 +466,101 @@ TEST_F(ConfigTest, FiniteButAbsurdValuesAreRefused) {
 // Every end of every closed range loads: none reaches a common validator's own message.
 TEST_F(ConfigTest, EveryRangeEndLoads) {
   const std::vector<std::function<void(json&)>> edits = {
-      [](json& j) { j["control_rate_hz"] = 1; j["status_rate_hz"] = 1;
-                    j["prior_model"]["quadratic_drag_v_rad_s2"] = 0; },
-      [](json& j) { j["control_rate_hz"] = 100; j["status_rate_hz"] = 100; },
-      [](json& j) { j["propeller_n2_v"] = 1e6; j["estimator"]["torque_noise_std_v_rad"] = 1e-3;
-                    j["prior_model"]["inertia_v_rad_s2"] = 1e6;
-                    j["simulation"]["truth"]["inertia_v_rad_s2"] = 1e6; },
-      [](json& j) { j["rudder"]["max_deg"] = std::nextafter(90.0, 0.0);
-                    j["rudder"]["rate_deg_s"] = 1000; j["experiment"]["relay_deg"] = 89.9; },
-      [](json& j) { j["compass"] = json{{"rate_hz", 0.1}, {"noise_std_deg", 0.01},
-                                        {"quantisation_deg", 10}, {"delay_s", 5},
-                                        {"stale_s", 20}}; },
-      [](json& j) { j["compass"]["rate_hz"] = 100; j["compass"]["noise_std_deg"] = 10;
-                    j["compass"]["stale_s"] = 0.02; j["compass"]["quantisation_deg"] = 0; },
+      [](json& j) {
+        j["control_rate_hz"] = 1;
+        j["status_rate_hz"] = 1;
+        j["prior_model"]["quadratic_drag_v_rad_s2"] = 0;
+      },
+      [](json& j) {
+        j["control_rate_hz"] = 100;
+        j["status_rate_hz"] = 100;
+      },
+      [](json& j) {
+        j["propeller_n2_v"] = 1e6;
+        j["estimator"]["torque_noise_std_v_rad"] = 1e-3;
+        j["prior_model"]["inertia_v_rad_s2"] = 1e6;
+        j["simulation"]["truth"]["inertia_v_rad_s2"] = 1e6;
+      },
+      [](json& j) {
+        j["rudder"]["max_deg"] = std::nextafter(90.0, 0.0);
+        j["rudder"]["rate_deg_s"] = 1000;
+        j["experiment"]["relay_deg"] = 89.9;
+      },
+      [](json& j) {
+        j["compass"] = json{{"rate_hz", 0.1},
+                            {"noise_std_deg", 0.01},
+                            {"quantisation_deg", 10},
+                            {"delay_s", 5},
+                            {"stale_s", 20}};
+      },
+      [](json& j) {
+        j["compass"]["rate_hz"] = 100;
+        j["compass"]["noise_std_deg"] = 10;
+        j["compass"]["stale_s"] = 0.02;
+        j["compass"]["quantisation_deg"] = 0;
+      },
       [](json& j) { j["compass"]["stale_s"] = 60; },
-      [](json& j) { j["experiment"]["safety_band_deg"] = 180;
-                    j["experiment"]["hysteresis_deg"] = std::nextafter(180.0, 0.0);
-                    j["experiment"]["relay_deg"] = 35; },
-      [](json& j) { j["experiment"]["consistent_measurements"] = 50;
-                    j["experiment"]["max_relative_spread"] = std::nextafter(1.0, 0.0);
-                    j["experiment"]["time_limit_s"] = 3600; },
-      [](json& j) { j["design"] = json{{"omega_rad_s", 10}, {"inertia_margin", 0},
-                                       {"drag_margin", std::nextafter(1.0, 0.0)}}; },
-      [](json& j) { j["prior_model"] = json{{"inertia_v_rad_s2", 1e6},
-                                            {"quadratic_drag_v_rad_s2", 1e5},
-                                            {"linear_drag_v_rad_s", 1e5},
-                                            {"bias_torque_v_rad", -1e6}}; },
-      [](json& j) { j["prior_model"] = json{{"inertia_v_rad_s2", 1e-3},
-                                            {"quadratic_drag_v_rad_s2", 0},
-                                            {"linear_drag_v_rad_s", 0},
-                                            {"bias_torque_v_rad", 1e6}}; },
-      [](json& j) { j["initial_gains"] = json{{"k_i_v_rad_per_rad_s", 1e6},
-                                              {"k_p_v_rad_per_rad", 0},
-                                              {"k_d_v_rad_s_per_rad", 1e6},
-                                              {"drag_compensation_v_rad_s2", 1e5},
-                                              {"yaw_rate_limit_deg_s", 0.1},
-                                              {"bias_torque_v_rad", -1e6}}; },
-      [](json& j) { j["initial_gains"]["k_i_v_rad_per_rad_s"] = 5e-324;
-                    j["initial_gains"]["k_p_v_rad_per_rad"] = 1e6;
-                    j["initial_gains"]["k_d_v_rad_s_per_rad"] = 0;
-                    j["initial_gains"]["yaw_rate_limit_deg_s"] = 1000; },
-      [](json& j) { j["simulation"]["wave"] = json{{"torque_std_v_rad", 0},
-                                                   {"correlation_time_s", 3600}};
-                    j["simulation"]["integration_step_s"] = 0.001;
-                    j["simulation"]["initial_heading_deg"] = std::nextafter(360.0, 0.0);
-                    j["simulation"]["initial_yaw_rate_deg_s"] = -90;
-                    j["simulation"]["seed"] = 0; },
-      [](json& j) { j["simulation"]["truth"] = json{{"inertia_v_rad_s2", 1e6},
-                                                    {"quadratic_drag_v_rad_s2", 1e5},
-                                                    {"linear_drag_v_rad_s", 1e5},
-                                                    {"bias_torque_v_rad", 1e6}};
-                    j["simulation"]["wave"]["torque_std_v_rad"] = 1e6;
-                    j["simulation"]["initial_yaw_rate_deg_s"] = 90; },
-      [](json& j) { j["safety"] = json{{"ground_link_timeout_s", 2}, {"command_max_age_s", 600}};
-                    j["dds"]["domain_id"] = 0; },
-      [](json& j) { j["safety"]["ground_link_timeout_s"] = 3600;
-                    j["recording"] = json{{"rotate_mb", 1e6}, {"rotate_minutes", 1440},
-                                          {"min_free_mb", 1e7}}; },
+      [](json& j) {
+        j["experiment"]["safety_band_deg"] = 180;
+        j["experiment"]["hysteresis_deg"] = std::nextafter(180.0, 0.0);
+        j["experiment"]["relay_deg"] = 35;
+      },
+      [](json& j) {
+        j["experiment"]["consistent_measurements"] = 50;
+        j["experiment"]["max_relative_spread"] = std::nextafter(1.0, 0.0);
+        j["experiment"]["time_limit_s"] = 3600;
+      },
+      [](json& j) {
+        j["design"] = json{
+            {"omega_rad_s", 10}, {"inertia_margin", 0}, {"drag_margin", std::nextafter(1.0, 0.0)}};
+      },
+      [](json& j) {
+        j["prior_model"] = json{{"inertia_v_rad_s2", 1e6},
+                                {"quadratic_drag_v_rad_s2", 1e5},
+                                {"linear_drag_v_rad_s", 1e5},
+                                {"bias_torque_v_rad", -1e6}};
+      },
+      [](json& j) {
+        j["prior_model"] = json{{"inertia_v_rad_s2", 1e-3},
+                                {"quadratic_drag_v_rad_s2", 0},
+                                {"linear_drag_v_rad_s", 0},
+                                {"bias_torque_v_rad", 1e6}};
+      },
+      [](json& j) {
+        j["initial_gains"] =
+            json{{"k_i_v_rad_per_rad_s", 1e6},  {"k_p_v_rad_per_rad", 0},
+                 {"k_d_v_rad_s_per_rad", 1e6},  {"drag_compensation_v_rad_s2", 1e5},
+                 {"yaw_rate_limit_deg_s", 0.1}, {"bias_torque_v_rad", -1e6}};
+      },
+      [](json& j) {
+        j["initial_gains"]["k_i_v_rad_per_rad_s"] = 5e-324;
+        j["initial_gains"]["k_p_v_rad_per_rad"] = 1e6;
+        j["initial_gains"]["k_d_v_rad_s_per_rad"] = 0;
+        j["initial_gains"]["yaw_rate_limit_deg_s"] = 1000;
+      },
+      [](json& j) {
+        j["simulation"]["wave"] = json{{"torque_std_v_rad", 0}, {"correlation_time_s", 3600}};
+        j["simulation"]["integration_step_s"] = 0.001;
+        j["simulation"]["initial_heading_deg"] = std::nextafter(360.0, 0.0);
+        j["simulation"]["initial_yaw_rate_deg_s"] = -90;
+        j["simulation"]["seed"] = 0;
+      },
+      [](json& j) {
+        j["simulation"]["truth"] = json{{"inertia_v_rad_s2", 1e6},
+                                        {"quadratic_drag_v_rad_s2", 1e5},
+                                        {"linear_drag_v_rad_s", 1e5},
+                                        {"bias_torque_v_rad", 1e6}};
+        j["simulation"]["wave"]["torque_std_v_rad"] = 1e6;
+        j["simulation"]["initial_yaw_rate_deg_s"] = 90;
+      },
+      [](json& j) {
+        j["safety"] = json{{"ground_link_timeout_s", 2}, {"command_max_age_s", 600}};
+        j["dds"]["domain_id"] = 0;
+      },
+      [](json& j) {
+        j["safety"]["ground_link_timeout_s"] = 3600;
+        j["recording"] = json{{"rotate_mb", 1e6}, {"rotate_minutes", 1440}, {"min_free_mb", 1e7}};
+      },
       [](json& j) { j["recording"]["min_free_mb"] = 0; },
   };
   for (std::size_t i = 0; i < edits.size(); ++i) {
@@ -533,9 +580,9 @@ TEST_F(ConfigTest, EveryRangeEndLoads) {
 TEST_F(ConfigTest, SafetyKeys) {
   json file = charlie_json();
   file["safety"] = json{{"ground_link_timeout_s", 4},
-                     {"manual_link_loss", "idle"},
-                     {"heading_hold_link_loss", "idle"},
-                     {"command_max_age_s", 0.5}};
+                        {"manual_link_loss", "idle"},
+                        {"heading_hold_link_loss", "idle"},
+                        {"command_max_age_s", 0.5}};
   AgentConfig c = parse_config(file.dump(), "inline.json");
   EXPECT_DOUBLE_EQ(c.safety.ground_link_timeout_s, 4.0);
   EXPECT_EQ(c.safety.manual_link_loss, LinkLossAction::kIdle);
@@ -552,8 +599,9 @@ TEST_F(ConfigTest, SafetyKeys) {
                            {"heading_hold_link_loss", "continue"},
                            {"command_max_age_s", 5}}));
 
-  EXPECT_EQ(error_for([](json& j) { j["safety"]["manual_link_loss"] = "continue"; }),
-            file_ + ": safety.manual_link_loss must be \"heading_hold\" or \"idle\", got \"continue\"");
+  EXPECT_EQ(
+      error_for([](json& j) { j["safety"]["manual_link_loss"] = "continue"; }),
+      file_ + ": safety.manual_link_loss must be \"heading_hold\" or \"idle\", got \"continue\"");
   EXPECT_EQ(error_for([](json& j) { j["safety"]["heading_hold_link_loss"] = 1; }),
             file_ + ": safety.heading_hold_link_loss must be \"continue\" or \"idle\", got 1");
   EXPECT_EQ(error_for([](json& j) { j["safety"]["command_max_age_s"] = 0; }),
@@ -594,8 +642,9 @@ TEST_F(ConfigTest, CompassOutages) {
                 .find(file_ + ": unknown key simulation.compass_outages[0].start "),
             std::string::npos);
   EXPECT_EQ(error_for(with(json{{"start_s", 1}, {"duration_s", 1}})),
-            file_ + ": simulation.compass_outages must be an array of at most 16 objects, got "
-                    "{\"duration_s\":1,\"start_s\":1}");
+            file_ +
+                ": simulation.compass_outages must be an array of at most 16 objects, got "
+                "{\"duration_s\":1,\"start_s\":1}");
   const json seventeen(17, json{{"start_s", 1}, {"duration_s", 1}});
   EXPECT_EQ(error_for(with(seventeen)),
             file_ + ": simulation.compass_outages must be an array of at most 16 objects, got " +
@@ -701,8 +750,7 @@ TEST_F(ConfigTest, KalmanFilterStaysFiniteAtEveryCornerOfTheAllowedBox) {
             for (const double compass_noise_deg : {0.01, 10.0}) {
               json j = charlie_json();
               const double inertia =
-                  smallest_inertia ? min_prior_inertia(k_rr, k_r, control_hz) * (1.0 + 1e-12)
-                                   : 1e6;
+                  smallest_inertia ? min_prior_inertia(k_rr, k_r, control_hz) * (1.0 + 1e-12) : 1e6;
               j["control_rate_hz"] = control_hz;
               j["compass"]["rate_hz"] = compass_hz;
               j["compass"]["stale_s"] = 60;

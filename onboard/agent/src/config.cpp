@@ -272,9 +272,9 @@ void prescan(const std::string& text, const std::string& source) {
   struct Frame {
     bool object = false;
     bool expect_key = false;
-    std::string path;      // of this container
-    std::string key;       // object: the key of the current value
-    std::size_t index = 0; // array: the index of the current value
+    std::string path;       // of this container
+    std::string key;        // object: the key of the current value
+    std::size_t index = 0;  // array: the index of the current value
   };
   std::vector<Frame> frames;
   const auto value_path = [&frames]() -> std::string {
@@ -286,8 +286,8 @@ void prescan(const std::string& text, const std::string& source) {
   const auto position = [&text](std::size_t at) {
     const std::size_t line = 1 + std::count(text.begin(), text.begin() + at, '\n');
     const std::size_t line_start = text.rfind('\n', at == 0 ? 0 : at - 1);
-    const std::size_t column = line_start == std::string::npos || at == 0 ? at + 1
-                                                                          : at - line_start;
+    const std::size_t column =
+        line_start == std::string::npos || at == 0 ? at + 1 : at - line_start;
     return "line " + std::to_string(line) + ", column " + std::to_string(column);
   };
   const std::size_t n = text.size();
@@ -399,13 +399,12 @@ json parse_strict(const std::string& text, const std::string& source) {
   return j;
 }
 
-
 // Bounds of the physical keys (config/README.md gives the reasons).
-constexpr double kMaxInertia = 1e6;    // [V rad s^2]
+constexpr double kMaxInertia = 1e6;  // [V rad s^2]
 constexpr double kMinInertia = 1e-3;
-constexpr double kMaxDrag = 1e5;       // k_rr [V rad s^2], k_r [V rad s]
-constexpr double kMaxTorque = 1e6;     // bias torques, wave torque [V rad]
-constexpr double kMaxGain = 1e6;       // K_I, K_P, K_D
+constexpr double kMaxDrag = 1e5;    // k_rr [V rad s^2], k_r [V rad s]
+constexpr double kMaxTorque = 1e6;  // bias torques, wave torque [V rad]
+constexpr double kMaxGain = 1e6;    // K_I, K_P, K_D
 // The fastest yaw time constant of a model is checked up to this yaw rate at least.
 constexpr double kTimeConstantYawRate = 0.5;  // [rad/s]
 
@@ -469,8 +468,7 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   const Section top(root, "", &source_name,
                     {"vehicle_id", "control_rate_hz", "status_rate_hz", "state_dir",
                      "propeller_n2_v", "rudder", "compass", "estimator", "experiment", "design",
-                     "prior_model", "initial_gains", "simulation", "safety", "dds",
-                     "recording"});
+                     "prior_model", "initial_gains", "simulation", "safety", "dds", "recording"});
   AgentConfig c;
   AutopilotConfig& a = c.autopilot;
   VesselSimConfig& v = c.simulation;
@@ -506,10 +504,10 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   const Section estimator = top.section("estimator", {"kind", "torque_noise_std_v_rad"});
   a.estimator = estimator.choice<EstimatorKind>(
       "kind", {{"KF", EstimatorKind::kKalman}, {"EB", EstimatorKind::kEulerBackward}});
-  a.torque_noise_std = estimator.number(
-      "torque_noise_std_v_rad",
-      between(1e-3, false, full_rudder_torque, false, "the full rudder torque, propeller_n2_v "
-                                                      "times rudder.max_deg in rad"));
+  a.torque_noise_std =
+      estimator.number("torque_noise_std_v_rad", between(1e-3, false, full_rudder_torque, false,
+                                                         "the full rudder torque, propeller_n2_v "
+                                                         "times rudder.max_deg in rad"));
 
   const Section experiment =
       top.section("experiment", {"relay_deg", "hysteresis_deg", "consistent_measurements",
@@ -544,9 +542,9 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   g.yaw_rate_limit_rps = deg_to_rad(gains.number("yaw_rate_limit_deg_s", closed(0.1, 1000.0)));
   g.bias_torque = gains.number("bias_torque_v_rad", closed(-kMaxTorque, kMaxTorque));
 
-  const Section sim = top.section(
-      "simulation", {"truth", "wave", "integration_step_s", "initial_heading_deg",
-                     "initial_yaw_rate_deg_s", "seed", "compass_outages"});
+  const Section sim =
+      top.section("simulation", {"truth", "wave", "integration_step_s", "initial_heading_deg",
+                                 "initial_yaw_rate_deg_s", "seed", "compass_outages"});
   const Section wave = sim.section("wave", {"torque_std_v_rad", "correlation_time_s"});
   v.wave.torque_std = wave.number("torque_std_v_rad", closed(0.0, kMaxTorque));
   v.wave.correlation_time_s = wave.number("correlation_time_s", open_closed(0.0, 3600.0));
@@ -554,9 +552,9 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   v.initial_heading_rad = deg_to_rad(sim.number("initial_heading_deg", closed_open(0.0, 360.0)));
   v.initial_yaw_rate_rps = deg_to_rad(sim.number("initial_yaw_rate_deg_s", closed(-90.0, 90.0)));
   // The simulated vessel turns under full rudder, its bias and 4 sigma of wave torque.
-  v.truth = read_model(sim.section("truth", kModelKeys),
-                       full_rudder_torque + 4.0 * v.wave.torque_std, v.integration_step_s,
-                       "simulation.integration_step_s");
+  v.truth =
+      read_model(sim.section("truth", kModelKeys), full_rudder_torque + 4.0 * v.wave.torque_std,
+                 v.integration_step_s, "simulation.integration_step_s");
   v.seed = sim.unsigned_integer("seed");
   if (sim.has("compass_outages")) {
     for (const Section& o : sim.sections("compass_outages", 16, {"start_s", "duration_s"})) {
@@ -580,8 +578,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
     c.safety.heading_hold_link_loss = safety.choice_or<LinkLossAction>(
         "heading_hold_link_loss", c.safety.heading_hold_link_loss,
         {{"continue", LinkLossAction::kContinue}, {"idle", LinkLossAction::kIdle}});
-    c.safety.command_max_age_s = safety.number_or("command_max_age_s", c.safety.command_max_age_s,
-                                                  open_closed(0.0, 600.0));
+    c.safety.command_max_age_s =
+        safety.number_or("command_max_age_s", c.safety.command_max_age_s, open_closed(0.0, 600.0));
   }
   if (top.has("dds")) {
     const Section dds = top.section("dds", {"domain_id", "profiles_file", "network"});
@@ -596,12 +594,12 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
         "recording", {"enabled", "directory", "rotate_mb", "rotate_minutes", "min_free_mb"});
     c.recording.enabled = rec.boolean_or("enabled", c.recording.enabled);
     c.recording.directory = rec.path_or("directory", c.recording.directory);
-    c.recording.rotate_mb = rec.number_or("rotate_mb", c.recording.rotate_mb,
-                                          open_closed(0.0, 1e6));
-    c.recording.rotate_minutes = rec.number_or("rotate_minutes", c.recording.rotate_minutes,
-                                               open_closed(0.0, 1440.0));
-    c.recording.min_free_mb = rec.number_or("min_free_mb", c.recording.min_free_mb,
-                                            closed(0.0, 1e7));
+    c.recording.rotate_mb =
+        rec.number_or("rotate_mb", c.recording.rotate_mb, open_closed(0.0, 1e6));
+    c.recording.rotate_minutes =
+        rec.number_or("rotate_minutes", c.recording.rotate_minutes, open_closed(0.0, 1440.0));
+    c.recording.min_free_mb =
+        rec.number_or("min_free_mb", c.recording.min_free_mb, closed(0.0, 1e7));
   }
   c.recording.directory = resolve(c.recording.directory, source_name);
   c.source_text = json_text;
