@@ -299,7 +299,10 @@ void prescan(const std::string& text, const std::string& source) {
         if (text[i] == '\\') ++i;
       }
       if (!frames.empty() && frames.back().object && frames.back().expect_key) {
-        frames.back().key = text.substr(start, std::min(i, n) - start);
+        constexpr std::size_t kMaxKeyChars = 64;  // for the message; a longer key is a typo
+        const std::size_t length = std::min(i, n) - start;
+        frames.back().key = length > kMaxKeyChars ? text.substr(start, kMaxKeyChars) + "..."
+                                                  : text.substr(start, length);
         frames.back().expect_key = false;
       }
     } else if (c == '{' || c == '[') {
