@@ -252,4 +252,33 @@ TEST_F(AgentSafety, LeftoversOfAnInterruptedSaveAreCleanedAndReported) {
       << agent_log();
 }
 
+
+// A compass outage (simulation.compass_outages) in heading hold: FAILSAFE with the rudder
+// centred within 1 s of the stale limit, and it stays there until the operator acts.
+TEST_F(AgentSafety, CompassOutageCentresTheRudderWithinASecondOfTheStaleLimit) {
+  config_["simulation"]["compass_outages"] =
+      nlohmann::json::array({{{"start_s", 30.0}, {"duration_s", 20.0}}});
+  start_agent(10.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(accepted(client.heading(60.0))) << agent_log();
+  const auto failsafe = client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.mode() == msg::MODE_FAILSAFE; }, 10s);
+  ASSERT_TRUE(failsafe.has_value()) << agent_log();
+  // The last sample before the outage is at 29.5 s (2 Hz); stale after 2 s: 31.5 s.
+  EXPECT_GT(failsafe->loop_time_s(), 31.5);
+  EXPECT_LE(failsafe->loop_time_s(), 32.5);
+  EXPECT_DOUBLE_EQ(failsafe->rudder_cmd_rad(), 0.0);
+  EXPECT_NE(agent_log().find("compass stale for more than 2 s: rudder centred"),
+            std::string::npos)
+      << agent_log();
+  // The compass is back at 50 s; the boat stays centred until told otherwise.
+  const auto later = client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.loop_time_s() > 55.0; }, 10s);
+  ASSERT_TRUE(later.has_value());
+  EXPECT_EQ(later->mode(), msg::MODE_FAILSAFE);
+  EXPECT_DOUBLE_EQ(later->rudder_cmd_rad(), 0.0);
+  EXPECT_TRUE(accepted(client.heading(60.0)));
+}
+
 }  // namespace
