@@ -115,25 +115,6 @@ void log_line(double t_s, const std::string& text) {
   std::fflush(stdout);
 }
 
-// Centres the rudder when it goes out of scope, however that happens (an exception, an
-// early return): the structural half of the safe stop. Never throws.
-class RudderCentring {
- public:
-  explicit RudderCentring(helmtune::agent::RudderActuator& rudder) : rudder_(rudder) {}
-  RudderCentring(const RudderCentring&) = delete;
-  RudderCentring& operator=(const RudderCentring&) = delete;
-  ~RudderCentring() {
-    try {
-      rudder_.command_rudder(0.0);
-    } catch (...) {
-      std::fprintf(stderr, "helmtune-agent: the rudder could not be centred\n");
-    }
-  }
-
- private:
-  helmtune::agent::RudderActuator& rudder_;
-};
-
 struct Options {
   std::string config_path = "config/charlie.json";
   double speed = 1.0;
@@ -212,7 +193,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     return 1;
   }
   ag::RudderActuator& rudder = vehicle->rudder();
-  const RudderCentring centring(rudder);
+  const ag::RudderCentring centring(rudder);
 
   std::optional<ag::Supervisor> sup;
   std::unique_ptr<helmtune::recording::Recorder> recorder;

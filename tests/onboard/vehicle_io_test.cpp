@@ -1,6 +1,9 @@
 // The simulated vessel behind the agent's vehicle interfaces.
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+#include <vector>
+
 #include "helmtune/agent/vehicle_io.hpp"
 #include "helmtune/angles.hpp"
 #include "helmtune/trial.hpp"
@@ -23,6 +26,41 @@ TEST(SimulatedVehicle, InterfacesReachTheVessel) {
   EXPECT_GT(sim.vessel().true_yaw_rate_rps(), 0.0);
   sim.advance_to(1.0);  // the past: nothing happens
   EXPECT_NEAR(sim.vessel().time_s(), 2.0, 1e-12);
+}
+
+// An actuator that records what it was told, and can be made to fail.
+class RecordingActuator final : public RudderActuator {
+ public:
+  void command_rudder(double rudder_rad) override {
+    if (fail) throw std::runtime_error("servo controller not answering");
+    commands.push_back(rudder_rad);
+  }
+  double last_command_rad() const override { return commands.empty() ? 0.0 : commands.back(); }
+  std::vector<double> commands;
+  bool fail = false;
+};
+
+TEST(RudderCentring, AnExceptionLeavingTheLoopCentresTheRudder) {
+  RecordingActuator servo;
+  try {
+    const RudderCentring centring(servo);
+    servo.command_rudder(deg_to_rad(20.0));
+    throw std::runtime_error("Not enough memory in the buffer stream");
+  } catch (const std::runtime_error&) {
+  }
+  ASSERT_EQ(servo.commands.size(), 2u);
+  EXPECT_DOUBLE_EQ(servo.commands[0], deg_to_rad(20.0));
+  EXPECT_DOUBLE_EQ(servo.last_command_rad(), 0.0);
+}
+
+TEST(RudderCentring, AFailingActuatorDoesNotThrowFromTheGuard) {
+  RecordingActuator servo;
+  servo.command_rudder(deg_to_rad(-25.0));
+  {
+    const RudderCentring centring(servo);
+    servo.fail = true;
+  }  // must not terminate
+  EXPECT_DOUBLE_EQ(servo.last_command_rad(), deg_to_rad(-25.0));  // and says it is not centred
 }
 
 }  // namespace

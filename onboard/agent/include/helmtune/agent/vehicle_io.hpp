@@ -76,6 +76,20 @@ class SimulatedVehicle final : public Vehicle,
   SimulatedVessel vessel_;
 };
 
+// Centres the rudder when it goes out of scope, however that happens (an exception, an
+// early return): the structural half of the agent's safe stop. Never throws; a failure to
+// centre is reported on stderr.
+class RudderCentring {
+ public:
+  explicit RudderCentring(RudderActuator& rudder) : rudder_(rudder) {}
+  RudderCentring(const RudderCentring&) = delete;
+  RudderCentring& operator=(const RudderCentring&) = delete;
+  ~RudderCentring();
+
+ private:
+  RudderActuator& rudder_;
+};
+
 struct AgentConfig;
 // The vehicle the config describes (today: the simulated vessel of its `simulation`).
 std::unique_ptr<Vehicle> make_vehicle(const AgentConfig& config);
