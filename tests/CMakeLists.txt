@@ -11,6 +11,7 @@ function(helmtune_add_tests name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
+add_subdirectory(support)
 add_subdirectory(common)
 add_subdirectory(dds)
 add_subdirectory(onboard)

@@ -1,0 +1,37 @@
+// DDS domain ids for test processes: each suite draws from its own block, by pid, so that
+// suites run at the same time never meet; and the cleaning of Fast DDS shared memory.
+#pragma once
+
+namespace helmtune::test_support {
+
+// Ids first .. first + count - 1; `env`, when set in the environment, overrides the id.
+struct DomainBlock {
+  int first;
+  int count;
+  const char* env = nullptr;
+};
+
+// The blocks (valid ids are 0-232; 0, the programs' default, is left to people).
+//   ids      suite
+//   1-19     tests/ctl           (HELMTUNE_CTL_TEST_DOMAIN_ID)
+//   20-59    tests/dds           (HELMTUNE_TEST_DOMAIN_ID)
+//   60-99    tests/ground_e2e
+//   100-119  tests/ground_replay
+//   120-139  tests/log
+//   140-229  tests/agent         (getpid() % 90 + 140, its own formula until it moves here)
+//   230-232  free
+inline constexpr DomainBlock kCtlDomains{1, 19, "HELMTUNE_CTL_TEST_DOMAIN_ID"};
+inline constexpr DomainBlock kTransportDomains{20, 40, "HELMTUNE_TEST_DOMAIN_ID"};
+inline constexpr DomainBlock kGroundE2eDomains{60, 40};
+inline constexpr DomainBlock kGroundReplayDomains{100, 20};
+inline constexpr DomainBlock kLogDomains{120, 20};
+inline constexpr DomainBlock kAgentDomains{140, 90};
+
+// This process's id in `block`: first + getpid() % count, unless `block.env` is set.
+int test_domain(const DomainBlock& block);
+
+// Removes shared-memory segments that crashed Fast DDS processes left behind (fastdds shm
+// clean); does nothing without the fastdds tool.
+void clean_shared_memory();
+
+}  // namespace helmtune::test_support

@@ -1,0 +1,47 @@
+#include "helmtune/test_support/mcap_core.hpp"
+
+#include <sys/stat.h>
+
+#include <chrono>
+#include <functional>
+#include <system_error>
+#include <thread>
+
+#include "helmtune/test_support/shell.hpp"
+
+namespace helmtune::test_support {
+
+namespace fs = std::filesystem;
+
+std::string ensure_mcap_core(const fs::path& ts_dir) {
+  const fs::path marker = ts_dir / "node_modules" / "@mcap" / "core" / "package.json";
+  if (fs::exists(marker)) return "";
+  const fs::path lock =
+      fs::temp_directory_path() /
+      ("helmtune-mcap-npm-" + std::to_string(std::hash<std::string>{}(ts_dir.string())) + ".lock");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  while (::mkdir(lock.c_str(), 0755) != 0) {
+    if (fs::exists(marker)) return "";
+    std::error_code ec;
+    const auto age = fs::file_time_type::clock::now() - fs::last_write_time(lock, ec);
+    if (!ec && age > std::chrono::minutes(10)) fs::remove(lock, ec);  // left by a killed run
+    if (std::chrono::steady_clock::now() > deadline) {
+      return "timed out waiting for " + lock.string();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  std::string error;
+  if (!fs::exists(marker)) {
+    const RunResult npm =
+        run("npm ci --prefix " + quote(ts_dir.string()) + " --no-audit --no-fund 2>&1");
+    if (npm.status != 0 || !fs::exists(marker)) {
+      error = "npm ci --prefix " + ts_dir.string() + " failed (exit " + std::to_string(npm.status) +
+              "):\n" + npm.out;
+    }
+  }
+  std::error_code ec;
+  fs::remove(lock, ec);
+  return error;
+}
+
+}  // namespace helmtune::test_support
