@@ -2,7 +2,7 @@
 # station in a detached tmux session driven by send-keys and read with capture-pane.
 find_package(nlohmann_json 3.11 REQUIRED)
 helmtune_add_tests(helmtune_ground_e2e_tests SOURCES ground_tmux_test.cpp
-                   LIBS nlohmann_json::nlohmann_json)
+                   LIBS helmtune_test_support nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_ground_e2e_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"

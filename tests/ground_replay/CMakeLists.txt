@@ -3,7 +3,8 @@
 helmtune_add_tests(helmtune_ground_replay_tests
                    SOURCES replay_test.cpp ${PROJECT_SOURCE_DIR}/ground/app/replay.cpp
                            ${PROJECT_SOURCE_DIR}/ground/app/dds_adapter.cpp
-                   LIBS helmtune_ground_core helmtune_recording helmtune_transport)
+                   LIBS helmtune_ground_core helmtune_recording helmtune_transport
+                        helmtune_test_support)
 target_include_directories(helmtune_ground_replay_tests PRIVATE ${PROJECT_SOURCE_DIR}/ground/app)
 target_compile_definitions(helmtune_ground_replay_tests PRIVATE
                            HELMTUNE_GROUND="$<TARGET_FILE:helmtune-ground>"

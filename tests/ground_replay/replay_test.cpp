@@ -3,16 +3,14 @@
 // in a detached tmux session of its own, driven with send-keys and read with capture-pane,
 // and helmtune-ground --record receiving from a test writer.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <functional>
 #include <optional>
 #include <regex>
 #include <string>
@@ -21,12 +19,20 @@
 
 #include "helmtune/mcap/mcap.hpp"
 #include "helmtune/recording/recorder.hpp"
+#include "helmtune/test_support/dds_domain.hpp"
+#include "helmtune/test_support/process.hpp"
+#include "helmtune/test_support/scratch_dir.hpp"
+#include "helmtune/test_support/shell.hpp"
+#include "helmtune/test_support/tmux.hpp"
 #include "helmtune/transport/transport.hpp"
 #include "replay.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
+namespace ts = helmtune::test_support;
+using ts::quote;
+using ts::run;
 namespace hg = helmtune::ground;
 namespace msg = helmtune::msg;
 using Clock = std::chrono::steady_clock;
@@ -279,15 +285,8 @@ fs::path only_file(const fs::path& dir) {
 
 class ReplayFiles : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("helmtune-ground-replay-" + std::to_string(getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
+  ts::ScratchDir scratch_{"helmtune-ground-replay"};
+  const fs::path dir_ = scratch_.path();
 };
 
 TEST_F(ReplayFiles, LoadsEveryMessageInLogTimeOrder) {
@@ -343,88 +342,28 @@ TEST_F(ReplayFiles, NotMcapThrowsNamingThePath) {
 
 // ---- helmtune-ground in tmux ----------------------------------------------------------
 
-std::string quote(const std::string& s) {
-  std::string out = "'";
-  for (const char c : s) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
-
-std::string run(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (pipe == nullptr) return out;
-  std::array<char, 4096> buffer{};
-  std::size_t n = 0;
-  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) out.append(buffer.data(), n);
-  pclose(pipe);
-  return out;
-}
-
 class GroundReplayE2e : public ReplayFiles {
  protected:
-  void SetUp() override {
-    ReplayFiles::SetUp();
-    ASSERT_EQ(std::system("command -v tmux >/dev/null 2>&1"), 0) << "tmux is required";
-    socket_ = "helmtune-ground-replay-" + std::to_string(getpid());
-  }
+  void SetUp() override { ASSERT_TRUE(ts::TmuxSession::available()) << "tmux is required"; }
   void TearDown() override {
-    run(tmux() + " kill-server >/dev/null 2>&1");
-    if (HasFailure()) std::cerr << "---- last screen\n" << last_screen_ << "----\n";
-    ReplayFiles::TearDown();
+    tmux_.kill();
+    if (HasFailure()) std::cerr << "---- last screen\n" << tmux_.last_screen() << "----\n";
   }
-
-  std::string tmux() const { return "tmux -L " + quote(socket_) + " -f /dev/null"; }
 
   void start_ground(const std::string& args) {
     const std::string command = quote(HELMTUNE_GROUND) + " " + args + " 2>" +
                                 quote((dir_ / "ground.err").string()) +
                                 "; echo GROUND EXITED $?; sleep 600";
-    const int rc = std::system((tmux() + " new-session -d -s gs -x 120 -y 40 " +
-                                quote("env -u TMUX " + command) + " >/dev/null 2>&1")
-                                   .c_str());
-    ASSERT_EQ(rc, 0) << "tmux new-session failed";
+    ASSERT_TRUE(tmux_.start(command, 120, 40)) << "tmux new-session failed";
   }
 
-  void keys(const std::string& tmux_keys) {
-    run(tmux() + " send-keys -t gs " + tmux_keys + " >/dev/null 2>&1");
-  }
-
-  std::string screen() {
-    last_screen_ = run(tmux() + " capture-pane -p -t gs 2>/dev/null");
-    return last_screen_;
-  }
-
-  std::optional<std::string> wait_for(const std::function<bool(const std::string&)>& pred,
-                                      std::chrono::milliseconds timeout = 15s) {
-    const auto end = Clock::now() + timeout;
-    while (Clock::now() < end) {
-      std::string s = screen();
-      if (pred(s)) return s;
-      std::this_thread::sleep_for(100ms);
-    }
-    return std::nullopt;
-  }
   // Every one of `texts` on the screen.
-  std::optional<std::string> wait_for_all(std::vector<std::string> texts,
+  std::optional<std::string> wait_for_all(const std::vector<std::string>& texts,
                                           std::chrono::milliseconds timeout = 15s) {
-    return wait_for(
-        [&](const std::string& s) {
-          for (const std::string& t : texts) {
-            if (s.find(t) == std::string::npos) return false;
-          }
-          return true;
-        },
-        timeout);
+    return tmux_.wait_for_all(texts, timeout);
   }
 
-  std::string socket_;
-  std::string last_screen_;
+  ts::TmuxSession tmux_{"helmtune-ground-replay-" + std::to_string(getpid())};
 };
 
 TEST_F(GroundReplayE2e, SeeksToModeChangesAndShowsTheRecordingThere) {
@@ -433,34 +372,34 @@ TEST_F(GroundReplayE2e, SeeksToModeChangesAndShowsTheRecordingThere) {
   ASSERT_FALSE(file.empty());
   ASSERT_NO_FATAL_FAILURE(start_ground("--replay " + quote(file.string())));
   ASSERT_TRUE(wait_for_all({"REPLAY 00:00:0", "/ 00:10:00", "IDLE"})) << "no replay screen";
-  keys("Space");
+  tmux_.keys("Space");
   ASSERT_TRUE(wait_for_all({"PAUSED"}));
 
-  keys("n");
+  tmux_.keys("n");
   ASSERT_TRUE(wait_for_all({"REPLAY 00:01:00 / 00:10:00", "PAUSED", "HEADING_HOLD"}));
-  keys("n");
+  tmux_.keys("n");
   const auto oscillating = wait_for_all({"REPLAY 00:03:20", "SELF_OSCILLATION", "COLLECTING"});
   ASSERT_TRUE(oscillating) << "not at the experiment start";
-  keys("'>'");
+  tmux_.keys("'>'");
   ASSERT_TRUE(wait_for_all({"REPLAY 00:03:30", "SELF_OSCILLATION"}));
-  keys("n");
+  tmux_.keys("n");
   ASSERT_TRUE(wait_for_all({"REPLAY 00:05:00", "HEADING_HOLD", "IDENTIFIED"}));
-  EXPECT_EQ(screen().find("proposal #7"), std::string::npos) << "proposal before 300.5 s";
-  keys("]");
+  EXPECT_EQ(tmux_.screen().find("proposal #7"), std::string::npos) << "proposal before 300.5 s";
+  tmux_.keys("]");
   ASSERT_TRUE(wait_for_all({"REPLAY 00:06:00", "proposal #7 PENDING"}));
-  keys("[");  // back: the view-model is rebuilt up to 300 s
+  tmux_.keys("[");  // back: the view-model is rebuilt up to 300 s
   const auto back = wait_for_all({"REPLAY 00:05:00", "IDENTIFIED"});
   ASSERT_TRUE(back);
   EXPECT_EQ(back->find("proposal #7"), std::string::npos) << "seeking back kept the proposal";
-  keys("+");
-  keys("+");
+  tmux_.keys("+");
+  tmux_.keys("+");
   ASSERT_TRUE(wait_for_all({"x4  PAUSED"}));
 
-  keys("h");
+  tmux_.keys("h");
   ASSERT_TRUE(wait_for_all({"commands are disabled"})) << "no event for the refused command";
-  EXPECT_EQ(screen().find("SET HEADING"), std::string::npos) << "the heading form opened";
+  EXPECT_EQ(tmux_.screen().find("SET HEADING"), std::string::npos) << "the heading form opened";
 
-  keys("q");
+  tmux_.keys("q");
   EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s)) << "q did not quit";
 }
 
@@ -469,31 +408,29 @@ TEST_F(GroundReplayE2e, SeeksToModeChangesAndShowsTheRecordingThere) {
 // the recording has them.
 TEST_F(GroundReplayE2e, ReplaysAnAgentRecordedTrialWithItsApproval) {
   const std::string vehicle = "rva" + std::to_string(getpid());
-  const std::string domain = std::to_string(1 + getpid() % 232);
-  const std::string ctl = quote(HELMTUNE_CTL) + " --domain " + domain + " --vehicle " + vehicle +
-                          " --timeout 10 ";
-  std::string pid = run(
-      quote(HELMTUNE_AGENT) + " --config " + quote(std::string(HELMTUNE_SOURCE_DIR) +
-                                                   "/config/charlie.json") +
-      " --speed 40 --duration 1200 --domain " + domain + " --vehicle " + vehicle +  // ends itself
-      " --state-dir " +
-      quote((dir_ / "state").string()) + " --record-dir " + quote((dir_ / "logs").string()) +
-      " >" + quote((dir_ / "agent.log").string()) + " 2>&1 & echo $!");
-  while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
-  ASSERT_FALSE(pid.empty());
-  EXPECT_NE(run(ctl + "heading 90").find("ACCEPTED"), std::string::npos);
+  const std::string domain = std::to_string(ts::test_domain(ts::kGroundReplayDomains));
+  const std::string ctl =
+      quote(HELMTUNE_CTL) + " --domain " + domain + " --vehicle " + vehicle + " --timeout 10 ";
+  ts::ChildProcess agent(
+      {HELMTUNE_AGENT, "--config", std::string(HELMTUNE_SOURCE_DIR) + "/config/charlie.json",
+       "--speed", "40", "--duration", "1200",  // ends itself
+       "--domain", domain, "--vehicle", vehicle, "--state-dir", (dir_ / "state").string(),
+       "--record-dir", (dir_ / "logs").string()},
+      dir_ / "agent.log");
+  ASSERT_TRUE(agent.started());
+  EXPECT_NE(run(ctl + "heading 90").out.find("ACCEPTED"), std::string::npos);
   // The agent refuses the experiment until the heading has settled: ask again until it
   // accepts (about 2 s of wall time at 40x, more on a loaded machine).
-  const std::string started = run("for i in $(seq 40); do " + ctl +
-                                  "experiment && break; sleep 0.5; done 2>&1");
+  const std::string started =
+      run("for i in $(seq 40); do " + ctl + "experiment && break; sleep 0.5; done 2>&1").out;
   EXPECT_NE(started.find("ACCEPTED"), std::string::npos) << started;
   const std::string proposal =
-      run(ctl + "watch --topics proposal --count 1 --duration 30 --heartbeat");
+      run(ctl + "watch --topics proposal --count 1 --duration 30 --heartbeat").out;
   std::smatch id;
   ASSERT_TRUE(std::regex_search(proposal, id, std::regex(R"(id=([0-9]+))"))) << proposal;
-  EXPECT_NE(run(ctl + "approve " + id[1].str()).find("ACCEPTED"), std::string::npos);
+  EXPECT_NE(run(ctl + "approve " + id[1].str()).out.find("ACCEPTED"), std::string::npos);
   std::this_thread::sleep_for(500ms);
-  run("kill " + pid + "; while kill -0 " + pid + " 2>/dev/null; do sleep 0.1; done");
+  agent.stop(SIGTERM, 60s);
   const fs::path file = only_file(dir_ / "logs");
   ASSERT_FALSE(file.empty());
   {
@@ -504,17 +441,17 @@ TEST_F(GroundReplayE2e, ReplaysAnAgentRecordedTrialWithItsApproval) {
 
   ASSERT_NO_FATAL_FAILURE(start_ground("--replay " + quote(file.string())));
   ASSERT_TRUE(wait_for_all({"REPLAY 00:00:0"}));
-  keys("Space");
+  tmux_.keys("Space");
   ASSERT_TRUE(wait_for_all({"PAUSED"}));
-  keys("n");  // IDLE -> HEADING_HOLD
+  tmux_.keys("n");  // IDLE -> HEADING_HOLD
   ASSERT_TRUE(wait_for_all({"HEADING_HOLD"}));
-  keys("n");  // the experiment starts
+  tmux_.keys("n");  // the experiment starts
   ASSERT_TRUE(wait_for_all({"SELF_OSCILLATION", "COLLECTING"})) << "not at the experiment";
-  keys("]");  // to the end of the recording
-  ASSERT_TRUE(wait_for_all({"END", "HEADING_HOLD", "IDENTIFIED",
-                            "proposal #" + id[1].str() + " APPROVED"}))
+  tmux_.keys("]");  // to the end of the recording
+  ASSERT_TRUE(
+      wait_for_all({"END", "HEADING_HOLD", "IDENTIFIED", "proposal #" + id[1].str() + " APPROVED"}))
       << "the approval is not on the screen";
-  keys("q");
+  tmux_.keys("q");
   EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s));
 }
 
@@ -523,17 +460,16 @@ TEST_F(GroundReplayE2e, PlaysOnAndStopsAtTheEnd) {
   const fs::path file = only_file(dir_ / "logs");
   ASSERT_NO_FATAL_FAILURE(start_ground("--replay " + quote(file.string())));
   ASSERT_TRUE(wait_for_all({"REPLAY 00:00:0"}));
-  for (int i = 0; i < 6; ++i) keys("+");  // 64x: ten minutes in under ten seconds
+  for (int i = 0; i < 6; ++i) tmux_.keys("+");  // 64x: ten minutes in under ten seconds
   ASSERT_TRUE(wait_for_all({"x64"}));
-  EXPECT_TRUE(wait_for_all({"REPLAY 00:10:00 / 00:10:00  x64  END", "HEADING_HOLD",
-                            "proposal #7 PENDING"},
-                           30s));
-  keys("q");
+  EXPECT_TRUE(wait_for_all(
+      {"REPLAY 00:10:00 / 00:10:00  x64  END", "HEADING_HOLD", "proposal #7 PENDING"}, 30s));
+  tmux_.keys("q");
   EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s));
 }
 
 TEST_F(GroundReplayE2e, RecordsWhatTheStationReceivesAndSends) {
-  const int domain = 60 + static_cast<int>(getpid() % 40);
+  const int domain = ts::test_domain(ts::kGroundReplayDomains);
   const std::string vehicle = "grec" + std::to_string(getpid());
   const fs::path logs = dir_ / "ground-logs";
   ASSERT_NO_FATAL_FAILURE(start_ground("--domain " + std::to_string(domain) + " --vehicle " +
@@ -553,14 +489,14 @@ TEST_F(GroundReplayE2e, RecordsWhatTheStationReceivesAndSends) {
       m.seq(seq++);
       writer.write(m);
       std::this_thread::sleep_for(125ms);
-      if (!shown && screen().find("LINK OK") != std::string::npos) {
+      if (!shown && tmux_.screen().find("LINK OK") != std::string::npos) {
         shown = true;
         until = Clock::now() + 2500ms;
       }
     }
     ASSERT_TRUE(shown) << "the station did not show the telemetry";
   }
-  keys("q");
+  tmux_.keys("q");
   ASSERT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s));
 
   fs::path file;
