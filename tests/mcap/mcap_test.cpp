@@ -1,8 +1,6 @@
 // helmtune_mcap: round trip, file layout, crash recovery, corruption, seeking, and a cross-check
 // with the official @mcap/core TypeScript library (tests/mcap/ts/read_mcap.mjs).
 #include <gtest/gtest.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
 
 #include <array>
 #include <chrono>
@@ -10,7 +8,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -19,16 +16,20 @@
 
 #include "helmtune/mcap/crc32.hpp"
 #include "helmtune/mcap/mcap.hpp"
-#include "mcap_ts.hpp"
+#include "helmtune/test_support/mcap_core.hpp"
+#include "helmtune/test_support/scratch_dir.hpp"
+#include "helmtune/test_support/shell.hpp"
 
 namespace mcap = helmtune::mcap;
 namespace fs = std::filesystem;
 
 namespace {
 
-using helmtune::mcap_ts::ensure_mcap_core;
-using helmtune::mcap_ts::quote;
-using helmtune::mcap_ts::run;
+using helmtune::test_support::ensure_mcap_core;
+using helmtune::test_support::have_program;
+using helmtune::test_support::quote;
+using helmtune::test_support::read_file;
+using helmtune::test_support::run;
 
 constexpr std::string_view kMagic{"\x89MCAP0\r\n", 8};
 
@@ -49,30 +50,11 @@ std::vector<std::uint8_t> payload(std::size_t i) {
   return out;
 }
 
-// A unique directory under /tmp, removed with everything in it.
-class TempDir {
+// This test's scratch directory, removed with everything in it.
+class TempDir : public helmtune::test_support::ScratchDir {
  public:
-  TempDir() {
-    std::string pattern = "/tmp/helmtune-mcap-test-XXXXXX";
-    if (::mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = pattern;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  fs::path file(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
+  TempDir() : ScratchDir("helmtune-mcap-test") {}
 };
-
-std::string read_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-}
 
 void write_file(const fs::path& path, std::string_view bytes) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -665,11 +647,11 @@ void expect_view(const nlohmann::json& v, bool indexed) {
 }
 
 TEST(McapTs, OfficialMcapCoreReadsOurFiles) {
-  const auto [node_status, node_path] = run("command -v node");
-  const auto [npm_status, npm_path] = run("command -v npm");
-  ASSERT_EQ(node_status, 0) << "node is not installed: this test needs Node.js (>= 18) and npm "
-                               "to run the official @mcap/core reader";
-  ASSERT_EQ(npm_status, 0) << "npm is not installed: this test needs it to install @mcap/core";
+  ASSERT_TRUE(have_program("node"))
+      << "node is not installed: this test needs Node.js (>= 18) and npm "
+         "to run the official @mcap/core reader";
+  ASSERT_TRUE(have_program("npm"))
+      << "npm is not installed: this test needs it to install @mcap/core";
   const fs::path ts_dir = HELMTUNE_MCAP_TS_DIR;
   const std::string install_error = ensure_mcap_core(ts_dir);
   ASSERT_EQ(install_error, "");
