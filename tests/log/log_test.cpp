@@ -2,8 +2,6 @@
 // on bad and truncated files, and replay onto a live DDS reader.
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -18,6 +16,10 @@
 #include <vector>
 
 #include "helmtune/recording/recorder.hpp"
+#include "helmtune/test_support/dds_domain.hpp"
+#include "helmtune/test_support/process.hpp"
+#include "helmtune/test_support/scratch_dir.hpp"
+#include "helmtune/test_support/shell.hpp"
 #include "helmtune/transport/transport.hpp"
 #include "log_core.hpp"
 
@@ -25,6 +27,7 @@ namespace helmtune::log {
 namespace {
 
 namespace fs = std::filesystem;
+namespace ts = helmtune::test_support;
 
 constexpr std::uint64_t kT0 = 1'765'000'000'000'000'000;  // Dec 2025, ns since the epoch
 constexpr std::uint64_t kStepNs = 125'000'000;            // 8 Hz
@@ -137,21 +140,9 @@ fs::path make_recording(const fs::path& dir) {
   return rec.status().files.at(0);
 }
 
-struct ToolRun {
-  int status = -1;
-  std::string output;
-};
-
-ToolRun run(const std::string& args) {
-  ToolRun r;
-  FILE* p = popen((std::string(HELMTUNE_LOG) + " " + args + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
+// helmtune-log with `args`, stderr with stdout.
+ts::RunResult run(const std::string& args) {
+  return ts::run(std::string(HELMTUNE_LOG) + " " + args + " 2>&1");
 }
 
 std::vector<std::string> split_csv_line(const std::string& line) {
@@ -192,12 +183,10 @@ std::vector<std::string> read_lines(const fs::path& file) {
 class LogTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new fs::path(fs::temp_directory_path() / ("helmtune-log-" + std::to_string(getpid())));
-    fs::remove_all(*dir_);
-    file_ = new fs::path(make_recording(*dir_ / "rec"));
+    dir_ = new ts::ScratchDir("helmtune-log");
+    file_ = new fs::path(make_recording(dir_->path() / "rec"));
   }
   static void TearDownTestSuite() {
-    fs::remove_all(*dir_);
     delete file_;
     delete dir_;
   }
@@ -210,11 +199,11 @@ class LogTest : public ::testing::Test {
     return none;
   }
 
-  static fs::path* dir_;
+  static ts::ScratchDir* dir_;
   static fs::path* file_;
 };
 
-fs::path* LogTest::dir_ = nullptr;
+ts::ScratchDir* LogTest::dir_ = nullptr;
 fs::path* LogTest::file_ = nullptr;
 
 TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
@@ -257,37 +246,37 @@ TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
 }
 
 TEST_F(LogTest, InfoThroughTheExecutable) {
-  const ToolRun r = run("info " + file_->string());
-  EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("vehicle:       " + vehicle()), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("helmtune/telemetry"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("1600 msgs     8.000 Hz"), std::string::npos) << r.output;
+  const ts::RunResult r = run("info " + file_->string());
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("vehicle:       " + vehicle()), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("helmtune/telemetry"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("1600 msgs     8.000 Hz"), std::string::npos) << r.out;
 }
 
 TEST_F(LogTest, NotMcapIsAnErrorNamingTheFile) {
-  const fs::path bad = *dir_ / "not-mcap.txt";
+  const fs::path bad = dir_->path() / "not-mcap.txt";
   std::ofstream(bad) << "this is not an MCAP file\n";
   EXPECT_THROW(read_info(bad), mcap::Error);
-  const ToolRun r = run("info " + bad.string());
-  EXPECT_EQ(r.status, 1) << r.output;
-  EXPECT_EQ(r.output.rfind("helmtune-log: " + bad.string() + ": ", 0), 0u) << r.output;
+  const ts::RunResult r = run("info " + bad.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_EQ(r.out.rfind("helmtune-log: " + bad.string() + ": ", 0), 0u) << r.out;
 }
 
 TEST_F(LogTest, TruncatedRecordingStillGivesInfoWithAWarning) {
-  const fs::path cut = *dir_ / "cut.mcap";
+  const fs::path cut = dir_->path() / "cut.mcap";
   fs::copy_file(*file_, cut, fs::copy_options::overwrite_existing);
   fs::resize_file(cut, fs::file_size(cut) * 6 / 10);
   const LogInfo info = read_info(cut);
   EXPECT_FALSE(info.warnings.empty());
   EXPECT_GT(topic(info, "helmtune/telemetry").count, 100u);
   EXPECT_LT(topic(info, "helmtune/telemetry").count, kTelemetryCount);
-  const ToolRun r = run("info " + cut.string());
-  EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("\nwarning: "), std::string::npos) << r.output;
+  const ts::RunResult r = run("info " + cut.string());
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("\nwarning: "), std::string::npos) << r.out;
 }
 
 TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
-  const fs::path out = *dir_ / "csv" / "nested";
+  const fs::path out = dir_->path() / "csv" / "nested";
   const ExportResult result = export_csv(*file_, out);
   EXPECT_EQ(result.files.size(), 7u);
   EXPECT_EQ(result.rows, 1816u);
@@ -345,7 +334,7 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
 }
 
 TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {
-  const fs::path out = *dir_ / "report";
+  const fs::path out = dir_->path() / "report";
   const ReportResult result = write_report(*file_, out);
   for (const char* name :
        {"heading.svg", "rudder.svg", "relay.svg", "rudder_psd.svg", "index.html"}) {
@@ -379,24 +368,20 @@ TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {
   EXPECT_NE(relay.find("experiment 1: PHASE_IDENTIFIED, I_r 12.5, k_rr 3.25, tau* 0.75"),
             std::string::npos);
 
-  const ToolRun r = run("report " + file_->string() + " --out " + (*dir_ / "report2").string());
-  EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("psd upper-band EB "), std::string::npos) << r.output;
+  const ts::RunResult r =
+      run("report " + file_->string() + " --out " + (dir_->path() / "report2").string());
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("psd upper-band EB "), std::string::npos) << r.out;
 }
 
 TEST_F(LogTest, ReplayPublishesTheRecordedTelemetry) {
-  const int domain = 1 + static_cast<int>(getpid() % transport::kMaxDomainId);
+  const int domain = ts::test_domain(ts::kLogDomains);
   transport::Node node(domain, "log-test");
   transport::Reader<msg::Telemetry> reader(node);
 
-  std::vector<std::string> args = {
-      HELMTUNE_LOG,           "replay", file_->string(),  "--rate", "20", "--domain",
-      std::to_string(domain), "--loop", "--wait-readers", "10"};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, HELMTUNE_LOG, nullptr, nullptr, argv.data(), environ), 0);
+  ts::ChildProcess replay({HELMTUNE_LOG, "replay", file_->string(), "--rate", "20", "--domain",
+                           std::to_string(domain), "--loop", "--wait-readers", "10"});
+  ASSERT_TRUE(replay.started());
 
   int ours = 0;
   int consistent = 0;
@@ -409,10 +394,7 @@ TEST_F(LogTest, ReplayPublishesTheRecordedTelemetry) {
       if (t.heading_rad() == heading_at(t.seq()) && t.seq() < kTelemetryCount) ++consistent;
     }
   }
-  kill(pid, SIGTERM);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  EXPECT_EQ(replay.stop(SIGTERM, std::chrono::seconds(60)), 0);
   EXPECT_GE(ours, 100);
   EXPECT_EQ(consistent, ours);
 }
