@@ -2,10 +2,7 @@
 // program itself against an in-test fake agent.
 //
 // Each test process uses its own DDS domain (HELMTUNE_CTL_TEST_DOMAIN_ID, else one of 1-19
-// and 220-232 by pid, a range the transport tests' 20-219 never use).
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
+// by pid: the ctl block of helmtune/test_support/dds_domain.hpp).
 #include <unistd.h>
 
 #include <atomic>
@@ -27,9 +24,9 @@
 
 #include "cli.hpp"
 #include "ctl.hpp"
+#include "helmtune/test_support/dds_domain.hpp"
+#include "helmtune/test_support/process.hpp"
 #include "helmtune/transport/transport.hpp"
-
-extern char** environ;
 
 namespace helmtune::ctl {
 namespace {
@@ -428,78 +425,24 @@ TEST(CtlFormat, ProposalGainsStatusAndAckLines) {
 // ---------------------------------------------------------------------------------------
 // The program against a fake agent
 
-int test_domain() {
-  if (const char* value = std::getenv("HELMTUNE_CTL_TEST_DOMAIN_ID")) return std::atoi(value);
-  const int slot = static_cast<int>(getpid() % 32);
-  return slot < 19 ? 1 + slot : 220 + (slot - 19);
-}
+namespace ts = helmtune::test_support;
+
+int test_domain() { return ts::test_domain(ts::kCtlDomains); }
 
 class CleanSharedMemory : public ::testing::Environment {
  public:
-  void SetUp() override {
-    // Removes segments that crashed Fast DDS processes left behind; failure does not matter.
-    const int ignored =
-        std::system("command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1");
-    static_cast<void>(ignored);
-  }
+  void SetUp() override { ts::clean_shared_memory(); }
 };
 [[maybe_unused]] const auto* const kCleanSharedMemory =
     ::testing::AddGlobalTestEnvironment(new CleanSharedMemory);
 
-struct RunResult {
-  int exit_code = -1;  // -1: did not exit normally
-  std::string out;
-  std::string err;
-  double seconds = 0.0;
-};
-
-std::string read_all(int fd) {
-  std::string text;
-  char buffer[4096];
-  ssize_t n = 0;
-  while ((n = read(fd, buffer, sizeof buffer)) > 0) text.append(buffer, static_cast<size_t>(n));
-  close(fd);
-  return text;
-}
+using RunResult = ts::ProgramResult;
 
 // Runs helmtune-ctl with `args` and waits for it to exit.
 RunResult run_ctl(const std::vector<std::string>& args) {
   std::vector<std::string> all{HELMTUNE_CTL};
   all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& arg : all) argv.push_back(arg.data());
-  argv.push_back(nullptr);
-
-  int out[2];
-  int err[2];
-  RunResult result;
-  if (pipe(out) != 0 || pipe(err) != 0) return result;
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, out[1], STDOUT_FILENO);
-  posix_spawn_file_actions_adddup2(&actions, err[1], STDERR_FILENO);
-  posix_spawn_file_actions_addclose(&actions, out[0]);
-  posix_spawn_file_actions_addclose(&actions, err[0]);
-  const auto start = std::chrono::steady_clock::now();
-  pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  close(out[1]);
-  close(err[1]);
-  if (spawned != 0) {
-    close(out[0]);
-    close(err[0]);
-    return result;
-  }
-  result.out = read_all(out[0]);
-  result.err = read_all(err[0]);
-  int status = 0;
-  if (waitpid(pid, &status, 0) == pid) {
-    if (WIFEXITED(status)) result.exit_code = WEXITSTATUS(status);
-    if (WIFSIGNALED(status)) result.err += "killed by signal " + std::to_string(WTERMSIG(status));
-  }
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return result;
+  return ts::run_program(all);
 }
 
 // Answers commands for `vehicle` as helmtune-agent would: SET_HEADING is accepted below
@@ -615,7 +558,7 @@ std::vector<std::string> heading_args(const std::string& degrees) {
 TEST(CtlProcess, HeadingAccepted) {
   FakeAgent agent("testboat");
   const RunResult run = run_ctl(heading_args("45"));
-  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.status, 0) << run.err;
   const std::uint64_t id = printed_id(run.out);
   EXPECT_EQ(run.out, "ACCEPTED SET_HEADING id=" + std::to_string(id) + "\n") << run.err;
   const std::optional<msg::Command> command = agent.received(id);
@@ -629,7 +572,7 @@ TEST(CtlProcess, HeadingAccepted) {
 TEST(CtlProcess, HeadingRejected) {
   FakeAgent agent("testboat");
   const RunResult run = run_ctl(heading_args("400"));
-  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_EQ(run.status, 1) << run.err;
   const std::uint64_t id = printed_id(run.out);
   EXPECT_EQ(run.out, "REJECTED SET_HEADING id=" + std::to_string(id) + ": value out of range\n")
       << run.err;
@@ -644,7 +587,7 @@ TEST(CtlProcess, ForcedCommandIdAndSender) {
   args.insert(args.end(), {"--command-id", "777", "--sender", "scripted"});
   for (int attempt = 0; attempt < 2; ++attempt) {
     const RunResult run = run_ctl(args);
-    EXPECT_EQ(run.exit_code, 0) << run.err;
+    EXPECT_EQ(run.status, 0) << run.err;
     EXPECT_EQ(run.out, "ACCEPTED SET_HEADING id=777\n") << run.err;
   }
   const std::optional<msg::Command> command = agent.received(777);
@@ -656,7 +599,7 @@ TEST(CtlProcess, TimeoutWithoutAgent) {
   const std::string vehicle = "nobody" + std::to_string(getpid());
   const RunResult run = run_ctl(
       {"abort", "--domain", std::to_string(test_domain()), "--vehicle", vehicle, "--timeout", "2"});
-  EXPECT_EQ(run.exit_code, 2) << run.out << run.err;
+  EXPECT_EQ(run.status, 2) << run.out << run.err;
   EXPECT_LT(run.seconds, 2.0 + 2.0);
   EXPECT_TRUE(run.out.empty()) << run.out;
   EXPECT_NE(run.err.find("'" + vehicle + "'"), std::string::npos) << run.err;
@@ -664,11 +607,11 @@ TEST(CtlProcess, TimeoutWithoutAgent) {
 }
 
 TEST(CtlProcess, UsageErrorExits64) {
-  EXPECT_EQ(run_ctl({"estimator", "PID"}).exit_code, 64);
-  EXPECT_EQ(run_ctl({}).exit_code, 64);
-  EXPECT_EQ(run_ctl({"heading", "10", "--vehicle", "*"}).exit_code, 64);
+  EXPECT_EQ(run_ctl({"estimator", "PID"}).status, 64);
+  EXPECT_EQ(run_ctl({}).status, 64);
+  EXPECT_EQ(run_ctl({"heading", "10", "--vehicle", "*"}).status, 64);
   const RunResult help = run_ctl({"--help"});
-  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_EQ(help.status, 0);
   EXPECT_NE(help.out.find("heading"), std::string::npos);
 }
 
@@ -677,7 +620,7 @@ TEST(CtlProcess, WatchFiltersByVehicleAndSendsHeartbeats) {
   const RunResult run =
       run_ctl({"watch", "--topics", "telemetry", "--count", "5", "--duration", "10", "--json",
                "--heartbeat", "--domain", std::to_string(test_domain()), "--vehicle", "testboat"});
-  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.status, 0) << run.err;
   int lines = 0;
   std::size_t begin = 0;
   for (std::size_t end = run.out.find('\n'); end != std::string::npos;
@@ -697,7 +640,7 @@ TEST(CtlProcess, StatusShowsStatusAndLatchedGains) {
   FakeAgent agent("testboat");
   const RunResult run = run_ctl({"status", "--domain", std::to_string(test_domain()), "--vehicle",
                                  "testboat", "--timeout", "5"});
-  EXPECT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run.status, 0) << run.err;
   EXPECT_NE(run.out.find("status vehicle=testboat "), std::string::npos) << run.out;
   EXPECT_NE(run.out.find(" version=\"fake\" "), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("gains vehicle=testboat source=7 "), std::string::npos) << run.out;

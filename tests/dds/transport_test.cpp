@@ -1,11 +1,9 @@
 // helmtune_transport: every topic type survives a round trip field for field, latched topics
 // reach late joiners, keyed instances stay apart, and the same holds across processes.
 //
-// Each test process uses its own domain (HELMTUNE_TEST_DOMAIN_ID, else getpid() % 200 + 20)
-// and suffixes its topic names with its pid, so tests running in parallel never see each
-// other's samples.
-#include <spawn.h>
-#include <sys/wait.h>
+// Each test process uses its own domain (HELMTUNE_TEST_DOMAIN_ID, else one of 20-59 by pid:
+// the transport block of helmtune/test_support/dds_domain.hpp) and suffixes its topic names with
+// its pid, so tests running in parallel never see each other's samples.
 #include <unistd.h>
 
 #include <chrono>
@@ -22,9 +20,9 @@
 
 #include <gtest/gtest.h>
 
+#include "helmtune/test_support/dds_domain.hpp"
+#include "helmtune/test_support/process.hpp"
 #include "helmtune/transport/transport.hpp"
-
-extern char** environ;
 
 namespace helmtune::transport {
 namespace {
@@ -35,10 +33,7 @@ using std::chrono::seconds;
 constexpr seconds kMatchTimeout{10};
 constexpr seconds kDataTimeout{10};
 
-int test_domain() {
-  if (const char* value = std::getenv("HELMTUNE_TEST_DOMAIN_ID")) return std::atoi(value);
-  return static_cast<int>(getpid() % 200) + 20;
-}
+int test_domain() { return test_support::test_domain(test_support::kTransportDomains); }
 
 std::string suffix() { return "/test" + std::to_string(getpid()); }
 
@@ -792,39 +787,6 @@ TEST(TransportProfiles, LocalProfileTalksToACodeConfiguredNode) {
   expect_fields_eq(received[0], make_ack());
 }
 
-// A started child process; killed and reaped if the test ends before it exits.
-class ChildProcess {
- public:
-  explicit ChildProcess(std::vector<std::string> args) {
-    std::vector<char*> argv;
-    for (auto& arg : args) argv.push_back(arg.data());
-    argv.push_back(nullptr);
-    started_ = posix_spawn(&pid_, argv[0], nullptr, nullptr, argv.data(), environ) == 0;
-  }
-  ~ChildProcess() {
-    if (started_ && !reaped_) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-  }
-  ChildProcess(const ChildProcess&) = delete;
-  ChildProcess& operator=(const ChildProcess&) = delete;
-
-  bool started() const { return started_; }
-  // Exit code, or -1 if it did not exit normally.
-  int wait() {
-    int status = 0;
-    if (waitpid(pid_, &status, 0) != pid_) return -1;
-    reaped_ = true;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-
- private:
-  pid_t pid_ = 0;
-  bool started_ = false;
-  bool reaped_ = false;
-};
-
 // Runs the echo peer in a child process and checks both directions and latching across it.
 void expect_echo_through_child(const std::vector<std::string>& extra_args) {
   std::vector<std::string> args{HELMTUNE_ECHO_PEER, std::to_string(test_domain()), suffix()};
@@ -837,7 +799,7 @@ void expect_echo_through_child(const std::vector<std::string>& extra_args) {
   Writer<msg::Command> commands(node, test_topic(topic::kCommand), Qos::Command);
   Reader<msg::CommandAck> acks(node, test_topic(topic::kCommandAck), Qos::Command);
 
-  ChildProcess child(args);
+  test_support::ChildProcess child(args);
   ASSERT_TRUE(child.started()) << "cannot start " << args[0];
 
   const std::vector<msg::ActiveGains> latched = collect(gains, 1, seconds(20));
@@ -857,7 +819,7 @@ void expect_echo_through_child(const std::vector<std::string>& extra_args) {
   ASSERT_TRUE(commands.write(command));
 
   const std::vector<msg::CommandAck> replies = collect(acks, 1, seconds(20));
-  EXPECT_EQ(child.wait(), 0);
+  EXPECT_EQ(child.wait_exit(seconds(60)), 0);
   ASSERT_EQ(replies.size(), 1U);
   EXPECT_EQ(replies[0].vehicle_id(), "alpha");
   EXPECT_EQ(replies[0].command_id(), 4242U);
