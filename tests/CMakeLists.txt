@@ -11,10 +11,13 @@ function(helmtune_add_tests name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
+add_subdirectory(support)
 add_subdirectory(common)
 add_subdirectory(dds)
 add_subdirectory(onboard)
 add_subdirectory(agent)
+# tests/agent reaches the library through tests/mcap/mcap_ts.hpp until it includes it itself.
+target_link_libraries(helmtune_agent_process_tests PRIVATE helmtune_test_support)
 add_subdirectory(ctl)
 add_subdirectory(ground)
 add_subdirectory(ground_e2e)
