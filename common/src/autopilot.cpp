@@ -67,6 +67,12 @@ void AutopilotConfig::validate() const {
     fail("compass_stale_s", compass_stale_s, "in (0, 60]");
   }
   if (!(max_step_s > 0.0 && max_step_s <= 10.0)) fail("max_step_s", max_step_s, "in (0, 10]");
+  if (!(std::isfinite(rudder_rate_rps) && rudder_rate_rps > 0.0)) {
+    fail("rudder_rate_rps", rudder_rate_rps, "finite and > 0");
+  }
+  if (!(compass_delay_s >= 0.0 && compass_delay_s <= 5.0)) {
+    fail("compass_delay_s", compass_delay_s, "in [0, 5]");
+  }
   prior_model.validate();
   initial_gains.validate();
   experiment.validate(rudder_max_rad);
@@ -203,9 +209,18 @@ void Autopilot::failsafe(const std::string& why) {
   change_mode(Mode::kFailsafe, why + ": rudder centred", AutopilotEvent::Severity::kError);
 }
 
+ActuatorModel Autopilot::actuator_model() const {
+  return {config_.rudder_max_rad, config_.rudder_rate_rps, config_.compass_delay_s};
+}
+
+void Autopilot::report_rudder(double rudder_rad) {
+  if (std::isfinite(rudder_rad)) reported_rudder_rad_ = rudder_rad;
+}
+
 double Autopilot::relay_step(double heading_rad, double dt_s, bool new_sample) {
   const double e = heading_error(reference_rad_, heading_rad);
   const double out = relay_->update(e);
+  if (new_sample) record_.add_compass(last_compass_stamp_s_, heading_rad);
   experiment_progressed_ = monitor_.update(e, relay_->state(), dt_s, new_sample);
   switch (monitor_.progress().phase) {
     case MonitorPhase::kConverged:
@@ -220,6 +235,8 @@ double Autopilot::relay_step(double heading_rad, double dt_s, bool new_sample) {
       return controller_.status().rudder_rad;
     }
     default:
+      record_.add_step(now_s_, out, config_.propeller_n2, reported_rudder_rad_);
+      reported_rudder_rad_ = std::numeric_limits<double>::quiet_NaN();
       return out;
   }
 }
@@ -306,6 +323,7 @@ std::string Autopilot::start_experiment(const ExperimentParams& params) {
   experiment_ = params;
   reference_rad_ = reference;
   relay_->reset(e);
+  record_.start(now_s_, reference_rad_, rudder_rad_, actuator_model());
   monitor_.start(config_.propeller_n2 * params.relay_rudder_rad, e, relay_->state());
   ++experiment_id_;
   experiment_progressed_ = true;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -15,6 +16,7 @@
 #include "helmtune/compass.hpp"
 #include "helmtune/design.hpp"
 #include "helmtune/estimators.hpp"
+#include "helmtune/experiment_record.hpp"
 #include "helmtune/heading_controller.hpp"
 #include "helmtune/oscillation_monitor.hpp"
 #include "helmtune/relay.hpp"
@@ -38,6 +40,8 @@ struct ExperimentParams {
 struct AutopilotConfig {
   double propeller_n2 = 36.0;         // n^2 [V]
   double rudder_max_rad = 0.611;      // 35 deg
+  double rudder_rate_rps = 0.6981317;  // servo slew limit (40 deg/s), for the experiment record
+  double compass_delay_s = 0.0;       // compass latency, for the experiment record
   double compass_stale_s = 2.0;       // older than this: failsafe
   double max_step_s = 0.5;            // dt between steps is clamped to [0, max_step_s]
   EstimatorKind estimator = EstimatorKind::kKalman;
@@ -109,6 +113,9 @@ class Autopilot {
   // than 5 % during an experiment aborts it: the relay torque C it measures with would be
   // wrong. A value that is not finite and > 0 is refused and changes nothing.
   std::string set_propeller_n2(double propeller_n2);
+  // The rudder angle the actuator reports now, if it does: recorded with the next step of an
+  // experiment instead of the servo model's angle. Non-finite values are ignored.
+  void report_rudder(double rudder_rad);
   // Switches to the given gains bumplessly and the KF to the model they came from.
   std::string apply_gains(const HeadingGains& gains, const YawModel& model);
 
@@ -124,6 +131,9 @@ class Autopilot {
   OscillationMeasurement experiment_measurement() const { return monitor_.measurement(); }
   std::uint32_t experiment_id() const { return experiment_id_; }
   const ExperimentParams& experiment_params() const { return experiment_; }
+  // The last experiment's compass samples and applied rudder, for the refined identification.
+  const ExperimentRecord& experiment_record() const { return record_; }
+  ActuatorModel actuator_model() const;
   // True on the step where the monitor recorded a half-period or changed phase.
   bool experiment_progressed() const { return experiment_progressed_; }
   const HeadingGains& active_gains() const { return controller_.gains(); }
@@ -152,6 +162,8 @@ class Autopilot {
   ExperimentParams experiment_;
   std::uint32_t experiment_id_ = 0;
   bool experiment_progressed_ = false;
+  ExperimentRecord record_;
+  double reported_rudder_rad_ = std::numeric_limits<double>::quiet_NaN();
 
   double now_s_ = 0.0;
   bool started_ = false;

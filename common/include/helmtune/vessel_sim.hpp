@@ -71,6 +71,7 @@ class SimulatedVessel {
   double rudder_rad() const { return rudder_rad_; }
   double rudder_command_rad() const { return rudder_cmd_rad_; }
   double propeller_n2() const { return config_.propeller_n2; }
+  double wave_torque() const { return wave_torque_; }  // the disturbance now [V rad]
   const VesselSimConfig& config() const { return config_; }
 
  private:
