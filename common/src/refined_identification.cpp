@@ -195,8 +195,11 @@ LmResult levenberg_marquardt(const Prepared& p, Eigen::VectorXd x, const Eigen::
     while (lambda < 1e12) {
       Eigen::MatrixXd damped = a;
       damped.diagonal() += lambda * a.diagonal().cwiseMax(1e-30);
-      const Eigen::VectorXd step = damped.ldlt().solve(-g);
-      const Eigen::VectorXd xt = x + step;
+      Eigen::VectorXd xt = x + damped.ldlt().solve(-g);
+      // The drags are >= 0 (YawModel): steps are projected onto that bound.
+      xt[1] = std::max(xt[1], 0.0);
+      if (xt.size() > 5) xt[5] = std::max(xt[5], 0.0);
+      const Eigen::VectorXd step = xt - x;
       if (residuals(p, xt, trial_e) && xt[0] > 0.0) {
         const double ssr_t = trial_e.squaredNorm();
         if (ssr_t < ssr) {

@@ -259,6 +259,41 @@ TEST(ShippedPlant, RefinedFitIsUnbiasedWhereThePapersDfIsNot) {
   EXPECT_LT(f.worst_nrmse, 0.06);
 }
 
+// Linear drag present (k_r = 100, k_rr = 500): one relay amplitude cannot split the drag
+// reliably between k_r and k_rr, so the figures asserted are the inertia and the drag at the
+// experiment's yaw-rate amplitude R = omega X, k_r + (8 / 3 pi) k_rr R, which sets the
+// oscillation; the split itself is reported by linear_drag_included and its interval.
+TEST(ShippedPlant, LinearDragPresentGivesInertiaAndTheDragAtTheOscillation) {
+  VesselSimConfig v = shipped(1);
+  v.truth.linear_drag = 100.0;
+  v.truth.quadratic_drag = 500.0;
+  const AutopilotConfig a = autopilot_for(v);
+  std::vector<double> err_i, err_drag;
+  int included = 0;
+  for (std::uint64_t s = 1; s <= 8; ++s) {
+    v.seed = s;
+    const Experiment e = run_experiment(v, a);
+    ASSERT_TRUE(e.converged) << "seed " << s;
+    const IdentificationReport r = identify_experiment(e.proposal.measurement, e.record);
+    ASSERT_TRUE(r.refined.ok() && r.corrected.ok() && r.paper.ok()) << r.refined.error();
+    const RefinedFit& f = *r.refined;
+    EXPECT_GT(rel(r.paper->inertia, v.truth.inertia), 0.2) << "seed " << s;
+    const double rate = r.corrected->heading_amplitude_rad * r.corrected->parameters.omega_rps;
+    auto drag_at = [&](double kr, double krr) { return kr + 8.0 / (3.0 * kPi) * krr * rate; };
+    err_i.push_back(rel(f.inertia.value, v.truth.inertia));
+    err_drag.push_back(rel(drag_at(f.model().linear_drag, f.model().quadratic_drag),
+                           drag_at(v.truth.linear_drag, v.truth.quadratic_drag)));
+    EXPECT_LT(std::abs(err_i.back()), 0.04) << "seed " << s;
+    EXPECT_LT(std::abs(err_drag.back()), 0.07) << "seed " << s;
+    EXPECT_LT(f.quality.nrmse, 0.07) << "seed " << s;
+    EXPECT_GE(f.model().quadratic_drag, 0.0);
+    included += f.linear_drag_included;
+  }
+  EXPECT_LT(std::abs(mean(err_i)), 0.015);
+  EXPECT_LT(std::abs(mean(err_drag)), 0.03);
+  EXPECT_GE(included, 1);
+}
+
 TEST(ShippedPlant, CompassDelayOfHalfASecondIsModelled) {
   VesselSimConfig v = shipped(1);
   v.compass.delay_s = 0.5;

@@ -20,8 +20,11 @@
 //    approximation is left, so the estimate carries no method bias.
 //    Intervals are 95 % from the Newey-West (Bartlett kernel) sandwich covariance, which
 //    stays honest when the residuals are coloured (waves drive the heading between samples).
-//    k_r is kept only when the data supports it: its 95 % interval excludes 0 and the
-//    residual sum of squares falls by at least FitOptions::linear_drag_min_ssr_drop.
+//    k_r is kept only when the data supports it: its 95 % interval excludes 0, the residual
+//    sum of squares falls by at least FitOptions::linear_drag_min_ssr_drop (10 %), and that
+//    fall passes an F(1, N_eff - 6) test at 5 % on the effective samples. One relay
+//    experiment sweeps one yaw-rate amplitude, so the split between k_r and k_rr is weakly
+//    determined: what it fixes well is the drag at that amplitude (see docs/identification.md).
 #pragma once
 
 #include <string>
@@ -49,7 +52,7 @@ Result<HarmonicIdentification> identify_harmonic(const ExperimentRecord& record)
 
 struct FitOptions {
   bool try_linear_drag = true;        // fit k_r too and keep it by the stated test
-  double linear_drag_min_ssr_drop = 0.02;  // the relative fall in SSR k_r must give
+  double linear_drag_min_ssr_drop = 0.10;  // the relative fall in SSR k_r must give
   double max_step_s = 0.025;          // RK4 step
   int max_iterations = 60;
   double poor_nrmse = 0.15;           // a fit worse than this is reported as poor
@@ -84,7 +87,8 @@ struct FitQuality {
 struct RefinedFit {
   Estimate inertia, quadratic_drag, linear_drag, bias_torque;
   Estimate initial_heading_rad, initial_yaw_rate_rps;
-  bool linear_drag_included = false;
+  bool linear_drag_included = false;  // if not, linear_drag.value is 0 and its interval and
+                                      // standard error are those of the fit that tried k_r
   double linear_drag_ssr_drop = 0.0;  // relative, of the fit with k_r against without
   FitQuality quality;
   int iterations = 0;
