@@ -15,3 +15,11 @@ target_link_libraries(bench_recording PRIVATE helmtune_mcap helmtune_transport b
 add_executable(bench_gains_store gains_store_bench.cpp)
 target_link_libraries(bench_gains_store PRIVATE helmtune_agent_core benchmark::benchmark
                       helmtune_warnings)
+
+add_executable(bench_identification identification_bench.cpp)
+target_link_libraries(bench_identification PRIVATE helmtune_common benchmark::benchmark
+                      helmtune_warnings)
+
+# The Monte Carlo study of the identification methods (docs/identification.md).
+add_executable(helmtune-study study_main.cpp)
+target_link_libraries(helmtune-study PRIVATE helmtune_common helmtune_warnings)

@@ -1,0 +1,280 @@
+// helmtune-study: Monte Carlo study of the three identification methods (the paper's DF,
+// the DF corrected for the applied torque and compass delay, the refined output-error fit)
+// over seeded simulated experiments on several vessels. For each vessel and method: mean
+// bias and standard deviation of I_r, k_rr and tau*, 95 % interval coverage (refined fit),
+// and the time to convergence in oscillation periods. See docs/identification.md.
+//
+//   helmtune-study [--seeds N] [--vessel NAME] [--list]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "helmtune/angles.hpp"
+#include "helmtune/refined_identification.hpp"
+#include "helmtune/trial.hpp"
+
+namespace {
+
+using helmtune::deg_to_rad;
+
+struct Vessel {
+  std::string name;
+  std::string description;
+  std::function<void(helmtune::VesselSimConfig&, helmtune::AutopilotConfig&)> modify;
+};
+
+std::vector<Vessel> vessels() {
+  using V = helmtune::VesselSimConfig;
+  using A = helmtune::AutopilotConfig;
+  return {
+      {"charlie", "shipped config: 40 deg/s servo, 2 Hz compass 0.5 deg, waves 0.3",
+       [](V&, A&) {}},
+      {"ideal", "1000 deg/s servo, 10 Hz compass 0.2 deg, calm",
+       [](V& v, A&) {
+         v.rudder.rate_rps = deg_to_rad(1000.0);
+         v.compass.rate_hz = 10.0;
+         v.compass.noise_std_rad = deg_to_rad(0.2);
+         v.wave.torque_std = 0.0;
+       }},
+      {"slow-servo", "20 deg/s servo, otherwise shipped",
+       [](V& v, A&) { v.rudder.rate_rps = deg_to_rad(20.0); }},
+      {"delay", "0.5 s compass delay, otherwise shipped",
+       [](V& v, A&) { v.compass.delay_s = 0.5; }},
+      {"coarse-compass", "1 Hz compass, 1 deg noise, otherwise shipped",
+       [](V& v, A&) {
+         v.compass.rate_hz = 1.0;
+         v.compass.noise_std_rad = deg_to_rad(1.0);
+       }},
+      {"small", "I_r 80, k_rr 300, 10 Hz compass, 60 deg/s servo, relay 15 deg",
+       [](V& v, A& a) {
+         v.truth.inertia = 80.0;
+         v.truth.quadratic_drag = 300.0;
+         v.truth.bias_torque = 0.05 * 36.0 * deg_to_rad(15.0);
+         v.compass.rate_hz = 10.0;
+         v.rudder.rate_rps = deg_to_rad(60.0);
+         a.experiment.relay_rudder_rad = deg_to_rad(15.0);
+       }},
+      {"large", "I_r 1200, k_rr 4000, 2 Hz compass, 20 deg/s servo",
+       [](V& v, A&) {
+         v.truth.inertia = 1200.0;
+         v.truth.quadratic_drag = 4000.0;
+         v.rudder.rate_rps = deg_to_rad(20.0);
+       }},
+      {"linear-drag", "k_r 100, k_rr 500 (drag split at one amplitude is weak)",
+       [](V& v, A&) {
+         v.truth.linear_drag = 100.0;
+         v.truth.quadratic_drag = 500.0;
+       }},
+      {"negative-bias", "bias -10 % of the relay torque",
+       [](V& v, A&) { v.truth.bias_torque = -0.10 * 36.0 * deg_to_rad(25.0); }},
+      {"rough", "waves 1.0 V rad, 5 Hz compass 0.5 deg, 0.2 s delay",
+       [](V& v, A&) {
+         v.wave.torque_std = 1.0;
+         v.compass.rate_hz = 5.0;
+         v.compass.delay_s = 0.2;
+       }},
+  };
+}
+
+struct Stats {
+  std::vector<double> v;
+  void add(double x) { v.push_back(x); }
+  double mean() const {
+    double s = 0.0;
+    for (double x : v) s += x;
+    return v.empty() ? NAN : s / static_cast<double>(v.size());
+  }
+  double sd() const {
+    if (v.size() < 2) return NAN;
+    const double m = mean();
+    double s = 0.0;
+    for (double x : v) s += (x - m) * (x - m);
+    return std::sqrt(s / static_cast<double>(v.size() - 1));
+  }
+  double median() const {
+    if (v.empty()) return NAN;
+    std::vector<double> w = v;
+    std::sort(w.begin(), w.end());
+    return w[w.size() / 2];
+  }
+};
+
+struct MethodStats {
+  Stats inertia, drag, bias, periods;  // relative errors; bias in fractions of C
+  Stats drag_at;                       // relative error of k_r + (8 / 3 pi) k_rr R
+  int cover_i = 0, cover_k = 0, cover_tau = 0, n = 0, poor = 0, kr = 0;
+};
+
+struct Experiment {
+  helmtune::OscillationMeasurement measurement;
+  helmtune::ExperimentRecord record;
+  double elapsed_s = 0.0;
+};
+
+bool run_experiment(const helmtune::VesselSimConfig& v, const helmtune::AutopilotConfig& a,
+                    Experiment& out) {
+  helmtune::SimulatedTrial trial(v, a);
+  auto& ap = trial.autopilot();
+  trial.run_for(1.0);
+  ap.set_heading(deg_to_rad(90.0));
+  trial.run_for(30.0);
+  if (!ap.start_experiment(ap.config().experiment).empty()) return false;
+  trial.run_until([&] { return ap.mode() != helmtune::Mode::kSelfOscillation; },
+                  a.experiment.monitor.time_limit_s + 10.0);
+  if (!ap.take_proposal()) return false;
+  out.measurement = ap.experiment_measurement();
+  out.record = ap.experiment_record();
+  out.elapsed_s = ap.experiment_progress().elapsed_s;
+  return true;
+}
+
+// Periods of the record the refined fit needs: the fewest whole periods from the start after
+// which both I_r and k_rr have 95 % half-intervals within 5 % and stay within 5 % of the
+// fit on the whole record.
+double refined_periods(const Experiment& e, const helmtune::RefinedFit& full,
+                       const helmtune::YawModel& start, double period_s) {
+  const double t0 = e.record.start_s();
+  const double length = e.record.steps().back().t_s - t0;
+  for (int k = 1; k * period_s < length + period_s; ++k) {
+    helmtune::FitOptions o;
+    o.end_s = t0 + k * period_s;
+    const auto f = helmtune::fit_yaw_model(e.record, start, o);
+    if (!f.ok()) continue;
+    const bool tight =
+        f->inertia.upper95 - f->inertia.value <= 0.05 * f->inertia.value &&
+        f->quadratic_drag.upper95 - f->quadratic_drag.value <= 0.05 * f->quadratic_drag.value;
+    const bool close =
+        std::abs(f->inertia.value / full.inertia.value - 1.0) <= 0.05 &&
+        std::abs(f->quadratic_drag.value / std::max(full.quadratic_drag.value, 1e-9) - 1.0) <= 0.05;
+    if (tight && close) return std::min(static_cast<double>(k), length / period_s);
+  }
+  return length / period_s;
+}
+
+void print_row(const char* method, const MethodStats& s, bool intervals) {
+  auto pct = [](double x) { return 100.0 * x; };
+  std::printf("| %-12s | %3d | %+6.1f | %5.1f | %+6.1f | %5.1f | %+6.1f | %5.1f | %+6.2f | %5.2f |",
+              method, s.n, pct(s.inertia.mean()), pct(s.inertia.sd()), pct(s.drag.mean()),
+              pct(s.drag.sd()), pct(s.drag_at.mean()), pct(s.drag_at.sd()), pct(s.bias.mean()),
+              pct(s.bias.sd()));
+  if (intervals && s.n > 0) {
+    std::printf(" %3.0f / %3.0f / %3.0f | %3d | %3d |", 100.0 * s.cover_i / s.n,
+                100.0 * s.cover_k / s.n, 100.0 * s.cover_tau / s.n, s.poor, s.kr);
+  } else {
+    std::printf("       -         |   - |   - |");
+  }
+  std::printf(" %4.1f |\n", s.periods.median());
+}
+
+int usage(const char* argv0) {
+  std::fprintf(stderr, "usage: %s [--seeds N] [--vessel NAME] [--list]\n", argv0);
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int seeds = 100;
+  std::string only;
+  const std::vector<Vessel> all = vessels();
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--seeds") == 0 && i + 1 < argc) {
+      char* end = nullptr;
+      seeds = static_cast<int>(std::strtol(argv[++i], &end, 10));
+      if (*end != '\0' || seeds < 1) return usage(argv[0]);
+    } else if (std::strcmp(argv[i], "--vessel") == 0 && i + 1 < argc) {
+      only = argv[++i];
+    } else if (std::strcmp(argv[i], "--list") == 0) {
+      for (const Vessel& v : all) std::printf("%-15s %s\n", v.name.c_str(), v.description.c_str());
+      return 0;
+    } else {
+      return usage(argv[0]);
+    }
+  }
+  if (!only.empty() && std::none_of(all.begin(), all.end(),
+                                    [&](const Vessel& v) { return v.name == only; })) {
+    std::fprintf(stderr, "helmtune-study: no vessel named '%s' (--list shows them)\n",
+                 only.c_str());
+    return 2;
+  }
+
+  const auto t_start = std::chrono::steady_clock::now();
+  std::printf("helmtune-study: %d seeds per vessel. Errors relative to the truth in %%; tau* "
+              "error in %% of the relay torque C.\n"
+              "D(R): the drag k_r + (8/3pi) k_rr R at the oscillation's yaw-rate amplitude R.\n"
+              "Coverage: %% of seeds whose 95 %% interval holds the truth (tau*: the "
+              "configured bias). poor: fits flagged poor. k_r: fits that kept k_r. periods: "
+              "median oscillation periods to convergence.\n\n",
+              seeds);
+  for (const Vessel& vessel : all) {
+    if (!only.empty() && vessel.name != only) continue;
+    helmtune::VesselSimConfig v = helmtune::charlie_vessel();
+    helmtune::AutopilotConfig a = helmtune::charlie_autopilot();
+    vessel.modify(v, a);
+    a.rudder_rate_rps = v.rudder.rate_rps;
+    a.compass_delay_s = v.compass.delay_s;
+    const double c = v.propeller_n2 * a.experiment.relay_rudder_rad;
+    MethodStats paper, corrected, refined;
+    int failed = 0;
+    for (int s = 1; s <= seeds; ++s) {
+      v.seed = static_cast<std::uint64_t>(s);
+      Experiment e;
+      if (!run_experiment(v, a, e)) {
+        ++failed;
+        continue;
+      }
+      const helmtune::IdentificationReport r = helmtune::identify_experiment(e.measurement, e.record);
+      if (!r.paper.ok() || !r.corrected.ok() || !r.refined.ok()) {
+        ++failed;
+        continue;
+      }
+      const double period = r.paper->period_s;
+      // The drag at the oscillation's yaw-rate amplitude R = omega X: what one relay
+      // amplitude determines even when the split between k_r and k_rr is weak.
+      const double rate = r.corrected->heading_amplitude_rad * r.corrected->parameters.omega_rps;
+      auto drag_at = [&](double kr, double krr) { return kr + 8.0 / (3.0 * helmtune::kPi) * krr * rate; };
+      const double true_drag_at = drag_at(v.truth.linear_drag, v.truth.quadratic_drag);
+      auto add = [&](MethodStats& m, double i, double k, double tau, double kr = 0.0) {
+        m.drag_at.add(drag_at(kr, k) / true_drag_at - 1.0);
+        m.inertia.add(i / v.truth.inertia - 1.0);
+        m.drag.add(k / v.truth.quadratic_drag - 1.0);
+        m.bias.add((tau - v.truth.bias_torque) / c);
+        ++m.n;
+      };
+      add(paper, r.paper->inertia, r.paper->quadratic_drag, r.paper->bias_torque);
+      paper.periods.add(e.elapsed_s / period);
+      const auto& cp = r.corrected->parameters;
+      add(corrected, cp.inertia, cp.quadratic_drag, cp.bias_torque);
+      corrected.periods.add(e.elapsed_s / period);
+      const helmtune::RefinedFit& f = *r.refined;
+      add(refined, f.inertia.value, f.quadratic_drag.value, f.bias_torque.value, f.model().linear_drag);
+      refined.cover_i += f.inertia.covers(v.truth.inertia);
+      refined.cover_k += f.quadratic_drag.covers(v.truth.quadratic_drag);
+      refined.cover_tau += f.bias_torque.covers(v.truth.bias_torque);
+      refined.poor += f.poor;
+      refined.kr += f.linear_drag_included;
+      refined.periods.add(refined_periods(e, f, cp.model(), period));
+    }
+    std::printf("### %s: %s (I_r %.0f, k_rr %.0f, k_r %.0f, tau* %+.1f%% of C)%s\n\n",
+                vessel.name.c_str(), vessel.description.c_str(), v.truth.inertia,
+                v.truth.quadratic_drag, v.truth.linear_drag, 100.0 * v.truth.bias_torque / c,
+                failed ? (", " + std::to_string(failed) + " seeds failed").c_str() : "");
+    std::printf("| method       |   n | I bias |  I sd | k_rr bias | k_rr sd | D(R) bias | D(R) sd "
+                "| tau bias | tau sd | cover I/k/tau %% | poor | k_r | periods |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    print_row("DF paper", paper, false);
+    print_row("DF corrected", corrected, false);
+    print_row("refined", refined, true);
+    std::printf("\n");
+    std::fflush(stdout);
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  std::printf("(%.0f s)\n", wall);
+  return 0;
+}
