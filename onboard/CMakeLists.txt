@@ -6,6 +6,8 @@ target_link_libraries(helmtune-agent PRIVATE helmtune_agent_core helmtune_transp
                       helmtune_recording CLI11::CLI11
                       helmtune_warnings)
 
+find_package(nlohmann_json 3.11 REQUIRED)
 add_executable(helmtune-sim sim_main.cpp)
-target_link_libraries(helmtune-sim PRIVATE helmtune_common helmtune_warnings)
+target_link_libraries(helmtune-sim PRIVATE helmtune_common nlohmann_json::nlohmann_json
+                      helmtune_warnings)
 add_subdirectory(ctl)
