@@ -3,7 +3,7 @@
 add_executable(helmtune_transport_echo_peer echo_peer.cpp)
 target_link_libraries(helmtune_transport_echo_peer PRIVATE helmtune_transport helmtune_warnings)
 
-helmtune_add_tests(helmtune_transport_tests SOURCES transport_test.cpp cdr_test.cpp
+helmtune_add_tests(helmtune_transport_tests SOURCES transport_test.cpp cdr_test.cpp fair_queue_test.cpp
                    LIBS helmtune_transport)
 add_dependencies(helmtune_transport_tests helmtune_transport_echo_peer)
 target_compile_definitions(helmtune_transport_tests PRIVATE

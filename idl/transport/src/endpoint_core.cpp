@@ -2,6 +2,9 @@
 
 #include <chrono>
 #include <cstdint>
+#include <cstring>
+#include <list>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -31,9 +34,10 @@ namespace {
 }
 
 // Reliability, durability, history and resource limits of a preset; the same for writers and
-// readers so that every pair of one preset is compatible.
+// readers so that every pair of one preset is compatible. Resource limits are not part of
+// compatibility: per-sender writers have none (they unregister instances themselves).
 template <typename EndpointQos>
-void apply_profile(EndpointQos& qos, Qos preset) {
+void apply_profile(EndpointQos& qos, Qos preset, bool writer) {
   const QosProfile profile = qos_profile(preset);
   qos.reliability().kind =
       profile.reliable ? dds::RELIABLE_RELIABILITY_QOS : dds::BEST_EFFORT_RELIABILITY_QOS;
@@ -41,9 +45,10 @@ void apply_profile(EndpointQos& qos, Qos preset) {
       profile.transient_local ? dds::TRANSIENT_LOCAL_DURABILITY_QOS : dds::VOLATILE_DURABILITY_QOS;
   qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
   qos.history().depth = profile.depth;
-  qos.resource_limits().max_instances = kMaxInstances;
+  const int instances = !profile.per_sender ? kMaxInstances : writer ? 0 : kMaxSenderInstances;
+  qos.resource_limits().max_instances = instances;  // 0: unlimited
   qos.resource_limits().max_samples_per_instance = profile.depth;
-  qos.resource_limits().max_samples = profile.depth * kMaxInstances;
+  qos.resource_limits().max_samples = profile.depth * instances;
   qos.resource_limits().allocated_samples = profile.depth;
 }
 
@@ -71,7 +76,39 @@ struct WriterCore::Impl {
   std::string topic_name;
   Qos qos = Qos::Telemetry;
   dds::DataWriter* writer = nullptr;
+
+  // Per-sender presets: the registered instances, least recently written first.
+  std::mutex mutex;
+  dds::TypeSupport type;
+  void* key_holder = nullptr;
+  std::list<dds::InstanceHandle_t> written;
+  std::map<dds::InstanceHandle_t, std::list<dds::InstanceHandle_t>::iterator> where;
+
+  bool write_recycling(void* sample);
 };
+
+// Writes and moves the instance to the back; beyond kMaxSenderInstances, unregisters the
+// least recently written, whose samples went out long ago.
+bool WriterCore::Impl::write_recycling(void* sample) {
+  std::lock_guard<std::mutex> lock(mutex);
+  const dds::InstanceHandle_t handle = writer->register_instance(sample);
+  if (handle == dds::HANDLE_NIL) return writer->write(sample);
+  if (writer->write(sample, handle) != ReturnCode_t::RETCODE_OK) return false;
+  if (auto it = where.find(handle); it != where.end()) {
+    written.splice(written.end(), written, it->second);
+    return true;
+  }
+  where.emplace(handle, written.insert(written.end(), handle));
+  while (written.size() > static_cast<std::size_t>(kMaxSenderInstances)) {
+    dds::InstanceHandle_t oldest = written.front();
+    if (writer->get_key_value(key_holder, oldest) == ReturnCode_t::RETCODE_OK) {
+      writer->unregister_instance(key_holder, oldest);
+    }
+    where.erase(oldest);
+    written.pop_front();
+  }
+  return true;
+}
 
 WriterCore::WriterCore(std::shared_ptr<NodeImpl> node, MessageType type, std::string topic, Qos qos)
     : impl_(std::make_unique<Impl>()) {
@@ -81,7 +118,7 @@ WriterCore::WriterCore(std::shared_ptr<NodeImpl> node, MessageType type, std::st
   dds::Topic* dds_topic = impl_->node->acquire_topic(impl_->topic_name, type);
 
   dds::DataWriterQos writer_qos = dds::DATAWRITER_QOS_DEFAULT;
-  apply_profile(writer_qos, qos);
+  apply_profile(writer_qos, qos, true);
   if (qos_profile(qos).reliable) {
     // Fast DDS's default 3 s would make a lost command (or the acknowledgment a closing
     // client waits for) take seconds; heartbeats go out only while samples are unacknowledged.
@@ -93,15 +130,21 @@ WriterCore::WriterCore(std::shared_ptr<NodeImpl> node, MessageType type, std::st
     impl_->node->release_topic(impl_->topic_name);
     fail("cannot create DataWriter on " + describe(impl_->topic_name, qos));
   }
+  if (qos_profile(qos).per_sender) {
+    impl_->type = impl_->node->type_support(type);
+    impl_->key_holder = impl_->type.create_data();
+  }
 }
 
 WriterCore::~WriterCore() {
   impl_->node->publisher()->delete_datawriter(impl_->writer);
+  if (impl_->key_holder != nullptr) impl_->type.delete_data(impl_->key_holder);
   impl_->node->release_topic(impl_->topic_name);
 }
 
 bool WriterCore::write(const void* sample) {
   // DataWriter::write takes a non-const pointer but only serializes the sample.
+  if (impl_->key_holder != nullptr) return impl_->write_recycling(const_cast<void*>(sample));
   return impl_->writer->write(const_cast<void*>(sample));
 }
 
@@ -144,8 +187,13 @@ class DrainingListener final : public dds::DataReaderListener {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;
     dds::SampleInfo info;
+    SampleMeta meta;
     while (reader->take_next_sample(scratch_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (info.valid_data) sink_(scratch_);
+      const std::uint8_t* key = info.instance_handle.value;
+      std::memcpy(meta.instance.data(), key, meta.instance.size());
+      meta.valid = info.valid_data;
+      meta.writers_gone = info.instance_state != dds::ALIVE_INSTANCE_STATE;
+      sink_(scratch_, meta);
     }
   }
 
@@ -184,7 +232,7 @@ ReaderCore::ReaderCore(std::shared_ptr<NodeImpl> node, MessageType type, std::st
   dds::Topic* dds_topic = impl_->node->acquire_topic(impl_->topic_name, type);
 
   dds::DataReaderQos reader_qos = dds::DATAREADER_QOS_DEFAULT;
-  apply_profile(reader_qos, qos);
+  apply_profile(reader_qos, qos, false);
   impl_->reader = impl_->node->subscriber()->create_datareader(
       dds_topic, reader_qos, impl_->listener.get(), dds::StatusMask::data_available());
   if (impl_->reader == nullptr) {

@@ -37,7 +37,9 @@ class Reader {
     auto queue = queue_;  // the sink keeps the queue alive while DDS may still call it
     core_ = std::make_unique<detail::ReaderCore>(
         node.impl(), MessageTraits<T>::kType, std::move(topic), qos,
-        [queue](void* sample) { queue->push(std::move(*static_cast<T*>(sample))); });
+        [queue](void* sample, const detail::SampleMeta& meta) {
+          if (meta.valid) queue->push(std::move(*static_cast<T*>(sample)));
+        });
   }
 
   // Oldest unread sample, or nullopt. Never blocks.
@@ -63,6 +65,61 @@ class Reader {
 
  private:
   std::shared_ptr<detail::SampleQueue<T>> queue_;
+  std::unique_ptr<detail::ReaderCore> core_;  // destroyed first: stops the sink
+};
+
+// Limits of a FairReader's queue.
+struct FairQueueLimits {
+  std::size_t per_instance = 16;   // samples held per instance (per key)
+  std::size_t max_instances = 64;  // instances tracked at a time
+};
+
+// FairReader<T>: like Reader<T>, but the samples wait in one bounded FIFO per DDS instance
+// (per key: for commands, per vehicle and sender), and take() serves the instances in turn,
+// so that one flooding sender cannot push out another's samples. A full instance drops its
+// own oldest sample; a sample of a new instance when every tracked instance holds samples is
+// dropped too. Both are counted in dropped(); drops() names the instances that lost samples.
+// An instance is forgotten once empty and its writers are gone, or when a new one needs its
+// place. Thread-safe; movable.
+template <Message T>
+class FairReader {
+ public:
+  using Drops = typename detail::FairSampleQueue<T>::Drops;
+
+  explicit FairReader(const Node& node, FairQueueLimits limits = {})
+      : FairReader(node, std::string(MessageTraits<T>::kTopic), MessageTraits<T>::kQos, limits) {}
+  FairReader(const Node& node, std::string topic, Qos qos, FairQueueLimits limits = {})
+      : queue_(std::make_shared<detail::FairSampleQueue<T>>(limits.per_instance,
+                                                            limits.max_instances)) {
+    auto queue = queue_;
+    core_ = std::make_unique<detail::ReaderCore>(
+        node.impl(), MessageTraits<T>::kType, std::move(topic), qos,
+        [queue](void* sample, const detail::SampleMeta& meta) {
+          queue->push(meta.valid ? std::move(*static_cast<T*>(sample)) : T{}, meta);
+        });
+  }
+
+  // The next sample in turn, or nullopt. Never blocks.
+  std::optional<T> take() { return queue_->pop(); }
+  // Every unread sample, the instances in turn. Never blocks.
+  std::vector<T> take_all() { return queue_->pop_all(); }
+  bool wait_for_data(std::chrono::milliseconds timeout) { return queue_->wait(timeout); }
+
+  std::size_t pending() const { return queue_->size(); }
+  std::uint64_t received() const { return queue_->received(); }
+  std::uint64_t dropped() const { return queue_->dropped(); }
+  std::size_t instances() const { return queue_->instances(); }
+  std::vector<Drops> drops() const { return queue_->drops(); }
+
+  int matched_writers() const { return core_->matched(); }
+  bool wait_for_matched(int writers, std::chrono::milliseconds timeout) const {
+    return core_->wait_for_matched(writers, timeout);
+  }
+  const std::string& topic() const { return core_->topic(); }
+  Qos qos() const { return core_->qos(); }
+
+ private:
+  std::shared_ptr<detail::FairSampleQueue<T>> queue_;
   std::unique_ptr<detail::ReaderCore> core_;  // destroyed first: stops the sink
 };
 

@@ -2,6 +2,7 @@
 // public headers do not pull in Fast DDS. Not part of the API.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
@@ -9,6 +10,8 @@
 #include <deque>
 #include <functional>
 #include <iterator>
+#include <list>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -42,11 +45,20 @@ class WriterCore {
   std::unique_ptr<Impl> impl_;
 };
 
+// A DDS instance: the hash of the sample's @key fields.
+using InstanceKey = std::array<std::uint8_t, 16>;
+
+struct SampleMeta {
+  InstanceKey instance{};
+  bool valid = true;          // false: no data, only the instance's state changed
+  bool writers_gone = false;  // the instance has no live writer (or was disposed)
+};
+
 class ReaderCore {
  public:
-  // Called on a DDS thread for each valid sample; `sample` points to the message type of
-  // `type` and may be moved from.
-  using Sink = std::function<void(void* sample)>;
+  // Called on a DDS thread for each sample; when meta.valid, `sample` points to the message
+  // type of `type` and may be moved from.
+  using Sink = std::function<void(void* sample, const SampleMeta& meta)>;
 
   ReaderCore(std::shared_ptr<NodeImpl> node, MessageType type, std::string topic, Qos qos,
              Sink sink);
@@ -127,6 +139,162 @@ class SampleQueue {
   std::deque<T> samples_;
   std::uint64_t dropped_ = 0;
   std::uint64_t received_ = 0;
+};
+
+// Per-instance bounded FIFOs between the DDS listener thread and the reader's owner, so that
+// one instance (one sender) flooding the topic cannot push out another's samples. Each
+// instance holds at most `per_instance` samples (a full one drops its oldest, counted for that
+// instance); pops serve the instances with samples in turn. At most `max_instances` are
+// tracked: a new instance replaces the least recently heard empty one, or, when all hold
+// samples, its sample is dropped. An empty instance whose writers are gone is forgotten.
+template <typename T>
+class FairSampleQueue {
+ public:
+  struct Drops {
+    T newest;                   // the last sample dropped (its key fields name the instance)
+    std::uint64_t dropped = 0;  // samples of this instance dropped so far
+  };
+
+  FairSampleQueue(std::size_t per_instance, std::size_t max_instances)
+      : per_instance_(per_instance == 0 ? 1 : per_instance),
+        max_instances_(max_instances == 0 ? 1 : max_instances) {}
+
+  void push(T&& sample, const SampleMeta& meta) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = instances_.find(meta.instance);
+      if (!meta.valid) {
+        if (meta.writers_gone && it != instances_.end() && it->second.samples.empty()) {
+          forget(it);
+        }
+        return;
+      }
+      ++received_;
+      if (it == instances_.end()) {
+        if (instances_.size() >= max_instances_ && !evict_one_empty()) {
+          ++dropped_;
+          ++refused_;
+          return;
+        }
+        it = instances_.emplace(meta.instance, Instance{}).first;
+        it->second.heard = heard_.insert(heard_.end(), meta.instance);
+      } else {
+        heard_.splice(heard_.end(), heard_, it->second.heard);
+      }
+      Instance& instance = it->second;
+      const bool was_empty = instance.samples.empty();  // else it is in ready_ already
+      if (instance.samples.size() >= per_instance_) {
+        if (!instance.drops) instance.drops.emplace();
+        instance.drops->newest = std::move(instance.samples.front());
+        ++instance.drops->dropped;
+        instance.samples.pop_front();
+        --pending_;
+        ++dropped_;
+      }
+      if (was_empty) ready_.push_back(meta.instance);
+      instance.samples.push_back(std::move(sample));
+      ++pending_;
+    }
+    available_.notify_all();
+  }
+
+  std::optional<T> pop() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return pop_locked();
+  }
+
+  // Every unread sample, the instances in turn.
+  std::vector<T> pop_all() {
+    std::vector<T> taken;
+    std::lock_guard<std::mutex> lock(mutex_);
+    taken.reserve(pending_);
+    while (std::optional<T> sample = pop_locked()) taken.push_back(std::move(*sample));
+    return taken;
+  }
+
+  bool wait(std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return available_.wait_for(lock, timeout, [this] { return pending_ > 0; });
+  }
+
+  std::size_t size() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return pending_;
+  }
+  std::uint64_t dropped() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return dropped_;
+  }
+  std::uint64_t received() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return received_;
+  }
+  // Samples of instances that could not be tracked (every tracked instance held samples).
+  std::uint64_t refused() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return refused_;
+  }
+  std::size_t instances() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return instances_.size();
+  }
+  // The tracked instances that dropped samples.
+  std::vector<Drops> drops() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<Drops> out;
+    for (const auto& [key, instance] : instances_) {
+      if (instance.drops) out.push_back(*instance.drops);
+    }
+    return out;
+  }
+
+ private:
+  struct Instance {
+    std::deque<T> samples;
+    std::optional<Drops> drops;
+    std::list<InstanceKey>::iterator heard;  // position in heard_
+  };
+  using Map = std::map<InstanceKey, Instance>;
+
+  std::optional<T> pop_locked() {
+    if (ready_.empty()) return std::nullopt;
+    const InstanceKey key = ready_.front();
+    ready_.pop_front();
+    Instance& instance = instances_.at(key);
+    std::optional<T> sample(std::move(instance.samples.front()));
+    instance.samples.pop_front();
+    --pending_;
+    if (!instance.samples.empty()) ready_.push_back(key);
+    return sample;
+  }
+
+  bool evict_one_empty() {
+    for (auto key = heard_.begin(); key != heard_.end(); ++key) {
+      auto it = instances_.find(*key);
+      if (it->second.samples.empty()) {
+        forget(it);
+        return true;
+      }
+    }
+    return false;
+  }
+
+  void forget(typename Map::iterator it) {
+    heard_.erase(it->second.heard);
+    instances_.erase(it);
+  }
+
+  const std::size_t per_instance_;
+  const std::size_t max_instances_;
+  mutable std::mutex mutex_;
+  std::condition_variable available_;
+  Map instances_;
+  std::list<InstanceKey> heard_;   // least recently heard first
+  std::deque<InstanceKey> ready_;  // instances holding samples, in serving order
+  std::size_t pending_ = 0;
+  std::uint64_t dropped_ = 0;
+  std::uint64_t received_ = 0;
+  std::uint64_t refused_ = 0;
 };
 
 }  // namespace helmtune::transport::detail
