@@ -93,16 +93,20 @@ int main(int argc, char** argv) {
   {
     tp::Node node(domain, "agent-bench");
     tp::Writer<msg::Command> commands(node);
+    tp::Writer<msg::Heartbeat> heartbeats(node);
     tp::Reader<msg::Telemetry> telemetry(node);
     tp::Reader<msg::AgentStatus> agent_status(node);
     std::uint64_t next_id = 1;
+    const auto session = static_cast<std::uint64_t>(getpid());
     auto send = [&](msg::CommandKind kind, double heading_rad = 0.0) {
       msg::Command c;
       c.vehicle_id(vehicle);
       c.sender("agent-bench");
+      c.session(session);
       c.command_id(next_id++);
       c.kind(kind);
       c.heading_rad(heading_rad);
+      c.stamp_ns(mono_ns());
       commands.write(c);
     };
     if (!commands.wait_for_matched(1, 10s)) {
@@ -115,7 +119,12 @@ int main(int argc, char** argv) {
     auto next_beat = std::chrono::steady_clock::now();
     while (wait4(agent, &status, WNOHANG, &usage_agent) == 0) {
       if (std::chrono::steady_clock::now() >= next_beat) {
-        send(msg::CMD_HEARTBEAT);
+        msg::Heartbeat beat;
+        beat.vehicle_id(vehicle);
+        beat.sender("agent-bench");
+        beat.session(session);
+        beat.stamp_ns(mono_ns());
+        heartbeats.write(beat);
         next_beat += 1s;
       }
       telemetry.wait_for_data(20ms);

@@ -1,6 +1,7 @@
 // helmtune-agent: the onboard process. Runs the autopilot at a fixed rate on absolute
 // deadlines, on the simulated vessel until real sensors are wired, and speaks DDS: telemetry,
-// identification status, gains proposal and active gains, command acks and agent status.
+// identification status, gains proposal and active gains, command acks, events and agent
+// status. Commands pass the CommandGate (repeats, age) before the supervisor executes them.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
@@ -15,6 +16,7 @@
 #include <string>
 
 #include "dds_adapter.hpp"
+#include "helmtune/agent/command_gate.hpp"
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
 #include "helmtune/agent/supervisor.hpp"
@@ -96,6 +98,12 @@ void log_line(double t_s, const std::string& text) {
   std::fflush(stdout);
 }
 
+helmtune::agent::CommandGateConfig gate_config(const helmtune::agent::SafetyConfig& safety) {
+  helmtune::agent::CommandGateConfig g;
+  g.max_age_s = safety.command_max_age_s;
+  return g;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -161,7 +169,15 @@ int main(int argc, char** argv) {
     tp::Writer<helmtune::msg::ActiveGains> gains_w(node);
     tp::Writer<helmtune::msg::CommandAck> ack_w(node);
     tp::Writer<helmtune::msg::AgentStatus> status_w(node);
-    tp::Reader<helmtune::msg::Command> command_r(node);
+    tp::Writer<helmtune::msg::AgentEvent> event_w(node);
+    // One queue per sender: a flooding sender loses its own commands, not another's.
+    tp::FairReader<helmtune::msg::Command> command_r(node);
+    tp::FairReader<helmtune::msg::Heartbeat> heartbeat_r(node,
+                                                         {.per_instance = 1, .max_instances = 64});
+    helmtune::agent::CommandGate gate(gate_config(config.safety));
+    std::uint64_t commands_dropped = 0;
+    std::string standing_warning =
+        restore_error.empty() ? "" : restore_error + "; using the configured gains";
 
     // The black box. A recorder that cannot start is reported; the vehicle still runs.
     std::unique_ptr<helmtune::recording::Recorder> recorder;
@@ -190,6 +206,12 @@ int main(int argc, char** argv) {
       writer.write(m);
       if (recorder) recorder->record(m, unix_ns());
     };
+    // Logged and published for operators.
+    auto report = [&](const helmtune::AutopilotEvent& e, const std::string& source) {
+      log_line(e.time_s, e.text);
+      publish(event_w, helmtune::agent::to_msg(e, vid, source, mono_ns()));
+    };
+    using Severity = helmtune::AutopilotEvent::Severity;
 
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
@@ -230,26 +252,41 @@ int main(int argc, char** argv) {
       // Commands after the step: the step has taken in the newest sensor data (the first
       // compass sample included), and what a command changes is published below and acts
       // from the next step on. One ack each.
+      for (const helmtune::msg::Heartbeat& m : heartbeat_r.take_all()) {
+        if (m.vehicle_id() != vid) continue;
+        if (recorder) recorder->record(m, unix_ns());
+        gate.heartbeat(m.sender(), m.session(), m.stamp_ns(), link_t);
+        sup.ground_contact(link_t);
+      }
       for (const helmtune::msg::Command& m : command_r.take_all()) {
         if (m.vehicle_id() != vid) continue;
         if (recorder) recorder->record(m, unix_ns());
         helmtune::agent::CommandRequest req;
         std::string err;
-        helmtune::agent::CommandReply reply;
-        if (helmtune::agent::from_msg(m, req, err)) {
-          reply = sup.handle(req, link_t);
-        } else {
-          reply = {m.command_id(), m.sender(), helmtune::agent::CommandKind::kHeartbeat, false,
-                   err};
+        if (!helmtune::agent::from_msg(m, req, err)) {
+          gate.count_malformed();
+          publish(ack_w, helmtune::agent::rejection_msg(m, err, mono_ns()));
+          log_line(sim_t, "command from " + m.sender() + " rejected: " + err);
+          continue;
         }
-        publish(ack_w, helmtune::agent::to_msg(reply, vid, mono_ns()));
-        if (req.kind != helmtune::agent::CommandKind::kHeartbeat || !reply.accepted) {
-          log_line(sim_t, std::string(to_string(reply.kind)) + " from " + reply.sender + ": " +
-                              (reply.accepted ? "accepted" : "rejected: " + reply.reason));
+        sup.ground_contact(link_t);
+        helmtune::agent::CommandGate::Gate g = gate.admit(req, link_t);
+        using Admission = helmtune::agent::CommandGate::Admission;
+        if (g.admission == Admission::kInProgress) continue;
+        if (g.admission == Admission::kExecute) {
+          g.reply = sup.handle(req, link_t);
+          gate.complete(req, g.reply, link_t);
+        }
+        publish(ack_w, helmtune::agent::to_msg(g.reply, vid, mono_ns()));
+        if (g.admission != Admission::kRepeat) {
+          const helmtune::agent::CommandReply& r = g.reply;
+          log_line(sim_t, std::string(to_string(r.kind)) + " id=" + std::to_string(r.command_id) +
+                              " from " + r.sender + ": " + to_string(r.result) +
+                              (r.reason.empty() ? "" : ": " + r.reason));
         }
       }
       const helmtune::Autopilot& ap = sup.autopilot();
-      for (const auto& e : sup.autopilot().take_events()) log_line(e.time_s, e.text);
+      for (const auto& e : sup.autopilot().take_events()) report(e, "autopilot");
 
       publish(telemetry_w, helmtune::agent::to_msg(ap, vid, mono_ns(), seq++));
       if (ap.experiment_progressed()) {
@@ -265,7 +302,9 @@ int main(int argc, char** argv) {
         try {
           store.save(*g);
         } catch (const std::exception& e) {
-          log_line(sim_t, std::string("warning: approved gains not saved: ") + e.what());
+          report({Severity::kError, sim_t, std::string("approved gains not saved: ") + e.what()},
+                 "gains");
+          standing_warning = std::string("approved gains not saved: ") + e.what();
         }
       }
       if (sup.take_active_gains_changed()) {
@@ -290,15 +329,43 @@ int main(int argc, char** argv) {
                                                                     : -1.0);
         s.simulated(true);
         s.speed_factor(speed);
-        s.ground_stations_seen(static_cast<std::uint32_t>(sup.ground_stations_seen()));
-        const double since = sup.since_ground_contact_s(link_t);
-        s.last_ground_contact_s(std::isfinite(since) ? since : -1.0);
-        publish(status_w, s);
+        if (command_r.dropped() > commands_dropped) {
+          const std::uint64_t n = command_r.dropped() - commands_dropped;
+          commands_dropped = command_r.dropped();
+          gate.count_dropped(n);
+          std::string who;
+          for (const auto& d : command_r.drops()) {
+            who += (who.empty() ? "" : ", ") + d.newest.sender() + " (" +
+                   std::to_string(d.dropped) + ")";
+          }
+          report({Severity::kWarning, sim_t,
+                  std::to_string(n) + " commands dropped: more than the agent reads per sender" +
+                      (who.empty() ? std::string() : "; dropped so far from " + who)},
+                 "commands");
+        }
         if (recorder) {
           const std::string w = recorder->status().warning;
-          if (!w.empty() && w != last_record_warning) log_line(sim_t, "warning: " + w);
+          if (!w.empty() && w != last_record_warning) {
+            report({Severity::kWarning, sim_t, w}, "recording");
+            standing_warning = w;
+          }
           last_record_warning = w;
         }
+        const helmtune::agent::CommandCounters& cc = gate.counters();
+        s.ground_stations_seen(static_cast<std::uint32_t>(
+            gate.senders_heard_within(config.safety.ground_link_timeout_s, link_t)));
+        const double since = gate.since_contact_s(link_t);
+        s.last_ground_contact_s(std::isfinite(since) ? since : -1.0);
+        s.commands_received(cc.received);
+        s.commands_rejected(cc.rejected);
+        s.commands_expired(cc.expired);
+        s.commands_duplicate(cc.duplicate);
+        s.commands_dropped(cc.dropped);
+        s.heartbeats_received(cc.heartbeats);
+        s.senders_tracked(static_cast<std::uint32_t>(gate.senders_tracked()));
+        s.senders_evicted(cc.evicted);
+        s.warning(standing_warning);
+        publish(status_w, s);
       }
       stats.add_cpu(thread_cpu_s() - cpu0);
     }

@@ -6,7 +6,7 @@ namespace helmtune::agent {
 
 bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
   const auto kind = static_cast<std::uint32_t>(in.kind());
-  if (kind > static_cast<std::uint32_t>(msg::CMD_HEARTBEAT)) {
+  if (kind > static_cast<std::uint32_t>(msg::CMD_IDLE)) {
     error = "unknown command kind " + std::to_string(kind);
     return false;
   }
@@ -19,8 +19,18 @@ bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
     error = "command without a sender";
     return false;
   }
-  out.command_id = in.command_id();
+  if (in.session() == 0) {
+    error = "command without a session (session 0)";
+    return false;
+  }
+  if (in.command_id() == 0) {
+    error = "command_id 0: commands are numbered from 1 in a session";
+    return false;
+  }
   out.sender = in.sender();
+  out.session = in.session();
+  out.command_id = in.command_id();
+  out.stamp_ns = in.stamp_ns();
   out.kind = static_cast<CommandKind>(kind);  // same order as the IDL enum
   out.heading_rad = in.heading_rad();
   out.rudder_rad = in.rudder_rad();
@@ -40,13 +50,50 @@ msg::CommandAck to_msg(const CommandReply& r, const std::string& vehicle_id,
                        std::int64_t stamp_ns) {
   msg::CommandAck a;
   a.vehicle_id(vehicle_id);
-  a.command_id(r.command_id);
   a.sender(r.sender);
+  a.session(r.session);
+  a.command_id(r.command_id);
   a.kind(static_cast<msg::CommandKind>(static_cast<std::uint32_t>(r.kind)));
-  a.result(r.accepted ? msg::RESULT_ACCEPTED : msg::RESULT_REJECTED);
+  switch (r.result) {
+    case CommandResult::kAccepted: a.result(msg::RESULT_ACCEPTED); break;
+    case CommandResult::kRejected: a.result(msg::RESULT_REJECTED); break;
+    case CommandResult::kExpired: a.result(msg::RESULT_EXPIRED); break;
+  }
   a.reason(r.reason);
   a.stamp_ns(stamp_ns);
   return a;
+}
+
+msg::CommandAck rejection_msg(const msg::Command& in, const std::string& reason,
+                              std::int64_t stamp_ns) {
+  msg::CommandAck a;
+  a.vehicle_id(in.vehicle_id());
+  a.sender(in.sender());
+  a.session(in.session());
+  a.command_id(in.command_id());
+  const bool known =
+      static_cast<std::uint32_t>(in.kind()) <= static_cast<std::uint32_t>(msg::CMD_IDLE);
+  a.kind(known ? in.kind() : msg::CMD_IDLE);
+  a.result(msg::RESULT_REJECTED);
+  a.reason(reason);
+  a.stamp_ns(stamp_ns);
+  return a;
+}
+
+msg::AgentEvent to_msg(const helmtune::AutopilotEvent& e, const std::string& vehicle_id,
+                       const std::string& source, std::int64_t stamp_ns) {
+  msg::AgentEvent m;
+  m.vehicle_id(vehicle_id);
+  m.stamp_ns(stamp_ns);
+  m.loop_time_s(e.time_s);
+  switch (e.severity) {
+    case AutopilotEvent::Severity::kInfo: m.severity(msg::EVENT_INFO); break;
+    case AutopilotEvent::Severity::kWarning: m.severity(msg::EVENT_WARNING); break;
+    case AutopilotEvent::Severity::kError: m.severity(msg::EVENT_ERROR); break;
+  }
+  m.source(source);
+  m.text(e.text);
+  return m;
 }
 
 namespace {

@@ -11,9 +11,17 @@
 
 namespace helmtune::agent {
 
-// Rejects (with the reason) a command whose enums are out of range.
+// Rejects (with the reason) a command whose enums are out of range or that has no sender,
+// session or command_id.
 bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error);
 msg::CommandAck to_msg(const CommandReply& r, const std::string& vehicle_id, std::int64_t stamp_ns);
+// The reply to a command from_msg refused: REJECTED with `reason`, kind as sent (or IDLE if
+// the kind itself is out of range).
+msg::CommandAck rejection_msg(const msg::Command& in, const std::string& reason,
+                              std::int64_t stamp_ns);
+// What an operator should read, from `source` ("autopilot", "link", "commands", ...).
+msg::AgentEvent to_msg(const helmtune::AutopilotEvent& e, const std::string& vehicle_id,
+                       const std::string& source, std::int64_t stamp_ns);
 
 msg::Telemetry to_msg(const Autopilot& ap, const std::string& vehicle_id, std::int64_t stamp_ns,
                       std::uint32_t seq);

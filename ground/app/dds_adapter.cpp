@@ -68,6 +68,8 @@ ProposalState from_msg(msg::ProposalState s) {
       return ProposalState::kRejected;
     case msg::PROPOSAL_SUPERSEDED:
       return ProposalState::kSuperseded;
+    case msg::PROPOSAL_APPROVING:
+      return ProposalState::kApproving;
   }
   return ProposalState::kSuperseded;
 }
@@ -90,10 +92,32 @@ CommandKind from_msg(msg::CommandKind k) {
       return CommandKind::kManualRudder;
     case msg::CMD_IDLE:
       return CommandKind::kIdle;
-    case msg::CMD_HEARTBEAT:
-      return CommandKind::kHeartbeat;
   }
-  return CommandKind::kHeartbeat;
+  return CommandKind::kIdle;
+}
+
+AckResult from_msg(msg::CommandResult r) {
+  switch (r) {
+    case msg::RESULT_ACCEPTED:
+      return AckResult::kAccepted;
+    case msg::RESULT_REJECTED:
+      return AckResult::kRejected;
+    case msg::RESULT_EXPIRED:
+      return AckResult::kExpired;
+  }
+  return AckResult::kRejected;
+}
+
+EventLevel from_msg(msg::EventSeverity s) {
+  switch (s) {
+    case msg::EVENT_INFO:
+      return EventLevel::kInfo;
+    case msg::EVENT_WARNING:
+      return EventLevel::kWarning;
+    case msg::EVENT_ERROR:
+      return EventLevel::kError;
+  }
+  return EventLevel::kError;
 }
 
 msg::CommandKind to_msg(CommandKind k) {
@@ -114,10 +138,8 @@ msg::CommandKind to_msg(CommandKind k) {
       return msg::CMD_MANUAL_RUDDER;
     case CommandKind::kIdle:
       return msg::CMD_IDLE;
-    case CommandKind::kHeartbeat:
-      return msg::CMD_HEARTBEAT;
   }
-  return msg::CMD_HEARTBEAT;
+  return msg::CMD_IDLE;
 }
 
 msg::Estimator to_msg(Estimator e) {
@@ -207,8 +229,9 @@ Ack from_msg(const msg::CommandAck& m) {
   Ack a;
   a.command_id = m.command_id();
   a.sender = m.sender();
+  a.session = m.session();
   a.kind = from_msg(m.kind());
-  a.accepted = m.result() == msg::RESULT_ACCEPTED;
+  a.result = from_msg(m.result());
   a.reason = m.reason();
   return a;
 }
@@ -221,14 +244,37 @@ AgentStatus from_msg(const msg::AgentStatus& m) {
   s.simulated = m.simulated();
   s.speed_factor = m.speed_factor();
   s.overruns = m.overruns();
+  s.commands_dropped = m.commands_dropped();
+  s.warning = m.warning();
   return s;
 }
 
-msg::Command to_msg(const CommandOut& c, const std::string& sender, std::int64_t stamp_ns) {
+AgentEvent from_msg(const msg::AgentEvent& m) {
+  AgentEvent e;
+  e.loop_time_s = m.loop_time_s();
+  e.level = from_msg(m.severity());
+  e.source = m.source();
+  e.text = m.text();
+  return e;
+}
+
+msg::Heartbeat to_msg(const HeartbeatOut& h, const std::string& sender, std::uint64_t session,
+                      std::int64_t stamp_ns) {
+  msg::Heartbeat m;
+  m.vehicle_id(h.vehicle_id);
+  m.sender(sender);
+  m.session(session);
+  m.stamp_ns(stamp_ns);
+  return m;
+}
+
+msg::Command to_msg(const CommandOut& c, const std::string& sender, std::uint64_t session,
+                    std::int64_t stamp_ns) {
   msg::Command m;
   m.vehicle_id(c.vehicle_id);
-  m.command_id(c.command_id);
   m.sender(sender);
+  m.session(session);
+  m.command_id(c.command_id);
   m.kind(to_msg(c.kind));
   m.heading_rad(c.heading_rad);
   m.rudder_rad(c.rudder_rad);

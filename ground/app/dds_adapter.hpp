@@ -16,7 +16,9 @@ RelayState from_msg(msg::RelayState s);              // unknown: kOff
 Estimator from_msg(msg::Estimator e);                // unknown: kKalman
 Phase from_msg(msg::IdentificationPhase p);          // unknown: kFailed
 ProposalState from_msg(msg::ProposalState s);        // unknown: kSuperseded
-CommandKind from_msg(msg::CommandKind k);            // unknown: kHeartbeat
+CommandKind from_msg(msg::CommandKind k);            // unknown: kIdle
+AckResult from_msg(msg::CommandResult r);            // unknown: kRejected
+EventLevel from_msg(msg::EventSeverity s);           // unknown: kError
 msg::CommandKind to_msg(CommandKind k);
 msg::Estimator to_msg(Estimator e);
 
@@ -27,9 +29,13 @@ Proposal from_msg(const msg::GainsProposal& m);
 ActiveGains from_msg(const msg::ActiveGains& m);
 Ack from_msg(const msg::CommandAck& m);
 AgentStatus from_msg(const msg::AgentStatus& m);
+AgentEvent from_msg(const msg::AgentEvent& m);
 
 // The command on the wire; parameters the view-model does not set (spread threshold, safety
-// band) are 0, the agent's configured default. stamp_ns: CLOCK_MONOTONIC when sent.
-msg::Command to_msg(const CommandOut& c, const std::string& sender, std::int64_t stamp_ns);
+// band) are 0, the agent's configured default. stamp_ns: CLOCK_MONOTONIC when first sent.
+msg::Command to_msg(const CommandOut& c, const std::string& sender, std::uint64_t session,
+                    std::int64_t stamp_ns);
+msg::Heartbeat to_msg(const HeartbeatOut& h, const std::string& sender, std::uint64_t session,
+                      std::int64_t stamp_ns);
 
 }  // namespace helmtune::ground

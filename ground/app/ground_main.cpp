@@ -16,9 +16,11 @@
 #include <exception>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <thread>
 #include <vector>
@@ -41,8 +43,9 @@ using std::chrono::milliseconds;
 
 constexpr int kExitUsage = 2;
 constexpr milliseconds kFramePeriod{100};
-// The agent's ack writer may not have matched our reader when it answers; it acknowledges a
-// repeated command_id again without executing it twice, so unacknowledged commands are resent.
+// The agent's ack writer may not have matched our reader when it answers; it answers a resend
+// (same session, command_id and stamp) with its first reply without executing it twice, so
+// unacknowledged commands are resent.
 constexpr double kResendPeriodS = 0.5;
 constexpr double kResendForS = 5.0;
 constexpr std::size_t kRememberedAcks = 256;
@@ -80,6 +83,12 @@ std::string clock_text(std::time_t now = std::time(nullptr)) {
   char buffer[16];
   std::strftime(buffer, sizeof buffer, "%H:%M:%S", &tm);
   return buffer;
+}
+
+std::uint64_t random_session() {
+  std::random_device device;
+  std::uniform_int_distribution<std::uint64_t> any(1, std::numeric_limits<std::uint64_t>::max());
+  return any(device);
 }
 
 std::string default_sender() {
@@ -200,6 +209,7 @@ class Station {
   Station(const Options& options, ViewModelConfig config,
           std::unique_ptr<recording::Recorder> recorder)
       : sender_(config.sender),
+        session_(config.session),
         preselect_(options.vehicle),
         window_s_(config.chart_window_s),
         node_(make_node(options)),
@@ -209,7 +219,9 @@ class Station {
         gains_(node_),
         acks_(node_),
         status_(node_),
+        events_r_(node_),
         commands_(node_),
+        heartbeats_(node_),
         recorder_(std::move(recorder)),
         vm_(with_recording(std::move(config), recorder_ != nullptr)) {}
 
@@ -220,8 +232,10 @@ class Station {
       const double now = mono_s();
       drain(now);
       read_keys(now);
-      if (std::optional<CommandOut> beat = vm_.heartbeat(now)) {
-        write(to_msg(*beat, sender_, mono_ns()));
+      if (std::optional<HeartbeatOut> beat = vm_.heartbeat(now)) {
+        const msg::Heartbeat m = to_msg(*beat, sender_, session_, mono_ns());
+        heartbeats_.write(m);
+        record(m);
       }
       resend(now);
       Screen s = vm_.screen(now);
@@ -308,9 +322,14 @@ class Station {
       record(m);
       if (admit(m.vehicle_id())) vm_.on_status(m.vehicle_id(), from_msg(m), now);
     }
+    for (const auto& m : events_r_.take_all()) {
+      record(m);
+      if (admit(m.vehicle_id())) vm_.on_agent_event(m.vehicle_id(), from_msg(m), now);
+    }
     for (const auto& m : acks_.take_all()) {
       record(m);
-      if (m.sender() != sender_) continue;  // answers to other stations
+      // Answers to other stations, or to this station's previous run.
+      if (m.sender() != sender_ || m.session() != session_) continue;
       outstanding_.erase(m.command_id());
       // A resent command is acknowledged again: the view-model hears of it once.
       if (std::find(acked_.begin(), acked_.end(), m.command_id()) != acked_.end()) continue;
@@ -329,11 +348,9 @@ class Station {
   }
 
   void send(const CommandOut& c, double now) {
-    const msg::Command command = to_msg(c, sender_, mono_ns());
+    const msg::Command command = to_msg(c, sender_, session_, mono_ns());
     write(command);
-    if (c.kind != CommandKind::kHeartbeat) {
-      outstanding_[c.command_id] = {command, now, now + kResendPeriodS};
-    }
+    outstanding_[c.command_id] = {command, now, now + kResendPeriodS};
   }
 
   void resend(double now) {
@@ -344,7 +361,7 @@ class Station {
         continue;
       }
       if (now >= o.next_send_s) {
-        write(o.command);  // same command_id: executed once
+        write(o.command);  // same command_id and stamp: executed once
         o.next_send_s = now + kResendPeriodS;
       }
       ++it;
@@ -352,6 +369,7 @@ class Station {
   }
 
   std::string sender_;
+  std::uint64_t session_;
   std::string preselect_;
   bool preselect_seen_ = false;
   double window_s_;
@@ -362,7 +380,9 @@ class Station {
   transport::Reader<msg::ActiveGains> gains_;
   transport::Reader<msg::CommandAck> acks_;
   transport::Reader<msg::AgentStatus> status_;
+  transport::Reader<msg::AgentEvent> events_r_;
   transport::Writer<msg::Command> commands_;
+  transport::Writer<msg::Heartbeat> heartbeats_;
   std::unique_ptr<recording::Recorder> recorder_;
   std::string recorder_warning_;
   ViewModel vm_;
@@ -523,12 +543,9 @@ int run(int argc, char** argv) {
   ViewModelConfig config;
   config.sender = options.sender.empty() ? default_sender() : options.sender;
   config.lost_after_s = options.link_timeout_s;
-  // The agent answers a repeated (sender, command_id) without executing it: a restarted
-  // station with the same name must not start again at 1.
-  config.first_command_id = static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(
-          std::chrono::system_clock::now().time_since_epoch())
-          .count());
+  // A new session per run: commands are numbered from 1 in it, and the agent never takes
+  // them for repeats of a previous run's with the same sender name.
+  config.session = random_session();
   config.stale_after_s = std::min(config.stale_after_s, options.link_timeout_s / 2.0);
   if (!options.config_file.empty()) {
     try {

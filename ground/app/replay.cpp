@@ -24,7 +24,9 @@ bool decode(const mcap::Message& raw, ReplayMessage& out) {
   T m;
   if (!transport::from_cdr(raw.data.data(), raw.data.size(), m)) return false;
   out.vehicle = m.vehicle_id();
-  if constexpr (!std::is_same_v<T, msg::Command>) out.payload = from_msg(m);
+  if constexpr (!std::is_same_v<T, msg::Command> && !std::is_same_v<T, msg::Heartbeat>) {
+    out.payload = from_msg(m);
+  }
   return true;
 }
 
@@ -36,6 +38,8 @@ bool decode(std::string_view topic_name, const mcap::Message& raw, ReplayMessage
   if (topic_name == topic::kCommandAck) return decode<msg::CommandAck>(raw, out);
   if (topic_name == topic::kAgentStatus) return decode<msg::AgentStatus>(raw, out);
   if (topic_name == topic::kCommand) return decode<msg::Command>(raw, out);
+  if (topic_name == topic::kHeartbeat) return decode<msg::Heartbeat>(raw, out);
+  if (topic_name == topic::kEvent) return decode<msg::AgentEvent>(raw, out);
   return false;
 }
 
@@ -50,6 +54,7 @@ struct Feeder {
   void operator()(const ActiveGains& g) const { vm.on_active_gains(vehicle, g, now_s); }
   void operator()(const Ack& a) const { vm.on_ack(vehicle, a, now_s); }
   void operator()(const AgentStatus& s) const { vm.on_status(vehicle, s, now_s); }
+  void operator()(const AgentEvent& e) const { vm.on_agent_event(vehicle, e, now_s); }
 };
 
 }  // namespace

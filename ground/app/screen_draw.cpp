@@ -460,6 +460,8 @@ const char* proposal_state_text(ProposalState p) {
       return "REJECTED";
     case ProposalState::kSuperseded:
       return "SUPERSEDED";
+    case ProposalState::kApproving:
+      return "APPROVING";
   }
   return "?";
 }
@@ -608,7 +610,14 @@ std::string fit_footer(const std::string& legend, int width) {
 
 void status_and_footer(const Screen& s) {
   const int w = cols(), h = rows();
-  if (!s.pending.empty()) put(h - 2, 0, w, "> " + s.pending, A_BOLD);
+  if (!s.pending.empty()) {
+    put(h - 2, 0, w, "> " + s.pending, A_BOLD);
+  } else if (!s.agent_alert.empty()) {
+    // The agent's newest warning or error stays in view until a command is pending.
+    put(h - 2, 0, w,
+        std::string(severity_marker(s.agent_alert_severity)) + " agent: " + s.agent_alert,
+        severity_attr(s.agent_alert_severity));
+  }
   std::string footer = fit_footer(s.footer, w);
   footer.resize(static_cast<std::size_t>(std::max(w, 0)), ' ');
   put(h - 1, 0, w, footer, A_REVERSE);

@@ -76,6 +76,8 @@ std::string enum_name(msg::ProposalState v) {
       return "PROPOSAL_REJECTED";
     case msg::PROPOSAL_SUPERSEDED:
       return "PROPOSAL_SUPERSEDED";
+    case msg::PROPOSAL_APPROVING:
+      return "PROPOSAL_APPROVING";
   }
   return std::to_string(static_cast<int>(v));
 }
@@ -98,8 +100,6 @@ std::string enum_name(msg::CommandKind v) {
       return "CMD_MANUAL_RUDDER";
     case msg::CMD_IDLE:
       return "CMD_IDLE";
-    case msg::CMD_HEARTBEAT:
-      return "CMD_HEARTBEAT";
   }
   return std::to_string(static_cast<int>(v));
 }
@@ -110,6 +110,20 @@ std::string enum_name(msg::CommandResult v) {
       return "RESULT_ACCEPTED";
     case msg::RESULT_REJECTED:
       return "RESULT_REJECTED";
+    case msg::RESULT_EXPIRED:
+      return "RESULT_EXPIRED";
+  }
+  return std::to_string(static_cast<int>(v));
+}
+
+std::string enum_name(msg::EventSeverity v) {
+  switch (v) {
+    case msg::EVENT_INFO:
+      return "EVENT_INFO";
+    case msg::EVENT_WARNING:
+      return "EVENT_WARNING";
+    case msg::EVENT_ERROR:
+      return "EVENT_ERROR";
   }
   return std::to_string(static_cast<int>(v));
 }
@@ -194,8 +208,9 @@ void fields(const msg::ActiveGains& m, Row& r) {
 
 void fields(const msg::Command& m, Row& r) {
   r.add("vehicle_id", m.vehicle_id());
-  r.add("command_id", m.command_id());
   r.add("sender", m.sender());
+  r.add("session", m.session());
+  r.add("command_id", m.command_id());
   r.add("kind", m.kind());
   r.add("heading_rad", m.heading_rad());
   r.add("rudder_rad", m.rudder_rad());
@@ -212,8 +227,9 @@ void fields(const msg::Command& m, Row& r) {
 
 void fields(const msg::CommandAck& m, Row& r) {
   r.add("vehicle_id", m.vehicle_id());
-  r.add("command_id", m.command_id());
   r.add("sender", m.sender());
+  r.add("session", m.session());
+  r.add("command_id", m.command_id());
   r.add("kind", m.kind());
   r.add("result", m.result());
   r.add("reason", m.reason());
@@ -237,6 +253,31 @@ void fields(const msg::AgentStatus& m, Row& r) {
   r.add("speed_factor", m.speed_factor());
   r.add("ground_stations_seen", m.ground_stations_seen());
   r.add("last_ground_contact_s", m.last_ground_contact_s());
+  r.add("commands_received", m.commands_received());
+  r.add("commands_rejected", m.commands_rejected());
+  r.add("commands_expired", m.commands_expired());
+  r.add("commands_duplicate", m.commands_duplicate());
+  r.add("commands_dropped", m.commands_dropped());
+  r.add("heartbeats_received", m.heartbeats_received());
+  r.add("senders_tracked", m.senders_tracked());
+  r.add("senders_evicted", m.senders_evicted());
+  r.add("warning", m.warning());
+}
+
+void fields(const msg::Heartbeat& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("sender", m.sender());
+  r.add("session", m.session());
+  r.add("stamp_ns", m.stamp_ns());
+}
+
+void fields(const msg::AgentEvent& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("stamp_ns", m.stamp_ns());
+  r.add("loop_time_s", m.loop_time_s());
+  r.add("severity", m.severity());
+  r.add("source", m.source());
+  r.add("text", m.text());
 }
 
 std::string_view topic_of(transport::MessageType type) {

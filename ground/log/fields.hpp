@@ -47,6 +47,8 @@ void fields(const msg::ActiveGains& m, Row& r);
 void fields(const msg::Command& m, Row& r);
 void fields(const msg::CommandAck& m, Row& r);
 void fields(const msg::AgentStatus& m, Row& r);
+void fields(const msg::Heartbeat& m, Row& r);
+void fields(const msg::AgentEvent& m, Row& r);
 
 // Calls f.template operator()<T>() with the message class of `type`.
 template <typename F>
@@ -65,17 +67,22 @@ decltype(auto) with_type(transport::MessageType type, F&& f) {
     case transport::MessageType::kCommandAck:
       return f.template operator()<msg::CommandAck>();
     case transport::MessageType::kAgentStatus:
+      return f.template operator()<msg::AgentStatus>();
+    case transport::MessageType::kHeartbeat:
+      return f.template operator()<msg::Heartbeat>();
+    case transport::MessageType::kAgentEvent:
       break;
   }
-  return f.template operator()<msg::AgentStatus>();
+  return f.template operator()<msg::AgentEvent>();
 }
 
-// Every message type, in IDL order.
+// Every message type, in the order of transport::MessageType.
 inline constexpr transport::MessageType kAllTypes[] = {
     transport::MessageType::kTelemetry,     transport::MessageType::kIdentificationStatus,
     transport::MessageType::kGainsProposal, transport::MessageType::kActiveGains,
     transport::MessageType::kCommand,       transport::MessageType::kCommandAck,
-    transport::MessageType::kAgentStatus,
+    transport::MessageType::kAgentStatus,   transport::MessageType::kHeartbeat,
+    transport::MessageType::kAgentEvent,
 };
 
 std::string_view topic_of(transport::MessageType type);

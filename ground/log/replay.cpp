@@ -43,7 +43,9 @@ class Writers {
              std::unique_ptr<transport::Writer<msg::ActiveGains>>,
              std::unique_ptr<transport::Writer<msg::Command>>,
              std::unique_ptr<transport::Writer<msg::CommandAck>>,
-             std::unique_ptr<transport::Writer<msg::AgentStatus>>>
+             std::unique_ptr<transport::Writer<msg::AgentStatus>>,
+             std::unique_ptr<transport::Writer<msg::Heartbeat>>,
+             std::unique_ptr<transport::Writer<msg::AgentEvent>>>
       writers_;
 };
 

@@ -27,8 +27,9 @@ void configure(CLI::App& app, Options& options) {
   app.description(
       "Command-line client of helmtune-agent: sends one command and waits for its "
       "acknowledgment, or shows what the agent publishes.\n"
-      "Exit codes: 0 accepted (or watch/status done), 1 rejected, 2 no answer within the "
-      "timeout, 64 usage error, 70 DDS could not be set up.");
+      "Exit codes: 0 accepted (or watch/status/heartbeat done), 1 rejected, 2 no answer within "
+      "the timeout, 3 expired (the agent found the command older than its age limit and did "
+      "not execute it), 64 usage error, 70 DDS could not be set up.");
   app.require_subcommand(1);
   app.fallthrough();  // global options may follow the subcommand
 
@@ -41,8 +42,12 @@ void configure(CLI::App& app, Options& options) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--sender", options.sender, "Sender name (default: ctl-<hostname>-<pid>)");
+  app.add_option("--session", options.session,
+                 "Force the session (default: random, drawn at start)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--command-id", options.command_id,
-                 "Force the command_id (default: time-based, unique per sender)");
+                 "Force the command_id (default: 1, the session's first)")
+      ->check(CLI::PositiveNumber);
   app.add_option("--profiles", options.profiles_file,
                  "Fast DDS XML profiles file (participant QoS from --profile)")
       ->check(CLI::ExistingFile);
@@ -102,8 +107,9 @@ void configure(CLI::App& app, Options& options) {
   manual->add_option("DEG", options.rudder_deg, "Rudder angle [deg]")->required();
 
   command_subcommand(app, options, "idle", "Centre the rudder, no control (IDLE)", msg::CMD_IDLE);
-  command_subcommand(app, options, "heartbeat", "Keep the ground link alive (HEARTBEAT)",
-                     msg::CMD_HEARTBEAT);
+  CLI::App* heartbeat = app.add_subcommand(
+      "heartbeat", "Send one ground-contact heartbeat (helmtune/heartbeat; not acknowledged)");
+  heartbeat->callback([&options] { options.action = Action::kHeartbeat; });
 
   CLI::App* watch =
       app.add_subcommand("watch",
@@ -116,7 +122,8 @@ void configure(CLI::App& app, Options& options) {
   watch->add_option("--duration", options.duration_s, "Stop after S seconds")
       ->check(CLI::NonNegativeNumber);
   watch->add_flag("--json", options.json, "One JSON object per line");
-  watch->add_flag("--heartbeat", options.heartbeat, "Send HEARTBEAT commands at 1 Hz meanwhile");
+  watch->add_flag("--heartbeat", options.heartbeat,
+                  "Send ground-contact heartbeats at 1 Hz meanwhile");
   watch->callback([&options] {
     options.action = Action::kWatch;
     options.topic_list = *parse_topics(options.topics);
@@ -145,7 +152,6 @@ msg::Command command_for(const Options& options, const CommandHeader& header) {
       return manual_rudder_command(header, options.rudder_deg);
     case msg::CMD_ABORT:
     case msg::CMD_IDLE:
-    case msg::CMD_HEARTBEAT:
       break;
   }
   return make_command(header, options.kind);

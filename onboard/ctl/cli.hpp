@@ -13,7 +13,7 @@
 
 namespace helmtune::ctl {
 
-enum class Action { kCommand, kWatch, kStatus };
+enum class Action { kCommand, kHeartbeat, kWatch, kStatus };
 
 struct Options {
   // Global.
@@ -21,14 +21,15 @@ struct Options {
   int domain = -1;  // < 0: transport::default_domain_id()
   double timeout_s = 5.0;
   std::string sender;                       // empty: default_sender()
-  std::optional<std::uint64_t> command_id;  // unset: initial_command_id()
+  std::optional<std::uint64_t> session;     // unset: random_session()
+  std::optional<std::uint64_t> command_id;  // unset: 1, the session's first
   std::string profiles_file;
   std::string profile = "helmtune_participant";
   bool network = false;
 
   // The subcommand.
   Action action = Action::kCommand;
-  msg::CommandKind kind = msg::CMD_HEARTBEAT;
+  msg::CommandKind kind = msg::CMD_IDLE;
   double heading_deg = 0.0;
   double rudder_deg = 0.0;
   std::uint32_t proposal_id = 0;
@@ -36,7 +37,7 @@ struct Options {
   ExperimentParams experiment;
 
   // watch / status.
-  std::string topics = "telemetry,identification,proposal,gains,status,acks";
+  std::string topics = "telemetry,identification,proposal,gains,status,acks,events";
   std::vector<Topic> topic_list;  // parsed from `topics`
   std::optional<std::uint64_t> count;
   std::optional<double> duration_s;

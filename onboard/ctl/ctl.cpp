@@ -5,10 +5,11 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
+#include <random>
 
 #include <nlohmann/json.hpp>
 
@@ -97,8 +98,9 @@ double rad_to_deg(double rad) { return rad * (180.0 / std::numbers::pi); }
 msg::Command make_command(const CommandHeader& header, msg::CommandKind kind) {
   msg::Command command;
   command.vehicle_id(header.vehicle_id);
-  command.command_id(header.command_id);
   command.sender(header.sender);
+  command.session(header.session);
+  command.command_id(header.command_id);
   command.kind(kind);
   command.heading_rad(0.0);
   command.rudder_rad(0.0);
@@ -163,8 +165,13 @@ msg::Command idle_command(const CommandHeader& header) {
   return make_command(header, msg::CMD_IDLE);
 }
 
-msg::Command heartbeat_command(const CommandHeader& header) {
-  return make_command(header, msg::CMD_HEARTBEAT);
+msg::Heartbeat heartbeat_message(const CommandHeader& header) {
+  msg::Heartbeat beat;
+  beat.vehicle_id(header.vehicle_id);
+  beat.sender(header.sender);
+  beat.session(header.session);
+  beat.stamp_ns(header.stamp_ns);
+  return beat;
 }
 
 std::optional<msg::Estimator> parse_estimator(std::string_view text) {
@@ -252,6 +259,8 @@ std::string_view to_string(msg::ProposalState state) {
       return "REJECTED";
     case msg::PROPOSAL_SUPERSEDED:
       return "SUPERSEDED";
+    case msg::PROPOSAL_APPROVING:
+      return "APPROVING";
   }
   return "UNKNOWN";
 }
@@ -274,8 +283,6 @@ std::string_view to_string(msg::CommandKind kind) {
       return "MANUAL_RUDDER";
     case msg::CMD_IDLE:
       return "IDLE";
-    case msg::CMD_HEARTBEAT:
-      return "HEARTBEAT";
   }
   return "UNKNOWN";
 }
@@ -286,6 +293,20 @@ std::string_view to_string(msg::CommandResult result) {
       return "ACCEPTED";
     case msg::RESULT_REJECTED:
       return "REJECTED";
+    case msg::RESULT_EXPIRED:
+      return "EXPIRED";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view to_string(msg::EventSeverity severity) {
+  switch (severity) {
+    case msg::EVENT_INFO:
+      return "INFO";
+    case msg::EVENT_WARNING:
+      return "WARNING";
+    case msg::EVENT_ERROR:
+      return "ERROR";
   }
   return "UNKNOWN";
 }
@@ -298,11 +319,20 @@ std::string ack_verdict(const msg::CommandAck& ack) {
 }
 
 int ack_exit_code(const msg::CommandAck& ack) {
-  return ack.result() == msg::RESULT_ACCEPTED ? kExitAccepted : kExitRejected;
+  switch (ack.result()) {
+    case msg::RESULT_ACCEPTED:
+      return kExitAccepted;
+    case msg::RESULT_EXPIRED:
+      return kExitExpired;
+    case msg::RESULT_REJECTED:
+      break;
+  }
+  return kExitRejected;
 }
 
 bool answers(const msg::CommandAck& ack, const msg::Command& command) {
-  return ack.command_id() == command.command_id() && ack.sender() == command.sender();
+  return ack.sender() == command.sender() && ack.session() == command.session() &&
+         ack.command_id() == command.command_id();
 }
 
 std::string_view to_string(Topic topic) { return kTopicNames[static_cast<int>(topic)]; }
@@ -417,7 +447,16 @@ std::string format_line(const msg::AgentStatus& m) {
       .add("simulated", m.simulated() ? "yes" : "no")
       .add("speed", general(m.speed_factor()))
       .add("ground_stations", std::to_string(m.ground_stations_seen()))
-      .add("last_ground", fixed(m.last_ground_contact_s(), 1));
+      .add("last_ground", fixed(m.last_ground_contact_s(), 1))
+      .add("cmds", std::to_string(m.commands_received()))
+      .add("rejected", std::to_string(m.commands_rejected()))
+      .add("expired", std::to_string(m.commands_expired()))
+      .add("duplicate", std::to_string(m.commands_duplicate()))
+      .add("dropped", std::to_string(m.commands_dropped()))
+      .add("heartbeats", std::to_string(m.heartbeats_received()))
+      .add("senders", std::to_string(m.senders_tracked()))
+      .add("evicted", std::to_string(m.senders_evicted()));
+  if (!m.warning().empty()) line.add("warning", quote_value(m.warning()));
   return line.str();
 }
 
@@ -426,9 +465,20 @@ std::string format_line(const msg::CommandAck& m) {
   line.add("vehicle", m.vehicle_id())
       .add("id", std::to_string(m.command_id()))
       .add("sender", quote_value(m.sender()))
+      .add("session", std::to_string(m.session()))
       .add("kind", to_string(m.kind()))
       .add("result", to_string(m.result()));
   if (!m.reason().empty()) line.add("reason", quote_value(m.reason()));
+  return line.str();
+}
+
+std::string format_line(const msg::AgentEvent& m) {
+  Line line("event");
+  line.add("vehicle", m.vehicle_id())
+      .add("t", fixed(m.loop_time_s(), 3))
+      .add("severity", to_string(m.severity()))
+      .add("source", m.source())
+      .add("text", quote_value(m.text()));
   return line.str();
 }
 
@@ -525,15 +575,40 @@ std::string format_json(const msg::AgentStatus& m) {
               {"simulated", m.simulated()},
               {"speed_factor", m.speed_factor()},
               {"ground_stations_seen", m.ground_stations_seen()},
-              {"last_ground_contact_s", m.last_ground_contact_s()}}
+              {"last_ground_contact_s", m.last_ground_contact_s()},
+              {"commands_received", m.commands_received()},
+              {"commands_rejected", m.commands_rejected()},
+              {"commands_expired", m.commands_expired()},
+              {"commands_duplicate", m.commands_duplicate()},
+              {"commands_dropped", m.commands_dropped()},
+              {"heartbeats_received", m.heartbeats_received()},
+              {"senders_tracked", m.senders_tracked()},
+              {"senders_evicted", m.senders_evicted()},
+              {"warning", m.warning()}}
       .dump();
 }
 
 std::string format_json(const msg::CommandAck& m) {
-  return json{
-      {"topic", "acks"},      {"vehicle_id", m.vehicle_id()}, {"command_id", m.command_id()},
-      {"sender", m.sender()}, {"kind", to_string(m.kind())},  {"result", to_string(m.result())},
-      {"reason", m.reason()}, {"stamp_ns", m.stamp_ns()}}
+  return json{{"topic", "acks"},
+              {"vehicle_id", m.vehicle_id()},
+              {"sender", m.sender()},
+              {"session", m.session()},
+              {"command_id", m.command_id()},
+              {"kind", to_string(m.kind())},
+              {"result", to_string(m.result())},
+              {"reason", m.reason()},
+              {"stamp_ns", m.stamp_ns()}}
+      .dump();
+}
+
+std::string format_json(const msg::AgentEvent& m) {
+  return json{{"topic", "events"},
+              {"vehicle_id", m.vehicle_id()},
+              {"stamp_ns", m.stamp_ns()},
+              {"loop_time_s", m.loop_time_s()},
+              {"severity", to_string(m.severity())},
+              {"source", m.source()},
+              {"text", m.text()}}
       .dump();
 }
 
@@ -545,11 +620,10 @@ std::string default_sender() {
   return "ctl-" + std::string(host.data()) + "-" + std::to_string(getpid());
 }
 
-std::uint64_t initial_command_id() {
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                      std::chrono::system_clock::now().time_since_epoch())
-                      .count();
-  return ns > 0 ? static_cast<std::uint64_t>(ns) : 1;
+std::uint64_t random_session() {
+  std::random_device device;
+  std::uniform_int_distribution<std::uint64_t> any(1, std::numeric_limits<std::uint64_t>::max());
+  return any(device);
 }
 
 }  // namespace helmtune::ctl

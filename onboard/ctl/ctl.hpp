@@ -16,6 +16,7 @@ namespace helmtune::ctl {
 inline constexpr int kExitAccepted = 0;
 inline constexpr int kExitRejected = 1;
 inline constexpr int kExitTimeout = 2;
+inline constexpr int kExitExpired = 3;    // the agent found the command too old: not executed
 inline constexpr int kExitUsage = 64;     // EX_USAGE
 inline constexpr int kExitSoftware = 70;  // EX_SOFTWARE: DDS could not be set up
 
@@ -26,8 +27,9 @@ double rad_to_deg(double rad);
 struct CommandHeader {
   std::string vehicle_id;
   std::string sender;
-  std::uint64_t command_id = 0;
-  std::int64_t stamp_ns = 0;
+  std::uint64_t session = 0;     // random_session(), once per run
+  std::uint64_t command_id = 0;  // 1, 2, ... in the session
+  std::int64_t stamp_ns = 0;     // CLOCK_MONOTONIC when first sent
 };
 
 // START_EXPERIMENT parameters in operator units; 0 = the agent's configured default.
@@ -50,7 +52,8 @@ msg::Command reject_command(const CommandHeader& header, std::uint32_t proposal_
 msg::Command set_estimator_command(const CommandHeader& header, msg::Estimator estimator);
 msg::Command manual_rudder_command(const CommandHeader& header, double rudder_deg);
 msg::Command idle_command(const CommandHeader& header);
-msg::Command heartbeat_command(const CommandHeader& header);
+// The ground-contact heartbeat (its own topic; not a command, not acknowledged).
+msg::Heartbeat heartbeat_message(const CommandHeader& header);
 
 // "EB" / "KF" (any case); nullopt otherwise.
 std::optional<msg::Estimator> parse_estimator(std::string_view text);
@@ -64,19 +67,21 @@ std::string_view to_string(msg::IdentificationPhase phase);
 std::string_view to_string(msg::ProposalState state);
 std::string_view to_string(msg::CommandKind kind);
 std::string_view to_string(msg::CommandResult result);
+std::string_view to_string(msg::EventSeverity severity);  // "INFO", "WARNING", "ERROR"
 
 // The command-line verdict on an ack: "ACCEPTED SET_HEADING id=7" or
 // "REJECTED SET_HEADING id=7: value out of range" (an accepted ack's detail follows ": " too).
 std::string ack_verdict(const msg::CommandAck& ack);
+// kExitAccepted, kExitRejected or kExitExpired.
 int ack_exit_code(const msg::CommandAck& ack);
 
-// True if `ack` answers `command` (same command_id and sender).
+// True if `ack` answers `command` (same sender, session and command_id).
 bool answers(const msg::CommandAck& ack, const msg::Command& command);
 
 // Topics `watch` can show.
-enum class Topic { kTelemetry, kIdentification, kProposal, kGains, kStatus, kAcks };
-inline constexpr std::string_view kTopicNames[] = {"telemetry", "identification", "proposal",
-                                                   "gains",     "status",         "acks"};
+enum class Topic { kTelemetry, kIdentification, kProposal, kGains, kStatus, kAcks, kEvents };
+inline constexpr std::string_view kTopicNames[] = {
+    "telemetry", "identification", "proposal", "gains", "status", "acks", "events"};
 std::string_view to_string(Topic topic);
 // Comma-separated topic names; nullopt naming nothing if one is unknown or the list is empty.
 std::optional<std::vector<Topic>> parse_topics(std::string_view list);
@@ -92,6 +97,7 @@ std::string format_line(const msg::GainsProposal& m);
 std::string format_line(const msg::ActiveGains& m);
 std::string format_line(const msg::AgentStatus& m);
 std::string format_line(const msg::CommandAck& m);
+std::string format_line(const msg::AgentEvent& m);
 
 // One JSON object on one line: {"topic": ..., then every field by its IDL name, SI units,
 // enumerators as names without prefix}.
@@ -101,10 +107,11 @@ std::string format_json(const msg::GainsProposal& m);
 std::string format_json(const msg::ActiveGains& m);
 std::string format_json(const msg::AgentStatus& m);
 std::string format_json(const msg::CommandAck& m);
+std::string format_json(const msg::AgentEvent& m);
 
 // "ctl-<hostname>-<pid>".
 std::string default_sender();
-// A time-based first command_id (nanoseconds since the Unix epoch), never 0.
-std::uint64_t initial_command_id();
+// A random nonzero session (std::random_device), drawn once per run.
+std::uint64_t random_session();
 
 }  // namespace helmtune::ctl

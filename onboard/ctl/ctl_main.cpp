@@ -25,7 +25,8 @@ using std::chrono::milliseconds;
 
 constexpr milliseconds kPollPeriod{10};
 // An ack can be lost if the agent answers before its ack writer has discovered our reader;
-// the agent acknowledges a repeated command_id again without executing it, so resend.
+// the agent answers a resend (same session, command_id and stamp) with its first reply
+// without executing it again, so resend.
 constexpr milliseconds kFirstResend{500};
 constexpr milliseconds kResendPeriod{1000};
 constexpr milliseconds kHeartbeatPeriod{1000};
@@ -82,6 +83,35 @@ std::string where(const Options& options, int domain) {
 
 void print(const std::string& line) { std::cout << line << '\n' << std::flush; }
 
+// This run's identity: one session, commands numbered from 1 (or as forced).
+CommandHeader make_header(const Options& options) {
+  CommandHeader header;
+  header.vehicle_id = options.vehicle;
+  header.sender = options.sender.empty() ? default_sender() : options.sender;
+  header.session = options.session.value_or(random_session());
+  header.command_id = options.command_id.value_or(1);
+  header.stamp_ns = now_ns();
+  return header;
+}
+
+int run_heartbeat(const Options& options, int domain) {
+  transport::Node node(node_options(options, domain));
+  transport::Writer<msg::Heartbeat> heartbeats(node);
+  if (!heartbeats.wait_for_matched(1, std::chrono::duration_cast<milliseconds>(
+                                          std::chrono::duration<double>(options.timeout_s)))) {
+    std::cerr << "helmtune-ctl: timeout: no agent for " << where(options, domain)
+              << " (nothing matched " << transport::topic::kHeartbeat << " within "
+              << seconds_text(options.timeout_s) << ")\n";
+    return kExitTimeout;
+  }
+  if (!heartbeats.write(heartbeat_message(make_header(options)))) {
+    std::cerr << "helmtune-ctl: DDS refused to send the heartbeat\n";
+    return kExitSoftware;
+  }
+  print("HEARTBEAT sent");
+  return kExitAccepted;
+}
+
 int run_command(const Options& options, int domain) {
   transport::Node node(node_options(options, domain));
   transport::Reader<msg::CommandAck> acks(node);
@@ -97,11 +127,7 @@ int run_command(const Options& options, int domain) {
     return kExitTimeout;
   }
 
-  CommandHeader header;
-  header.vehicle_id = options.vehicle;
-  header.sender = options.sender.empty() ? default_sender() : options.sender;
-  header.command_id = options.command_id.value_or(initial_command_id());
-  header.stamp_ns = now_ns();
+  const CommandHeader header = make_header(options);
   const msg::Command command = command_for(options, header);
 
   Clock::time_point next_send = Clock::now();
@@ -139,6 +165,7 @@ struct Readers {
   std::optional<transport::Reader<msg::ActiveGains>> gains;
   std::optional<transport::Reader<msg::AgentStatus>> status;
   std::optional<transport::Reader<msg::CommandAck>> acks;
+  std::optional<transport::Reader<msg::AgentEvent>> events;
 
   Readers(const transport::Node& node, const std::vector<Topic>& topics) {
     for (const Topic topic : topics) {
@@ -161,6 +188,9 @@ struct Readers {
         case Topic::kAcks:
           acks.emplace(node);
           break;
+        case Topic::kEvents:
+          events.emplace(node);
+          break;
       }
     }
   }
@@ -182,6 +212,7 @@ struct Readers {
     drain_one(gains);
     drain_one(status);
     drain_one(acks);
+    drain_one(events);
     return any;
   }
 };
@@ -189,13 +220,9 @@ struct Readers {
 int run_watch(const Options& options, int domain) {
   transport::Node node(node_options(options, domain));
   Readers readers(node, options.topic_list);
-  std::optional<transport::Writer<msg::Command>> heartbeats;
+  std::optional<transport::Writer<msg::Heartbeat>> heartbeats;
   if (options.heartbeat) heartbeats.emplace(node);
-
-  CommandHeader header;
-  header.vehicle_id = options.vehicle;
-  header.sender = options.sender.empty() ? default_sender() : options.sender;
-  header.command_id = options.command_id.value_or(initial_command_id());
+  CommandHeader header = make_header(options);
 
   const std::optional<Clock::time_point> end =
       options.duration_s ? std::optional(deadline_after(*options.duration_s)) : std::nullopt;
@@ -207,11 +234,10 @@ int run_watch(const Options& options, int domain) {
   Clock::time_point next_heartbeat = Clock::now();
 
   while (!done()) {
-    // The first heartbeat goes out as soon as the agent's command reader is matched.
+    // The first heartbeat goes out as soon as the agent's heartbeat reader is matched.
     if (heartbeats && Clock::now() >= next_heartbeat && heartbeats->matched_readers() > 0) {
       header.stamp_ns = now_ns();
-      heartbeats->write(heartbeat_command(header));
-      ++header.command_id;
+      heartbeats->write(heartbeat_message(header));
       next_heartbeat = Clock::now() + kHeartbeatPeriod;
     }
     const bool any = readers.drain([&](const auto& sample) {
@@ -241,6 +267,7 @@ int run_status(const Options& options, int domain) {
     void operator()(const msg::Telemetry& /*m*/) const {}
     void operator()(const msg::IdentificationStatus& /*m*/) const {}
     void operator()(const msg::CommandAck& /*m*/) const {}
+    void operator()(const msg::AgentEvent& /*m*/) const {}
   };
   const Keep keep{statuses, gains, proposals};
   const bool every_vehicle = options.vehicle == "*";
@@ -287,7 +314,8 @@ int run(const Options& options) {
       return kExitUsage;
     }
   }
-  const bool sends = options.action == Action::kCommand || options.heartbeat;
+  const bool sends = options.action == Action::kCommand || options.action == Action::kHeartbeat ||
+                     options.heartbeat;
   if (sends && options.vehicle == "*") {
     std::cerr << "helmtune-ctl: --vehicle '*' only selects what watch and status show; a "
                  "command needs one vehicle\n";
@@ -297,6 +325,8 @@ int run(const Options& options) {
     switch (options.action) {
       case Action::kCommand:
         return run_command(options, domain);
+      case Action::kHeartbeat:
+        return run_heartbeat(options, domain);
       case Action::kWatch:
         install_signal_handlers();
         return run_watch(options, domain);

@@ -6,6 +6,7 @@ target_compile_definitions(helmtune_agent_process_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"
                            HELMTUNE_MCAP_TS_DIR="${PROJECT_SOURCE_DIR}/tests/mcap/ts"
-                           HELMTUNE_LOG="$<TARGET_FILE:helmtune-log>")
+                           HELMTUNE_LOG="$<TARGET_FILE:helmtune-log>"
+                           HELMTUNE_CTL="$<TARGET_FILE:helmtune-ctl>")
 target_include_directories(helmtune_agent_process_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/mcap)
-add_dependencies(helmtune_agent_process_tests helmtune-agent helmtune-log)
+add_dependencies(helmtune_agent_process_tests helmtune-agent helmtune-log helmtune-ctl)

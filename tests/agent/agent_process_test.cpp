@@ -5,15 +5,18 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
-#include <map>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -120,13 +123,22 @@ class AgentFixture : public ::testing::Test {
   pid_t pid_ = -1;
 };
 
-// What a ground station sees and sends.
+std::int64_t mono_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// What a ground station sees and sends: one session, commands numbered from 1.
 class Client {
  public:
   explicit Client(const std::string& vehicle, const std::string& sender = "test-ground")
       : node_(test_domain(), sender),
         command_w(node_),
+        heartbeat_w(node_),
         ack_r(node_),
+        status_r(node_),
+        event_r(node_),
         telemetry_r(node_),
         ident_r(node_),
         proposal_r(node_),
@@ -135,17 +147,25 @@ class Client {
         sender_(sender) {}
 
   bool wait_matched() {
-    return command_w.wait_for_matched(1, 10s) && ack_r.wait_for_matched(1, 10s) &&
-           gains_r.wait_for_matched(1, 10s);
+    return command_w.wait_for_matched(1, 10s) && heartbeat_w.wait_for_matched(1, 10s) &&
+           ack_r.wait_for_matched(1, 10s) && gains_r.wait_for_matched(1, 10s);
   }
 
   // Sends and waits for the ack of this command id. Matching is seen from this side first:
-  // the agent's ack writer may not know this reader yet, so the same command (same id) is
-  // sent again every 500 ms; the agent acknowledges a repeat without executing it twice.
+  // the agent's ack writer may not know this reader yet, so the same command (same id and
+  // stamp) is sent again every 500 ms; the agent answers a repeat without executing it twice.
   std::optional<msg::CommandAck> send(msg::Command c, std::chrono::milliseconds timeout = 5s) {
+    c.command_id(++next_id_);
+    c.stamp_ns(mono_ns());
+    return send_as_is(c, timeout);
+  }
+  // Sends `c` with its own command_id and stamp_ns (this client's sender and session).
+  std::optional<msg::CommandAck> send_as_is(msg::Command c,
+                                            std::chrono::milliseconds timeout = 5s) {
     c.vehicle_id(vehicle_);
     c.sender(sender_);
-    c.command_id(++next_id_);
+    c.session(session_);
+    next_id_ = std::max(next_id_, c.command_id());
     const auto end = std::chrono::steady_clock::now() + timeout;
     auto next_send = std::chrono::steady_clock::now();
     while (std::chrono::steady_clock::now() < end) {
@@ -155,7 +175,9 @@ class Client {
       }
       ack_r.wait_for_data(50ms);
       for (const msg::CommandAck& a : ack_r.take_all()) {
-        if (a.command_id() == c.command_id() && a.sender() == sender_) return a;
+        if (a.command_id() == c.command_id() && a.sender() == sender_ && a.session() == session_) {
+          return a;
+        }
       }
     }
     return std::nullopt;
@@ -178,13 +200,15 @@ class Client {
     return send(c);
   }
   void heartbeat() {
-    msg::Command c;
-    c.kind(msg::CMD_HEARTBEAT);
-    c.vehicle_id(vehicle_);
-    c.sender(sender_);
-    c.command_id(++next_id_);
-    command_w.write(c);
+    msg::Heartbeat h;
+    h.vehicle_id(vehicle_);
+    h.sender(sender_);
+    h.session(session_);
+    h.stamp_ns(mono_ns());
+    heartbeat_w.write(h);
   }
+  std::uint64_t session() const { return session_; }
+  std::uint64_t last_id() const { return next_id_; }
 
   // Polls `pred` on arriving samples of `reader` until it holds or the timeout passes,
   // sending a heartbeat every 200 ms when `keep_alive`.
@@ -211,7 +235,10 @@ class Client {
 
  public:
   tp::Writer<msg::Command> command_w;
+  tp::Writer<msg::Heartbeat> heartbeat_w;
   tp::Reader<msg::CommandAck> ack_r;
+  tp::Reader<msg::AgentStatus> status_r;
+  tp::Reader<msg::AgentEvent> event_r;
   tp::Reader<msg::Telemetry> telemetry_r;
   tp::Reader<msg::IdentificationStatus> ident_r;
   tp::Reader<msg::GainsProposal> proposal_r;
@@ -220,7 +247,9 @@ class Client {
  private:
   std::string vehicle_;
   std::string sender_;
-  std::uint64_t next_id_ = 1000;
+  // Fixed per test process (no randomness in tests); the agent keys on (sender, session).
+  std::uint64_t session_ = 0x5E55'0000'0000ULL + static_cast<std::uint64_t>(getpid());
+  std::uint64_t next_id_ = 0;
 };
 
 ::testing::AssertionResult accepted(const std::optional<msg::CommandAck>& a) {
@@ -313,13 +342,11 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
     if (m.channel_id == channel["helmtune/command"]) {
       msg::Command c;
       ASSERT_TRUE(tp::from_cdr(m.data.data(), m.data.size(), c));
-      if (c.sender() == "test-ground" && c.kind() != msg::CMD_HEARTBEAT) {
-        commands.insert(c.command_id());
-      }
+      if (c.sender() == "test-ground") commands.insert(c.command_id());
     } else if (m.channel_id == channel["helmtune/command_ack"]) {
       msg::CommandAck a;
       ASSERT_TRUE(tp::from_cdr(m.data.data(), m.data.size(), a));
-      if (a.sender() == "test-ground" && a.kind() != msg::CMD_HEARTBEAT) acks.insert(a.command_id());
+      if (a.sender() == "test-ground") acks.insert(a.command_id());
     } else if (m.channel_id == channel["helmtune/proposal"]) {
       msg::GainsProposal p;
       ASSERT_TRUE(tp::from_cdr(m.data.data(), m.data.size(), p));
@@ -346,7 +373,7 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   ASSERT_EQ(status, 0) << out;
   const nlohmann::json official = nlohmann::json::parse(out).at("indexed");
   EXPECT_EQ(official.at("used_summary"), true);
-  ASSERT_EQ(official.at("channels").size(), 7u);
+  ASSERT_EQ(official.at("channels").size(), 9u);
   for (const auto& c : official.at("channels")) {
     EXPECT_EQ(c.at("message_encoding"), "cdr");
     EXPECT_EQ(c.at("schema_name").get<std::string>().rfind("helmtune::msg::", 0), 0u);
@@ -469,6 +496,137 @@ TEST_F(AgentFixture, BadConfigStopsTheAgentBeforeItStartsNamingTheKey) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 2);
   EXPECT_NE(agent_log().find("compass.rate_hz"), std::string::npos) << agent_log();
+}
+
+// Runs helmtune-ctl with `args`; returns its exit status and its standard output.
+std::pair<int, std::string> run_ctl(const std::string& args) {
+  const std::string command = std::string(HELMTUNE_CTL) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return {-1, ""};
+  std::string out;
+  char buffer[512];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+// One participant floods the command topic at thousands of commands per second while an
+// operator sends 6: each of the 6 is answered, and the agent counts what it dropped.
+TEST_F(AgentFixture, FloodFromAnotherSenderDoesNotLoseTheOperatorsCommands) {
+  start_agent(1.0);  // the loop reads commands at 8 Hz of wall time
+  Client op(vehicle_, "operator");
+  ASSERT_TRUE(op.wait_matched()) << agent_log();
+  op.heartbeat();
+
+  tp::Node flood_node(test_domain(), "flooder");
+  tp::Writer<msg::Command> flood_w(flood_node);
+  ASSERT_TRUE(flood_w.wait_for_matched(1, 10s));
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> flooded{0};
+  std::thread flooding([&] {
+    msg::Command c;
+    c.vehicle_id(vehicle_);
+    c.sender("flooder");
+    c.session(99);
+    c.kind(msg::CMD_SET_HEADING);
+    c.heading_rad(rad(10.0));
+    for (std::uint64_t id = 1; !stop; ++id) {
+      c.command_id(id);
+      c.stamp_ns(mono_ns());
+      flood_w.write(c);
+      flooded = id;
+      if (id % 50 == 0) std::this_thread::sleep_for(10ms);  // about 5000 per second
+    }
+  });
+  std::this_thread::sleep_for(500ms);
+  const auto t0 = std::chrono::steady_clock::now();
+  int answered = 0;
+  for (int i = 0; i < 6; ++i) {
+    const auto ack = op.heading(20.0 + 10.0 * i);
+    if (accepted(ack)) ++answered;
+    op.heartbeat();
+  }
+  const double op_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stop = true;
+  flooding.join();
+  const double rate = static_cast<double>(flooded.load()) / (op_s + 0.5);
+  EXPECT_EQ(answered, 6) << agent_log();
+  EXPECT_GT(rate, 1000.0);
+
+  const auto status = op.wait_for(
+      op.status_r, [](auto& st) { return st.commands_dropped() > 0; }, 5s);
+  ASSERT_TRUE(status.has_value()) << agent_log();
+  const auto event = op.wait_for(
+      op.event_r,
+      [](auto& e) { return e.source() == "commands" && e.severity() == msg::EVENT_WARNING; }, 5s);
+  ASSERT_TRUE(event.has_value()) << agent_log();
+  EXPECT_NE(event->text().find("flooder"), std::string::npos) << event->text();
+  std::printf(
+      "flood: %llu commands at %.0f/s; operator 6 of 6 answered; the agent received "
+      "%llu, dropped %llu\n",
+      static_cast<unsigned long long>(flooded.load()), rate,
+      static_cast<unsigned long long>(status->commands_received()),
+      static_cast<unsigned long long>(status->commands_dropped()));
+}
+
+// The same (sender, session, command_id) with other content is refused; a true repeat gets
+// the first reply again. Through helmtune-ctl, whose exit code says what the agent did.
+TEST_F(AgentFixture, ReusedCommandIdWithDifferentContentIsRejectedAndCtlExits1) {
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  const std::string common = "--domain " + std::to_string(test_domain()) + " --vehicle " +
+                             vehicle_ + " --sender scripted --session 77 --command-id 1 ";
+  const auto first = run_ctl(common + "heading 10");
+  EXPECT_EQ(first.first, 0) << first.second << agent_log();
+  EXPECT_EQ(first.second, "ACCEPTED SET_HEADING id=1\n");
+  const auto again = run_ctl(common + "heading 10");
+  EXPECT_EQ(again.first, 0) << again.second;
+  const auto reused = run_ctl(common + "heading 20");
+  EXPECT_EQ(reused.first, 1) << reused.second;
+  EXPECT_NE(reused.second.find("REJECTED SET_HEADING id=1: command_id 1 reused with different "
+                               "content"),
+            std::string::npos)
+      << reused.second;
+  const auto held = client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.mode() == msg::MODE_HEADING_HOLD; }, 5s);
+  ASSERT_TRUE(held.has_value());
+  EXPECT_NEAR(held->reference_rad(), rad(10.0), 1e-9);  // executed once, never the 20 deg
+  const auto status = client.wait_for(
+      client.status_r,
+      [](auto& st) { return st.commands_duplicate() >= 1 && st.commands_rejected() >= 1; }, 5s);
+  EXPECT_TRUE(status.has_value());
+}
+
+// A command that arrives 10 s after it was sent (say, after a link outage) is not executed.
+TEST_F(AgentFixture, CommandOlderThanTheAgeLimitIsExpired) {
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(accepted(client.heading(10.0)));  // fresh: sets the clock offset
+  msg::Command stale;
+  stale.kind(msg::CMD_SET_HEADING);
+  stale.heading_rad(rad(200.0));
+  stale.command_id(client.last_id() + 1);
+  stale.stamp_ns(mono_ns() - 10'000'000'000);
+  const auto ack = client.send_as_is(stale);
+  ASSERT_TRUE(ack.has_value()) << agent_log();
+  EXPECT_EQ(ack->result(), msg::RESULT_EXPIRED) << ack->reason();
+  EXPECT_NE(ack->reason().find("beyond the limit of 5 s"), std::string::npos) << ack->reason();
+  // Telemetry well after the refusal still holds the first heading.
+  const double after = client.wait_for(client.telemetry_r, [](auto&) { return true; }, 5s)
+                           .value_or(msg::Telemetry{})
+                           .loop_time_s();
+  const auto t = client.wait_for(
+      client.telemetry_r, [&](auto& m) { return m.loop_time_s() > after + 2.0; }, 5s);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(t->mode(), msg::MODE_HEADING_HOLD);
+  EXPECT_NEAR(t->reference_rad(), rad(10.0), 1e-9);  // not executed
+  const auto status = client.wait_for(
+      client.status_r, [](auto& st) { return st.commands_expired() >= 1; }, 5s);
+  ASSERT_TRUE(status.has_value()) << agent_log();
+  EXPECT_GE(status->heartbeats_received(), 1u);
+  EXPECT_GE(status->senders_tracked(), 1u);
 }
 
 }  // namespace

@@ -55,6 +55,7 @@ Parsed parse(const std::string& command_line) {
   CommandHeader header;
   header.vehicle_id = parsed.options.vehicle;
   header.sender = "unit";
+  header.session = 3;
   header.command_id = 99;
   header.stamp_ns = 5;
   parsed.command = command_for(parsed.options, header);
@@ -98,23 +99,26 @@ TEST(CtlCommandLine, DefaultsOfTheGlobalOptions) {
   EXPECT_EQ(p.options.timeout_s, 5.0);
   EXPECT_TRUE(p.options.sender.empty());
   EXPECT_FALSE(p.options.command_id.has_value());
+  EXPECT_FALSE(p.options.session.has_value());
   EXPECT_EQ(p.command.vehicle_id(), "charlie");
   EXPECT_EQ(p.command.sender(), "unit");
+  EXPECT_EQ(p.command.session(), 3U);
   EXPECT_EQ(p.command.command_id(), 99U);
   EXPECT_EQ(p.command.stamp_ns(), 5);
 }
 
 TEST(CtlCommandLine, GlobalOptionsBeforeOrAfterTheSubcommand) {
   for (const char* line : {"--vehicle testboat --domain 7 --timeout 2.5 --sender me "
-                           "--command-id 1234 heading 45",
+                           "--command-id 1234 --session 8 heading 45",
                            "heading 45 --domain 7 --vehicle testboat --timeout 2.5 --sender me "
-                           "--command-id 1234"}) {
+                           "--command-id 1234 --session 8"}) {
     const Parsed p = parse(line);
     EXPECT_EQ(p.options.vehicle, "testboat") << line;
     EXPECT_EQ(p.options.domain, 7) << line;
     EXPECT_EQ(p.options.timeout_s, 2.5) << line;
     EXPECT_EQ(p.options.sender, "me") << line;
     EXPECT_EQ(p.options.command_id, 1234U) << line;
+    EXPECT_EQ(p.options.session, 8U) << line;
     EXPECT_EQ(p.command.vehicle_id(), "testboat") << line;
   }
 }
@@ -163,7 +167,7 @@ TEST(CtlCommandLine, ExperimentParametersInSiUnits) {
 TEST(CtlCommandLine, CommandsWithoutParameters) {
   expect_parameters_zero(parse("abort").command, msg::CMD_ABORT);
   expect_parameters_zero(parse("idle").command, msg::CMD_IDLE);
-  expect_parameters_zero(parse("heartbeat").command, msg::CMD_HEARTBEAT);
+  EXPECT_EQ(parse("heartbeat").options.action, Action::kHeartbeat);
 }
 
 TEST(CtlCommandLine, ApproveAndRejectCarryTheProposalId) {
@@ -192,7 +196,8 @@ TEST(CtlCommandLine, ManualRudderInRadians) {
 TEST(CtlCommandLine, WatchAndStatusOptions) {
   const Parsed all = parse("watch");
   EXPECT_EQ(all.options.action, Action::kWatch);
-  EXPECT_EQ(all.options.topic_list.size(), 6U);
+  EXPECT_EQ(all.options.topic_list.size(), 7U);
+  EXPECT_EQ(all.options.topic_list.back(), Topic::kEvents);
   EXPECT_FALSE(all.options.count.has_value());
   EXPECT_FALSE(all.options.duration_s.has_value());
   EXPECT_FALSE(all.options.json);
@@ -241,13 +246,14 @@ TEST(CtlTopics, ParseTopicLists) {
   EXPECT_FALSE(vehicle_matches("alpha", "bravo"));
 }
 
-TEST(CtlDefaults, SenderAndCommandId) {
+TEST(CtlDefaults, SenderAndSession) {
   const std::string sender = default_sender();
   EXPECT_EQ(sender.rfind("ctl-", 0), 0U);
   EXPECT_NE(sender.find("-" + std::to_string(getpid())), std::string::npos);
-  const std::uint64_t first = initial_command_id();
-  EXPECT_GT(first, 1'600'000'000'000'000'000U);  // nanoseconds since the epoch, after 2020
-  EXPECT_GE(initial_command_id(), first);
+  const std::uint64_t a = random_session(), b = random_session();
+  EXPECT_NE(a, 0U);
+  EXPECT_NE(b, 0U);
+  EXPECT_NE(a, b);  // 2^-64 odds of a false failure
 }
 
 // ---------------------------------------------------------------------------------------
@@ -256,8 +262,9 @@ TEST(CtlDefaults, SenderAndCommandId) {
 msg::CommandAck make_ack(msg::CommandResult result, std::string reason) {
   msg::CommandAck ack;
   ack.vehicle_id("charlie");
-  ack.command_id(42);
   ack.sender("me");
+  ack.session(3);
+  ack.command_id(42);
   ack.kind(msg::CMD_SET_HEADING);
   ack.result(result);
   ack.reason(std::move(reason));
@@ -271,12 +278,17 @@ TEST(CtlAck, VerdictLineAndExitCode) {
   const msg::CommandAck rejected = make_ack(msg::RESULT_REJECTED, "value out of range");
   EXPECT_EQ(ack_verdict(rejected), "REJECTED SET_HEADING id=42: value out of range");
   EXPECT_EQ(ack_exit_code(rejected), 1);
+  const msg::CommandAck expired = make_ack(msg::RESULT_EXPIRED, "command is 10 s old");
+  EXPECT_EQ(ack_verdict(expired), "EXPIRED SET_HEADING id=42: command is 10 s old");
+  EXPECT_EQ(ack_exit_code(expired), kExitExpired);
+  EXPECT_EQ(kExitExpired, 3);
 }
 
-TEST(CtlAck, OnlyTheSameIdAndSenderAnswer) {
+TEST(CtlAck, OnlyTheSameSenderSessionAndIdAnswer) {
   CommandHeader header;
   header.vehicle_id = "charlie";
   header.sender = "me";
+  header.session = 3;
   header.command_id = 42;
   const msg::Command command = set_heading_command(header, 10.0);
   msg::CommandAck ack = make_ack(msg::RESULT_ACCEPTED, "");
@@ -284,8 +296,24 @@ TEST(CtlAck, OnlyTheSameIdAndSenderAnswer) {
   ack.sender("someone-else");
   EXPECT_FALSE(answers(ack, command));
   ack.sender("me");
+  ack.session(4);  // a previous run of the same sender name
+  EXPECT_FALSE(answers(ack, command));
+  ack.session(3);
   ack.command_id(43);
   EXPECT_FALSE(answers(ack, command));
+}
+
+TEST(CtlAck, HeartbeatCarriesTheSession) {
+  CommandHeader header;
+  header.vehicle_id = "charlie";
+  header.sender = "me";
+  header.session = 3;
+  header.stamp_ns = 77;
+  const msg::Heartbeat beat = heartbeat_message(header);
+  EXPECT_EQ(beat.vehicle_id(), "charlie");
+  EXPECT_EQ(beat.sender(), "me");
+  EXPECT_EQ(beat.session(), 3U);
+  EXPECT_EQ(beat.stamp_ns(), 77);
 }
 
 msg::Telemetry make_telemetry() {
@@ -411,18 +439,46 @@ TEST(CtlFormat, ProposalGainsStatusAndAckLines) {
   s.compass_healthy(true);
   s.simulated(true);
   s.ground_stations_seen(2);
+  s.commands_received(12);
+  s.commands_dropped(4984);
+  s.senders_tracked(3);
+  s.warning("recording stopped");
   const std::string status = format_line(s);
   for (const char* part : {"status vehicle=charlie ", " version=\"0.1.0\" ", " loop_ms=125.00 ",
-                           " compass=OK ", " simulated=yes ", " ground_stations=2 "}) {
+                           " compass=OK ", " simulated=yes ", " ground_stations=2 ", " cmds=12 ",
+                           " dropped=4984 ", " senders=3 ", " warning=\"recording stopped\""}) {
     EXPECT_NE(status.find(part), std::string::npos) << part << " in " << status;
   }
-  EXPECT_EQ(nlohmann::json::parse(format_json(s))["compass_healthy"], true);
+  const nlohmann::json sj = nlohmann::json::parse(format_json(s));
+  EXPECT_EQ(sj["compass_healthy"], true);
+  EXPECT_EQ(sj["commands_dropped"], 4984);
+  EXPECT_EQ(sj["senders_tracked"], 3);
+  EXPECT_EQ(sj["warning"], "recording stopped");
 
   const msg::CommandAck ack = make_ack(msg::RESULT_REJECTED, "value out of range");
   EXPECT_EQ(format_line(ack),
-            "ack vehicle=charlie id=42 sender=\"me\" kind=SET_HEADING result=REJECTED "
-            "reason=\"value out of range\"");
-  EXPECT_EQ(nlohmann::json::parse(format_json(ack))["result"], "REJECTED");
+            "ack vehicle=charlie id=42 sender=\"me\" session=3 kind=SET_HEADING "
+            "result=REJECTED reason=\"value out of range\"");
+  const nlohmann::json aj = nlohmann::json::parse(format_json(ack));
+  EXPECT_EQ(aj["result"], "REJECTED");
+  EXPECT_EQ(aj["session"], 3);
+}
+
+TEST(CtlFormat, AgentEventLineAndJson) {
+  msg::AgentEvent e;
+  e.vehicle_id("charlie");
+  e.loop_time_s(12.5);
+  e.severity(msg::EVENT_WARNING);
+  e.source("link");
+  e.text("no ground station heard for 10 s");
+  EXPECT_EQ(format_line(e),
+            "event vehicle=charlie t=12.500 severity=WARNING source=link "
+            "text=\"no ground station heard for 10 s\"");
+  const nlohmann::json j = nlohmann::json::parse(format_json(e));
+  EXPECT_EQ(j["topic"], "events");
+  EXPECT_EQ(j["severity"], "WARNING");
+  EXPECT_EQ(j["source"], "link");
+  EXPECT_EQ(j["loop_time_s"], 12.5);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -512,6 +568,7 @@ class FakeAgent {
       : vehicle_(std::move(vehicle)),
         node_(test_domain(), "fake-agent"),
         commands_(node_),
+        heartbeats_(node_),
         acks_(node_),
         telemetry_(node_),
         status_(node_),
@@ -533,6 +590,10 @@ class FakeAgent {
       if (command.command_id() == command_id) return command;
     }
     return std::nullopt;
+  }
+  std::vector<msg::Heartbeat> heartbeats() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return heartbeats_received_;
   }
 
  private:
@@ -560,6 +621,10 @@ class FakeAgent {
         ++seq;
         next_telemetry += milliseconds(50);
       }
+      for (const msg::Heartbeat& beat : heartbeats_.take_all()) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (beat.vehicle_id() == vehicle_) heartbeats_received_.push_back(beat);
+      }
       commands_.wait_for_data(milliseconds(10));
       for (const msg::Command& command : commands_.take_all()) {
         if (command.vehicle_id() != vehicle_) continue;
@@ -569,19 +634,28 @@ class FakeAgent {
         }
         msg::CommandAck ack;
         ack.vehicle_id(command.vehicle_id());
-        ack.command_id(command.command_id());
         ack.sender(command.sender());
+        ack.session(command.session());
+        ack.command_id(command.command_id());
         ack.kind(command.kind());
         ack.result(msg::RESULT_ACCEPTED);
         if (command.kind() == msg::CMD_SET_HEADING && command.heading_rad() >= 2.0 * kPi) {
           ack.result(msg::RESULT_REJECTED);
           ack.reason("value out of range");
+        } else if (command.kind() == msg::CMD_SET_HEADING &&
+                   std::abs(command.heading_rad() - 123.0 * kPi / 180.0) < 1e-9) {
+          ack.result(msg::RESULT_EXPIRED);
+          ack.reason("command is 10 s old");
         }
-        // A decoy first: an ack of another sender's command with the same id.
+        // Decoys first: acks of another sender's command, and of another session of the
+        // same sender, with the same id.
         msg::CommandAck decoy = ack;
         decoy.sender(command.sender() + "-other");
         decoy.result(msg::RESULT_REJECTED);
         decoy.reason("decoy");
+        acks_.write(decoy);
+        decoy.sender(command.sender());
+        decoy.session(command.session() + 1);
         acks_.write(decoy);
         acks_.write(ack);
       }
@@ -591,12 +665,14 @@ class FakeAgent {
   const std::string vehicle_;
   transport::Node node_;
   transport::Reader<msg::Command> commands_;
+  transport::Reader<msg::Heartbeat> heartbeats_;
   transport::Writer<msg::CommandAck> acks_;
   transport::Writer<msg::Telemetry> telemetry_;
   transport::Writer<msg::AgentStatus> status_;
   transport::Writer<msg::ActiveGains> gains_;
   std::mutex mutex_;
   std::vector<msg::Command> received_;
+  std::vector<msg::Heartbeat> heartbeats_received_;
   std::atomic<bool> stop_{false};
   std::thread thread_;  // last: starts after everything it uses
 };
@@ -617,9 +693,12 @@ TEST(CtlProcess, HeadingAccepted) {
   const RunResult run = run_ctl(heading_args("45"));
   EXPECT_EQ(run.exit_code, 0) << run.err;
   const std::uint64_t id = printed_id(run.out);
+  EXPECT_EQ(id, 1U);  // the first of the run's session
   EXPECT_EQ(run.out, "ACCEPTED SET_HEADING id=" + std::to_string(id) + "\n") << run.err;
   const std::optional<msg::Command> command = agent.received(id);
   ASSERT_TRUE(command.has_value()) << run.out << run.err;
+  EXPECT_NE(command->session(), 0U);
+  EXPECT_GT(command->stamp_ns(), 0);
   EXPECT_EQ(command->kind(), msg::CMD_SET_HEADING);
   EXPECT_NEAR(command->heading_rad(), 45.0 * kPi / 180.0, 1e-12);
   EXPECT_EQ(command->vehicle_id(), "testboat");
@@ -638,10 +717,33 @@ TEST(CtlProcess, HeadingRejected) {
   EXPECT_NEAR(command->heading_rad(), 400.0 * kPi / 180.0, 1e-12);
 }
 
-TEST(CtlProcess, ForcedCommandIdAndSender) {
+TEST(CtlProcess, ExpiredExits3) {
+  FakeAgent agent("testboat");
+  const RunResult run = run_ctl(heading_args("123"));
+  EXPECT_EQ(run.exit_code, 3) << run.err;
+  EXPECT_EQ(run.out, "EXPIRED SET_HEADING id=1: command is 10 s old\n") << run.err;
+}
+
+TEST(CtlProcess, HeartbeatSubcommandSendsOneHeartbeat) {
+  FakeAgent agent("testboat");
+  const RunResult run = run_ctl({"heartbeat", "--domain", std::to_string(test_domain()),
+                                 "--vehicle", "testboat", "--sender", "beater", "--session", "9"});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (agent.heartbeats().empty() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  const std::vector<msg::Heartbeat> beats = agent.heartbeats();
+  ASSERT_EQ(beats.size(), 1U);
+  EXPECT_EQ(beats[0].sender(), "beater");
+  EXPECT_EQ(beats[0].session(), 9U);
+  EXPECT_TRUE(agent.received().empty());  // not a command
+}
+
+TEST(CtlProcess, ForcedCommandIdSessionAndSender) {
   FakeAgent agent("testboat");
   std::vector<std::string> args = heading_args("10");
-  args.insert(args.end(), {"--command-id", "777", "--sender", "scripted"});
+  args.insert(args.end(), {"--command-id", "777", "--sender", "scripted", "--session", "55"});
   for (int attempt = 0; attempt < 2; ++attempt) {
     const RunResult run = run_ctl(args);
     EXPECT_EQ(run.exit_code, 0) << run.err;
@@ -650,6 +752,7 @@ TEST(CtlProcess, ForcedCommandIdAndSender) {
   const std::optional<msg::Command> command = agent.received(777);
   ASSERT_TRUE(command.has_value());
   EXPECT_EQ(command->sender(), "scripted");
+  EXPECT_EQ(command->session(), 55U);
 }
 
 TEST(CtlProcess, TimeoutWithoutAgent) {
@@ -688,9 +791,10 @@ TEST(CtlProcess, WatchFiltersByVehicleAndSendsHeartbeats) {
     ++lines;
   }
   EXPECT_EQ(lines, 5) << run.out;
-  const std::vector<msg::Command> commands = agent.received();
-  ASSERT_FALSE(commands.empty());
-  EXPECT_EQ(commands.front().kind(), msg::CMD_HEARTBEAT);
+  const std::vector<msg::Heartbeat> beats = agent.heartbeats();
+  ASSERT_FALSE(beats.empty());
+  EXPECT_NE(beats.front().session(), 0U);
+  EXPECT_TRUE(agent.received().empty());  // heartbeats are not commands
 }
 
 TEST(CtlProcess, StatusShowsStatusAndLatchedGains) {

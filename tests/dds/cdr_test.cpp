@@ -28,8 +28,9 @@ TEST(TransportCdr, TelemetryRoundTripsWithTheLittleEndianEncapsulation) {
 TEST(TransportCdr, EveryTypeRoundTrips) {
   msg::Command c;
   c.vehicle_id("v");
-  c.command_id(77);
   c.sender("ground-1");
+  c.session(5);
+  c.command_id(77);
   c.kind(msg::CMD_APPROVE_PROPOSAL);
   c.proposal_id(3);
   msg::Command c2;
@@ -69,6 +70,25 @@ TEST(TransportCdr, EveryTypeRoundTrips) {
   EXPECT_EQ(s2.experiment_id(), 4u);
   EXPECT_EQ(g2.source_proposal_id(), 2u);
   EXPECT_EQ(st2.version(), "0.1.0");
+
+  msg::Heartbeat h;
+  h.vehicle_id("v");
+  h.sender("ctl-host-1");
+  h.session(0xDEAD'BEEF'0000'0001ULL);
+  h.stamp_ns(-1);
+  msg::Heartbeat h2;
+  const auto hb = to_cdr(h);
+  ASSERT_TRUE(from_cdr(hb.data(), hb.size(), h2));
+  EXPECT_EQ(h2, h);
+
+  msg::AgentEvent e;
+  e.vehicle_id("v");
+  e.severity(msg::EVENT_ERROR);
+  e.text("approved gains not saved");
+  msg::AgentEvent e2;
+  const auto eb = to_cdr(e);
+  ASSERT_TRUE(from_cdr(eb.data(), eb.size(), e2));
+  EXPECT_EQ(e2, e);
 }
 
 TEST(TransportCdr, TruncatedOrEmptyBytesAreRefusedNotACrash) {

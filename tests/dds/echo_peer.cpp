@@ -48,8 +48,9 @@ int main(int argc, char** argv) {
 
     msg::CommandAck ack;
     ack.vehicle_id(command.vehicle_id());
-    ack.command_id(command.command_id());
     ack.sender(command.sender());
+    ack.session(command.session());
+    ack.command_id(command.command_id());
     ack.kind(command.kind());
     ack.result(msg::RESULT_ACCEPTED);
     ack.reason("echo:" + command.sender() + ":" + std::to_string(command.heading_rad()));

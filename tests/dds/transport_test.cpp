@@ -11,6 +11,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <optional>
@@ -56,9 +57,10 @@ NodeOptions node_options(std::string name, std::string profiles_file = {},
 
 NodeOptions local_node(std::string name) { return node_options(std::move(name)); }
 
-// Takes samples until `count` arrived or the timeout passed.
-template <Message T>
-std::vector<T> collect(Reader<T>& reader, std::size_t count, milliseconds timeout) {
+// Takes samples until `count` arrived or the timeout passed (from a Reader or a FairReader).
+template <typename R>
+auto collect(R& reader, std::size_t count, milliseconds timeout) {
+  using T = typename decltype(reader.take_all())::value_type;
   std::vector<T> samples;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (samples.size() < count && std::chrono::steady_clock::now() < deadline) {
@@ -160,11 +162,12 @@ msg::ActiveGains make_active_gains(const std::string& vehicle, std::uint32_t sou
   return a;
 }
 
-msg::Command make_command(std::uint64_t id) {
+msg::Command make_command(std::uint64_t id, const std::string& sender = "ground-station/1") {
   msg::Command c;
   c.vehicle_id("alpha");
+  c.sender(sender);
+  c.session(0x8000'0000'0000'0003ULL);
   c.command_id(id);
-  c.sender("ground-station/1");
   c.kind(msg::CMD_START_EXPERIMENT);
   c.heading_rad(2.0943951023931957);
   c.rudder_rad(-0.1);
@@ -183,10 +186,11 @@ msg::Command make_command(std::uint64_t id) {
 msg::CommandAck make_ack() {
   msg::CommandAck a;
   a.vehicle_id("bravo");
-  a.command_id(0xFFFF'FFFF'0000'0001ULL);
   a.sender("cli");
+  a.session(0xFFFF'FFFF'FFFF'FFFFULL);
+  a.command_id(0xFFFF'FFFF'0000'0001ULL);
   a.kind(msg::CMD_REJECT_PROPOSAL);
-  a.result(msg::RESULT_REJECTED);
+  a.result(msg::RESULT_EXPIRED);
   a.reason("no pending proposal 31");
   a.stamp_ns(123);
   return a;
@@ -210,7 +214,36 @@ msg::AgentStatus make_status(std::uint64_t overruns) {
   s.speed_factor(20.0);
   s.ground_stations_seen(2);
   s.last_ground_contact_s(1.5);
+  s.commands_received(100);
+  s.commands_rejected(7);
+  s.commands_expired(3);
+  s.commands_duplicate(11);
+  s.commands_dropped(4984);
+  s.heartbeats_received(1234);
+  s.senders_tracked(5);
+  s.senders_evicted(6);
+  s.warning("shared-memory leftovers of a crashed agent cleaned at start");
   return s;
+}
+
+msg::Heartbeat make_heartbeat(const std::string& sender) {
+  msg::Heartbeat h;
+  h.vehicle_id("alpha");
+  h.sender(sender);
+  h.session(99);
+  h.stamp_ns(-5);
+  return h;
+}
+
+msg::AgentEvent make_event() {
+  msg::AgentEvent e;
+  e.vehicle_id("alpha");
+  e.stamp_ns(42);
+  e.loop_time_s(12.5);
+  e.severity(msg::EVENT_WARNING);
+  e.source("link");
+  e.text("no ground station heard for 10 s: heading hold");
+  return e;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -299,8 +332,9 @@ void expect_fields_eq(const msg::ActiveGains& a, const msg::ActiveGains& b) {
 
 void expect_fields_eq(const msg::Command& a, const msg::Command& b) {
   EXPECT_EQ(a.vehicle_id(), b.vehicle_id());
-  EXPECT_EQ(a.command_id(), b.command_id());
   EXPECT_EQ(a.sender(), b.sender());
+  EXPECT_EQ(a.session(), b.session());
+  EXPECT_EQ(a.command_id(), b.command_id());
   EXPECT_EQ(a.kind(), b.kind());
   EXPECT_EQ(a.heading_rad(), b.heading_rad());
   EXPECT_EQ(a.rudder_rad(), b.rudder_rad());
@@ -318,8 +352,9 @@ void expect_fields_eq(const msg::Command& a, const msg::Command& b) {
 
 void expect_fields_eq(const msg::CommandAck& a, const msg::CommandAck& b) {
   EXPECT_EQ(a.vehicle_id(), b.vehicle_id());
-  EXPECT_EQ(a.command_id(), b.command_id());
   EXPECT_EQ(a.sender(), b.sender());
+  EXPECT_EQ(a.session(), b.session());
+  EXPECT_EQ(a.command_id(), b.command_id());
   EXPECT_EQ(a.kind(), b.kind());
   EXPECT_EQ(a.result(), b.result());
   EXPECT_EQ(a.reason(), b.reason());
@@ -344,6 +379,25 @@ void expect_fields_eq(const msg::AgentStatus& a, const msg::AgentStatus& b) {
   EXPECT_EQ(a.speed_factor(), b.speed_factor());
   EXPECT_EQ(a.ground_stations_seen(), b.ground_stations_seen());
   EXPECT_EQ(a.last_ground_contact_s(), b.last_ground_contact_s());
+  EXPECT_EQ(a.commands_received(), b.commands_received());
+  EXPECT_EQ(a.commands_rejected(), b.commands_rejected());
+  EXPECT_EQ(a.commands_expired(), b.commands_expired());
+  EXPECT_EQ(a.commands_duplicate(), b.commands_duplicate());
+  EXPECT_EQ(a.commands_dropped(), b.commands_dropped());
+  EXPECT_EQ(a.heartbeats_received(), b.heartbeats_received());
+  EXPECT_EQ(a.senders_tracked(), b.senders_tracked());
+  EXPECT_EQ(a.senders_evicted(), b.senders_evicted());
+  EXPECT_EQ(a.warning(), b.warning());
+  EXPECT_TRUE(a == b);
+}
+
+void expect_fields_eq(const msg::AgentEvent& a, const msg::AgentEvent& b) {
+  EXPECT_EQ(a.vehicle_id(), b.vehicle_id());
+  EXPECT_EQ(a.stamp_ns(), b.stamp_ns());
+  EXPECT_EQ(a.loop_time_s(), b.loop_time_s());
+  EXPECT_EQ(a.severity(), b.severity());
+  EXPECT_EQ(a.source(), b.source());
+  EXPECT_EQ(a.text(), b.text());
   EXPECT_TRUE(a == b);
 }
 
@@ -371,10 +425,24 @@ TEST(TransportQos, PresetsMatchTheDocumentedTable) {
   EXPECT_FALSE(command.transient_local);
   EXPECT_EQ(command.depth, 32);
 
+  EXPECT_TRUE(command.per_sender);
+
   constexpr QosProfile status = qos_profile(Qos::Status);
   EXPECT_FALSE(status.reliable);
   EXPECT_FALSE(status.transient_local);
   EXPECT_EQ(status.depth, 1);
+
+  constexpr QosProfile heartbeat = qos_profile(Qos::Heartbeat);
+  EXPECT_FALSE(heartbeat.reliable);
+  EXPECT_FALSE(heartbeat.transient_local);
+  EXPECT_EQ(heartbeat.depth, 1);
+  EXPECT_TRUE(heartbeat.per_sender);
+
+  constexpr QosProfile event = qos_profile(Qos::Event);
+  EXPECT_TRUE(event.reliable);
+  EXPECT_FALSE(event.transient_local);
+  EXPECT_EQ(event.depth, 32);
+  EXPECT_FALSE(event.per_sender);
 
   EXPECT_EQ(to_string(Qos::Latched), "Latched");
 }
@@ -387,6 +455,8 @@ TEST(TransportTopics, EachTypeHasItsTopicAndPreset) {
   EXPECT_EQ(MessageTraits<msg::Command>::kTopic, "helmtune/command");
   EXPECT_EQ(MessageTraits<msg::CommandAck>::kTopic, "helmtune/command_ack");
   EXPECT_EQ(MessageTraits<msg::AgentStatus>::kTopic, "helmtune/agent_status");
+  EXPECT_EQ(MessageTraits<msg::Heartbeat>::kTopic, "helmtune/heartbeat");
+  EXPECT_EQ(MessageTraits<msg::AgentEvent>::kTopic, "helmtune/event");
 
   EXPECT_EQ(MessageTraits<msg::Telemetry>::kQos, Qos::Telemetry);
   EXPECT_EQ(MessageTraits<msg::IdentificationStatus>::kQos, Qos::Identification);
@@ -395,6 +465,10 @@ TEST(TransportTopics, EachTypeHasItsTopicAndPreset) {
   EXPECT_EQ(MessageTraits<msg::Command>::kQos, Qos::Command);
   EXPECT_EQ(MessageTraits<msg::CommandAck>::kQos, Qos::Command);
   EXPECT_EQ(MessageTraits<msg::AgentStatus>::kQos, Qos::Status);
+  EXPECT_EQ(MessageTraits<msg::Heartbeat>::kQos, Qos::Heartbeat);
+  EXPECT_EQ(MessageTraits<msg::AgentEvent>::kQos, Qos::Event);
+  EXPECT_EQ(type_name(MessageType::kHeartbeat), "helmtune::msg::Heartbeat");
+  EXPECT_EQ(type_name(MessageType::kAgentEvent), "helmtune::msg::AgentEvent");
 
   EXPECT_EQ(type_name(MessageType::kGainsProposal), "helmtune::msg::GainsProposal");
 }
@@ -562,6 +636,25 @@ TEST_F(TransportRoundTrip, CommandAck) {
   expect_reliable_round_trip(make_ack(), topic::kCommandAck);
 }
 
+TEST_F(TransportRoundTrip, AgentEvent) { expect_reliable_round_trip(make_event(), topic::kEvent); }
+
+TEST_F(TransportRoundTrip, Heartbeat) {
+  const std::string name = test_topic(topic::kHeartbeat);
+  Writer<msg::Heartbeat> writer(publisher_, name, Qos::Heartbeat);
+  Reader<msg::Heartbeat> reader(subscriber_, name, Qos::Heartbeat);
+  ASSERT_TRUE(writer.wait_for_matched(1, kMatchTimeout));
+  ASSERT_TRUE(reader.wait_for_matched(1, kMatchTimeout));
+  std::optional<msg::Heartbeat> received;
+  const auto deadline = std::chrono::steady_clock::now() + kDataTimeout;
+  while (!received && std::chrono::steady_clock::now() < deadline) {
+    ASSERT_TRUE(writer.write(make_heartbeat("ctl-1")));
+    reader.wait_for_data(milliseconds(20));
+    received = reader.take();
+  }
+  ASSERT_TRUE(received.has_value());
+  EXPECT_TRUE(*received == make_heartbeat("ctl-1"));
+}
+
 TEST_F(TransportRoundTrip, AgentStatus) {
   const std::string name = test_topic(topic::kAgentStatus);
   Writer<msg::AgentStatus> writer(publisher_, name, Qos::Status);
@@ -655,6 +748,92 @@ TEST(TransportReader, TakeFromAnotherThreadWhileSamplesArrive) {
   producer.join();
   ASSERT_EQ(received.size(), kCount);
   for (std::uint64_t i = 0; i < kCount; ++i) EXPECT_EQ(received[i].command_id(), i + 1);
+}
+
+// ---------------------------------------------------------------------------------------
+// Per-sender fairness
+
+// helmtune-ctl makes a new sender per run: a long-lived agent must keep hearing and answering
+// new senders after hundreds have come and gone (more than kMaxSenderInstances, so that the
+// ack writer recycles its instances).
+TEST(TransportFairReader, HundredsOfShortLivedSendersAreAllHeardAndAnswered) {
+  Node agent(local_node("agent"));
+  const std::string commands_topic = test_topic(topic::kCommand);
+  const std::string acks_topic = test_topic(topic::kCommandAck);
+  FairReader<msg::Command> commands(agent, commands_topic, Qos::Command);
+  Writer<msg::CommandAck> acks(agent, acks_topic, Qos::Command);
+  constexpr int kSenders = kMaxSenderInstances + 44;
+  int heard = 0, answered = 0;
+  for (int i = 0; i < kSenders; ++i) {
+    const std::string sender = "ctl-test-" + std::to_string(i);
+    Node client(local_node(sender));
+    Writer<msg::Command> command_w(client, commands_topic, Qos::Command);
+    Reader<msg::CommandAck> ack_r(client, acks_topic, Qos::Command);
+    ASSERT_TRUE(command_w.wait_for_matched(1, kMatchTimeout)) << sender;
+    ASSERT_TRUE(ack_r.wait_for_matched(1, kMatchTimeout)) << sender;
+    ASSERT_TRUE(acks.wait_for_matched(1, kMatchTimeout)) << sender;
+    ASSERT_TRUE(command_w.write(make_command(1, sender)));
+    const std::vector<msg::Command> got = collect(commands, 1, kDataTimeout);
+    if (got.size() == 1 && got[0].sender() == sender) {
+      ++heard;
+      msg::CommandAck ack = make_ack();
+      ack.vehicle_id(got[0].vehicle_id());
+      ack.sender(sender);
+      ack.command_id(1);
+      ASSERT_TRUE(acks.write(ack)) << sender;
+      const std::vector<msg::CommandAck> reply = collect(ack_r, 1, kDataTimeout);
+      if (reply.size() == 1 && reply[0].sender() == sender) ++answered;
+    }
+  }
+  EXPECT_EQ(heard, kSenders);
+  EXPECT_EQ(answered, kSenders);
+  EXPECT_EQ(commands.dropped(), 0U);
+  EXPECT_LE(commands.instances(), FairQueueLimits{}.max_instances);
+}
+
+// One sender floods 5000 commands as fast as it can while another sends 6: every one of
+// the 6 arrives; the flood loses only its own, counted.
+TEST(TransportFairReader, AFloodingSenderCannotPushOutAnothersCommands) {
+  Node agent(local_node("agent"));
+  Node flooder(local_node("flooder"));
+  Node operator_node(local_node("operator"));
+  const std::string name = test_topic(topic::kCommand);
+  FairReader<msg::Command> reader(agent, name, Qos::Command);
+  Writer<msg::Command> flood(flooder, name, Qos::Command);
+  Writer<msg::Command> op(operator_node, name, Qos::Command);
+  ASSERT_TRUE(flood.wait_for_matched(1, kMatchTimeout));
+  ASSERT_TRUE(op.wait_for_matched(1, kMatchTimeout));
+  ASSERT_TRUE(reader.wait_for_matched(2, kMatchTimeout));
+
+  std::thread flooding([&flood] {
+    for (std::uint64_t id = 1; id <= 5000; ++id) flood.write(make_command(id, "flooder"));
+  });
+  // The reader is drained at the agent's 8 Hz, as the control loop does.
+  std::vector<msg::Command> taken;
+  std::thread operating([&op] {
+    for (std::uint64_t id = 1; id <= 6; ++id) {
+      op.write(make_command(id, "operator"));
+      std::this_thread::sleep_for(milliseconds(20));
+    }
+  });
+  const auto deadline = std::chrono::steady_clock::now() + kDataTimeout;
+  std::size_t from_operator = 0;
+  while (from_operator < 6 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(milliseconds(125));
+    for (auto& c : reader.take_all()) {
+      if (c.sender() == "operator") ++from_operator;
+      taken.push_back(std::move(c));
+    }
+  }
+  flooding.join();
+  operating.join();
+  EXPECT_EQ(from_operator, 6U);
+  for (const auto& d : reader.drops()) EXPECT_EQ(d.newest.sender(), "flooder");
+  std::printf("flood: %llu received by the reader, %llu dropped; operator 6 of 6\n",
+              static_cast<unsigned long long>(reader.received()),
+              static_cast<unsigned long long>(reader.dropped()));
+  EXPECT_GT(reader.dropped(), 0U);
+  EXPECT_EQ(reader.received(), taken.size() + reader.dropped() + reader.pending());
 }
 
 // ---------------------------------------------------------------------------------------

@@ -386,7 +386,7 @@ TEST_F(ViewModelTest, ActiveGainsOnlyFromTheAgent) {
   vm_.on_proposal("usv1", make_proposal(3), 1.0);
   auto cmds = type(vm_, "ay");
   ASSERT_EQ(cmds.size(), 1U);
-  Ack ack{cmds[0].command_id, "ground", CommandKind::kApprove, true, ""};
+  Ack ack{cmds[0].command_id, "ground", 1, CommandKind::kApprove, AckResult::kAccepted, ""};
   vm_.on_ack("usv1", ack, 1.2);
   Screen s = vm_.screen(1.2);
   EXPECT_DOUBLE_EQ(s.gains[0].active, 1.0);  // not switched locally
@@ -418,15 +418,15 @@ TEST_F(ViewModelTest, AbortAndIdleAreImmediate) {
   EXPECT_EQ(cmds[0].kind, CommandKind::kIdle);
 }
 
-TEST_F(ViewModelTest, CommandIdsIncrease) {
+TEST_F(ViewModelTest, CommandIdsCountFromOneAndHeartbeatsTakeNone) {
   const auto a = vm_.on_key('x', 1.0);
   const auto hb = vm_.heartbeat(1.0);
   const auto b = vm_.on_key('i', 1.0);
   ASSERT_EQ(a.size(), 1U);
   ASSERT_TRUE(hb.has_value());
   ASSERT_EQ(b.size(), 1U);
-  EXPECT_LT(a[0].command_id, hb->command_id);
-  EXPECT_LT(hb->command_id, b[0].command_id);
+  EXPECT_EQ(a[0].command_id, 1U);
+  EXPECT_EQ(b[0].command_id, 2U);
 }
 
 TEST(ViewModelKeys, FirstCommandIdFromConfig) {
@@ -776,12 +776,17 @@ TEST_F(ViewModelTest, AcceptedAckClearsPending) {
   const auto cmds = type(vm_, "ay");
   ASSERT_EQ(cmds.size(), 1U);
 
-  vm_.on_ack("usv1", {cmds[0].command_id, "someone-else", CommandKind::kApprove, true, ""}, 1.1);
+  vm_.on_ack(
+      "usv1",
+      {cmds[0].command_id, "someone-else", 1, CommandKind::kApprove, AckResult::kAccepted, ""},
+      1.1);
   Screen s = vm_.screen(1.1);
   EXPECT_EQ(s.pending, "approval of proposal 3 sent, waiting for the agent");
   EXPECT_FALSE(has_event(s, "agent accepted"));
 
-  vm_.on_ack("usv1", {cmds[0].command_id, "ground", CommandKind::kApprove, true, ""}, 1.2);
+  vm_.on_ack("usv1",
+             {cmds[0].command_id, "ground", 1, CommandKind::kApprove, AckResult::kAccepted, ""},
+             1.2);
   s = vm_.screen(1.2);
   EXPECT_TRUE(s.pending.empty());
   const Event* e = find_event(s, "agent accepted APPROVE_PROPOSAL 3");
@@ -791,7 +796,9 @@ TEST_F(ViewModelTest, AcceptedAckClearsPending) {
 
   // A repeated ack is not shown twice.
   const std::size_t events = s.events.size();
-  vm_.on_ack("usv1", {cmds[0].command_id, "ground", CommandKind::kApprove, true, ""}, 1.3);
+  vm_.on_ack("usv1",
+             {cmds[0].command_id, "ground", 1, CommandKind::kApprove, AckResult::kAccepted, ""},
+             1.3);
   EXPECT_EQ(vm_.screen(1.3).events.size(), events);
 }
 
@@ -802,7 +809,9 @@ TEST_F(ViewModelTest, RejectedAckShowsTheReason) {
   ASSERT_EQ(cmds.size(), 1U);
   EXPECT_EQ(vm_.screen(1.0).pending, "heading 45.0 deg sent, waiting for the agent");
   vm_.on_ack("usv1",
-             {cmds[0].command_id, "ground", CommandKind::kSetHeading, false, "mode is IDLE"}, 1.1);
+             {cmds[0].command_id, "ground", 1, CommandKind::kSetHeading, AckResult::kRejected,
+              "mode is IDLE"},
+             1.1);
   const Screen s = vm_.screen(1.1);
   EXPECT_TRUE(s.pending.empty());
   const Event* e = find_event(s, "agent rejected SET_HEADING");
@@ -814,7 +823,9 @@ TEST_F(ViewModelTest, RejectedAckShowsTheReason) {
 TEST_F(ViewModelTest, RejectedAbortIsAnAlarm) {
   const auto cmds = vm_.on_key('x', 1.0);
   ASSERT_EQ(cmds.size(), 1U);
-  vm_.on_ack("usv1", {cmds[0].command_id, "ground", CommandKind::kAbort, false, "busy"}, 1.1);
+  vm_.on_ack("usv1",
+             {cmds[0].command_id, "ground", 1, CommandKind::kAbort, AckResult::kRejected, "busy"},
+             1.1);
   const Screen s = vm_.screen(1.1);  // find_event points into it
   const Event* e = find_event(s, "agent rejected ABORT: busy");
   ASSERT_NE(e, nullptr);
@@ -826,11 +837,13 @@ TEST_F(ViewModelTest, OlderAckKeepsNewerPending) {
   const auto b = vm_.on_key('i', 1.0);
   ASSERT_EQ(a.size(), 1U);
   ASSERT_EQ(b.size(), 1U);
-  vm_.on_ack("usv1", {a[0].command_id, "ground", CommandKind::kAbort, true, ""}, 1.1);
+  vm_.on_ack("usv1", {a[0].command_id, "ground", 1, CommandKind::kAbort, AckResult::kAccepted, ""},
+             1.1);
   Screen s = vm_.screen(1.1);
   EXPECT_EQ(s.pending, "idle sent, waiting for the agent");
   EXPECT_TRUE(has_event(s, "agent accepted ABORT"));
-  vm_.on_ack("usv1", {b[0].command_id, "ground", CommandKind::kIdle, true, ""}, 1.2);
+  vm_.on_ack("usv1", {b[0].command_id, "ground", 1, CommandKind::kIdle, AckResult::kAccepted, ""},
+             1.2);
   EXPECT_TRUE(vm_.screen(1.2).pending.empty());
 }
 
@@ -840,15 +853,106 @@ TEST_F(ViewModelTest, PendingCountsTheWait) {
   EXPECT_EQ(vm_.screen(4.0).pending, "idle sent, waiting for the agent (no answer for 3 s)");
 }
 
-TEST_F(ViewModelTest, HeartbeatAcksAreSilent) {
-  const auto hb = vm_.heartbeat(1.0);
-  ASSERT_TRUE(hb.has_value());
+TEST_F(ViewModelTest, AcksOfAnotherSessionAreIgnored) {
+  const auto cmds = vm_.on_key('i', 1.0);
+  ASSERT_EQ(cmds.size(), 1U);
   const std::size_t events = vm_.screen(1.0).events.size();
-  vm_.on_ack("usv1", {hb->command_id, "ground", CommandKind::kHeartbeat, true, ""}, 1.1);
-  vm_.on_ack("usv1", {hb->command_id, "ground", CommandKind::kHeartbeat, false, "x"}, 1.1);
-  const Screen s = vm_.screen(1.1);
+  // The same station name in a previous run: same id, another session.
+  vm_.on_ack("usv1",
+             {cmds[0].command_id, "ground", 2, CommandKind::kIdle, AckResult::kRejected, "x"}, 1.1);
+  Screen s = vm_.screen(1.1);
   EXPECT_EQ(s.events.size(), events);
+  EXPECT_EQ(s.pending, "idle sent, waiting for the agent");
+  vm_.on_ack("usv1",
+             {cmds[0].command_id, "ground", 1, CommandKind::kIdle, AckResult::kAccepted, ""}, 1.2);
+  s = vm_.screen(1.2);
   EXPECT_TRUE(s.pending.empty());
+}
+
+TEST_F(ViewModelTest, ExpiredAckIsAWarningLikeARejection) {
+  vm_.on_key('h', 1.0);
+  type(vm_, "45");
+  const auto cmds = vm_.on_key(kKeyEnter, 1.0);
+  ASSERT_EQ(cmds.size(), 1U);
+  vm_.on_ack("usv1",
+             {cmds[0].command_id, "ground", 1, CommandKind::kSetHeading, AckResult::kExpired,
+              "command is 10 s old"},
+             6.0);
+  const Screen s = vm_.screen(6.0);
+  EXPECT_TRUE(s.pending.empty());
+  const Event* e = find_event(s, "refused as expired");
+  ASSERT_NE(e, nullptr);
+  EXPECT_EQ(e->text, "agent refused as expired SET_HEADING 45.0 deg: command is 10 s old");
+  EXPECT_EQ(e->severity, Severity::kWarning);
+}
+
+// ---- Agent events ------------------------------------------------------------------------
+
+AgentEvent agent_event(EventLevel level, const std::string& text) {
+  AgentEvent e;
+  e.loop_time_s = 3.0;
+  e.level = level;
+  e.source = "autopilot";
+  e.text = text;
+  return e;
+}
+
+TEST_F(ViewModelTest, AgentEventsAreListedWithTheirSeverity) {
+  vm_.on_agent_event("usv1", agent_event(EventLevel::kInfo, "mode HEADING_HOLD"), 1.0);
+  vm_.on_agent_event("usv1", agent_event(EventLevel::kWarning, "compass lost"), 1.1);
+  vm_.on_agent_event("usv1", agent_event(EventLevel::kError, "approved gains not saved"), 1.2);
+  const Screen s = vm_.screen(1.2);
+  const Event* info = find_event(s, "agent: mode HEADING_HOLD");
+  const Event* warning = find_event(s, "agent: compass lost");
+  const Event* error = find_event(s, "agent: approved gains not saved");
+  ASSERT_NE(info, nullptr);
+  ASSERT_NE(warning, nullptr);
+  ASSERT_NE(error, nullptr);
+  EXPECT_EQ(info->severity, Severity::kNormal);
+  EXPECT_EQ(warning->severity, Severity::kWarning);
+  EXPECT_EQ(error->severity, Severity::kAlarm);
+  ASSERT_EQ(s.agent_events.size(), 3U);
+  EXPECT_EQ(s.agent_events.back().text, "approved gains not saved");
+}
+
+TEST_F(ViewModelTest, TheNewestAgentWarningIsShownProminently) {
+  EXPECT_TRUE(vm_.screen(1.0).agent_alert.empty());
+  vm_.on_agent_event("usv1", agent_event(EventLevel::kWarning, "12 commands dropped"), 1.0);
+  vm_.on_agent_event("usv1", agent_event(EventLevel::kInfo, "mode IDLE"), 1.1);
+  Screen s = vm_.screen(1.1);
+  EXPECT_EQ(s.agent_alert, "12 commands dropped");  // info does not replace it
+  EXPECT_EQ(s.agent_alert_severity, Severity::kWarning);
+  vm_.on_agent_event("usv1", agent_event(EventLevel::kError, "approved gains not saved"), 1.2);
+  s = vm_.screen(1.2);
+  EXPECT_EQ(s.agent_alert, "approved gains not saved");
+  EXPECT_EQ(s.agent_alert_severity, Severity::kAlarm);
+}
+
+TEST_F(ViewModelTest, TheAgentsStandingWarningIsShownWithoutEvents) {
+  AgentStatus st;
+  st.compass_healthy = true;
+  st.warning = "leftovers of a crashed agent cleaned at start";
+  vm_.on_status("usv1", st, 1.0);
+  const Screen s = vm_.screen(1.0);
+  EXPECT_EQ(s.agent_alert, "leftovers of a crashed agent cleaned at start");
+  EXPECT_EQ(s.agent_alert_severity, Severity::kWarning);
+}
+
+TEST_F(ViewModelTest, OnlyTheLastFewAgentEventsAreKept) {
+  for (int i = 0; i < 20; ++i) {
+    vm_.on_agent_event("usv1", agent_event(EventLevel::kInfo, "e" + std::to_string(i)), 1.0);
+  }
+  const Screen s = vm_.screen(1.0);
+  ASSERT_EQ(s.agent_events.size(), ViewModelConfig{}.agent_events_kept);
+  EXPECT_EQ(s.agent_events.front().text, "e12");
+  EXPECT_EQ(s.agent_events.back().text, "e19");
+}
+
+TEST_F(ViewModelTest, AgentEventsOfAnotherVehicleStayWithIt) {
+  vm_.on_agent_event("usv2", agent_event(EventLevel::kError, "usv2 trouble"), 1.0);
+  const Screen s = vm_.screen(1.0);
+  EXPECT_TRUE(s.agent_events.empty());
+  EXPECT_TRUE(s.agent_alert.empty());
 }
 
 // ---- Quit, help, picker ------------------------------------------------------------------
@@ -1045,7 +1149,6 @@ TEST(ViewModelHeartbeat, AtMostOncePerSecond) {
   for (int i = 0; i <= 50; ++i) {
     const double t = 0.1 + 0.05 * i;
     if (auto hb = vm.heartbeat(t)) {
-      EXPECT_EQ(hb->kind, CommandKind::kHeartbeat);
       EXPECT_EQ(hb->vehicle_id, "usv1");
       sent.push_back(t);
     }

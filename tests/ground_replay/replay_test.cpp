@@ -264,7 +264,7 @@ void write_trial(const fs::path& dir, const std::string& vehicle) {
   c.vehicle_id(vehicle);
   c.sender("someone");
   c.command_id(1);
-  c.kind(msg::CMD_HEARTBEAT);
+  c.kind(msg::CMD_IDLE);
   recorder.record(c, at(301.0));
   recorder.close();
 }

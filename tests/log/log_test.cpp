@@ -133,6 +133,17 @@ fs::path make_recording(const fs::path& dir) {
     a.result(msg::RESULT_ACCEPTED);
     rec.record(a, at(t + 0.005));
   }
+  msg::Heartbeat h;
+  h.vehicle_id(vehicle());
+  h.sender("desk, \"A\"");
+  h.session(12);
+  rec.record(h, at(0.5));
+  msg::AgentEvent e;
+  e.vehicle_id(vehicle());
+  e.severity(msg::EVENT_WARNING);
+  e.source("commands");
+  e.text("3 commands dropped");
+  rec.record(e, at(2.0));
   rec.close();
   return rec.status().files.at(0);
 }
@@ -224,8 +235,8 @@ TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
   EXPECT_EQ(info.start_ns, kT0);
   EXPECT_NEAR(info.duration_s, 199.875, 1e-6);
   EXPECT_EQ(info.file_bytes, fs::file_size(*file_));
-  EXPECT_EQ(info.messages, 1600u + 200u + 6u + 2u + 2u + 3u + 3u);
-  EXPECT_EQ(info.topics.size(), 7u);
+  EXPECT_EQ(info.messages, 1600u + 200u + 6u + 2u + 2u + 3u + 3u + 1u + 1u);
+  EXPECT_EQ(info.topics.size(), 9u);
   EXPECT_EQ(topic(info, "helmtune/telemetry").count, kTelemetryCount);
   EXPECT_NEAR(topic(info, "helmtune/telemetry").rate_hz, 8.0, 0.08);
   EXPECT_EQ(topic(info, "helmtune/agent_status").count, 200u);
@@ -235,6 +246,8 @@ TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
   EXPECT_EQ(topic(info, "helmtune/active_gains").count, 2u);
   EXPECT_EQ(topic(info, "helmtune/command").count, 3u);
   EXPECT_EQ(topic(info, "helmtune/command_ack").count, 3u);
+  EXPECT_EQ(topic(info, "helmtune/heartbeat").count, 1u);
+  EXPECT_EQ(topic(info, "helmtune/event").count, 1u);
   ASSERT_EQ(info.experiments.size(), 1u);
   const ExperimentInfo& e = info.experiments[0];
   EXPECT_EQ(e.experiment_id, 1u);
@@ -289,12 +302,12 @@ TEST_F(LogTest, TruncatedRecordingStillGivesInfoWithAWarning) {
 TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   const fs::path out = *dir_ / "csv" / "nested";
   const ExportResult result = export_csv(*file_, out);
-  EXPECT_EQ(result.files.size(), 7u);
-  EXPECT_EQ(result.rows, 1816u);
+  EXPECT_EQ(result.files.size(), 9u);
+  EXPECT_EQ(result.rows, 1818u);
   EXPECT_TRUE(result.warnings.empty());
   for (const char* name :
        {"telemetry.csv", "identification.csv", "proposal.csv", "active_gains.csv", "command.csv",
-        "command_ack.csv", "agent_status.csv"}) {
+        "command_ack.csv", "agent_status.csv", "heartbeat.csv", "event.csv"}) {
     EXPECT_TRUE(fs::exists(out / name)) << name;
   }
   const std::vector<std::string> lines = read_lines(out / "telemetry.csv");
@@ -340,8 +353,17 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   const std::vector<std::string> command = read_lines(out / "command.csv");
   ASSERT_EQ(command.size(), 4u);
   EXPECT_NE(command[1].find(",\"desk, \"\"A\"\"\","), std::string::npos) << command[1];
-  EXPECT_EQ(split_csv_line(command[1])[3], "desk, \"A\"");
-  EXPECT_EQ(split_csv_line(command[3])[4], "CMD_APPROVE_PROPOSAL");
+  EXPECT_EQ(split_csv_line(command[1])[2], "desk, \"A\"");
+  EXPECT_EQ(split_csv_line(command[0])[3], "session");
+  EXPECT_EQ(split_csv_line(command[3])[5], "CMD_APPROVE_PROPOSAL");
+
+  const std::vector<std::string> event = read_lines(out / "event.csv");
+  ASSERT_EQ(event.size(), 2u);
+  EXPECT_EQ(event[0].rfind("log_time_ns,vehicle_id,stamp_ns,loop_time_s,severity,source,text", 0),
+            0u)
+      << event[0];
+  EXPECT_EQ(split_csv_line(event[1])[4], "EVENT_WARNING");
+  EXPECT_EQ(split_csv_line(event[1])[6], "3 commands dropped");
 }
 
 TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {

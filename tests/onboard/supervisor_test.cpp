@@ -37,6 +37,7 @@ class Harness {
   }
   CommandReply send(CommandRequest c) {
     c.sender = c.sender.empty() ? "ground-1" : c.sender;
+    c.session = 42;
     c.command_id = c.command_id ? c.command_id : ++next_id;
     return sup.handle(c, t);
   }
@@ -59,10 +60,10 @@ class Harness {
   }
   // Runs an experiment to its proposal, with heartbeats every second.
   bool experiment() {
-    if (!send(CommandKind::kStartExperiment).accepted) return false;
+    if (!send(CommandKind::kStartExperiment).accepted()) return false;
     for (int i = 0; i < 200 && sup.autopilot().mode() == Mode::kSelfOscillation; ++i) {
       run(1.0);
-      send(CommandKind::kHeartbeat);
+      sup.ground_contact(t);
     }
     return sup.proposal().has_value();
   }
@@ -79,18 +80,18 @@ TEST(Supervisor, ModeTransitionsFromIdle) {
   CommandRequest manual;
   manual.kind = CommandKind::kManualRudder;
   manual.rudder_rad = deg_to_rad(5.0);
-  ASSERT_TRUE(h.send(manual).accepted);
+  ASSERT_TRUE(h.send(manual).accepted());
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kManual);
-  ASSERT_TRUE(h.heading(90.0).accepted);
+  ASSERT_TRUE(h.heading(90.0).accepted());
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
-  ASSERT_TRUE(h.send(CommandKind::kIdle).accepted);
+  ASSERT_TRUE(h.send(CommandKind::kIdle).accepted());
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kIdle);
-  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted);  // from idle: about the heading
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());  // from idle: about the heading
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kSelfOscillation);
-  ASSERT_TRUE(h.send(CommandKind::kAbort).accepted);
+  ASSERT_TRUE(h.send(CommandKind::kAbort).accepted());
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
-  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted);
-  ASSERT_TRUE(h.send(manual).accepted);  // manual during an experiment aborts it
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());
+  ASSERT_TRUE(h.send(manual).accepted());  // manual during an experiment aborts it
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kManual);
   EXPECT_EQ(h.sup.autopilot().experiment_progress().failure, MonitorFailure::kAborted);
 }
@@ -99,7 +100,7 @@ TEST(Supervisor, EveryRejectionHasAReasonAndChangesNothing) {
   Harness h;
   h.run(1.0);
   const auto expect_rejected = [&](CommandReply r, const std::string& fragment) {
-    EXPECT_FALSE(r.accepted);
+    EXPECT_FALSE(r.accepted());
     EXPECT_NE(r.reason.find(fragment), std::string::npos) << r.reason;
     EXPECT_EQ(h.sup.autopilot().mode(), Mode::kIdle);
   };
@@ -129,7 +130,7 @@ TEST(Supervisor, EveryRejectionHasAReasonAndChangesNothing) {
 
 TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {
   Harness h;
-  ASSERT_TRUE(h.heading(45.0).accepted);
+  ASSERT_TRUE(h.heading(45.0).accepted());
   h.run(20.0);
   const HeadingGains before = h.sup.active_gains().gains;
   ASSERT_TRUE(h.experiment());
@@ -141,12 +142,12 @@ TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
   h.run(30.0);
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
-  EXPECT_FALSE(h.decide(CommandKind::kApprove, 2).accepted);
+  EXPECT_FALSE(h.decide(CommandKind::kApprove, 2).accepted());
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
   (void)h.sup.take_active_gains_changed();
 
   const CommandReply ok = h.decide(CommandKind::kApprove, 1);
-  ASSERT_TRUE(ok.accepted) << ok.reason;
+  ASSERT_TRUE(ok.accepted()) << ok.reason;
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, p.proposal.gains.k_i);
   EXPECT_EQ(h.sup.active_gains().source_proposal_id, 1u);
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kApproved);
@@ -158,15 +159,15 @@ TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {
   EXPECT_DOUBLE_EQ(persist->gains.k_p, p.proposal.gains.k_p);
   // Approving twice or rejecting afterwards is refused.
   EXPECT_NE(h.decide(CommandKind::kApprove, 1).reason.find("already approved"), std::string::npos);
-  EXPECT_FALSE(h.decide(CommandKind::kReject, 1).accepted);
+  EXPECT_FALSE(h.decide(CommandKind::kReject, 1).accepted());
 }
 
 TEST(Supervisor, RejectDiscardsAndANewerExperimentSupersedes) {
   Harness h;
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
-  ASSERT_TRUE(h.decide(CommandKind::kReject, 1).accepted);
+  ASSERT_TRUE(h.decide(CommandKind::kReject, 1).accepted());
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kRejected);
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
@@ -174,49 +175,59 @@ TEST(Supervisor, RejectDiscardsAndANewerExperimentSupersedes) {
   h.run(20.0);
   ASSERT_TRUE(h.experiment());  // 3 supersedes the undecided 2
   const CommandReply stale = h.decide(CommandKind::kApprove, 2);
-  EXPECT_FALSE(stale.accepted);
+  EXPECT_FALSE(stale.accepted());
   EXPECT_NE(stale.reason.find("stale proposal 2"), std::string::npos) << stale.reason;
-  EXPECT_TRUE(h.decide(CommandKind::kApprove, 3).accepted);
+  EXPECT_TRUE(h.decide(CommandKind::kApprove, 3).accepted());
 }
 
 TEST(Supervisor, ApprovalDuringAnExperimentIsRefused) {
   Harness h;
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
-  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted);
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());
   const CommandReply r = h.decide(CommandKind::kApprove, 1);
-  EXPECT_FALSE(r.accepted);
+  EXPECT_FALSE(r.accepted());
   EXPECT_NE(r.reason.find("experiment is running"), std::string::npos) << r.reason;
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kPending);
 }
 
-TEST(Supervisor, DuplicateCommandIsAcknowledgedAgainNotExecutedTwice) {
+TEST(Supervisor, EachCallExecutesRepeatsAreTheGatesBusiness) {
   Harness h;
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(2.0);
   CommandRequest start;
   start.kind = CommandKind::kStartExperiment;
   start.command_id = 777;
   const CommandReply first = h.send(start);
-  ASSERT_TRUE(first.accepted);
-  EXPECT_EQ(h.sup.autopilot().experiment_id(), 1u);
-  h.run(1.0);
+  ASSERT_TRUE(first.accepted());
+  EXPECT_EQ(first.command_id, 777u);
+  EXPECT_EQ(first.session, 42u);
+  EXPECT_EQ(first.sender, "ground-1");
+  EXPECT_EQ(first.result, CommandResult::kAccepted);
   const CommandReply again = h.send(start);
-  EXPECT_TRUE(again.accepted);
-  EXPECT_EQ(again.command_id, 777u);
-  EXPECT_EQ(h.sup.autopilot().experiment_id(), 1u);  // not started twice
-  // The same id from another sender is another command.
-  start.sender = "ground-2";
-  EXPECT_FALSE(h.send(start).accepted);  // already running
-  EXPECT_EQ(h.sup.ground_stations_seen(), 2u);
+  EXPECT_EQ(again.result, CommandResult::kRejected);  // already running
+  EXPECT_EQ(h.sup.autopilot().experiment_id(), 1u);
+}
+
+TEST(Supervisor, HeartbeatsKeepTheExperimentAlive) {
+  Harness h;
+  ASSERT_TRUE(h.heading(10.0).accepted());
+  h.run(2.0);
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());
+  for (int i = 0; i < 15; ++i) {
+    h.run(1.0);
+    h.sup.ground_contact(h.t);
+  }
+  EXPECT_EQ(h.sup.autopilot().experiment_progress().reason.find("no ground station"),
+            std::string::npos);
 }
 
 TEST(Supervisor, LosingEveryGroundStationAbortsTheExperiment) {
   Harness h;
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(2.0);
-  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted);
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());
   h.run(9.5);
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kSelfOscillation);
   h.run(1.0);  // no heartbeat for more than 10 s
@@ -233,7 +244,7 @@ TEST(Supervisor, RestartComesBackOnTheRestoredGains) {
   Harness h(test_config(), stored);
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, stored.gains.k_i);
   EXPECT_EQ(h.sup.active_gains().source_proposal_id, 7u);
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
   EXPECT_EQ(h.sup.proposal()->proposal_id, 8u);  // ids never repeat across restarts

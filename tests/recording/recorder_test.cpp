@@ -76,7 +76,7 @@ TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
     EXPECT_EQ(schema.encoding, "omgidl");
     EXPECT_EQ(schema.data, idl_text());
   }
-  ASSERT_EQ(channel_of.size(), 7u);
+  ASSERT_EQ(channel_of.size(), 9u);
   EXPECT_EQ(reader.schemas().at(reader.channels().at(channel_of["helmtune/telemetry"]).schema_id).name,
             "helmtune::msg::Telemetry");
   ASSERT_EQ(reader.metadata().size(), 1u);
@@ -134,7 +134,7 @@ TEST_F(RecorderTest, RotatesBySizeAndDurationEveryFileComplete) {
     mcap::Reader r;
     r.open(f);
     EXPECT_TRUE(r.used_summary()) << f;
-    EXPECT_EQ(r.channels().size(), 7u);
+    EXPECT_EQ(r.channels().size(), 9u);
     // Rotation happens at the first message past the size: at most one chunk beyond it, plus
     // the summary (which repeats the schemas).
     EXPECT_LT(fs::file_size(f), o.rotate_bytes + o.chunk_bytes + empty_size) << f;

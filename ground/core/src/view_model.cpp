@@ -103,6 +103,8 @@ const char* to_string(ProposalState s) {
       return "REJECTED";
     case ProposalState::kSuperseded:
       return "SUPERSEDED";
+    case ProposalState::kApproving:
+      return "APPROVING";
   }
   return "?";
 }
@@ -225,8 +227,6 @@ const char* to_string(CommandKind k) {
       return "MANUAL_RUDDER";
     case CommandKind::kIdle:
       return "IDLE";
-    case CommandKind::kHeartbeat:
-      return "HEARTBEAT";
   }
   return "?";
 }
@@ -396,22 +396,39 @@ void ViewModel::on_active_gains(const std::string& vehicle, const ActiveGains& g
 }
 
 void ViewModel::on_ack(const std::string& vehicle, const Ack& a, double now_s) {
-  if (a.sender != config_.sender) return;
+  if (a.sender != config_.sender || a.session != config_.session) return;
   auto it = sent_.find(a.command_id);
-  if (it == sent_.end()) return;  // a heartbeat, or an answer already shown
+  if (it == sent_.end()) return;  // an answer already shown
   const SentCommand sent = it->second;
   sent_.erase(it);
   if (pending_id_ == a.command_id) pending_id_.reset();
 
-  std::string text = prefix(sent.vehicle.empty() ? vehicle : sent.vehicle) + "agent " +
-                     (a.accepted ? "accepted " : "rejected ") + to_string(sent.kind) +
-                     (sent.detail.empty() ? "" : " " + sent.detail);
-  if (!a.reason.empty()) text += a.accepted ? " (" + a.reason + ")" : ": " + a.reason;
+  const bool accepted = a.result == AckResult::kAccepted;
+  const char* verdict = accepted                          ? "accepted "
+                        : a.result == AckResult::kExpired ? "refused as expired "
+                                                          : "rejected ";
+  std::string text = prefix(sent.vehicle.empty() ? vehicle : sent.vehicle) + "agent " + verdict +
+                     to_string(sent.kind) + (sent.detail.empty() ? "" : " " + sent.detail);
+  if (!a.reason.empty()) text += accepted ? " (" + a.reason + ")" : ": " + a.reason;
   Severity severity = Severity::kGood;
-  if (!a.accepted) {
+  if (!accepted) {
     severity = sent.kind == CommandKind::kAbort ? Severity::kAlarm : Severity::kWarning;
   }
   add_event(now_s, severity, std::move(text));
+}
+
+void ViewModel::on_agent_event(const std::string& vehicle, const AgentEvent& e, double now_s) {
+  VehicleState& v = vehicle_state(vehicle, now_s);
+  v.agent_events.push_back(e);
+  while (v.agent_events.size() > std::max<std::size_t>(config_.agent_events_kept, 1)) {
+    v.agent_events.pop_front();
+  }
+  Severity severity = Severity::kNormal;
+  if (e.level != EventLevel::kInfo) {
+    v.alert = e;
+    severity = e.level == EventLevel::kError ? Severity::kAlarm : Severity::kWarning;
+  }
+  add_event(now_s, severity, prefix(vehicle) + "agent: " + e.text);
 }
 
 void ViewModel::on_status(const std::string& vehicle, const AgentStatus& s, double now_s) {
@@ -795,16 +812,12 @@ std::vector<CommandOut> ViewModel::send(CommandOut command, std::string what, st
   return {command};
 }
 
-std::optional<CommandOut> ViewModel::heartbeat(double now_s) {
+std::optional<HeartbeatOut> ViewModel::heartbeat(double now_s) {
   check_links(now_s);
   if (config_.replay || current_.empty()) return std::nullopt;
   if (last_heartbeat_s_ && now_s - *last_heartbeat_s_ < kHeartbeatPeriodS) return std::nullopt;
   last_heartbeat_s_ = now_s;
-  CommandOut c;
-  c.vehicle_id = current_;
-  c.kind = CommandKind::kHeartbeat;
-  c.command_id = next_command_id_++;
-  return c;
+  return HeartbeatOut{current_};
 }
 
 // ---- Screen ------------------------------------------------------------------------------
@@ -898,6 +911,15 @@ Screen ViewModel::screen(double now_s) const {
     s.have_active_gains = v->have_active_gains;
     s.active_source_proposal_id = v->active_gains.source_proposal_id;
     s.status = v->status;
+    s.agent_events.assign(v->agent_events.begin(), v->agent_events.end());
+    if (v->alert) {
+      s.agent_alert = v->alert->text;
+      s.agent_alert_severity =
+          v->alert->level == EventLevel::kError ? Severity::kAlarm : Severity::kWarning;
+    } else if (v->status && !v->status->warning.empty()) {
+      s.agent_alert = v->status->warning;
+      s.agent_alert_severity = Severity::kWarning;
+    }
   }
   s.gains = gain_rows(v);
   s.events.assign(events_.begin(), events_.end());

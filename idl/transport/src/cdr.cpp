@@ -43,6 +43,15 @@ struct PubSubOf<msg::AgentStatus> {
   using Type = msg::AgentStatusPubSubType;
 };
 
+template <>
+struct PubSubOf<msg::Heartbeat> {
+  using Type = msg::HeartbeatPubSubType;
+};
+template <>
+struct PubSubOf<msg::AgentEvent> {
+  using Type = msg::AgentEventPubSubType;
+};
+
 }  // namespace
 
 template <Message T>
@@ -84,6 +93,8 @@ HELMTUNE_CDR_INSTANTIATE(msg::ActiveGains)
 HELMTUNE_CDR_INSTANTIATE(msg::Command)
 HELMTUNE_CDR_INSTANTIATE(msg::CommandAck)
 HELMTUNE_CDR_INSTANTIATE(msg::AgentStatus)
+HELMTUNE_CDR_INSTANTIATE(msg::Heartbeat)
+HELMTUNE_CDR_INSTANTIATE(msg::AgentEvent)
 #undef HELMTUNE_CDR_INSTANTIATE
 
 }  // namespace helmtune::transport

@@ -88,6 +88,10 @@ std::string_view type_name(MessageType type) {
       return "helmtune::msg::CommandAck";
     case MessageType::kAgentStatus:
       return "helmtune::msg::AgentStatus";
+    case MessageType::kHeartbeat:
+      return "helmtune::msg::Heartbeat";
+    case MessageType::kAgentEvent:
+      return "helmtune::msg::AgentEvent";
   }
   return "?";
 }
@@ -189,6 +193,12 @@ dds::TypeSupport NodeImpl::register_type_locked(MessageType type) {
       break;
     case MessageType::kAgentStatus:
       support.reset(new msg::AgentStatusPubSubType());
+      break;
+    case MessageType::kHeartbeat:
+      support.reset(new msg::HeartbeatPubSubType());
+      break;
+    case MessageType::kAgentEvent:
+      support.reset(new msg::AgentEventPubSubType());
       break;
   }
   if (!support || support.register_type(participant_) != ReturnCode_t::RETCODE_OK) {

@@ -1,5 +1,6 @@
 #include "helmtune/agent/supervisor.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -8,8 +9,6 @@
 
 namespace helmtune::agent {
 namespace {
-
-constexpr std::size_t kRepliesKept = 512;
 
 AutopilotConfig with_restored(AutopilotConfig a, const std::optional<StoredGains>& restored) {
   if (restored) {
@@ -27,21 +26,6 @@ std::string deg(double rad) {
 }
 
 }  // namespace
-
-const char* to_string(CommandKind kind) {
-  switch (kind) {
-    case CommandKind::kSetHeading: return "SET_HEADING";
-    case CommandKind::kStartExperiment: return "START_EXPERIMENT";
-    case CommandKind::kAbort: return "ABORT";
-    case CommandKind::kApprove: return "APPROVE_PROPOSAL";
-    case CommandKind::kReject: return "REJECT_PROPOSAL";
-    case CommandKind::kSetEstimator: return "SET_ESTIMATOR";
-    case CommandKind::kManualRudder: return "MANUAL_RUDDER";
-    case CommandKind::kIdle: return "IDLE";
-    case CommandKind::kHeartbeat: return "HEARTBEAT";
-  }
-  return "?";
-}
 
 const char* to_string(ProposalState state) {
   switch (state) {
@@ -65,21 +49,14 @@ double Supervisor::since_ground_contact_s(double link_s) const {
                                : link_s - last_contact_s_;
 }
 
-CommandReply Supervisor::handle(const CommandRequest& c, double link_s) {
-  const auto key = std::make_pair(c.sender, c.command_id);
-  senders_[c.sender] = link_s;
-  last_contact_s_ = link_s;
-  if (auto it = replies_.find(key); it != replies_.end()) return it->second;
+void Supervisor::ground_contact(double link_s) {
+  last_contact_s_ = std::max(last_contact_s_, link_s);
+}
 
+CommandReply Supervisor::handle(const CommandRequest& c, double link_s) {
+  ground_contact(link_s);
   const std::string reason = execute(c);
-  CommandReply reply{c.command_id, c.sender, c.kind, reason.empty(), reason};
-  replies_.emplace(key, reply);
-  reply_order_.push_back(key);
-  if (reply_order_.size() > kRepliesKept) {
-    replies_.erase(reply_order_.front());
-    reply_order_.pop_front();
-  }
-  return reply;
+  return reply_to(c, reason.empty() ? CommandResult::kAccepted : CommandResult::kRejected, reason);
 }
 
 std::string Supervisor::execute(const CommandRequest& c) {
@@ -130,8 +107,6 @@ std::string Supervisor::execute(const CommandRequest& c) {
       return autopilot_.set_manual(c.rudder_rad);
     case CommandKind::kIdle:
       return autopilot_.set_idle();
-    case CommandKind::kHeartbeat:
-      return {};
   }
   return "unknown command kind";
 }

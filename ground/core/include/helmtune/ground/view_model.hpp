@@ -20,11 +20,13 @@ enum class Mode { kIdle, kManual, kHeadingHold, kSelfOscillation, kFailsafe };
 enum class RelayState { kOff, kHigh, kLow };
 enum class Estimator { kEulerBackward, kKalman };
 enum class Phase { kNotStarted, kCollecting, kConverged, kIdentified, kFailed, kAborted };
-enum class ProposalState { kPending, kApproved, kRejected, kSuperseded };
+enum class ProposalState { kPending, kApproved, kRejected, kSuperseded, kApproving };
 enum class CommandKind {
   kSetHeading, kStartExperiment, kAbort, kApprove, kReject, kSetEstimator, kManualRudder,
-  kIdle, kHeartbeat,
+  kIdle,
 };
+enum class AckResult { kAccepted, kRejected, kExpired };
+enum class EventLevel { kInfo, kWarning, kError };
 
 const char* to_string(Mode m);          // "IDLE", "HEADING_HOLD", ...
 const char* to_string(CommandKind k);   // "SET_HEADING", ...
@@ -77,8 +79,9 @@ struct ActiveGains {
 struct Ack {
   std::uint64_t command_id = 0;
   std::string sender;
-  CommandKind kind = CommandKind::kHeartbeat;
-  bool accepted = false;
+  std::uint64_t session = 0;
+  CommandKind kind = CommandKind::kIdle;
+  AckResult result = AckResult::kRejected;
   std::string reason;
 };
 
@@ -89,14 +92,24 @@ struct AgentStatus {
   bool simulated = false;
   double speed_factor = 1.0;
   std::uint64_t overruns = 0;
+  std::uint64_t commands_dropped = 0;
+  std::string warning;               // the agent's newest standing problem; empty if none
+};
+
+// What the agent logged for operators (helmtune/event).
+struct AgentEvent {
+  double loop_time_s = 0.0;
+  EventLevel level = EventLevel::kInfo;
+  std::string source;                // "autopilot", "commands", ...
+  std::string text;
 };
 
 // ---- Output: commands to send ---------------------------------------------------------
 
 struct CommandOut {
   std::string vehicle_id;
-  std::uint64_t command_id = 0;      // unique per station, increasing
-  CommandKind kind = CommandKind::kHeartbeat;
+  std::uint64_t command_id = 0;      // 1, 2, ... in the station's session
+  CommandKind kind = CommandKind::kIdle;
   double heading_rad = 0.0;          // SET_HEADING, [0, 2 pi)
   double rudder_rad = 0.0;           // MANUAL_RUDDER
   std::uint32_t proposal_id = 0;     // APPROVE / REJECT
@@ -105,6 +118,11 @@ struct CommandOut {
   double hysteresis_rad = 0.0;
   std::uint32_t half_periods_required = 0;
   double time_limit_s = 0.0;
+};
+
+// A ground-contact heartbeat to send (helmtune/heartbeat).
+struct HeartbeatOut {
+  std::string vehicle_id;
 };
 
 // ---- Output: the screen ---------------------------------------------------------------
@@ -199,6 +217,11 @@ struct Screen {
 
   // Agent health (1 Hz), when received
   std::optional<AgentStatus> status;
+  // The current vehicle's last agent events (oldest first), and the newest warning or error
+  // among them (or the agent's standing warning), shown prominently.
+  std::vector<AgentEvent> agent_events;
+  std::string agent_alert;
+  Severity agent_alert_severity = Severity::kNormal;
 
   // Events, newest last (the front end shows the tail that fits)
   std::vector<Event> events;
@@ -215,6 +238,7 @@ struct Screen {
 
 struct ViewModelConfig {
   std::string sender = "ground";     // the station's name in commands and acks
+  std::uint64_t session = 1;         // drawn at random when the station starts
   double stale_after_s = 0.5;        // telemetry older than this: STALE
   double lost_after_s = 3.0;         // older than this: LOST
   double chart_window_s = 180.0;
@@ -224,9 +248,10 @@ struct ViewModelConfig {
   // The experiment form's prefill (from the agent's configuration file).
   double relay_deg = 25.0, hysteresis_deg = 10.0, time_limit_s = 300.0;
   int half_periods = 5;
-  // The first command_id. The agent answers a repeated (sender, command_id) without executing
-  // it again, so a restarted station should start from a time-based id, as helmtune-ctl does.
+  // The first command_id of the session. A restarted station draws a new session, so the
+  // agent never takes its commands for repeats of the previous run's.
   std::uint64_t first_command_id = 1;
+  std::size_t agent_events_kept = 8;  // per vehicle
 };
 
 // Key codes: printable ASCII as is, plus these.
@@ -247,13 +272,15 @@ class ViewModel {
   void on_identification(const std::string& vehicle, const Identification& s, double now_s);
   void on_proposal(const std::string& vehicle, const Proposal& p, double now_s);
   void on_active_gains(const std::string& vehicle, const ActiveGains& g, double now_s);
-  void on_ack(const std::string& vehicle, const Ack& a, double now_s);  // others' acks ignored
+  // Acks of other stations and sessions are ignored.
+  void on_ack(const std::string& vehicle, const Ack& a, double now_s);
   void on_status(const std::string& vehicle, const AgentStatus& s, double now_s);
+  void on_agent_event(const std::string& vehicle, const AgentEvent& e, double now_s);
 
   // One key press; returns the commands to send now (none, or one). Never sends in replay.
   std::vector<CommandOut> on_key(int key, double now_s);
   // A heartbeat for the current vehicle when one is due (every 1 s), else nothing.
-  std::optional<CommandOut> heartbeat(double now_s);
+  std::optional<HeartbeatOut> heartbeat(double now_s);
 
   Screen screen(double now_s) const;
   bool quit_requested() const { return quit_; }
@@ -274,10 +301,12 @@ class ViewModel {
     bool have_active_gains = false;
     ActiveGains active_gains;
     std::optional<AgentStatus> status;
+    std::deque<AgentEvent> agent_events;
+    std::optional<AgentEvent> alert;           // newest warning or error
   };
   struct SentCommand {
     std::string vehicle;
-    CommandKind kind = CommandKind::kHeartbeat;
+    CommandKind kind = CommandKind::kIdle;
     std::string what;    // "approval of proposal 3"
     std::string detail;  // "3", shown after the kind in ack events
   };

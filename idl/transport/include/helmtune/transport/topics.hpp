@@ -17,6 +17,8 @@ inline constexpr std::string_view kActiveGains = "helmtune/active_gains";
 inline constexpr std::string_view kCommand = "helmtune/command";
 inline constexpr std::string_view kCommandAck = "helmtune/command_ack";
 inline constexpr std::string_view kAgentStatus = "helmtune/agent_status";
+inline constexpr std::string_view kHeartbeat = "helmtune/heartbeat";
+inline constexpr std::string_view kEvent = "helmtune/event";
 }  // namespace topic
 
 // The message types the transport knows how to register with DDS.
@@ -28,6 +30,8 @@ enum class MessageType {
   kCommand,
   kCommandAck,
   kAgentStatus,
+  kHeartbeat,
+  kAgentEvent,
 };
 
 // MessageTraits<T>: the type's id, its topic and its QoS preset (the defaults of Writer<T>
@@ -82,6 +86,20 @@ struct MessageTraits<msg::AgentStatus> {
   static constexpr MessageType kType = MessageType::kAgentStatus;
   static constexpr std::string_view kTopic = topic::kAgentStatus;
   static constexpr Qos kQos = Qos::Status;
+};
+
+template <>
+struct MessageTraits<msg::Heartbeat> {
+  static constexpr MessageType kType = MessageType::kHeartbeat;
+  static constexpr std::string_view kTopic = topic::kHeartbeat;
+  static constexpr Qos kQos = Qos::Heartbeat;
+};
+
+template <>
+struct MessageTraits<msg::AgentEvent> {
+  static constexpr MessageType kType = MessageType::kAgentEvent;
+  static constexpr std::string_view kTopic = topic::kEvent;
+  static constexpr Qos kQos = Qos::Event;
 };
 
 template <typename T>

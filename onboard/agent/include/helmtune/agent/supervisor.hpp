@@ -2,58 +2,21 @@
 // proposals that take effect only on an explicit approval of that exact proposal, and the
 // ground-link watchdog that stops an unsupervised experiment. Pure: no DDS, no clock, no
 // files; the process around it passes time in and publishes and persists what comes out.
+// Repeats, age and identity of commands are the CommandGate's (command_gate.hpp): the
+// supervisor executes what the gate lets through.
 #pragma once
 
 #include <cstdint>
-#include <deque>
-#include <map>
 #include <optional>
 #include <string>
 #include <utility>
 
+#include "helmtune/agent/command.hpp"
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
 #include "helmtune/autopilot.hpp"
 
 namespace helmtune::agent {
-
-enum class CommandKind {
-  kSetHeading,
-  kStartExperiment,
-  kAbort,
-  kApprove,
-  kReject,
-  kSetEstimator,
-  kManualRudder,
-  kIdle,
-  kHeartbeat,
-};
-const char* to_string(CommandKind kind);
-
-struct CommandRequest {
-  std::uint64_t command_id = 0;
-  std::string sender;
-  CommandKind kind = CommandKind::kHeartbeat;
-  double heading_rad = 0.0;
-  double rudder_rad = 0.0;
-  std::uint32_t proposal_id = 0;
-  EstimatorKind estimator = EstimatorKind::kKalman;
-  // Experiment parameters; 0 means the configured default.
-  double relay_rudder_rad = 0.0;
-  double hysteresis_rad = 0.0;
-  std::uint32_t half_periods_required = 0;
-  double spread_threshold = 0.0;
-  double time_limit_s = 0.0;
-  double safety_band_rad = 0.0;
-};
-
-struct CommandReply {
-  std::uint64_t command_id = 0;
-  std::string sender;
-  CommandKind kind = CommandKind::kHeartbeat;
-  bool accepted = false;
-  std::string reason;
-};
 
 // A newer experiment replaces an undecided proposal; approving the old id is then refused
 // as stale.
@@ -76,11 +39,13 @@ class Supervisor {
   // `restored`: the last approved gains from disk, used instead of the configured ones.
   Supervisor(const AgentConfig& config, const std::optional<StoredGains>& restored);
 
-  // Applies one command completely or not at all; exactly one reply per call. A repeated
-  // (sender, command_id) gets the first reply again and is not executed twice.
-  // `link_s` is the wall clock the ground link is judged on (it differs from the loop's time
-  // when the simulation runs faster than real time).
+  // Applies one command completely or not at all; exactly one reply per call (accepted or
+  // rejected). A command is ground contact. `link_s` is the wall clock the ground link is
+  // judged on (it differs from the loop's time when the simulation runs faster than real
+  // time).
   CommandReply handle(const CommandRequest& command, double link_s);
+  // A heartbeat (or any other sign of a ground station) at `link_s`.
+  void ground_contact(double link_s);
 
   // One control step; returns the rudder command [rad].
   double step(double now_s, const CompassSample& compass, double link_s);
@@ -97,7 +62,6 @@ class Supervisor {
   ActiveGainsRecord active_gains() const {
     return {autopilot_.active_gains(), active_source_id_};
   }
-  std::size_t ground_stations_seen() const { return senders_.size(); }
   // Seconds (wall clock) since any ground station was last heard; infinite if never.
   double since_ground_contact_s(double link_s) const;
 
@@ -117,11 +81,7 @@ class Supervisor {
   bool active_changed_ = true;  // publish the initial gains once
   std::optional<StoredGains> to_persist_;
 
-  std::map<std::string, double> senders_;  // last time heard, per ground station
   double last_contact_s_ = -1.0;
-  // Replies to recent commands, for duplicates; bounded.
-  std::map<std::pair<std::string, std::uint64_t>, CommandReply> replies_;
-  std::deque<std::pair<std::string, std::uint64_t>> reply_order_;
 };
 
 }  // namespace helmtune::agent
