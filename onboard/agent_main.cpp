@@ -18,6 +18,7 @@
 #include <string>
 
 #include "dds_adapter.hpp"
+#include "helmtune/agent/command_gate.hpp"
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
 #include "helmtune/agent/supervisor.hpp"
@@ -204,11 +205,15 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   std::optional<tp::Writer<helmtune::msg::ActiveGains>> gains_w;
   std::optional<tp::Writer<helmtune::msg::CommandAck>> ack_w;
   std::optional<tp::Writer<helmtune::msg::AgentStatus>> status_w;
-  std::optional<tp::Reader<helmtune::msg::Command>> command_r;
+  std::optional<tp::Writer<helmtune::msg::AgentEvent>> event_w;
+  // One queue per sender: a flooding sender loses its own commands, not another's.
+  std::optional<tp::FairReader<helmtune::msg::Command>> command_r;
+  std::optional<tp::FairReader<helmtune::msg::Heartbeat>> heartbeat_r;
+  std::uint64_t commands_dropped = 0;
   std::uint32_t seq = 0;
   double loop_t = 0.0;
   std::string failure;  // why the loop ended early, if it did
-  std::string startup_warning;
+  std::string standing_warning;
   // Approvals are written on a worker thread; its result comes back into a later step.
   // Declared before the loop's scope so that a stop can wait for a save in flight.
   std::optional<ag::AsyncGainsSaver> saver;
@@ -219,21 +224,23 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     if (writer) writer->write(m);
     if (recorder) recorder->record(m, unix_ns());
   };
+  // An event for operators: logged, published and recorded.
+  auto report = [&](const ag::SupervisorEvent& e) {
+    using Severity = helmtune::AutopilotEvent::Severity;
+    log_line(e.time_s, (e.severity == Severity::kInfo ? "" : "warning: ") + e.text);
+    publish(event_w, ag::to_msg(helmtune::AutopilotEvent{e.severity, e.time_s, e.text}, vid,
+                                e.source, mono_ns()));
+  };
   // What a step gave out, except the rudder: published, recorded, logged.
   auto publish_step = [&](const ag::StepOutput& out) {
     const helmtune::Autopilot& ap = sup->autopilot();
     for (const ag::CommandReply& r : out.replies) {
       publish(ack_w, ag::to_msg(r, vid, mono_ns()));
-      if (r.kind != ag::CommandKind::kHeartbeat || !r.accepted) {
-        log_line(ap.telemetry().time_s, std::string(to_string(r.kind)) + " from " + r.sender +
-                                            ": " +
-                                            (r.accepted ? "accepted" : "rejected: " + r.reason));
-      }
+      log_line(ap.telemetry().time_s,
+               std::string(to_string(r.kind)) + " from " + r.sender + ": " +
+                   to_string(r.result) + (r.reason.empty() ? "" : ": " + r.reason));
     }
-    for (const ag::SupervisorEvent& e : out.events) {
-      log_line(e.time_s, (e.severity == helmtune::AutopilotEvent::Severity::kInfo ? "" : "warning: ") +
-                             e.text);
-    }
+    for (const ag::SupervisorEvent& e : out.events) report(e);
     publish(telemetry_w, ag::to_msg(ap, vid, mono_ns(), seq++));
     if (out.identification_progressed) {
       publish(ident_w, ag::identification_msg(ap, vid, mono_ns()));
@@ -251,7 +258,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     // Leftovers of a save a crash interrupted: removed and reported.
     for (const std::string& line : store.recover()) {
       std::fprintf(stderr, "helmtune-agent: warning: %s\n", line.c_str());
-      startup_warning = line;
+      standing_warning = line;
     }
     std::string restore_error;
     const std::optional<ag::StoredGains> restored = store.load(&restore_error);
@@ -274,7 +281,9 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     gains_w.emplace(*node);
     ack_w.emplace(*node);
     status_w.emplace(*node);
+    event_w.emplace(*node);
     command_r.emplace(*node);
+    heartbeat_r.emplace(*node, tp::FairQueueLimits{1, 64});
 
     // The black box. A recorder that cannot start is reported; the vehicle still runs.
     if (config.recording.enabled) {
@@ -338,6 +347,11 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         }
       }
       if (save_refused) in.save = std::exchange(save_refused, std::nullopt);
+      for (const helmtune::msg::Heartbeat& m : heartbeat_r->take_all()) {
+        if (m.vehicle_id() != vid) continue;
+        if (recorder) recorder->record(m, unix_ns());
+        in.heartbeats.push_back({m.sender(), m.session(), m.stamp_ns()});
+      }
       for (const helmtune::msg::Command& m : command_r->take_all()) {
         if (m.vehicle_id() != vid) continue;
         if (recorder) recorder->record(m, unix_ns());
@@ -346,12 +360,29 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         if (ag::from_msg(m, req, err)) {
           in.commands.push_back(std::move(req));
         } else {
-          publish(ack_w, ag::to_msg(ag::CommandReply{m.command_id(), m.sender(),
-                                                     ag::CommandKind::kHeartbeat, false, err},
-                                    vid, mono_ns()));
+          ++in.commands_malformed;
+          const bool answerable = m.sender().size() <= ag::kMaxSenderLength;
+          if (answerable) publish(ack_w, ag::rejection_msg(m, err, mono_ns()));
+          log_line(loop_t, "command from " + m.sender().substr(0, ag::kMaxSenderLength) +
+                               " rejected: " + err);
         }
       }
+      if (command_r->dropped() > commands_dropped) {
+        in.commands_dropped = command_r->dropped() - commands_dropped;
+        commands_dropped = command_r->dropped();
+      }
       const ag::StepOutput out = sup->step(in);
+      if (in.commands_dropped > 0) {
+        std::string who;
+        for (const auto& d : command_r->drops()) {
+          who += (who.empty() ? "" : ", ") + d.newest.sender() + " (" +
+                 std::to_string(d.dropped) + ")";
+        }
+        report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "commands",
+                std::to_string(in.commands_dropped) +
+                    " commands dropped: more than the agent reads per sender" +
+                    (who.empty() ? std::string() : "; dropped so far from " + who)});
+      }
       loop_t = sup->autopilot().telemetry().time_s;
       rudder.command_rudder(out.rudder_rad);
       publish_step(out);
@@ -384,15 +415,30 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                             : -1.0);
         s.simulated(vehicle->simulated());
         s.speed_factor(speed);
-        s.ground_stations_seen(static_cast<std::uint32_t>(sup->ground_stations_seen()));
-        const double since = sup->since_ground_contact_s(in.link_s);
-        s.last_ground_contact_s(std::isfinite(since) ? since : -1.0);
-        publish(status_w, s);
         if (recorder) {
           const std::string w = recorder->status().warning;
-          if (!w.empty() && w != last_record_warning) log_line(loop_t, "warning: " + w);
+          if (!w.empty() && w != last_record_warning) {
+            report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "recording", w});
+            standing_warning = w;
+          }
           last_record_warning = w;
         }
+        const ag::CommandGate& gate = sup->commands();
+        const ag::CommandCounters& cc = gate.counters();
+        s.ground_stations_seen(static_cast<std::uint32_t>(
+            gate.senders_heard_within(config.safety.ground_link_timeout_s, in.link_s)));
+        const double since = sup->since_ground_contact_s(in.link_s);
+        s.last_ground_contact_s(std::isfinite(since) ? since : -1.0);
+        s.commands_received(cc.received);
+        s.commands_rejected(cc.rejected);
+        s.commands_expired(cc.expired);
+        s.commands_duplicate(cc.duplicate);
+        s.commands_dropped(cc.dropped);
+        s.heartbeats_received(cc.heartbeats);
+        s.senders_tracked(static_cast<std::uint32_t>(gate.senders_tracked()));
+        s.senders_evicted(cc.evicted);
+        s.warning(standing_warning);
+        publish(status_w, s);
       }
       stats.add_cpu(thread_cpu_s() - cpu0);
     }

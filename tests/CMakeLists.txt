@@ -8,8 +8,15 @@ function(helmtune_add_tests name)
     # members (a false positive of the instrumented optimiser, not our code).
     target_compile_options(${name} PRIVATE -Wno-maybe-uninitialized)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED helmtune_dds_shm)
 endfunction()
+
+# Shared-memory segments left by crashed DDS participants are removed once, before any test
+# runs: cleaning while other tests' participants start races with them.
+add_test(NAME DdsSharedMemoryClean
+         COMMAND sh -c "command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true")
+set_tests_properties(DdsSharedMemoryClean PROPERTIES FIXTURES_SETUP helmtune_dds_shm)
 
 add_subdirectory(support)
 add_subdirectory(common)

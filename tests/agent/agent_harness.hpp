@@ -40,9 +40,7 @@ inline int test_domain() { return static_cast<int>(getpid() % 90) + 140; }
 class AgentFixture : public ::testing::Test {
  protected:
   void SetUp() override {
-    // Leftovers of crashed participants; failure (no fastdds tool) does not matter.
-    [[maybe_unused]] const int rc =
-        std::system("command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1");
+    // Leftovers of crashed participants are cleaned once per run (tests/CMakeLists.txt).
     dir_ = fs::temp_directory_path() /
            ("helmtune-agent-test-" + std::to_string(getpid()) + "-" +
             ::testing::UnitTest::GetInstance()->current_test_info()->name());
@@ -151,13 +149,22 @@ class AgentFixture : public ::testing::Test {
   pid_t pid_ = -1;
 };
 
-// What a ground station sees and sends.
+inline std::int64_t mono_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// What a ground station sees and sends: one session, commands numbered from 1.
 class Client {
  public:
   explicit Client(const std::string& vehicle, const std::string& sender = "test-ground")
       : node_(test_domain(), sender),
         command_w(node_),
+        heartbeat_w(node_),
         ack_r(node_),
+        status_r(node_),
+        event_r(node_),
         telemetry_r(node_),
         ident_r(node_),
         proposal_r(node_),
@@ -166,17 +173,25 @@ class Client {
         sender_(sender) {}
 
   bool wait_matched() {
-    return command_w.wait_for_matched(1, 10s) && ack_r.wait_for_matched(1, 10s) &&
-           gains_r.wait_for_matched(1, 10s);
+    return command_w.wait_for_matched(1, 10s) && heartbeat_w.wait_for_matched(1, 10s) &&
+           ack_r.wait_for_matched(1, 10s) && gains_r.wait_for_matched(1, 10s);
   }
 
   // Sends and waits for the ack of this command id. Matching is seen from this side first:
-  // the agent's ack writer may not know this reader yet, so the same command (same id) is
-  // sent again every 500 ms; the agent acknowledges a repeat without executing it twice.
+  // the agent's ack writer may not know this reader yet, so the same command (same id and
+  // stamp) is sent again every 500 ms; the agent answers a repeat without executing it twice.
   std::optional<msg::CommandAck> send(msg::Command c, std::chrono::milliseconds timeout = 5s) {
+    c.command_id(++next_id_);
+    c.stamp_ns(mono_ns());
+    return send_as_is(c, timeout);
+  }
+  // Sends `c` with its own command_id and stamp_ns (this client's sender and session).
+  std::optional<msg::CommandAck> send_as_is(msg::Command c,
+                                            std::chrono::milliseconds timeout = 5s) {
     c.vehicle_id(vehicle_);
     c.sender(sender_);
-    c.command_id(++next_id_);
+    c.session(session_);
+    next_id_ = std::max(next_id_, c.command_id());
     const auto end = std::chrono::steady_clock::now() + timeout;
     auto next_send = std::chrono::steady_clock::now();
     while (std::chrono::steady_clock::now() < end) {
@@ -186,7 +201,9 @@ class Client {
       }
       ack_r.wait_for_data(50ms);
       for (const msg::CommandAck& a : ack_r.take_all()) {
-        if (a.command_id() == c.command_id() && a.sender() == sender_) return a;
+        if (a.command_id() == c.command_id() && a.sender() == sender_ && a.session() == session_) {
+          return a;
+        }
       }
     }
     return std::nullopt;
@@ -209,13 +226,15 @@ class Client {
     return send(c);
   }
   void heartbeat() {
-    msg::Command c;
-    c.kind(msg::CMD_HEARTBEAT);
-    c.vehicle_id(vehicle_);
-    c.sender(sender_);
-    c.command_id(++next_id_);
-    command_w.write(c);
+    msg::Heartbeat h;
+    h.vehicle_id(vehicle_);
+    h.sender(sender_);
+    h.session(session_);
+    h.stamp_ns(mono_ns());
+    heartbeat_w.write(h);
   }
+  std::uint64_t session() const { return session_; }
+  std::uint64_t last_id() const { return next_id_; }
 
   // Polls `pred` on arriving samples of `reader` until it holds or the timeout passes,
   // sending a heartbeat every 200 ms when `keep_alive`.
@@ -242,7 +261,10 @@ class Client {
 
  public:
   tp::Writer<msg::Command> command_w;
+  tp::Writer<msg::Heartbeat> heartbeat_w;
   tp::Reader<msg::CommandAck> ack_r;
+  tp::Reader<msg::AgentStatus> status_r;
+  tp::Reader<msg::AgentEvent> event_r;
   tp::Reader<msg::Telemetry> telemetry_r;
   tp::Reader<msg::IdentificationStatus> ident_r;
   tp::Reader<msg::GainsProposal> proposal_r;
@@ -251,7 +273,9 @@ class Client {
  private:
   std::string vehicle_;
   std::string sender_;
-  std::uint64_t next_id_ = 1000;
+  // Fixed per test process (no randomness in tests); the agent keys on (sender, session).
+  std::uint64_t session_ = 0x5E55'0000'0000ULL + static_cast<std::uint64_t>(getpid());
+  std::uint64_t next_id_ = 0;
 };
 
 inline ::testing::AssertionResult accepted(const std::optional<msg::CommandAck>& a) {
@@ -261,6 +285,7 @@ inline ::testing::AssertionResult accepted(const std::optional<msg::CommandAck>&
   }
   return ::testing::AssertionSuccess();
 }
+
 
 // Every message of type T on `topic` in the agent's recordings under `dir`, in log order.
 template <class T>

@@ -281,4 +281,26 @@ TEST_F(AgentSafety, CompassOutageCentresTheRudderWithinASecondOfTheStaleLimit) {
   EXPECT_TRUE(accepted(client.heading(60.0)));
 }
 
+
+// A command from a sender whose name is too long to answer (the ack is keyed on it) is
+// refused without an answer; the agent carries on (such a name once ended its loop).
+TEST_F(AgentSafety, AnOverlongSenderNameIsRefusedAndTheAgentCarriesOn) {
+  start_agent(4.0);
+  Client client(vehicle_);
+  steer_manual(client, 10.0);
+  {
+    Client odd(vehicle_, std::string(100, 's'));
+    ASSERT_TRUE(odd.wait_matched());
+    msg::Command c;
+    c.kind(msg::CMD_IDLE);
+    EXPECT_FALSE(odd.send(c, 2s).has_value());  // no answer
+  }
+  ASSERT_EQ(waitpid(pid_, nullptr, WNOHANG), 0) << "the agent stopped\n" << agent_log();
+  const auto still = client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.mode() == msg::MODE_MANUAL; }, 5s);
+  EXPECT_TRUE(still.has_value()) << "the idle command must not have run";
+  EXPECT_NE(agent_log().find("sender name longer than 64 characters"), std::string::npos)
+      << agent_log();
+}
+
 }  // namespace

@@ -85,7 +85,6 @@ std::optional<unsigned> pending_proposal(const std::string& screen) {
 class GroundE2e : public ::testing::Test {
  protected:
   void SetUp() override {
-    ts::clean_shared_memory();
     ASSERT_TRUE(ts::TmuxSession::available()) << "tmux is required";
     tmux_.give_up_on("GROUND EXITED");
 

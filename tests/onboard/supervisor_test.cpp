@@ -29,9 +29,11 @@ class Harness {
       : sup(c, restored), vessel(c.simulation) {
     step();
   }
-  StepOutput step(std::vector<CommandRequest> commands = {}) {
+  StepOutput step(std::vector<CommandRequest> commands = {},
+                  std::vector<Heartbeat> heartbeats = {}) {
     vessel.advance(t - vessel.time_s());
     StepInput in;
+    in.heartbeats = std::move(heartbeats);
     in.now_s = t;
     in.compass = vessel.compass();
     in.propeller_n2 = vessel.propeller_n2();
@@ -58,7 +60,9 @@ class Harness {
   // answered once its save is done).
   CommandReply send(CommandRequest c) {
     c.sender = c.sender.empty() ? "ground-1" : c.sender;
+    c.session = c.session ? c.session : 42;
     c.command_id = c.command_id ? c.command_id : ++next_id;
+    c.stamp_ns = static_cast<std::int64_t>(t * 1e9);  // the sender's clock: the link clock
     std::vector<CommandRequest> cmds{c};
     for (int i = 0; i < 3; ++i) {
       const StepOutput out = step(std::move(cmds));
@@ -67,7 +71,7 @@ class Harness {
         if (r.command_id == c.command_id && r.sender == c.sender) return r;
       }
     }
-    return {c.command_id, c.sender, c.kind, false, "no reply"};
+    return reply_to(c, CommandResult::kRejected, "no reply");
   }
   CommandReply send(CommandKind kind) {
     CommandRequest c;
@@ -86,6 +90,10 @@ class Harness {
     c.proposal_id = id;
     return send(c);
   }
+  // A ground station's heartbeat in the next step.
+  void heartbeat(const std::string& sender = "ground-1") {
+    step({}, {Heartbeat{sender, 42, static_cast<std::int64_t>(t * 1e9)}});
+  }
   bool has_event(const std::string& fragment) const {
     for (const auto& e : events) {
       if (e.find(fragment) != std::string::npos) return true;
@@ -94,10 +102,14 @@ class Harness {
   }
   // Runs an experiment to its proposal, with heartbeats every second.
   bool experiment() {
-    if (!send(CommandKind::kStartExperiment).accepted) return false;
+    const CommandReply r = send(CommandKind::kStartExperiment);
+    if (!r.accepted()) {
+      ADD_FAILURE() << "experiment refused: " << r.reason;
+      return false;
+    }
     for (int i = 0; i < 200 && sup.autopilot().mode() == Mode::kSelfOscillation; ++i) {
       run(1.0);
-      send(CommandKind::kHeartbeat);
+      heartbeat();
     }
     return sup.proposal().has_value();
   }
@@ -119,18 +131,18 @@ TEST(Supervisor, ModeTransitionsFromIdle) {
   CommandRequest manual;
   manual.kind = CommandKind::kManualRudder;
   manual.rudder_rad = deg_to_rad(5.0);
-  ASSERT_TRUE(h.send(manual).accepted);
+  ASSERT_TRUE(h.send(manual).accepted());
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kManual);
-  ASSERT_TRUE(h.heading(90.0).accepted);
+  ASSERT_TRUE(h.heading(90.0).accepted());
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
-  ASSERT_TRUE(h.send(CommandKind::kIdle).accepted);
+  ASSERT_TRUE(h.send(CommandKind::kIdle).accepted());
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kIdle);
-  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted);  // from idle: about the heading
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());  // from idle: about the heading
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kSelfOscillation);
-  ASSERT_TRUE(h.send(CommandKind::kAbort).accepted);
+  ASSERT_TRUE(h.send(CommandKind::kAbort).accepted());
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
-  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted);
-  ASSERT_TRUE(h.send(manual).accepted);  // manual during an experiment aborts it
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());
+  ASSERT_TRUE(h.send(manual).accepted());  // manual during an experiment aborts it
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kManual);
   EXPECT_EQ(h.sup.autopilot().experiment_progress().failure, MonitorFailure::kAborted);
 }
@@ -139,7 +151,7 @@ TEST(Supervisor, EveryRejectionHasAReasonAndChangesNothing) {
   Harness h;
   h.run(1.0);
   const auto expect_rejected = [&](CommandReply r, const std::string& fragment) {
-    EXPECT_FALSE(r.accepted);
+    EXPECT_FALSE(r.accepted());
     EXPECT_NE(r.reason.find(fragment), std::string::npos) << r.reason;
     EXPECT_EQ(h.sup.autopilot().mode(), Mode::kIdle);
   };
@@ -169,7 +181,7 @@ TEST(Supervisor, EveryRejectionHasAReasonAndChangesNothing) {
 
 TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {
   Harness h;
-  ASSERT_TRUE(h.heading(45.0).accepted);
+  ASSERT_TRUE(h.heading(45.0).accepted());
   h.run(20.0);
   const HeadingGains before = h.sup.active_gains().gains;
   ASSERT_TRUE(h.experiment());
@@ -180,11 +192,11 @@ TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
   h.run(30.0);
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
-  EXPECT_FALSE(h.decide(CommandKind::kApprove, 2).accepted);
+  EXPECT_FALSE(h.decide(CommandKind::kApprove, 2).accepted());
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
 
   const CommandReply ok = h.decide(CommandKind::kApprove, 1);
-  ASSERT_TRUE(ok.accepted) << ok.reason;
+  ASSERT_TRUE(ok.accepted()) << ok.reason;
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, p.proposal.gains.k_i);
   EXPECT_EQ(h.sup.active_gains().source_proposal_id, 1u);
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kApproved);
@@ -194,15 +206,15 @@ TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {
   EXPECT_DOUBLE_EQ(h.saved[0].gains.k_p, p.proposal.gains.k_p);
   // Approving twice or rejecting afterwards is refused.
   EXPECT_NE(h.decide(CommandKind::kApprove, 1).reason.find("already approved"), std::string::npos);
-  EXPECT_FALSE(h.decide(CommandKind::kReject, 1).accepted);
+  EXPECT_FALSE(h.decide(CommandKind::kReject, 1).accepted());
 }
 
 TEST(Supervisor, RejectDiscardsAndANewerExperimentSupersedes) {
   Harness h;
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
-  ASSERT_TRUE(h.decide(CommandKind::kReject, 1).accepted);
+  ASSERT_TRUE(h.decide(CommandKind::kReject, 1).accepted());
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kRejected);
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
@@ -210,49 +222,70 @@ TEST(Supervisor, RejectDiscardsAndANewerExperimentSupersedes) {
   h.run(20.0);
   ASSERT_TRUE(h.experiment());  // 3 supersedes the undecided 2
   const CommandReply stale = h.decide(CommandKind::kApprove, 2);
-  EXPECT_FALSE(stale.accepted);
+  EXPECT_FALSE(stale.accepted());
   EXPECT_NE(stale.reason.find("stale proposal 2"), std::string::npos) << stale.reason;
-  EXPECT_TRUE(h.decide(CommandKind::kApprove, 3).accepted);
+  EXPECT_TRUE(h.decide(CommandKind::kApprove, 3).accepted());
 }
 
 TEST(Supervisor, ApprovalDuringAnExperimentIsRefused) {
   Harness h;
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
-  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted);
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());
   const CommandReply r = h.decide(CommandKind::kApprove, 1);
-  EXPECT_FALSE(r.accepted);
+  EXPECT_FALSE(r.accepted());
   EXPECT_NE(r.reason.find("experiment is running"), std::string::npos) << r.reason;
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kPending);
 }
 
-TEST(Supervisor, DuplicateCommandIsAcknowledgedAgainNotExecutedTwice) {
+// Commands pass the command gate inside the step: a repeat is answered again and not
+// executed twice; the same id with other content is refused as such.
+TEST(Supervisor, RepeatsAreAnsweredAgainAndConflictsRefused) {
   Harness h;
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(2.0);
   CommandRequest start;
   start.kind = CommandKind::kStartExperiment;
   start.command_id = 777;
+  start.session = 42;
   const CommandReply first = h.send(start);
-  ASSERT_TRUE(first.accepted);
-  EXPECT_EQ(h.sup.autopilot().experiment_id(), 1u);
+  ASSERT_TRUE(first.accepted()) << first.reason;
+  EXPECT_EQ(first.command_id, 777u);
+  EXPECT_EQ(first.session, 42u);
+  EXPECT_EQ(first.sender, "ground-1");
   h.run(1.0);
   const CommandReply again = h.send(start);
-  EXPECT_TRUE(again.accepted);
-  EXPECT_EQ(again.command_id, 777u);
-  EXPECT_EQ(h.sup.autopilot().experiment_id(), 1u);  // not started twice
-  // The same id from another sender is another command.
-  start.sender = "ground-2";
-  EXPECT_FALSE(h.send(start).accepted);  // already running
-  EXPECT_EQ(h.sup.ground_stations_seen(), 2u);
+  EXPECT_EQ(again.result, CommandResult::kAccepted);  // the first answer, not "already running"
+  EXPECT_EQ(h.sup.autopilot().experiment_id(), 1u);
+  EXPECT_EQ(h.sup.commands().counters().duplicate, 1u);
+  CommandRequest other = start;
+  other.kind = CommandKind::kAbort;
+  const CommandReply conflict = h.send(other);
+  EXPECT_EQ(conflict.result, CommandResult::kRejected);
+  EXPECT_NE(conflict.reason.find("reused with different content"), std::string::npos)
+      << conflict.reason;
+  EXPECT_EQ(h.sup.autopilot().mode(), Mode::kSelfOscillation);  // the abort did not run
+}
+
+TEST(Supervisor, HeartbeatsKeepTheExperimentAlive) {
+  Harness h;
+  ASSERT_TRUE(h.heading(10.0).accepted());
+  h.run(2.0);
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());
+  for (int i = 0; i < 15; ++i) {
+    h.run(1.0);
+    h.heartbeat();
+  }
+  EXPECT_EQ(h.sup.autopilot().experiment_progress().reason.find("no ground station"),
+            std::string::npos);
 }
 
 TEST(Supervisor, LosingEveryGroundStationAbortsTheExperiment) {
   Harness h;
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(2.0);
-  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted);
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());
   h.run(9.5);
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kSelfOscillation);
   h.run(1.0);  // no heartbeat for more than 10 s
@@ -269,7 +302,7 @@ TEST(Supervisor, RestartComesBackOnTheRestoredGains) {
   Harness h(test_config(), stored);
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, stored.gains.k_i);
   EXPECT_EQ(h.sup.active_gains().source_proposal_id, 7u);
-  ASSERT_TRUE(h.heading(10.0).accepted);
+  ASSERT_TRUE(h.heading(10.0).accepted());
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
   EXPECT_EQ(h.sup.proposal()->proposal_id, 8u);  // ids never repeat across restarts
@@ -279,7 +312,7 @@ TEST(Supervisor, RestartComesBackOnTheRestoredGains) {
 // The ack of an approval comes only with the gains on disk, in the step they switch.
 TEST(Supervisor, ApprovalIsAnsweredAndAppliedOnlyOnceTheGainsAreSaved) {
   Harness h;
-  ASSERT_TRUE(h.heading(45.0).accepted);
+  ASSERT_TRUE(h.heading(45.0).accepted());
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
   const HeadingGains before = h.sup.active_gains().gains;
@@ -312,10 +345,10 @@ TEST(Supervisor, ApprovalIsAnsweredAndAppliedOnlyOnceTheGainsAreSaved) {
   out = h.step({approve, reject, start});
   EXPECT_FALSE(out.gains_to_save.has_value());
   ASSERT_EQ(out.replies.size(), 2u);
-  EXPECT_FALSE(out.replies[0].accepted);
+  EXPECT_FALSE(out.replies[0].accepted());
   EXPECT_NE(out.replies[0].reason.find("already being approved"), std::string::npos)
       << out.replies[0].reason;
-  EXPECT_FALSE(out.replies[1].accepted);
+  EXPECT_FALSE(out.replies[1].accepted());
   EXPECT_NE(out.replies[1].reason.find("being saved"), std::string::npos) << out.replies[1].reason;
   h.run(2.0);
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
@@ -326,26 +359,26 @@ TEST(Supervisor, ApprovalIsAnsweredAndAppliedOnlyOnceTheGainsAreSaved) {
   out = h.step();
   ASSERT_EQ(out.replies.size(), 1u);
   EXPECT_EQ(out.replies[0].command_id, 900u);
-  EXPECT_TRUE(out.replies[0].accepted) << out.replies[0].reason;
+  EXPECT_TRUE(out.replies[0].accepted()) << out.replies[0].reason;
   EXPECT_TRUE(out.active_gains_changed);
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, proposed.k_i);
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kApproved);
   // A later repeat gets the same answer.
   out = h.step({approve});
   ASSERT_EQ(out.replies.size(), 1u);
-  EXPECT_TRUE(out.replies[0].accepted);
+  EXPECT_TRUE(out.replies[0].accepted());
   EXPECT_FALSE(out.gains_to_save.has_value());
 }
 
 TEST(Supervisor, AFailedSaveRejectsTheApprovalAndKeepsTheOldGains) {
   Harness h;
-  ASSERT_TRUE(h.heading(45.0).accepted);
+  ASSERT_TRUE(h.heading(45.0).accepted());
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
   const HeadingGains before = h.sup.active_gains().gains;
   h.save_fails = "cannot write state/approved_gains.json.tmp: No space left on device";
   const CommandReply r = h.decide(CommandKind::kApprove, 1);
-  EXPECT_FALSE(r.accepted);
+  EXPECT_FALSE(r.accepted());
   EXPECT_NE(r.reason.find("old gains kept"), std::string::npos) << r.reason;
   EXPECT_NE(r.reason.find("No space left on device"), std::string::npos) << r.reason;
   EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, before.k_i);
@@ -353,7 +386,7 @@ TEST(Supervisor, AFailedSaveRejectsTheApprovalAndKeepsTheOldGains) {
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kPending);  // may be approved again
   EXPECT_TRUE(h.has_event("No space left on device"));
   h.save_fails.clear();
-  EXPECT_TRUE(h.decide(CommandKind::kApprove, 1).accepted);
+  EXPECT_TRUE(h.decide(CommandKind::kApprove, 1).accepted());
   EXPECT_EQ(h.sup.active_gains().source_proposal_id, 1u);
 }
 
@@ -364,7 +397,7 @@ TEST(Supervisor, LostLinkInManualHoldsTheCurrentHeading) {
   CommandRequest manual;
   manual.kind = CommandKind::kManualRudder;
   manual.rudder_rad = deg_to_rad(20.0);
-  ASSERT_TRUE(h.send(manual).accepted);
+  ASSERT_TRUE(h.send(manual).accepted());
   h.run(9.5);
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kManual);
   EXPECT_DOUBLE_EQ(h.sup.autopilot().telemetry().rudder_cmd_rad, deg_to_rad(20.0));
@@ -380,7 +413,7 @@ TEST(Supervisor, LostLinkInManualHoldsTheCurrentHeading) {
   EXPECT_LT(std::abs(heading_error(reference, h.vessel.true_heading_rad())), deg_to_rad(5.0));
   EXPECT_LT(std::abs(h.vessel.true_yaw_rate_rps()), deg_to_rad(1.0));
   // Contact again: one "restored" event; the mode is the operator's to change.
-  h.send(CommandKind::kHeartbeat);
+  h.heartbeat();
   EXPECT_FALSE(h.sup.ground_link_lost());
   EXPECT_TRUE(h.has_event("ground link restored"));
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
@@ -396,7 +429,7 @@ TEST(Supervisor, LinkLossActionsAreConfigurable) {
     CommandRequest manual;
     manual.kind = CommandKind::kManualRudder;
     manual.rudder_rad = deg_to_rad(20.0);
-    ASSERT_TRUE(h.send(manual).accepted);
+    ASSERT_TRUE(h.send(manual).accepted());
     h.run(10.5);
     EXPECT_EQ(h.sup.autopilot().mode(), Mode::kIdle);
     EXPECT_DOUBLE_EQ(h.sup.autopilot().telemetry().rudder_cmd_rad, 0.0);
@@ -404,14 +437,14 @@ TEST(Supervisor, LinkLossActionsAreConfigurable) {
   }
   {
     Harness h(c);
-    ASSERT_TRUE(h.heading(30.0).accepted);
+    ASSERT_TRUE(h.heading(30.0).accepted());
     h.run(10.5);
     EXPECT_EQ(h.sup.autopilot().mode(), Mode::kIdle);
     EXPECT_TRUE(h.has_event("HEADING_HOLD -> IDLE"));
   }
   {
     Harness h;  // default: heading hold continues, and says so
-    ASSERT_TRUE(h.heading(30.0).accepted);
+    ASSERT_TRUE(h.heading(30.0).accepted());
     h.run(10.5);
     EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
     EXPECT_TRUE(h.has_event("HEADING_HOLD continues"));
@@ -425,7 +458,7 @@ TEST(Supervisor, LinkLossActionsAreConfigurable) {
 // before the loop's and got the old rudder back).
 TEST(Supervisor, StopCentresTheRudderAndAnswersAPendingApproval) {
   Harness h;
-  ASSERT_TRUE(h.heading(45.0).accepted);
+  ASSERT_TRUE(h.heading(45.0).accepted());
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
   h.auto_save = false;
@@ -438,7 +471,7 @@ TEST(Supervisor, StopCentresTheRudderAndAnswersAPendingApproval) {
   CommandRequest manual;
   manual.kind = CommandKind::kManualRudder;
   manual.rudder_rad = deg_to_rad(20.0);
-  ASSERT_TRUE(h.send(manual).accepted);
+  ASSERT_TRUE(h.send(manual).accepted());
   h.run(1.0);
   const StepOutput out = h.sup.stop("stopped by signal Terminated", std::nullopt);
   EXPECT_DOUBLE_EQ(out.rudder_rad, 0.0);
@@ -446,7 +479,7 @@ TEST(Supervisor, StopCentresTheRudderAndAnswersAPendingApproval) {
   EXPECT_DOUBLE_EQ(h.sup.autopilot().telemetry().rudder_cmd_rad, 0.0);
   ASSERT_EQ(out.replies.size(), 1u);
   EXPECT_EQ(out.replies[0].command_id, 77u);
-  EXPECT_FALSE(out.replies[0].accepted);
+  EXPECT_FALSE(out.replies[0].accepted());
   EXPECT_NE(out.replies[0].reason.find("before the save completed"), std::string::npos);
 }
 

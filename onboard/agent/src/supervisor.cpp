@@ -1,5 +1,6 @@
 #include "helmtune/agent/supervisor.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -9,8 +10,6 @@
 
 namespace helmtune::agent {
 namespace {
-
-constexpr std::size_t kRepliesKept = 512;
 
 AutopilotConfig with_restored(AutopilotConfig a, const std::optional<StoredGains>& restored) {
   if (restored) {
@@ -29,21 +28,6 @@ std::string deg(double rad) {
 
 }  // namespace
 
-const char* to_string(CommandKind kind) {
-  switch (kind) {
-    case CommandKind::kSetHeading: return "SET_HEADING";
-    case CommandKind::kStartExperiment: return "START_EXPERIMENT";
-    case CommandKind::kAbort: return "ABORT";
-    case CommandKind::kApprove: return "APPROVE_PROPOSAL";
-    case CommandKind::kReject: return "REJECT_PROPOSAL";
-    case CommandKind::kSetEstimator: return "SET_ESTIMATOR";
-    case CommandKind::kManualRudder: return "MANUAL_RUDDER";
-    case CommandKind::kIdle: return "IDLE";
-    case CommandKind::kHeartbeat: return "HEARTBEAT";
-  }
-  return "?";
-}
-
 const char* to_string(ProposalState state) {
   switch (state) {
     case ProposalState::kPending: return "pending";
@@ -54,8 +38,16 @@ const char* to_string(ProposalState state) {
   return "?";
 }
 
+CommandGateConfig gate_config(const AgentConfig& c) {
+  CommandGateConfig g;
+  g.max_age_s = c.safety.command_max_age_s;
+  return g;
+}
+
 Supervisor::Supervisor(const AgentConfig& config, const std::optional<StoredGains>& restored)
-    : config_(config), autopilot_(with_restored(config.autopilot, restored)) {
+    : config_(config),
+      autopilot_(with_restored(config.autopilot, restored)),
+      gate_(gate_config(config)) {
   if (restored) {
     active_source_id_ = restored->proposal_id;
     next_proposal_id_ = restored->proposal_id + 1;
@@ -63,36 +55,35 @@ Supervisor::Supervisor(const AgentConfig& config, const std::optional<StoredGain
 }
 
 double Supervisor::since_ground_contact_s(double link_s) const {
-  return last_contact_s_ < 0.0 ? std::numeric_limits<double>::infinity()
-                               : link_s - last_contact_s_;
+  return gate_.since_contact_s(link_s);
 }
 
-void Supervisor::heard(const std::string& sender, double link_s) {
-  senders_[sender] = link_s;
-  last_contact_s_ = link_s;
-}
-
+// Through the gate (exactly once per sender session and command id, age limit), then
+// executed. nullopt: no reply now (a repeat of a command still in progress, or an approval
+// that waits for its save).
 std::optional<CommandReply> Supervisor::handle(const CommandRequest& c, double link_s,
                                                StepOutput& out) {
-  const auto key = std::make_pair(c.sender, c.command_id);
-  heard(c.sender, link_s);
-  if (auto it = replies_.find(key); it != replies_.end()) return it->second;
-  // A repeat of the approval being saved: answered when the save completes.
-  if (pending_approval_ && pending_approval_->command.sender == c.sender &&
-      pending_approval_->command.command_id == c.command_id) {
-    return std::nullopt;
+  const CommandGate::Gate g = gate_.admit(c, link_s);
+  switch (g.admission) {
+    case CommandGate::Admission::kInProgress:
+      return std::nullopt;
+    case CommandGate::Admission::kRepeat:
+      return g.reply;
+    case CommandGate::Admission::kExpired:
+    case CommandGate::Admission::kConflict:
+      event(out, AutopilotEvent::Severity::kWarning, "command",
+            std::string(to_string(c.kind)) + " from " + c.sender + " " +
+                to_string(g.reply.result) + ": " + g.reply.reason);
+      return g.reply;
+    case CommandGate::Admission::kExecute:
+      break;
   }
-
   const std::string reason = execute(c, out);
   // An approval that started its save is answered when the save completes.
   if (reason.empty() && c.kind == CommandKind::kApprove) return std::nullopt;
-  CommandReply reply{c.command_id, c.sender, c.kind, reason.empty(), reason};
-  replies_.emplace(key, reply);
-  reply_order_.push_back(key);
-  if (reply_order_.size() > kRepliesKept) {
-    replies_.erase(reply_order_.front());
-    reply_order_.pop_front();
-  }
+  CommandReply reply =
+      reply_to(c, reason.empty() ? CommandResult::kAccepted : CommandResult::kRejected, reason);
+  gate_.complete(c, reply, link_s);
   return reply;
 }
 
@@ -145,8 +136,6 @@ std::string Supervisor::execute(const CommandRequest& c, StepOutput& out) {
       return autopilot_.set_manual(c.rudder_rad);
     case CommandKind::kIdle:
       return autopilot_.set_idle();
-    case CommandKind::kHeartbeat:
-      return {};
   }
   return "unknown command kind";
 }
@@ -186,7 +175,7 @@ std::string Supervisor::approve(const CommandRequest& c, StepOutput& out) {
     return e.what();
   }
   proposal_->state = ProposalState::kApproving;
-  pending_approval_ = PendingApproval{c, stored};
+  pending_approval_ = PendingApproval{c, stored, link_s_};
   out.gains_to_save = stored;
   out.proposal_changed = true;
   return {};
@@ -213,10 +202,9 @@ void Supervisor::finish_approval(const SaveOutcome& save, StepOutput& out) {
   } else {
     event(out, AutopilotEvent::Severity::kError, "store", reason);
   }
-  CommandReply reply{done.command.command_id, done.command.sender, done.command.kind,
-                     reason.empty(), reason};
-  const auto key = std::make_pair(done.command.sender, done.command.command_id);
-  replies_[key] = reply;
+  CommandReply reply = reply_to(
+      done.command, reason.empty() ? CommandResult::kAccepted : CommandResult::kRejected, reason);
+  gate_.complete(done.command, reply, done.link_s);
   out.replies.push_back(std::move(reply));
 }
 
@@ -249,7 +237,8 @@ void Supervisor::collect_events(StepOutput& out) {
 // experiment is aborted to heading hold; MANUAL and HEADING_HOLD do what the config says.
 void Supervisor::watch_ground_link(double link_s, StepOutput& out) {
   if (start_link_s_ < 0.0) start_link_s_ = link_s;
-  const double since = last_contact_s_ < 0.0 ? link_s - start_link_s_ : link_s - last_contact_s_;
+  const double contact = gate_.since_contact_s(link_s);
+  const double since = std::isfinite(contact) ? contact : link_s - start_link_s_;
   const double timeout = config_.safety.ground_link_timeout_s;
   if (since <= timeout) {
     if (link_lost_) {
@@ -317,7 +306,10 @@ StepOutput Supervisor::step(const StepInput& in) {
   out.rudder_rad = autopilot_.step(in.now_s, in.compass);
   out.identification_progressed = autopilot_.experiment_progressed();
   adopt_new_proposal(out);
-  for (const Heartbeat& h : in.heartbeats) heard(h.sender, in.link_s);
+  link_s_ = in.link_s;
+  for (const Heartbeat& h : in.heartbeats) gate_.heartbeat(h.sender, h.session, h.stamp_ns, in.link_s);
+  if (in.commands_dropped > 0) gate_.count_dropped(in.commands_dropped);
+  for (std::uint64_t i = 0; i < in.commands_malformed; ++i) gate_.count_malformed();
   for (const CommandRequest& c : in.commands) {
     if (std::optional<CommandReply> reply = handle(c, in.link_s, out)) {
       out.replies.push_back(std::move(*reply));

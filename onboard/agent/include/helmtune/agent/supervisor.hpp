@@ -2,59 +2,23 @@
 // proposals that take effect only on an explicit approval of that exact proposal, and the
 // ground-link watchdog that stops an unsupervised experiment. Pure: no DDS, no clock, no
 // files; the process around it passes time in and publishes and persists what comes out.
+// Repeats, age and identity of commands are the CommandGate's (command_gate.hpp): the
+// supervisor executes what the gate lets through.
 #pragma once
 
 #include <cstdint>
-#include <deque>
-#include <map>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "helmtune/agent/command.hpp"
+#include "helmtune/agent/command_gate.hpp"
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
 #include "helmtune/autopilot.hpp"
 
 namespace helmtune::agent {
-
-enum class CommandKind {
-  kSetHeading,
-  kStartExperiment,
-  kAbort,
-  kApprove,
-  kReject,
-  kSetEstimator,
-  kManualRudder,
-  kIdle,
-  kHeartbeat,
-};
-const char* to_string(CommandKind kind);
-
-struct CommandRequest {
-  std::uint64_t command_id = 0;
-  std::string sender;
-  CommandKind kind = CommandKind::kHeartbeat;
-  double heading_rad = 0.0;
-  double rudder_rad = 0.0;
-  std::uint32_t proposal_id = 0;
-  EstimatorKind estimator = EstimatorKind::kKalman;
-  // Experiment parameters; 0 means the configured default.
-  double relay_rudder_rad = 0.0;
-  double hysteresis_rad = 0.0;
-  std::uint32_t half_periods_required = 0;
-  double spread_threshold = 0.0;
-  double time_limit_s = 0.0;
-  double safety_band_rad = 0.0;
-};
-
-struct CommandReply {
-  std::uint64_t command_id = 0;
-  std::string sender;
-  CommandKind kind = CommandKind::kHeartbeat;
-  bool accepted = false;
-  std::string reason;
-};
 
 // A newer experiment replaces an undecided proposal; approving the old id is then refused
 // as stale. APPROVING: the approved gains are being written to disk; the ack and the
@@ -94,6 +58,8 @@ struct StepInput {
   double link_s = 0.0;                    // wall clock the ground link is judged on
   std::vector<CommandRequest> commands;   // received since the last step, oldest first
   std::vector<Heartbeat> heartbeats;
+  std::uint64_t commands_dropped = 0;     // lost in the transport since the last step
+  std::uint64_t commands_malformed = 0;   // refused before the supervisor (answered there)
   std::optional<SaveOutcome> save;        // result of the save asked for by an earlier step
 };
 
@@ -135,7 +101,8 @@ class Supervisor {
     return {autopilot_.active_gains(), active_source_id_};
   }
   bool approving() const { return pending_approval_.has_value(); }
-  std::size_t ground_stations_seen() const { return senders_.size(); }
+  // The command gate: its counters and the sender sessions it tracks.
+  const CommandGate& commands() const { return gate_; }
   // Seconds (wall clock) since any ground station was last heard; infinite if never.
   double since_ground_contact_s(double link_s) const;
   bool ground_link_lost() const { return link_lost_; }
@@ -143,7 +110,6 @@ class Supervisor {
  private:
   // The reply, or nullopt when it comes later (an approval waiting for its save).
   std::optional<CommandReply> handle(const CommandRequest& c, double link_s, StepOutput& out);
-  void heard(const std::string& sender, double link_s);
   std::string execute(const CommandRequest& c, StepOutput& out);
   std::string approve(const CommandRequest& c, StepOutput& out);
   std::string reject(const CommandRequest& c, StepOutput& out);
@@ -165,17 +131,15 @@ class Supervisor {
   struct PendingApproval {
     CommandRequest command;
     StoredGains stored;
+    double link_s = 0.0;  // when it was admitted
   };
   std::optional<PendingApproval> pending_approval_;
 
-  std::map<std::string, double> senders_;  // last time heard, per ground station
+  CommandGate gate_;
+  double link_s_ = 0.0;  // of the step in progress
   double start_link_s_ = -1.0;
-  double last_contact_s_ = -1.0;
   bool link_lost_ = false;
   std::string last_propeller_error_;
-  // Replies to recent commands, for duplicates; bounded.
-  std::map<std::pair<std::string, std::uint64_t>, CommandReply> replies_;
-  std::deque<std::pair<std::string, std::uint64_t>> reply_order_;
 };
 
 }  // namespace helmtune::agent
