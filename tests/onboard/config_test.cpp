@@ -511,8 +511,9 @@ TEST_F(ConfigTest, EveryRangeEndLoads) {
         j["experiment"]["time_limit_s"] = 3600;
       },
       [](json& j) {
-        j["design"] = json{
-            {"omega_rad_s", 10}, {"inertia_margin", 0}, {"drag_margin", std::nextafter(1.0, 0.0)}};
+        j["design"] = json{{"omega_rad_s", std::nextafter(10.0, 0.0)},
+                           {"inertia_margin", 0},
+                           {"drag_margin", std::nextafter(1.0, 0.0)}};
       },
       [](json& j) {
         j["prior_model"] = json{{"inertia_v_rad_s2", 1e6},
@@ -801,4 +802,26 @@ TEST_F(ConfigTest, KalmanFilterStaysFiniteAtEveryCornerOfTheAllowedBox) {
 }
 
 }  // namespace
+// Design settings that would make every design fail are refused at load, naming the key;
+// just inside the bound a design succeeds.
+TEST_F(ConfigTest, DesignSettingsThatCanNeverDesignAreRefused) {
+  const std::string zero_drag =
+      error_for([](json& j) { j["design"]["drag_margin"] = 0; });
+  EXPECT_NE(zero_drag.find("design.drag_margin must be in (0, 1)"), std::string::npos)
+      << zero_drag;
+  const std::string fast = error_for([](json& j) { j["design"]["omega_rad_s"] = 10; });
+  EXPECT_NE(fast.find("design.omega_rad_s must be in (0, 10)"), std::string::npos) << fast;
+  const std::string margin = error_for([](json& j) { j["design"]["inertia_margin"] = 0.8334; });
+  EXPECT_NE(margin.find("design.inertia_margin must be in [0, 0.83"), std::string::npos)
+      << margin;
+  json ok = charlie_json();
+  ok["design"]["inertia_margin"] = 0.8333;
+  write(ok.dump());
+  const AgentConfig c = load_config(file_);
+  YawModel model{285.5, 1140.4, 0.0, 0.0};
+  const Result<HeadingGains> g = design_gains(model, c.autopilot.design);
+  ASSERT_TRUE(g.ok()) << g.error();
+  EXPECT_GT(g->yaw_rate_limit_rps, 0.0);
+}
+
 }  // namespace helmtune::agent

@@ -527,9 +527,15 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   monitor.time_limit_s = experiment.number("time_limit_s", open_closed(0.0, 3600.0));
 
   const Section design = top.section("design", {"omega_rad_s", "inertia_margin", "drag_margin"});
-  a.design.omega_rps = design.number("omega_rad_s", open_closed(0.0, 10.0));
-  a.design.inertia_margin = design.number("inertia_margin", closed_open(0.0, 1.0));
-  a.design.drag_margin = design.number("drag_margin", closed_open(0.0, 1.0));
+  // The design's own ranges, so that a setting that would make every design fail is refused
+  // here: eq. (12)'s limit is positive only while (1 - m_I) a2/a3 a1 > 1 (Bessel: 6.0).
+  const DesiredModel unit = DesiredModel::bessel3(1.0);
+  const double max_inertia_margin = 1.0 - 1.0 / (unit.a2 / unit.a3 * unit.a1);
+  a.design.omega_rps = design.number("omega_rad_s", open(0.0, 10.0));
+  a.design.inertia_margin = design.number(
+      "inertia_margin",
+      between(0.0, false, max_inertia_margin, true, "eq. (12) has no positive limit beyond"));
+  a.design.drag_margin = design.number("drag_margin", open(0.0, 1.0));
 
   a.prior_model = read_model(top.section("prior_model", kModelKeys), full_rudder_torque,
                              1.0 / c.control_rate_hz, "one control period (1 / control_rate_hz)");
