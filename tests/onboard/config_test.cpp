@@ -128,6 +128,8 @@ TEST_F(ConfigTest, CharlieMatchesTheReferenceVessel) {
   EXPECT_DOUBLE_EQ(a.design.omega_rps, ref_a.design.omega_rps);
   EXPECT_DOUBLE_EQ(a.design.inertia_margin, ref_a.design.inertia_margin);
   EXPECT_DOUBLE_EQ(a.design.drag_margin, ref_a.design.drag_margin);
+  EXPECT_DOUBLE_EQ(a.rudder_rate_rps, c.simulation.rudder.rate_rps);
+  EXPECT_DOUBLE_EQ(a.compass_delay_s, c.simulation.compass.delay_s);
 
   EXPECT_DOUBLE_EQ(c.safety.ground_link_timeout_s, 10.0);
   EXPECT_EQ(c.dds.domain_id, 0);

@@ -491,6 +491,7 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   a.rudder_max_rad = deg_to_rad(rudder_max_deg);
   v.rudder.max_rad = a.rudder_max_rad;
   v.rudder.rate_rps = deg_to_rad(rudder.number("rate_deg_s", open_closed(0.0, 1000.0)));
+  a.rudder_rate_rps = v.rudder.rate_rps;  // the servo the experiment record assumes
   const double full_rudder_torque = a.propeller_n2 * a.rudder_max_rad;  // [V rad]
 
   const Section compass = top.section(
@@ -500,6 +501,7 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   a.compass_noise_std_rad = v.compass.noise_std_rad;
   v.compass.quantisation_rad = deg_to_rad(compass.number("quantisation_deg", closed(0.0, 10.0)));
   v.compass.delay_s = compass.number("delay_s", closed(0.0, 5.0));
+  a.compass_delay_s = v.compass.delay_s;  // the compass latency it assumes
   // Below two sample periods a healthy compass would look stale between samples.
   a.compass_stale_s = compass.number(
       "stale_s", between(2.0 / v.compass.rate_hz, false, 60.0, false, "2 / compass.rate_hz"));
