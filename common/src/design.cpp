@@ -6,16 +6,6 @@
 #include <stdexcept>
 
 namespace helmtune {
-namespace {
-
-template <class... Args>
-Error error(Args&&... args) {
-  std::ostringstream msg;
-  (msg << ... << args);
-  return Error{msg.str()};
-}
-
-}  // namespace
 
 DesiredModel DesiredModel::bessel3(double omega_rps) {
   if (!(std::isfinite(omega_rps) && omega_rps > 0.0)) {
@@ -66,21 +56,21 @@ double derivative_limit(const DesiredModel& m, double identified_inertia, double
 
 Result<HeadingGains> design_gains(const IdentifiedParameters& id, const DesignOptions& o) {
   if (!(std::isfinite(o.omega_rps) && o.omega_rps > 0.0 && o.omega_rps < 10.0)) {
-    return error("design: model frequency must be in (0, 10) rad/s, got ", o.omega_rps);
+    return make_error("design: model frequency must be in (0, 10) rad/s, got ", o.omega_rps);
   }
   if (!(o.inertia_margin >= 0.0 && o.inertia_margin < 1.0)) {
-    return error("design: inertia margin must be in [0, 1), got ", o.inertia_margin);
+    return make_error("design: inertia margin must be in [0, 1), got ", o.inertia_margin);
   }
   if (!(o.drag_margin > 0.0 && o.drag_margin < 10.0)) {
-    return error("design: drag margin must be in (0, 10), got ", o.drag_margin);
+    return make_error("design: drag margin must be in (0, 10), got ", o.drag_margin);
   }
   if (!(std::isfinite(id.inertia) && id.inertia > 0.0)) {
-    return error("design: identified inertia must be > 0, got ", id.inertia);
+    return make_error("design: identified inertia must be > 0, got ", id.inertia);
   }
   if (!(std::isfinite(id.quadratic_drag) && id.quadratic_drag >= 0.0)) {
-    return error("design: identified quadratic drag must be >= 0, got ", id.quadratic_drag);
+    return make_error("design: identified quadratic drag must be >= 0, got ", id.quadratic_drag);
   }
-  if (!std::isfinite(id.bias_torque)) return error("design: bias torque is not finite");
+  if (!std::isfinite(id.bias_torque)) return make_error("design: bias torque is not finite");
 
   const DesiredModel m = DesiredModel::bessel3(o.omega_rps);
   HeadingGains g;
@@ -94,7 +84,7 @@ Result<HeadingGains> design_gains(const IdentifiedParameters& id, const DesignOp
                                                 o.inertia_margin, o.drag_margin)
                              : std::numeric_limits<double>::max();
   if (!(g.yaw_rate_limit_rps > 0.0)) {
-    return error("design: the derivative-channel limit of eq. (12) is not positive (",
+    return make_error("design: the derivative-channel limit of eq. (12) is not positive (",
                  g.yaw_rate_limit_rps, " rad/s); choose a lower model frequency");
   }
   return g;

@@ -6,32 +6,22 @@
 #include "helmtune/angles.hpp"
 
 namespace helmtune {
-namespace {
-
-template <class... Args>
-Error error(Args&&... args) {
-  std::ostringstream msg;
-  (msg << ... << args);
-  return Error{msg.str()};
-}
-
-}  // namespace
 
 Result<IdentifiedParameters> identify(const OscillationMeasurement& m) {
   const double c = m.relay_torque, xa = m.hysteresis_rad, xm = m.amplitude_rad,
                x0 = m.offset_rad, th = m.time_high_s, tl = m.time_low_s;
   for (double v : {c, xa, xm, x0, th, tl, m.mean_rate_sq}) {
-    if (!std::isfinite(v)) return error("identification: non-finite measurement");
+    if (!std::isfinite(v)) return make_error("identification: non-finite measurement");
   }
-  if (c <= 0.0) return error("identification: relay torque must be > 0, got ", c);
-  if (xa <= 0.0) return error("identification: measured hysteresis x_a* must be > 0, got ", xa);
-  if (xm <= 0.0) return error("identification: amplitude X_m must be > 0, got ", xm);
+  if (c <= 0.0) return make_error("identification: relay torque must be > 0, got ", c);
+  if (xa <= 0.0) return make_error("identification: measured hysteresis x_a* must be > 0, got ", xa);
+  if (xm <= 0.0) return make_error("identification: amplitude X_m must be > 0, got ", xm);
   if (th <= 0.0 || tl <= 0.0) {
-    return error("identification: half-period durations must be > 0, got T_H=", th,
+    return make_error("identification: half-period durations must be > 0, got T_H=", th,
                  " s, T_L=", tl, " s");
   }
   if (xa + std::abs(x0) >= xm) {
-    return error("identification: x_a* + |X_0| (", rad_to_deg(xa + std::abs(x0)),
+    return make_error("identification: x_a* + |X_0| (", rad_to_deg(xa + std::abs(x0)),
                  " deg) must be below the amplitude X_m (", rad_to_deg(xm),
                  " deg); the oscillation never cleared the hysteresis");
   }

@@ -13,13 +13,6 @@
 namespace helmtune {
 namespace {
 
-template <class... Args>
-Error error(Args&&... args) {
-  std::ostringstream msg;
-  (msg << ... << args);
-  return Error{msg.str()};
-}
-
 // The recorded experiment on an integration grid: nodes t_i with the applied torque
 // n^2 delta at the nodes and the midpoints (RK4), and the compass samples as (interval,
 // fraction) on that grid, with headings unwrapped.
@@ -50,9 +43,9 @@ Result<Prepared> prepare(const ExperimentRecord& rec, double max_step_s, double 
   std::size_t last = first;
   while (last + 1 < steps.size() && steps[last + 1].t_s <= to_s) ++last;
   if (steps.size() < 2 || last <= first) {
-    return error("refined identification: the record holds fewer than two control steps");
+    return make_error("refined identification: the record holds fewer than two control steps");
   }
-  if (!(max_step_s > 0.0)) return error("refined identification: max_step_s must be > 0");
+  if (!(max_step_s > 0.0)) return make_error("refined identification: max_step_s must be > 0");
   Prepared p;
   p.t.push_back(steps[first].t_s);
   p.u.push_back(steps[first].propeller_n2 * steps[first].applied_rad);
@@ -85,7 +78,7 @@ Result<Prepared> prepare(const ExperimentRecord& rec, double max_step_s, double 
     p.obs_k.push_back(k);
   }
   if (p.obs_t.size() < 12) {
-    return error("refined identification: only ", p.obs_t.size(),
+    return make_error("refined identification: only ", p.obs_t.size(),
                  " compass samples inside the record; at least 12 are needed");
   }
   return p;
@@ -347,7 +340,7 @@ Result<HarmonicIdentification> identify_harmonic(const ExperimentRecord& record)
     if ((steps[k].command_rad > 0.0) != (steps[k - 1].command_rad > 0.0)) switches.push_back(k);
   }
   if (switches.size() < 4) {
-    return error("harmonic identification: ", switches.size(),
+    return make_error("harmonic identification: ", switches.size(),
                  " relay switches recorded; at least 4 (one whole period after the first two "
                  "half-periods) are needed");
   }
@@ -400,7 +393,7 @@ Result<HarmonicIdentification> identify_harmonic(const ExperimentRecord& record)
   constexpr int kHarmonics = 3;
   const Eigen::Index ncol = 2 + 2 * kHarmonics;
   if (static_cast<Eigen::Index>(ts.size()) < 2 * ncol) {
-    return error("harmonic identification: only ", ts.size(),
+    return make_error("harmonic identification: only ", ts.size(),
                  " compass samples in the whole periods; at least ", 2 * ncol, " are needed");
   }
   Eigen::MatrixXd basis(static_cast<Eigen::Index>(ts.size()), ncol);
@@ -421,7 +414,7 @@ Result<HarmonicIdentification> identify_harmonic(const ExperimentRecord& record)
   const std::complex<double> psi1 =
       std::complex<double>(c[2], -c[3]) * std::polar(1.0, delay_phase);
   const double x = std::abs(psi1);
-  if (!(x > 1e-6)) return error("harmonic identification: the heading shows no oscillation");
+  if (!(x > 1e-6)) return make_error("harmonic identification: the heading shows no oscillation");
 
   const std::complex<double> g = u1 / psi1;
   HarmonicIdentification out;
@@ -452,7 +445,7 @@ Result<HarmonicIdentification> identify_harmonic(const ExperimentRecord& record)
   p.bias_torque = -u_mean + p.quadratic_drag * rr + p.inertia * (rate(span) - rate(0.0)) / span;
   p.bias_torque_eq4 = -u_mean;
   if (!(p.inertia > 0.0) || !std::isfinite(p.quadratic_drag)) {
-    return error("harmonic identification: the torque and heading harmonics give I_r = ",
+    return make_error("harmonic identification: the torque and heading harmonics give I_r = ",
                  p.inertia, "; the oscillation is not that of eq. (1)");
   }
   out.periods = periods;
@@ -469,7 +462,7 @@ Result<RefinedFit> fit_yaw_model(const ExperimentRecord& record, const YawModel&
                                  const FitOptions& options) {
   if (!(std::isfinite(start.inertia) && start.inertia > 0.0 &&
         std::isfinite(start.quadratic_drag) && std::isfinite(start.bias_torque))) {
-    return error("refined identification: the starting model needs a finite I_r > 0, got I_r=",
+    return make_error("refined identification: the starting model needs a finite I_r > 0, got I_r=",
                  start.inertia, " k_rr=", start.quadratic_drag);
   }
   Result<Prepared> prepared = prepare(record, options.max_step_s, options.start_s, options.end_s);
@@ -490,7 +483,7 @@ Result<RefinedFit> fit_yaw_model(const ExperimentRecord& record, const YawModel&
       1.0, 0.1;
   const LmResult base = levenberg_marquardt(p, x0, scale, options.max_iterations);
   if (!std::isfinite(base.ssr)) {
-    return error("refined identification: the starting model's simulation diverged");
+    return make_error("refined identification: the starting model's simulation diverged");
   }
   const Eigen::Index lags = options.hac_lags > 0 ? options.hac_lags : samples_per_period(record, p);
   LmResult chosen = base;

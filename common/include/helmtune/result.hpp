@@ -1,6 +1,7 @@
 // A value or a readable error message. The math never returns NaN to mean "failed".
 #pragma once
 
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -11,6 +12,14 @@ namespace helmtune {
 struct Error {
   std::string message;
 };
+
+// An Error whose message is the arguments streamed one after the other.
+template <class... Args>
+Error make_error(Args&&... args) {
+  std::ostringstream msg;
+  (msg << ... << args);
+  return Error{msg.str()};
+}
 
 template <class T>
 class Result {
