@@ -209,7 +209,8 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   // One queue per sender: a flooding sender loses its own commands, not another's.
   std::optional<tp::FairReader<helmtune::msg::Command>> command_r;
   std::optional<tp::FairReader<helmtune::msg::Heartbeat>> heartbeat_r;
-  std::uint64_t commands_dropped = 0;
+  std::uint64_t commands_dropped = 0;   // the reader's count at the last step
+  std::uint64_t drops_unreported = 0;  // dropped since the last warning
   std::uint32_t seq = 0;
   double loop_t = 0.0;
   std::string failure;  // why the loop ended early, if it did
@@ -228,8 +229,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   auto report = [&](const ag::SupervisorEvent& e) {
     using Severity = helmtune::AutopilotEvent::Severity;
     log_line(e.time_s, (e.severity == Severity::kInfo ? "" : "warning: ") + e.text);
-    publish(event_w, ag::to_msg(helmtune::AutopilotEvent{e.severity, e.time_s, e.text}, vid,
-                                e.source, mono_ns()));
+    publish(event_w, ag::to_msg(e, vid, mono_ns()));
   };
   // What a step gave out, except the rudder: published, recorded, logged.
   auto publish_step = [&](const ag::StepOutput& out) {
@@ -372,17 +372,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         commands_dropped = command_r->dropped();
       }
       const ag::StepOutput out = sup->step(in);
-      if (in.commands_dropped > 0) {
-        std::string who;
-        for (const auto& d : command_r->drops()) {
-          who += (who.empty() ? "" : ", ") + d.newest.sender() + " (" +
-                 std::to_string(d.dropped) + ")";
-        }
-        report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "commands",
-                std::to_string(in.commands_dropped) +
-                    " commands dropped: more than the agent reads per sender" +
-                    (who.empty() ? std::string() : "; dropped so far from " + who)});
-      }
+      drops_unreported += in.commands_dropped;
       loop_t = sup->autopilot().telemetry().time_s;
       rudder.command_rudder(out.rudder_rad);
       publish_step(out);
@@ -422,6 +412,19 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
             standing_warning = w;
           }
           last_record_warning = w;
+        }
+        // Dropped commands: one warning per status period at most, not one per step.
+        if (drops_unreported > 0) {
+          std::string who;
+          for (const auto& d : command_r->drops()) {
+            who += (who.empty() ? "" : ", ") + d.newest.sender() + " (" +
+                   std::to_string(d.dropped) + ")";
+          }
+          report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "commands",
+                  std::to_string(drops_unreported) +
+                      " commands dropped: more than the agent reads per sender" +
+                      (who.empty() ? std::string() : "; dropped so far from " + who)});
+          drops_unreported = 0;
         }
         const ag::CommandGate& gate = sup->commands();
         const ag::CommandCounters& cc = gate.counters();

@@ -84,8 +84,8 @@ msg::CommandAck rejection_msg(const msg::Command& in, const std::string& reason,
   return a;
 }
 
-msg::AgentEvent to_msg(const helmtune::AutopilotEvent& e, const std::string& vehicle_id,
-                       const std::string& source, std::int64_t stamp_ns) {
+msg::AgentEvent to_msg(const SupervisorEvent& e, const std::string& vehicle_id,
+                       std::int64_t stamp_ns) {
   msg::AgentEvent m;
   m.vehicle_id(vehicle_id);
   m.stamp_ns(stamp_ns);
@@ -95,7 +95,7 @@ msg::AgentEvent to_msg(const helmtune::AutopilotEvent& e, const std::string& veh
     case AutopilotEvent::Severity::kWarning: m.severity(msg::EVENT_WARNING); break;
     case AutopilotEvent::Severity::kError: m.severity(msg::EVENT_ERROR); break;
   }
-  m.source(source);
+  m.source(e.source);
   m.text(e.text);
   return m;
 }

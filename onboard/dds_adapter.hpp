@@ -23,9 +23,9 @@ msg::CommandAck to_msg(const CommandReply& r, const std::string& vehicle_id, std
 // the kind itself is out of range).
 msg::CommandAck rejection_msg(const msg::Command& in, const std::string& reason,
                               std::int64_t stamp_ns);
-// What an operator should read, from `source` ("autopilot", "link", "commands", ...).
-msg::AgentEvent to_msg(const helmtune::AutopilotEvent& e, const std::string& vehicle_id,
-                       const std::string& source, std::int64_t stamp_ns);
+// What an operator should read, from its source ("autopilot", "link", "commands", ...).
+msg::AgentEvent to_msg(const SupervisorEvent& e, const std::string& vehicle_id,
+                       std::int64_t stamp_ns);
 
 msg::Telemetry to_msg(const Autopilot& ap, const std::string& vehicle_id, std::int64_t stamp_ns,
                       std::uint32_t seq);
