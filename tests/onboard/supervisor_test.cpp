@@ -391,8 +391,11 @@ TEST(Supervisor, AFailedSaveRejectsTheApprovalAndKeepsTheOldGains) {
 }
 
 // Link loss per mode (safety.*_link_loss): MANUAL holds the heading it has by default.
+// On the shipped plant (40 deg/s servo, waves), as on the water.
 TEST(Supervisor, LostLinkInManualHoldsTheCurrentHeading) {
-  Harness h;
+  AgentConfig c = test_config();
+  c.simulation = charlie_vessel();
+  Harness h(c);
   h.run(2.0);
   CommandRequest manual;
   manual.kind = CommandKind::kManualRudder;
