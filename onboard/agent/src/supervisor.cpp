@@ -11,6 +11,12 @@
 namespace helmtune::agent {
 namespace {
 
+CommandGateConfig gate_config(const AgentConfig& c) {
+  CommandGateConfig g;
+  g.max_age_s = c.safety.command_max_age_s;
+  return g;
+}
+
 AutopilotConfig with_restored(AutopilotConfig a, const std::optional<StoredGains>& restored) {
   if (restored) {
     a.initial_gains = restored->gains;
@@ -36,12 +42,6 @@ const char* to_string(ProposalState state) {
     case ProposalState::kRejected: return "rejected";
   }
   return "?";
-}
-
-CommandGateConfig gate_config(const AgentConfig& c) {
-  CommandGateConfig g;
-  g.max_age_s = c.safety.command_max_age_s;
-  return g;
 }
 
 Supervisor::Supervisor(const AgentConfig& config, const std::optional<StoredGains>& restored)
