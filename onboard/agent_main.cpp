@@ -22,6 +22,7 @@
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
 #include "helmtune/agent/supervisor.hpp"
+#include "helmtune/agent/tuning_worker.hpp"
 #include "helmtune/agent/vehicle_io.hpp"
 #include "helmtune/recording/recorder.hpp"
 #include "helmtune/transport/transport.hpp"
@@ -219,6 +220,9 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   // Declared before the loop's scope so that a stop can wait for a save in flight.
   std::optional<ag::AsyncGainsSaver> saver;
   std::uint64_t save_ticket = 0;
+  // Converged experiments are identified (refined fit, designs) on another worker thread.
+  ag::TuningWorker tuner;
+  std::optional<helmtune::ExperimentTuning> tuning_refused;
 
   // Publishes and records: the recording holds exactly the CDR that went out.
   auto publish = [&](auto& writer, const auto& m) {
@@ -246,7 +250,9 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       publish(ident_w, ag::identification_msg(ap, vid, mono_ns()));
     }
     if (out.proposal_changed && sup->proposal()) {
-      publish(proposal_w, ag::to_msg(*sup->proposal(), vid, mono_ns()));
+      const helmtune::EstimatorKind est = sup->autopilot().telemetry().estimator;
+      if (out.superseded) publish(proposal_w, ag::to_msg(*out.superseded, vid, mono_ns(), est));
+      publish(proposal_w, ag::to_msg(*sup->proposal(), vid, mono_ns(), est));
     }
     if (out.active_gains_changed) {
       publish(gains_w, ag::to_msg(sup->active_gains(), vid, mono_ns()));
@@ -347,6 +353,13 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         }
       }
       if (save_refused) in.save = std::exchange(save_refused, std::nullopt);
+      if (std::optional<ag::TuningWorker::Outcome> t = tuner.poll()) {
+        log_line(loop_t, "experiment " + std::to_string(t->tuning.experiment_id) +
+                             " identified in " + std::to_string(std::lround(t->cpu_s * 1e3)) +
+                             " ms of CPU");
+        in.tuning = std::move(t->tuning);
+      }
+      if (tuning_refused) in.tuning = std::exchange(tuning_refused, std::nullopt);
       for (const helmtune::msg::Heartbeat& m : heartbeat_r->take_all()) {
         if (m.vehicle_id() != vid) continue;
         if (recorder) recorder->record(m, unix_ns());
@@ -376,6 +389,13 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       loop_t = sup->autopilot().telemetry().time_s;
       rudder.command_rudder(out.rudder_rad);
       publish_step(out);
+      if (out.tuning_to_run && !tuner.submit(*out.tuning_to_run)) {
+        helmtune::ExperimentTuning busy;
+        busy.experiment_id = out.tuning_to_run->experiment_id;
+        for (auto& c : busy.candidates) c.error = "the identification worker is busy";
+        for (auto& d : busy.designs) d.error = "the identification worker is busy";
+        tuning_refused = std::move(busy);
+      }
       if (out.gains_to_save) {
         ag::StoredGains g = *out.gains_to_save;
         g.approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(

@@ -6,13 +6,18 @@ namespace helmtune::agent {
 
 bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
   const auto kind = static_cast<std::uint32_t>(in.kind());
-  if (kind > static_cast<std::uint32_t>(msg::CMD_IDLE)) {
+  if (kind > static_cast<std::uint32_t>(msg::CMD_CHOOSE_MODEL)) {
     error = "unknown command kind " + std::to_string(kind);
     return false;
   }
   const auto est = static_cast<std::uint32_t>(in.estimator());
   if (in.kind() == msg::CMD_SET_ESTIMATOR && est > static_cast<std::uint32_t>(msg::ESTIMATOR_KALMAN)) {
     error = "unknown estimator " + std::to_string(est) + " (EB or KF)";
+    return false;
+  }
+  const auto method = static_cast<std::uint32_t>(in.model_method());
+  if (in.kind() == msg::CMD_CHOOSE_MODEL && method > static_cast<std::uint32_t>(msg::METHOD_REFINED)) {
+    error = "unknown model method " + std::to_string(method) + " (paper DF, corrected DF or refined)";
     return false;
   }
   if (in.sender().empty()) {
@@ -41,6 +46,7 @@ bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
   out.proposal_id = in.proposal_id();
   out.estimator = in.estimator() == msg::ESTIMATOR_KALMAN ? EstimatorKind::kKalman
                                                           : EstimatorKind::kEulerBackward;
+  out.model_method = static_cast<ModelMethod>(method <= 2 ? method : 2);  // IDL order
   out.relay_rudder_rad = in.relay_rudder_rad();
   out.hysteresis_rad = in.hysteresis_rad();
   out.half_periods_required = in.half_periods_required();
@@ -76,7 +82,7 @@ msg::CommandAck rejection_msg(const msg::Command& in, const std::string& reason,
   a.session(in.session());
   a.command_id(in.command_id());
   const bool known =
-      static_cast<std::uint32_t>(in.kind()) <= static_cast<std::uint32_t>(msg::CMD_IDLE);
+      static_cast<std::uint32_t>(in.kind()) <= static_cast<std::uint32_t>(msg::CMD_CHOOSE_MODEL);
   a.kind(known ? in.kind() : msg::CMD_IDLE);
   a.result(msg::RESULT_REJECTED);
   a.reason(reason);
@@ -194,30 +200,97 @@ msg::GainsSet to_msg(const HeadingGains& g) {
   return s;
 }
 
+namespace {
+
+msg::ParameterEstimate estimate_msg(const Estimate& e) {
+  msg::ParameterEstimate m;
+  m.value(e.value);
+  m.std_error(e.std_error);
+  m.lower95(e.lower95);
+  m.upper95(e.upper95);
+  return m;
+}
+
+msg::ModelEstimate model_msg(const ModelCandidate& c, const CandidateDesign& d) {
+  msg::ModelEstimate m;
+  m.available(c.available);
+  m.reason(c.available ? d.error : c.error);
+  m.has_intervals(c.intervals);
+  m.inertia(estimate_msg(c.inertia));
+  m.quadratic_drag(estimate_msg(c.quadratic_drag));
+  m.linear_drag(estimate_msg(c.linear_drag));
+  m.bias_torque(estimate_msg(c.bias_torque));
+  m.designable(d.available);
+  if (d.available) m.gains(to_msg(d.gains));
+  return m;
+}
+
+msg::StepPrediction prediction_msg(const PredictedStep& p) {
+  msg::StepPrediction m;
+  m.stable(p.stable);
+  m.nominal(p.nominal);
+  m.overshoot(p.metrics.overshoot);
+  m.first_max_s(p.metrics.first_maximum_s);
+  m.settling_s(p.metrics.settling_time_s);
+  m.first_max_ratio(p.first_max_ratio);
+  m.warning(p.warning);
+  return m;
+}
+
+msg::FitQuality fit_msg(const ExperimentTuning& t) {
+  msg::FitQuality m;
+  m.samples(static_cast<std::uint32_t>(t.quality.samples));
+  m.nrmse(t.quality.nrmse);
+  m.rms_residual_rad(t.quality.rms_residual_rad);
+  m.lag1_autocorrelation(t.quality.lag1_autocorrelation);
+  m.residuals_white(t.quality.residuals_white);
+  m.effective_samples(t.quality.effective_samples);
+  m.linear_drag_included(t.linear_drag_included);
+  m.poor(t.fit_poor);
+  m.iterations(static_cast<std::uint32_t>(t.fit_iterations));
+  m.warning(t.fit_warning);
+  return m;
+}
+
+}  // namespace
+
 msg::GainsProposal to_msg(const ProposalRecord& r, const std::string& vehicle_id,
-                          std::int64_t stamp_ns) {
-  const Proposal& p = r.proposal;
+                          std::int64_t stamp_ns, EstimatorKind estimator) {
+  const ExperimentTuning& t = r.tuning;
+  const ModelCandidate& model = r.model();
+  const CandidateDesign& design = r.design();
   msg::GainsProposal m;
   m.vehicle_id(vehicle_id);
   m.proposal_id(r.proposal_id);
-  m.experiment_id(p.experiment_id);
-  m.inertia(p.identified.inertia);
-  m.quadratic_drag(p.identified.quadratic_drag);
-  m.linear_drag(p.identified.linear_drag);
-  m.bias_torque(p.identified.bias_torque);
-  m.omega_rps(p.identified.omega_rps);
-  m.gains(to_msg(p.gains));
-  m.design_frequency_rps(p.design_omega_rps);
-  m.predicted_overshoot(p.predicted.overshoot);
-  m.predicted_first_max_s(p.predicted.first_maximum_s);
-  m.predicted_settling_s(p.predicted.settling_time_s);
+  m.experiment_id(t.experiment_id);
+  m.method(static_cast<msg::ModelMethod>(static_cast<int>(r.method)));  // IDL order
+  m.inertia(model.inertia.value);
+  m.quadratic_drag(model.quadratic_drag.value);
+  m.linear_drag(model.linear_drag.value);
+  m.bias_torque(model.bias_torque.value);
+  m.omega_rps(t.omega_rps);
+  m.gains(to_msg(design.gains));
+  m.design_frequency_rps(design.design_omega_rps);
+  const PredictedStep& now =
+      estimator == EstimatorKind::kKalman ? design.kalman : design.euler_backward;
+  m.predicted_overshoot(now.metrics.overshoot);
+  m.predicted_first_max_s(now.metrics.first_maximum_s);
+  m.predicted_settling_s(now.metrics.settling_time_s);
   switch (r.state) {
     case ProposalState::kPending:
     case ProposalState::kApproving: m.state(msg::PROPOSAL_PENDING); break;
     case ProposalState::kApproved: m.state(msg::PROPOSAL_APPROVED); break;
     case ProposalState::kRejected: m.state(msg::PROPOSAL_REJECTED); break;
+    case ProposalState::kSuperseded: m.state(msg::PROPOSAL_SUPERSEDED); break;
   }
   m.stamp_ns(stamp_ns);
+  m.paper_df(model_msg(t.candidate(ModelMethod::kPaperDf), t.design(ModelMethod::kPaperDf)));
+  m.corrected_df(
+      model_msg(t.candidate(ModelMethod::kCorrectedDf), t.design(ModelMethod::kCorrectedDf)));
+  m.refined(model_msg(t.candidate(ModelMethod::kRefined), t.design(ModelMethod::kRefined)));
+  m.fit(fit_msg(t));
+  m.predicted_eb(prediction_msg(design.euler_backward));
+  m.predicted_kf(prediction_msg(design.kalman));
   return m;
 }
 

@@ -31,8 +31,9 @@ msg::Telemetry to_msg(const Autopilot& ap, const std::string& vehicle_id, std::i
                       std::uint32_t seq);
 msg::IdentificationStatus identification_msg(const Autopilot& ap, const std::string& vehicle_id,
                                              std::int64_t stamp_ns);
+// The predicted_* figures are those with `estimator`, the one in use now.
 msg::GainsProposal to_msg(const ProposalRecord& p, const std::string& vehicle_id,
-                          std::int64_t stamp_ns);
+                          std::int64_t stamp_ns, EstimatorKind estimator);
 // since_ns: the gains are published in the step they change, so it is the stamp.
 msg::ActiveGains to_msg(const ActiveGainsRecord& a, const std::string& vehicle_id,
                         std::int64_t stamp_ns);

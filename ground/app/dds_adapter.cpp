@@ -92,6 +92,8 @@ CommandKind from_msg(msg::CommandKind k) {
       return CommandKind::kManualRudder;
     case msg::CMD_IDLE:
       return CommandKind::kIdle;
+    case msg::CMD_CHOOSE_MODEL:
+      return CommandKind::kChooseModel;
   }
   return CommandKind::kIdle;
 }
@@ -138,6 +140,8 @@ msg::CommandKind to_msg(CommandKind k) {
       return msg::CMD_MANUAL_RUDDER;
     case CommandKind::kIdle:
       return msg::CMD_IDLE;
+    case CommandKind::kChooseModel:
+      return msg::CMD_CHOOSE_MODEL;
   }
   return msg::CMD_IDLE;
 }

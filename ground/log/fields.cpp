@@ -100,6 +100,20 @@ std::string enum_name(msg::CommandKind v) {
       return "CMD_MANUAL_RUDDER";
     case msg::CMD_IDLE:
       return "CMD_IDLE";
+    case msg::CMD_CHOOSE_MODEL:
+      return "CMD_CHOOSE_MODEL";
+  }
+  return std::to_string(static_cast<int>(v));
+}
+
+std::string enum_name(msg::ModelMethod v) {
+  switch (v) {
+    case msg::METHOD_PAPER_DF:
+      return "METHOD_PAPER_DF";
+    case msg::METHOD_CORRECTED_DF:
+      return "METHOD_CORRECTED_DF";
+    case msg::METHOD_REFINED:
+      return "METHOD_REFINED";
   }
   return std::to_string(static_cast<int>(v));
 }
@@ -192,6 +206,41 @@ void fields(const msg::GainsProposal& m, Row& r) {
   r.add("predicted_settling_s", m.predicted_settling_s());
   r.add("state", m.state());
   r.add("stamp_ns", m.stamp_ns());
+  r.add("method", m.method());
+  const std::pair<const char*, const msg::ModelEstimate*> estimates[] = {
+      {"paper_df", &m.paper_df()}, {"corrected_df", &m.corrected_df()}, {"refined", &m.refined()}};
+  for (const auto& [name, e] : estimates) {
+    const std::string p(name);
+    r.add(p + ".available", e->available());
+    r.add(p + ".inertia", e->inertia().value());
+    r.add(p + ".inertia_lower95", e->inertia().lower95());
+    r.add(p + ".inertia_upper95", e->inertia().upper95());
+    r.add(p + ".quadratic_drag", e->quadratic_drag().value());
+    r.add(p + ".quadratic_drag_lower95", e->quadratic_drag().lower95());
+    r.add(p + ".quadratic_drag_upper95", e->quadratic_drag().upper95());
+    r.add(p + ".linear_drag", e->linear_drag().value());
+    r.add(p + ".bias_torque", e->bias_torque().value());
+    r.add(p + ".bias_torque_lower95", e->bias_torque().lower95());
+    r.add(p + ".bias_torque_upper95", e->bias_torque().upper95());
+    r.add(p + ".gains.k_i", e->gains().k_i());
+    r.add(p + ".gains.k_p", e->gains().k_p());
+    r.add(p + ".gains.k_d", e->gains().k_d());
+  }
+  r.add("fit.nrmse", m.fit().nrmse());
+  r.add("fit.residuals_white", m.fit().residuals_white());
+  r.add("fit.effective_samples", m.fit().effective_samples());
+  r.add("fit.linear_drag_included", m.fit().linear_drag_included());
+  r.add("fit.poor", m.fit().poor());
+  const std::pair<const char*, const msg::StepPrediction*> predictions[] = {
+      {"predicted_eb", &m.predicted_eb()}, {"predicted_kf", &m.predicted_kf()}};
+  for (const auto& [name, p] : predictions) {
+    const std::string n(name);
+    r.add(n + ".stable", p->stable());
+    r.add(n + ".nominal", p->nominal());
+    r.add(n + ".overshoot", p->overshoot());
+    r.add(n + ".first_max_s", p->first_max_s());
+    r.add(n + ".first_max_ratio", p->first_max_ratio());
+  }
 }
 
 void fields(const msg::ActiveGains& m, Row& r) {

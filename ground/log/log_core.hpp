@@ -29,6 +29,7 @@ std::string enum_name(msg::ProposalState v);
 std::string enum_name(msg::CommandKind v);
 std::string enum_name(msg::CommandResult v);
 std::string enum_name(msg::EventSeverity v);
+std::string enum_name(msg::ModelMethod v);
 
 // CSV columns of a type: log_time_ns, then every IDL field (nested as gains.k_i).
 std::vector<std::string> csv_header(transport::MessageType type);

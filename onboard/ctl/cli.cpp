@@ -95,6 +95,16 @@ void configure(CLI::App& app, Options& options) {
                          msg::CMD_REJECT_PROPOSAL);
   reject->add_option("PROPOSAL_ID", options.proposal_id, "proposal_id")->required();
 
+  CLI::App* choose = command_subcommand(
+      app, options, "choose-model",
+      "Design the proposal again from another model estimate (CHOOSE_MODEL); the agent answers "
+      "with a new proposal id, which is the one to approve",
+      msg::CMD_CHOOSE_MODEL);
+  choose->add_option("PROPOSAL_ID", options.proposal_id, "proposal_id")->required();
+  choose->add_option("METHOD", options.model_method, "paper | corrected | refined")
+      ->required()
+      ->check(CLI::IsMember({"paper", "corrected", "refined"}, CLI::ignore_case));
+
   CLI::App* estimator =
       command_subcommand(app, options, "estimator", "Choose the yaw-rate estimator (SET_ESTIMATOR)",
                          msg::CMD_SET_ESTIMATOR);
@@ -150,6 +160,10 @@ msg::Command command_for(const Options& options, const CommandHeader& header) {
           header, parse_estimator(options.estimator).value_or(msg::ESTIMATOR_KALMAN));
     case msg::CMD_MANUAL_RUDDER:
       return manual_rudder_command(header, options.rudder_deg);
+    case msg::CMD_CHOOSE_MODEL:
+      return choose_model_command(
+          header, options.proposal_id,
+          parse_model_method(options.model_method).value_or(msg::METHOD_REFINED));
     case msg::CMD_ABORT:
     case msg::CMD_IDLE:
       break;

@@ -34,6 +34,7 @@ struct Options {
   double rudder_deg = 0.0;
   std::uint32_t proposal_id = 0;
   std::string estimator;
+  std::string model_method;
   ExperimentParams experiment;
 
   // watch / status.

@@ -10,6 +10,8 @@
 #include <limits>
 #include <numbers>
 #include <random>
+#include <sstream>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -174,6 +176,24 @@ msg::Heartbeat heartbeat_message(const CommandHeader& header) {
   return beat;
 }
 
+msg::Command choose_model_command(const CommandHeader& header, std::uint32_t proposal_id,
+                                  msg::ModelMethod method) {
+  msg::Command command = make_command(header, msg::CMD_CHOOSE_MODEL);
+  command.proposal_id(proposal_id);
+  command.model_method(method);
+  return command;
+}
+
+std::optional<msg::ModelMethod> parse_model_method(std::string_view text) {
+  std::string lower(text);
+  std::transform(lower.begin(), lower.end(), lower.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (lower == "paper") return msg::METHOD_PAPER_DF;
+  if (lower == "corrected") return msg::METHOD_CORRECTED_DF;
+  if (lower == "refined") return msg::METHOD_REFINED;
+  return std::nullopt;
+}
+
 std::optional<msg::Estimator> parse_estimator(std::string_view text) {
   std::string upper(text);
   std::transform(upper.begin(), upper.end(), upper.begin(),
@@ -283,6 +303,20 @@ std::string_view to_string(msg::CommandKind kind) {
       return "MANUAL_RUDDER";
     case msg::CMD_IDLE:
       return "IDLE";
+    case msg::CMD_CHOOSE_MODEL:
+      return "CHOOSE_MODEL";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view to_string(msg::ModelMethod method) {
+  switch (method) {
+    case msg::METHOD_PAPER_DF:
+      return "PAPER_DF";
+    case msg::METHOD_CORRECTED_DF:
+      return "CORRECTED_DF";
+    case msg::METHOD_REFINED:
+      return "REFINED";
   }
   return "UNKNOWN";
 }
@@ -409,6 +443,7 @@ std::string format_line(const msg::GainsProposal& m) {
       .add("id", std::to_string(m.proposal_id()))
       .add("exp", std::to_string(m.experiment_id()))
       .add("state", to_string(m.state()))
+      .add("method", to_string(m.method()))
       .add("I_r", general(m.inertia()))
       .add("k_rr", general(m.quadratic_drag()))
       .add("k_r", general(m.linear_drag()))
@@ -419,7 +454,108 @@ std::string format_line(const msg::GainsProposal& m) {
       .add("overshoot", fixed(m.predicted_overshoot() * 100.0, 2) + "%")
       .add("first_max", fixed(m.predicted_first_max_s(), 2))
       .add("settling", fixed(m.predicted_settling_s(), 2));
+  if (m.refined().available()) {
+    const auto interval = [](const msg::ParameterEstimate& e) {
+      return "[" + general(e.lower95()) + "," + general(e.upper95()) + "]";
+    };
+    line.add("I_r_95", interval(m.refined().inertia()))
+        .add("k_rr_95", interval(m.refined().quadratic_drag()))
+        .add("nrmse", fixed(m.fit().nrmse(), 3));
+    if (m.fit().poor()) line.add("fit", "POOR");
+  }
   return line.str();
+}
+
+namespace {
+
+// One cell of the table: the value, and for an estimate with intervals its 95 % interval.
+std::string cell(const msg::ModelEstimate& e, const msg::ParameterEstimate& p) {
+  if (!e.available()) return "-";
+  std::string s = general(p.value());
+  if (e.has_intervals()) s += " [" + general(p.lower95()) + ", " + general(p.upper95()) + "]";
+  return s;
+}
+
+std::string padded(std::string s, std::size_t width) {
+  if (s.size() < width) s.append(width - s.size(), ' ');
+  return s;
+}
+
+std::string prediction_text(const char* name, const msg::StepPrediction& p) {
+  std::ostringstream s;
+  s << "  " << name << ": ";
+  if (!p.stable()) {
+    s << "UNSTABLE";
+  } else {
+    s << "overshoot " << fixed(p.overshoot() * 100.0, 2) << " %, first max "
+      << fixed(p.first_max_s(), 1) << " s (" << fixed(p.first_max_ratio(), 2)
+      << " x G_m), settling " << fixed(p.settling_s(), 1) << " s";
+  }
+  if (p.nominal()) s << " (G_m's figures, loop not simulated)";
+  if (!p.warning().empty()) s << "; " << p.warning();
+  return s.str() + "\n";
+}
+
+}  // namespace
+
+std::string format_table(const msg::GainsProposal& m) {
+  std::ostringstream out;
+  out << "proposal " << m.proposal_id() << " (vehicle " << m.vehicle_id() << ", experiment "
+      << m.experiment_id() << ", " << to_string(m.state()) << "): gains from the "
+      << to_string(m.method()) << " model, omega " << general(m.omega_rps())
+      << " rad/s, design omega " << general(m.design_frequency_rps()) << " rad/s\n";
+  const msg::ModelEstimate* est[] = {&m.paper_df(), &m.corrected_df(), &m.refined()};
+  const msg::ModelMethod methods[] = {msg::METHOD_PAPER_DF, msg::METHOD_CORRECTED_DF,
+                                      msg::METHOD_REFINED};
+  constexpr std::size_t kFirst = 18, kColumn = 26;
+  out << padded("", kFirst);
+  for (int i = 0; i < 3; ++i) {
+    std::string head(to_string(methods[i]));
+    if (methods[i] == m.method()) head += " *";
+    if (methods[i] == msg::METHOD_REFINED) head += " [95 %]";
+    out << padded(head, kColumn);
+  }
+  out << "\n";
+  using Getter = const msg::ParameterEstimate& (msg::ModelEstimate::*)() const;
+  const std::pair<const char*, Getter> rows[] = {
+      {"I_r [V rad s^2]", &msg::ModelEstimate::inertia},
+      {"k_rr [V rad s^2]", &msg::ModelEstimate::quadratic_drag},
+      {"k_r [V rad s]", &msg::ModelEstimate::linear_drag},
+      {"tau* [V rad]", &msg::ModelEstimate::bias_torque}};
+  for (const auto& [name, get] : rows) {
+    out << padded(name, kFirst);
+    for (const msg::ModelEstimate* e : est) out << padded(cell(*e, ((*e).*get)()), kColumn);
+    out << "\n";
+  }
+  using GainGetter = double (msg::GainsSet::*)() const;
+  const std::pair<const char*, GainGetter> gain_rows[] = {{"K_I", &msg::GainsSet::k_i},
+                                                          {"K_P", &msg::GainsSet::k_p},
+                                                          {"K_D", &msg::GainsSet::k_d},
+                                                          {"drag comp", &msg::GainsSet::drag_comp}};
+  for (const auto& [name, get] : gain_rows) {
+    out << padded(name, kFirst);
+    for (const msg::ModelEstimate* e : est) {
+      out << padded(e->designable() ? general((e->gains().*get)()) : "-", kColumn);
+    }
+    out << "\n";
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!est[i]->reason().empty()) {
+      out << "  " << to_string(methods[i]) << ": " << est[i]->reason() << "\n";
+    }
+  }
+  const msg::FitQuality& f = m.fit();
+  if (m.refined().available()) {
+    out << "refined fit: NRMSE " << fixed(f.nrmse(), 3) << ", residuals "
+        << (f.residuals_white() ? "white" : "coloured") << ", " << fixed(f.effective_samples(), 0)
+        << " effective of " << f.samples() << " samples, k_r "
+        << (f.linear_drag_included() ? "kept" : "not kept") << ", " << f.iterations()
+        << " iterations" << (f.poor() ? ", POOR" : "") << "\n";
+    if (!f.warning().empty()) out << "  " << f.warning() << "\n";
+  }
+  out << "predicted 30 deg step with the proposed gains:\n"
+      << prediction_text("KF", m.predicted_kf()) << prediction_text("EB", m.predicted_eb());
+  return out.str();
 }
 
 std::string format_line(const msg::ActiveGains& m) {
@@ -529,6 +665,52 @@ std::string format_json(const msg::IdentificationStatus& m) {
       .dump();
 }
 
+namespace {
+
+json parameter_json(const msg::ParameterEstimate& p) {
+  return json{{"value", p.value()},
+              {"std_error", p.std_error()},
+              {"lower95", p.lower95()},
+              {"upper95", p.upper95()}};
+}
+
+json estimate_json(const msg::ModelEstimate& e) {
+  return json{{"available", e.available()},
+              {"reason", e.reason()},
+              {"has_intervals", e.has_intervals()},
+              {"inertia", parameter_json(e.inertia())},
+              {"quadratic_drag", parameter_json(e.quadratic_drag())},
+              {"linear_drag", parameter_json(e.linear_drag())},
+              {"bias_torque", parameter_json(e.bias_torque())},
+              {"designable", e.designable()},
+              {"gains", gains_json(e.gains())}};
+}
+
+json fit_json(const msg::FitQuality& f) {
+  return json{{"samples", f.samples()},
+              {"nrmse", f.nrmse()},
+              {"rms_residual_rad", f.rms_residual_rad()},
+              {"lag1_autocorrelation", f.lag1_autocorrelation()},
+              {"residuals_white", f.residuals_white()},
+              {"effective_samples", f.effective_samples()},
+              {"linear_drag_included", f.linear_drag_included()},
+              {"poor", f.poor()},
+              {"iterations", f.iterations()},
+              {"warning", f.warning()}};
+}
+
+json prediction_json(const msg::StepPrediction& p) {
+  return json{{"stable", p.stable()},
+              {"nominal", p.nominal()},
+              {"overshoot", p.overshoot()},
+              {"first_max_s", p.first_max_s()},
+              {"settling_s", p.settling_s()},
+              {"first_max_ratio", p.first_max_ratio()},
+              {"warning", p.warning()}};
+}
+
+}  // namespace
+
 std::string format_json(const msg::GainsProposal& m) {
   return json{{"topic", "proposal"},
               {"vehicle_id", m.vehicle_id()},
@@ -545,7 +727,14 @@ std::string format_json(const msg::GainsProposal& m) {
               {"predicted_first_max_s", m.predicted_first_max_s()},
               {"predicted_settling_s", m.predicted_settling_s()},
               {"state", to_string(m.state())},
-              {"stamp_ns", m.stamp_ns()}}
+              {"stamp_ns", m.stamp_ns()},
+              {"method", to_string(m.method())},
+              {"paper_df", estimate_json(m.paper_df())},
+              {"corrected_df", estimate_json(m.corrected_df())},
+              {"refined", estimate_json(m.refined())},
+              {"fit", fit_json(m.fit())},
+              {"predicted_eb", prediction_json(m.predicted_eb())},
+              {"predicted_kf", prediction_json(m.predicted_kf())}}
       .dump();
 }
 

@@ -52,11 +52,16 @@ msg::Command reject_command(const CommandHeader& header, std::uint32_t proposal_
 msg::Command set_estimator_command(const CommandHeader& header, msg::Estimator estimator);
 msg::Command manual_rudder_command(const CommandHeader& header, double rudder_deg);
 msg::Command idle_command(const CommandHeader& header);
+// CHOOSE_MODEL: the proposal designed again from another estimate (a new proposal id follows).
+msg::Command choose_model_command(const CommandHeader& header, std::uint32_t proposal_id,
+                                  msg::ModelMethod method);
 // The ground-contact heartbeat (its own topic; not a command, not acknowledged).
 msg::Heartbeat heartbeat_message(const CommandHeader& header);
 
 // "EB" / "KF" (any case); nullopt otherwise.
 std::optional<msg::Estimator> parse_estimator(std::string_view text);
+// "paper" / "corrected" / "refined" (any case); nullopt otherwise.
+std::optional<msg::ModelMethod> parse_model_method(std::string_view text);
 
 // Enumerator names without their type prefix ("HEADING_HOLD", "SET_HEADING", ...).
 std::string_view to_string(msg::Mode mode);
@@ -68,6 +73,7 @@ std::string_view to_string(msg::ProposalState state);
 std::string_view to_string(msg::CommandKind kind);
 std::string_view to_string(msg::CommandResult result);
 std::string_view to_string(msg::EventSeverity severity);  // "INFO", "WARNING", "ERROR"
+std::string_view to_string(msg::ModelMethod method);  // "PAPER_DF", "CORRECTED_DF", "REFINED"
 
 // The command-line verdict on an ack: "ACCEPTED SET_HEADING id=7" or
 // "REJECTED SET_HEADING id=7: value out of range" (an accepted ack's detail follows ": " too).
@@ -98,6 +104,11 @@ std::string format_line(const msg::ActiveGains& m);
 std::string format_line(const msg::AgentStatus& m);
 std::string format_line(const msg::CommandAck& m);
 std::string format_line(const msg::AgentEvent& m);
+
+// The proposal as a table for a person: the three model estimates side by side with the
+// refined 95 % intervals, the gains designed from each, the fit quality and the predicted
+// step with each estimator. Several lines, each ending in '\n'.
+std::string format_table(const msg::GainsProposal& m);
 
 // One JSON object on one line: {"topic": ..., then every field by its IDL name, SI units,
 // enumerators as names without prefix}.

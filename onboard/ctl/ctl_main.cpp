@@ -305,6 +305,9 @@ int run_status(const Options& options, int domain) {
   show(statuses, "AgentStatus");
   show(gains, "ActiveGains");
   show(proposals, "GainsProposal");
+  if (!options.json) {
+    for (const auto& [vehicle, p] : proposals) std::cout << format_table(p);
+  }
   return 0;
 }
 

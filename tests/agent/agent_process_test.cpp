@@ -39,6 +39,9 @@ namespace msg = helmtune::msg;
 using namespace std::chrono_literals;
 
 TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
+  // The shipped vessel as it is: 40 deg/s servo, noisy 2 Hz compass, waves.
+  config_["rudder"]["rate_deg_s"] = 40.0;
+  config_["simulation"]["wave"]["torque_std_v_rad"] = 0.3;
   start_agent(40.0);
   Client client(vehicle_);
   ASSERT_TRUE(client.wait_matched()) << agent_log();
@@ -64,10 +67,22 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   const auto proposal = client.wait_for(
       client.proposal_r, [](auto& p) { return p.state() == msg::PROPOSAL_PENDING; }, 30s);
   ASSERT_TRUE(proposal.has_value()) << agent_log();
-  // The core issue's bounds against the simulated truth (config/charlie.json simulation).
-  EXPECT_NEAR(proposal->inertia() / 285.51, 1.0, 0.10);
-  EXPECT_NEAR(proposal->quadratic_drag() / 1140.4, 1.0, 0.10);
+  // Designed from the refined fit, against the simulated truth (config/charlie.json
+  // simulation); the paper's DF beside it shows its bias on this servo.
+  EXPECT_EQ(proposal->method(), msg::METHOD_REFINED) << proposal->fit().warning();
+  EXPECT_NEAR(proposal->inertia() / 285.51, 1.0, 0.05);
+  EXPECT_NEAR(proposal->quadratic_drag() / 1140.4, 1.0, 0.15);
   EXPECT_NEAR(proposal->bias_torque(), 1.0996, 0.02 * 36.0 * rad(25.0));
+  EXPECT_DOUBLE_EQ(proposal->refined().inertia().value(), proposal->inertia());
+  EXPECT_LT(proposal->refined().inertia().lower95(), proposal->inertia());
+  EXPECT_GT(proposal->refined().inertia().upper95(), proposal->inertia());
+  EXPECT_TRUE(proposal->paper_df().available());
+  EXPECT_FALSE(proposal->paper_df().has_intervals());
+  EXPECT_GT(proposal->paper_df().inertia().value() / 285.51, 1.10);
+  EXPECT_TRUE(proposal->corrected_df().available());
+  EXPECT_LT(proposal->fit().nrmse(), 0.15);
+  EXPECT_DOUBLE_EQ(proposal->refined().gains().k_i(), proposal->gains().k_i());
+  EXPECT_NE(agent_log().find(" ms of CPU"), std::string::npos) << agent_log();
   EXPECT_NEAR(proposal->predicted_first_max_s(), 14.7, 0.3);
   const std::uint32_t id = proposal->proposal_id();
 

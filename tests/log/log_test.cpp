@@ -1,6 +1,8 @@
 // helmtune-log on a synthetic recording: info figures, CSV export, the report's PSD, errors
 // on bad and truncated files, and replay onto a live DDS reader.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <signal.h>
 #include <unistd.h>
 
@@ -337,7 +339,11 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   EXPECT_EQ(header[9], "gains.k_i");
   EXPECT_EQ(header[14], "gains.bias_torque");
   EXPECT_DOUBLE_EQ(std::stod(split_csv_line(proposal[1])[9]), 0.125);
-  EXPECT_EQ(split_csv_line(proposal[2])[header.size() - 2], "PROPOSAL_APPROVED");
+  const auto state = std::find(header.begin(), header.end(), "state");
+  ASSERT_NE(state, header.end());
+  EXPECT_EQ(split_csv_line(proposal[2])[static_cast<std::size_t>(state - header.begin())],
+            "PROPOSAL_APPROVED");
+  EXPECT_NE(std::find(header.begin(), header.end(), "refined.inertia_lower95"), header.end());
 
   const std::vector<std::string> command = read_lines(out / "command.csv");
   ASSERT_EQ(command.size(), 4u);

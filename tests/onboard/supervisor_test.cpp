@@ -43,7 +43,15 @@ class Harness {
       in.save = save_fails.empty() ? SaveOutcome{true, {}} : SaveOutcome{false, save_fails};
       save_asked = false;
     }
+    if (tuning && auto_tune) in.tuning = std::exchange(tuning, std::nullopt);
     StepOutput out = sup.step(in);
+    // The worker's job, done at once and answered in the next step.
+    if (out.tuning_to_run) {
+      const TuningJob& j = *out.tuning_to_run;
+      tuning = tune_experiment(j.experiment_id, j.measurement, j.record, j.setup);
+      ++tunings;
+    }
+    if (out.superseded) superseded.push_back(*out.superseded);
     vessel.command_rudder(out.rudder_rad);
     if (out.gains_to_save) {
       saved.push_back(*out.gains_to_save);
@@ -107,11 +115,13 @@ class Harness {
       ADD_FAILURE() << "experiment refused: " << r.reason;
       return false;
     }
+    const std::uint32_t before = sup.proposal() ? sup.proposal()->proposal_id : 0;
     for (int i = 0; i < 200 && sup.autopilot().mode() == Mode::kSelfOscillation; ++i) {
       run(1.0);
       heartbeat();
     }
-    return sup.proposal().has_value();
+    step();  // the identification's answer
+    return sup.proposal().has_value() && sup.proposal()->proposal_id != before;
   }
 
   Supervisor sup;
@@ -119,6 +129,10 @@ class Harness {
   double t = 0.0;
   std::uint64_t next_id = 0;
   bool auto_save = true;
+  bool auto_tune = true;
+  std::optional<ExperimentTuning> tuning;
+  int tunings = 0;
+  std::vector<ProposalRecord> superseded;
   bool save_asked = false;
   std::string save_fails;
   std::vector<StoredGains> saved;
@@ -197,13 +211,13 @@ TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {
 
   const CommandReply ok = h.decide(CommandKind::kApprove, 1);
   ASSERT_TRUE(ok.accepted()) << ok.reason;
-  EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, p.proposal.gains.k_i);
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, p.design().gains.k_i);
   EXPECT_EQ(h.sup.active_gains().source_proposal_id, 1u);
   EXPECT_EQ(h.sup.proposal()->state, ProposalState::kApproved);
   ASSERT_EQ(h.saved.size(), 1u);
   EXPECT_EQ(h.saved[0].proposal_id, 1u);
   EXPECT_EQ(h.saved[0].approved_by, "ground-1");
-  EXPECT_DOUBLE_EQ(h.saved[0].gains.k_p, p.proposal.gains.k_p);
+  EXPECT_DOUBLE_EQ(h.saved[0].gains.k_p, p.design().gains.k_p);
   // Approving twice or rejecting afterwards is refused.
   EXPECT_NE(h.decide(CommandKind::kApprove, 1).reason.find("already approved"), std::string::npos);
   EXPECT_FALSE(h.decide(CommandKind::kReject, 1).accepted());
@@ -316,7 +330,7 @@ TEST(Supervisor, ApprovalIsAnsweredAndAppliedOnlyOnceTheGainsAreSaved) {
   h.run(20.0);
   ASSERT_TRUE(h.experiment());
   const HeadingGains before = h.sup.active_gains().gains;
-  const HeadingGains proposed = h.sup.proposal()->proposal.gains;
+  const HeadingGains proposed = h.sup.proposal()->design().gains;
   h.auto_save = false;
   CommandRequest approve;
   approve.kind = CommandKind::kApprove;
@@ -484,6 +498,114 @@ TEST(Supervisor, StopCentresTheRudderAndAnswersAPendingApproval) {
   EXPECT_EQ(out.replies[0].command_id, 77u);
   EXPECT_FALSE(out.replies[0].accepted());
   EXPECT_NE(out.replies[0].reason.find("before the save completed"), std::string::npos);
+}
+
+// On the shipped servo and waves the proposal carries the three estimates; the gains come
+// from the refined one, whose intervals cover the truth where the paper's DF is biased.
+TEST(Supervisor, ProposalCarriesThreeEstimatesAndIsDesignedFromTheRefinedFit) {
+  AgentConfig c = test_config();
+  c.simulation = charlie_vessel();  // 40 deg/s servo, 2 Hz noisy compass, waves
+  c.autopilot.rudder_rate_rps = c.simulation.rudder.rate_rps;
+  Harness h(c);
+  ASSERT_TRUE(h.heading(30.0).accepted());
+  h.run(20.0);
+  ASSERT_TRUE(h.experiment());
+  EXPECT_EQ(h.tunings, 1);
+  const ProposalRecord& p = *h.sup.proposal();
+  const YawModel& truth = c.simulation.truth;
+  ASSERT_EQ(p.method, ModelMethod::kRefined) << p.tuning.fit_warning;
+  const ModelCandidate& paper = p.tuning.candidate(ModelMethod::kPaperDf);
+  const ModelCandidate& refined = p.tuning.candidate(ModelMethod::kRefined);
+  ASSERT_TRUE(paper.available);
+  ASSERT_TRUE(refined.available);
+  EXPECT_FALSE(paper.intervals);
+  EXPECT_TRUE(refined.intervals);
+  EXPECT_GT(paper.inertia.value, 1.10 * truth.inertia);  // the DF's known bias on this servo
+  EXPECT_NEAR(refined.inertia.value, truth.inertia, 0.05 * truth.inertia);
+  EXPECT_NEAR(refined.quadratic_drag.value, truth.quadratic_drag, 0.15 * truth.quadratic_drag);
+  EXPECT_LT(refined.inertia.lower95, refined.inertia.value);
+  EXPECT_GT(refined.inertia.upper95, refined.inertia.value);
+  EXPECT_GT(p.tuning.quality.samples, 50);
+  EXPECT_LT(p.tuning.quality.nrmse, 0.15);
+  const HeadingGains expected = design_gains(refined.model(), c.autopilot.design).value();
+  EXPECT_DOUBLE_EQ(p.design().gains.k_i, expected.k_i);
+  EXPECT_DOUBLE_EQ(p.design().gains.k_d, expected.k_d);
+  EXPECT_TRUE(h.has_event("identified (refined)"));
+}
+
+// CHOOSE_MODEL designs the same experiment from another estimate under a new id; the old
+// proposal is superseded and approving it is refused, so an approval applies what was shown.
+TEST(Supervisor, ChoosingAnotherModelSupersedesTheProposal) {
+  Harness h;
+  ASSERT_TRUE(h.heading(20.0).accepted());
+  h.run(20.0);
+  ASSERT_TRUE(h.experiment());
+  const std::uint32_t first = h.sup.proposal()->proposal_id;
+  const ModelMethod from = h.sup.proposal()->method;
+  CommandRequest choose;
+  choose.kind = CommandKind::kChooseModel;
+  choose.proposal_id = first;
+  choose.model_method = from;
+  const CommandReply same = h.send(choose);
+  EXPECT_FALSE(same.accepted());
+  EXPECT_NE(same.reason.find("already designed from"), std::string::npos) << same.reason;
+
+  choose.model_method = ModelMethod::kPaperDf;
+  const CommandReply ok = h.send(choose);
+  ASSERT_TRUE(ok.accepted()) << ok.reason;
+  const std::uint32_t second = first + 1;
+  EXPECT_EQ(ok.reason, "new proposal " + std::to_string(second) + " from the paper DF model");
+  ASSERT_EQ(h.superseded.size(), 1u);
+  EXPECT_EQ(h.superseded[0].proposal_id, first);
+  EXPECT_EQ(h.superseded[0].state, ProposalState::kSuperseded);
+  const ProposalRecord p = *h.sup.proposal();
+  EXPECT_EQ(p.proposal_id, second);
+  EXPECT_EQ(p.method, ModelMethod::kPaperDf);
+  EXPECT_EQ(p.tuning.experiment_id, h.superseded[0].tuning.experiment_id);
+  EXPECT_NE(p.design().gains.k_i, h.superseded[0].design().gains.k_i);
+
+  const CommandReply stale = h.decide(CommandKind::kApprove, first);
+  EXPECT_FALSE(stale.accepted());
+  EXPECT_NE(stale.reason.find("stale proposal"), std::string::npos) << stale.reason;
+  choose.proposal_id = first;
+  choose.model_method = ModelMethod::kRefined;
+  EXPECT_FALSE(h.send(choose).accepted());  // choosing on a superseded proposal too
+
+  ASSERT_TRUE(h.decide(CommandKind::kApprove, second).accepted());
+  ASSERT_EQ(h.saved.size(), 1u);
+  EXPECT_DOUBLE_EQ(h.saved[0].gains.k_i, p.design().gains.k_i);
+  EXPECT_DOUBLE_EQ(h.saved[0].model.inertia, p.model().inertia.value);
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().active_gains().k_i, p.design().gains.k_i);
+}
+
+// While the worker identifies an experiment nothing may be approved or started: the
+// proposal that follows would supersede it.
+TEST(Supervisor, NothingIsApprovedOrStartedWhileAnExperimentIsIdentified) {
+  Harness h;
+  ASSERT_TRUE(h.heading(20.0).accepted());
+  h.run(20.0);
+  ASSERT_TRUE(h.experiment());
+  const std::uint32_t first = h.sup.proposal()->proposal_id;
+  h.run(20.0);
+  h.auto_tune = false;
+  ASSERT_TRUE(h.send(CommandKind::kStartExperiment).accepted());
+  for (int i = 0; i < 200 && h.sup.autopilot().mode() == Mode::kSelfOscillation; ++i) {
+    h.run(1.0);
+    h.heartbeat();
+  }
+  ASSERT_NE(h.sup.identifying(), 0u);
+  const CommandReply approve = h.decide(CommandKind::kApprove, first);
+  EXPECT_FALSE(approve.accepted());
+  EXPECT_NE(approve.reason.find("is being identified"), std::string::npos) << approve.reason;
+  const CommandReply start = h.send(CommandKind::kStartExperiment);
+  EXPECT_FALSE(start.accepted());
+  EXPECT_NE(start.reason.find("is being identified"), std::string::npos) << start.reason;
+  EXPECT_EQ(h.sup.proposal()->proposal_id, first);
+  h.auto_tune = true;
+  h.step();
+  EXPECT_EQ(h.sup.identifying(), 0u);
+  EXPECT_EQ(h.sup.proposal()->proposal_id, first + 1);
+  EXPECT_EQ(h.superseded.back().proposal_id, first);
 }
 
 }  // namespace

@@ -227,6 +227,8 @@ const char* to_string(CommandKind k) {
       return "MANUAL_RUDDER";
     case CommandKind::kIdle:
       return "IDLE";
+    case CommandKind::kChooseModel:
+      return "CHOOSE_MODEL";
   }
   return "?";
 }

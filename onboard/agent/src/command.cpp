@@ -41,6 +41,7 @@ const char* to_string(CommandKind kind) {
     case CommandKind::kSetEstimator: return "SET_ESTIMATOR";
     case CommandKind::kManualRudder: return "MANUAL_RUDDER";
     case CommandKind::kIdle: return "IDLE";
+    case CommandKind::kChooseModel: return "CHOOSE_MODEL";
   }
   return "?";
 }
@@ -57,7 +58,8 @@ const char* to_string(CommandResult result) {
 bool same_content(const CommandRequest& a, const CommandRequest& b) {
   return a.kind == b.kind && same_bits(a.heading_rad, b.heading_rad) &&
          same_bits(a.rudder_rad, b.rudder_rad) && a.proposal_id == b.proposal_id &&
-         a.estimator == b.estimator && same_bits(a.relay_rudder_rad, b.relay_rudder_rad) &&
+         a.estimator == b.estimator && a.model_method == b.model_method &&
+         same_bits(a.relay_rudder_rad, b.relay_rudder_rad) &&
          same_bits(a.hysteresis_rad, b.hysteresis_rad) &&
          a.half_periods_required == b.half_periods_required &&
          same_bits(a.spread_threshold, b.spread_threshold) &&
@@ -72,6 +74,7 @@ std::uint64_t content_digest(const CommandRequest& c) {
   d.add(c.rudder_rad);
   d.add(c.proposal_id);
   d.add(static_cast<int>(c.estimator));
+  d.add(static_cast<int>(c.model_method));
   d.add(c.relay_rudder_rad);
   d.add(c.hysteresis_rad);
   d.add(c.half_periods_required);

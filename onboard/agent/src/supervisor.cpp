@@ -40,6 +40,7 @@ const char* to_string(ProposalState state) {
     case ProposalState::kApproving: return "being approved";
     case ProposalState::kApproved: return "approved";
     case ProposalState::kRejected: return "rejected";
+    case ProposalState::kSuperseded: return "superseded";
   }
   return "?";
 }
@@ -83,6 +84,10 @@ std::optional<CommandReply> Supervisor::handle(const CommandRequest& c, double l
   if (reason.empty() && c.kind == CommandKind::kApprove) return std::nullopt;
   CommandReply reply =
       reply_to(c, reason.empty() ? CommandResult::kAccepted : CommandResult::kRejected, reason);
+  if (reason.empty() && c.kind == CommandKind::kChooseModel) {
+    reply.reason = "new proposal " + std::to_string(proposal_->proposal_id) + " from the " +
+                   to_string(proposal_->method) + " model";
+  }
   gate_.complete(c, reply, link_s);
   return reply;
 }
@@ -96,6 +101,10 @@ std::string Supervisor::execute(const CommandRequest& c, StepOutput& out) {
       return autopilot_.set_heading(c.heading_rad);
     case CommandKind::kStartExperiment: {
       if (pending_approval_) return "approved gains are being saved; start the experiment after";
+      if (identifying_ != 0) {
+        return "experiment " + std::to_string(identifying_) +
+               " is being identified; start the next one after its proposal";
+      }
       ExperimentParams p = config_.autopilot.experiment;
       auto pick = [](double v, double& into, const char* name) -> std::string {
         if (!std::isfinite(v) || v < 0.0) {
@@ -136,6 +145,8 @@ std::string Supervisor::execute(const CommandRequest& c, StepOutput& out) {
       return autopilot_.set_manual(c.rudder_rad);
     case CommandKind::kIdle:
       return autopilot_.set_idle();
+    case CommandKind::kChooseModel:
+      return choose_model(c, out);
   }
   return "unknown command kind";
 }
@@ -161,12 +172,15 @@ std::string Supervisor::approve(const CommandRequest& c, StepOutput& out) {
   if (autopilot_.mode() == Mode::kSelfOscillation) {
     return "an experiment is running; gains not changed";
   }
-  const Proposal& p = proposal_->proposal;
+  if (identifying_ != 0) {
+    return "experiment " + std::to_string(identifying_) +
+           " is being identified; its proposal will supersede this one";
+  }
   StoredGains stored;
-  stored.gains = p.gains;
-  stored.model = p.identified.model();
+  stored.gains = proposal_->design().gains;
+  stored.model = proposal_->model().model();
   stored.proposal_id = proposal_->proposal_id;
-  stored.experiment_id = p.experiment_id;
+  stored.experiment_id = proposal_->tuning.experiment_id;
   stored.approved_by = c.sender;
   try {
     stored.gains.validate();
@@ -215,11 +229,69 @@ std::string Supervisor::reject(const CommandRequest& c, StepOutput& out) {
   return {};
 }
 
+// A new proposal replaces the current one; an undecided one is published as superseded.
+void Supervisor::propose(ProposalRecord record, StepOutput& out) {
+  if (proposal_ && proposal_->state == ProposalState::kPending) {
+    proposal_->state = ProposalState::kSuperseded;
+    out.superseded = std::move(*proposal_);
+  }
+  record.proposal_id = next_proposal_id_++;
+  record.state = ProposalState::kPending;
+  proposal_ = std::move(record);
+  out.proposal_changed = true;
+}
+
+// A converged experiment goes to the worker for its refined identification.
 void Supervisor::adopt_new_proposal(StepOutput& out) {
   std::optional<Proposal> p = autopilot_.take_proposal();
   if (!p) return;
-  proposal_ = ProposalRecord{next_proposal_id_++, ProposalState::kPending, *p};
-  out.proposal_changed = true;
+  TuningJob job;
+  job.experiment_id = p->experiment_id;
+  job.measurement = p->measurement;
+  job.record = autopilot_.experiment_record();
+  job.setup.design = config_.autopilot.design;
+  identifying_ = p->experiment_id;
+  out.tuning_to_run = std::move(job);
+}
+
+void Supervisor::adopt_tuning(ExperimentTuning tuning, StepOutput& out) {
+  if (tuning.experiment_id != identifying_) return;  // not asked for (a late answer)
+  identifying_ = 0;
+  ProposalRecord r;
+  r.method = tuning.default_method();
+  r.tuning = std::move(tuning);
+  if (const std::string why = r.tuning.unusable(r.method); !why.empty()) {
+    event(out, AutopilotEvent::Severity::kWarning, "identification",
+          "experiment " + std::to_string(r.tuning.experiment_id) + ": no gains proposed: " + why);
+    return;
+  }
+  const ModelCandidate& m = r.model();
+  std::ostringstream text;
+  text.precision(4);
+  text << "experiment " << r.tuning.experiment_id << " identified (" << to_string(r.method)
+       << "): I_r=" << m.inertia.value << " k_rr=" << m.quadratic_drag.value
+       << " tau*=" << m.bias_torque.value;
+  const bool poor = r.tuning.fit_poor;
+  if (poor) text << "; refined fit poor: " << r.tuning.fit_warning;
+  propose(std::move(r), out);
+  text << "; proposal " << proposal_->proposal_id << " waits for approval";
+  event(out, poor ? AutopilotEvent::Severity::kWarning : AutopilotEvent::Severity::kInfo,
+        "identification", text.str());
+}
+
+// The same experiment designed from another estimate: a new proposal id, so an approval
+// applies exactly what was shown.
+std::string Supervisor::choose_model(const CommandRequest& c, StepOutput& out) {
+  if (std::string err = check_proposal_id(c.proposal_id); !err.empty()) return err;
+  if (c.model_method == proposal_->method) {
+    return "proposal " + std::to_string(c.proposal_id) + " is already designed from the " +
+           to_string(c.model_method) + " model";
+  }
+  if (std::string why = proposal_->tuning.unusable(c.model_method); !why.empty()) return why;
+  ProposalRecord r = *proposal_;
+  r.method = c.model_method;
+  propose(std::move(r), out);
+  return {};
 }
 
 void Supervisor::event(StepOutput& out, AutopilotEvent::Severity severity, const char* source,
@@ -296,6 +368,7 @@ StepOutput Supervisor::step(const StepInput& in) {
     out.active_gains_changed = true;
   }
   if (in.save) finish_approval(*in.save, out);
+  if (in.tuning) adopt_tuning(*in.tuning, out);
   // A bad propeller reading keeps the last good n^2.
   if (std::string err = autopilot_.set_propeller_n2(in.propeller_n2); !err.empty()) {
     if (err != last_propeller_error_) event(out, AutopilotEvent::Severity::kWarning, "vehicle", err);

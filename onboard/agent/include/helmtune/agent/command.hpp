@@ -7,6 +7,7 @@
 #include <string>
 
 #include "helmtune/autopilot.hpp"
+#include "helmtune/tuning.hpp"
 
 namespace helmtune::agent {
 
@@ -19,6 +20,7 @@ enum class CommandKind {
   kSetEstimator,
   kManualRudder,
   kIdle,
+  kChooseModel,  // design the proposal again from another model estimate (model_method)
 };
 const char* to_string(CommandKind kind);
 
@@ -32,6 +34,7 @@ struct CommandRequest {
   double rudder_rad = 0.0;
   std::uint32_t proposal_id = 0;
   EstimatorKind estimator = EstimatorKind::kKalman;
+  ModelMethod model_method = ModelMethod::kRefined;
   // Experiment parameters; 0 means the configured default.
   double relay_rudder_rad = 0.0;
   double hysteresis_rad = 0.0;

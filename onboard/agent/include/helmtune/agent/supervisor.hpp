@@ -20,16 +20,30 @@
 
 namespace helmtune::agent {
 
-// A newer experiment replaces an undecided proposal; approving the old id is then refused
-// as stale. APPROVING: the approved gains are being written to disk; the ack and the
-// switch to them come in the step the write completes.
-enum class ProposalState { kPending, kApproving, kApproved, kRejected };
+// A converged experiment is identified three ways off the control loop (TuningJob, run by
+// the agent's worker) before it is proposed. A newer proposal (a new experiment, or the
+// same experiment designed from another model by CHOOSE_MODEL) supersedes an undecided one;
+// approving the old id is then refused as stale. APPROVING: the approved gains are being
+// written to disk; the ack and the switch to them come in the step the write completes.
+enum class ProposalState { kPending, kApproving, kApproved, kRejected, kSuperseded };
 const char* to_string(ProposalState state);
 
 struct ProposalRecord {
   std::uint32_t proposal_id = 0;
   ProposalState state = ProposalState::kPending;
-  Proposal proposal;
+  ModelMethod method = ModelMethod::kRefined;  // the estimate the gains were designed from
+  ExperimentTuning tuning;
+
+  const ModelCandidate& model() const { return tuning.candidate(method); }
+  const CandidateDesign& design() const { return tuning.design(method); }
+};
+
+// What the identification worker runs: tune_experiment() on a copy of the experiment.
+struct TuningJob {
+  std::uint32_t experiment_id = 0;
+  OscillationMeasurement measurement;
+  ExperimentRecord record{0, 0};
+  TuningSetup setup;
 };
 
 struct ActiveGainsRecord {
@@ -61,6 +75,7 @@ struct StepInput {
   std::uint64_t commands_dropped = 0;     // lost in the transport since the last step
   std::uint64_t commands_malformed = 0;   // refused before the supervisor (answered there)
   std::optional<SaveOutcome> save;        // result of the save asked for by an earlier step
+  std::optional<ExperimentTuning> tuning; // result of the TuningJob asked for by an earlier step
 };
 
 struct SupervisorEvent {
@@ -79,6 +94,8 @@ struct StepOutput {
   bool proposal_changed = false;
   bool active_gains_changed = false;
   std::optional<StoredGains> gains_to_save;  // write these; pass the outcome back in `save`
+  std::optional<TuningJob> tuning_to_run;    // run this; pass the result back in `tuning`
+  std::optional<ProposalRecord> superseded;  // publish before the new proposal
 };
 
 class Supervisor {
@@ -101,6 +118,8 @@ class Supervisor {
     return {autopilot_.active_gains(), active_source_id_};
   }
   bool approving() const { return pending_approval_.has_value(); }
+  // The experiment whose identification runs on the worker, 0 if none.
+  std::uint32_t identifying() const { return identifying_; }
   // The command gate: its counters and the sender sessions it tracks.
   const CommandGate& commands() const { return gate_; }
   // Seconds (wall clock) since any ground station was last heard; infinite if never.
@@ -113,6 +132,9 @@ class Supervisor {
   std::string execute(const CommandRequest& c, StepOutput& out);
   std::string approve(const CommandRequest& c, StepOutput& out);
   std::string reject(const CommandRequest& c, StepOutput& out);
+  std::string choose_model(const CommandRequest& c, StepOutput& out);
+  void propose(ProposalRecord record, StepOutput& out);
+  void adopt_tuning(ExperimentTuning tuning, StepOutput& out);
   std::string check_proposal_id(std::uint32_t id) const;
   void finish_approval(const SaveOutcome& save, StepOutput& out);
   void adopt_new_proposal(StepOutput& out);
@@ -126,6 +148,7 @@ class Supervisor {
   std::optional<ProposalRecord> proposal_;
   std::uint32_t active_source_id_ = 0;  // 0: from the configuration
   std::uint32_t next_proposal_id_ = 1;
+  std::uint32_t identifying_ = 0;       // experiment sent to the worker, 0 if none
   bool initial_gains_published_ = false;
   // The approval waiting for its save: the command to answer, the gains to switch to.
   struct PendingApproval {

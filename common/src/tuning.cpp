@@ -1,0 +1,119 @@
+#include "helmtune/tuning.hpp"
+
+#include <cmath>
+
+namespace helmtune {
+namespace {
+
+Estimate exact(double v) { return {v, 0.0, v, v}; }
+
+ModelCandidate from_df(ModelMethod method, const Result<IdentifiedParameters>& id) {
+  ModelCandidate c;
+  c.method = method;
+  if (!id.ok()) {
+    c.error = id.error();
+    return c;
+  }
+  c.available = true;
+  c.inertia = exact(id->inertia);
+  c.quadratic_drag = exact(id->quadratic_drag);
+  c.linear_drag = exact(0.0);  // the DF models the drag as quadratic only (eq. 3)
+  c.bias_torque = exact(id->bias_torque);
+  return c;
+}
+
+ModelCandidate from_fit(const Result<RefinedFit>& fit) {
+  ModelCandidate c;
+  c.method = ModelMethod::kRefined;
+  if (!fit.ok()) {
+    c.error = fit.error();
+    return c;
+  }
+  c.available = true;
+  c.intervals = true;
+  c.inertia = fit->inertia;
+  c.quadratic_drag = fit->quadratic_drag;
+  c.linear_drag = fit->linear_drag_included ? fit->linear_drag : exact(0.0);
+  c.bias_torque = fit->bias_torque;
+  return c;
+}
+
+// G_m's step figures stand for both estimators until the loop is simulated.
+PredictedStep nominal(const ModelStepResponse& gm) {
+  PredictedStep p;
+  p.stable = true;
+  p.metrics = gm.metrics;
+  p.first_max_ratio = 1.0;
+  p.nominal = true;
+  return p;
+}
+
+CandidateDesign design_from(const ModelCandidate& c, const DesignOptions& options) {
+  CandidateDesign d;
+  if (!c.available) {
+    d.error = c.error;
+    return d;
+  }
+  const Result<HeadingGains> gains = design_gains(c.model(), options);
+  if (!gains.ok()) {
+    d.error = gains.error();
+    return d;
+  }
+  d.available = true;
+  d.gains = *gains;
+  d.design_omega_rps = options.omega_rps;
+  const ModelStepResponse gm = model_step_response(DesiredModel::bessel3(options.omega_rps));
+  d.euler_backward = nominal(gm);
+  d.kalman = nominal(gm);
+  return d;
+}
+
+}  // namespace
+
+const char* to_string(ModelMethod method) {
+  switch (method) {
+    case ModelMethod::kPaperDf: return "paper DF";
+    case ModelMethod::kCorrectedDf: return "corrected DF";
+    case ModelMethod::kRefined: return "refined";
+  }
+  return "?";
+}
+
+std::string ExperimentTuning::unusable(ModelMethod m) const {
+  const CandidateDesign& d = design(m);
+  if (d.available) return {};
+  return std::string(to_string(m)) + " model unusable: " + d.error;
+}
+
+ModelMethod ExperimentTuning::default_method() const {
+  if (unusable(ModelMethod::kRefined).empty() && !fit_poor) return ModelMethod::kRefined;
+  if (unusable(ModelMethod::kCorrectedDf).empty()) return ModelMethod::kCorrectedDf;
+  return ModelMethod::kPaperDf;
+}
+
+ExperimentTuning tune_experiment(std::uint32_t experiment_id,
+                                 const OscillationMeasurement& measurement,
+                                 const ExperimentRecord& record, const TuningSetup& setup) {
+  ExperimentTuning t;
+  t.experiment_id = experiment_id;
+  t.measurement = measurement;
+  const double period = measurement.time_high_s + measurement.time_low_s;
+  t.omega_rps = period > 0.0 ? 2.0 * 3.14159265358979323846 / period : 0.0;
+  const IdentificationReport r = identify_experiment(measurement, record, setup.fit);
+  t.candidates[0] = from_df(ModelMethod::kPaperDf, r.paper);
+  t.candidates[1] = from_df(ModelMethod::kCorrectedDf,
+                            r.corrected.ok() ? Result<IdentifiedParameters>(r.corrected->parameters)
+                                             : Result<IdentifiedParameters>(Error{r.corrected.error()}));
+  t.candidates[2] = from_fit(r.refined);
+  if (r.refined.ok()) {
+    t.quality = r.refined->quality;
+    t.fit_poor = r.refined->poor;
+    t.linear_drag_included = r.refined->linear_drag_included;
+    t.fit_iterations = r.refined->iterations;
+    t.fit_warning = r.refined->warning;
+  }
+  for (int i = 0; i < kModelMethods; ++i) t.designs[i] = design_from(t.candidates[i], setup.design);
+  return t;
+}
+
+}  // namespace helmtune
