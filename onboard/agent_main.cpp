@@ -222,7 +222,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   std::uint64_t save_ticket = 0;
   // Converged experiments are identified (refined fit, designs) on another worker thread.
   ag::TuningWorker tuner;
-  std::optional<helmtune::ExperimentTuning> tuning_refused;
+  std::optional<ag::TuningJob> tuning_queued;  // waits while an interim look runs
 
   // Publishes and records: the recording holds exactly the CDR that went out.
   auto publish = [&](auto& writer, const auto& m) {
@@ -355,11 +355,12 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       if (save_refused) in.save = std::exchange(save_refused, std::nullopt);
       if (std::optional<ag::TuningWorker::Outcome> t = tuner.poll()) {
         log_line(loop_t, "experiment " + std::to_string(t->tuning.experiment_id) +
-                             " identified in " + std::to_string(std::lround(t->cpu_s * 1e3)) +
-                             " ms of CPU");
+                             (t->interim ? " looked at" : " identified") + " in " +
+                             std::to_string(std::lround(t->cpu_s * 1e3)) + " ms of CPU");
         in.tuning = std::move(t->tuning);
+        in.tuning_interim = t->interim;
       }
-      if (tuning_refused) in.tuning = std::exchange(tuning_refused, std::nullopt);
+      if (tuning_queued && tuner.submit(*tuning_queued)) tuning_queued.reset();
       for (const helmtune::msg::Heartbeat& m : heartbeat_r->take_all()) {
         if (m.vehicle_id() != vid) continue;
         if (recorder) recorder->record(m, unix_ns());
@@ -389,13 +390,9 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       loop_t = sup->autopilot().telemetry().time_s;
       rudder.command_rudder(out.rudder_rad);
       publish_step(out);
-      if (out.tuning_to_run && !tuner.submit(*out.tuning_to_run)) {
-        helmtune::ExperimentTuning busy;
-        busy.experiment_id = out.tuning_to_run->experiment_id;
-        for (auto& c : busy.candidates) c.error = "the identification worker is busy";
-        for (auto& d : busy.designs) d.error = "the identification worker is busy";
-        tuning_refused = std::move(busy);
-      }
+      // The supervisor asks for one job at a time, but a final identification can follow an
+      // interim look still running: it waits for the worker.
+      if (out.tuning_to_run && !tuner.submit(*out.tuning_to_run)) tuning_queued = out.tuning_to_run;
       if (out.gains_to_save) {
         ag::StoredGains g = *out.gains_to_save;
         g.approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(

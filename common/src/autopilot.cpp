@@ -340,6 +340,15 @@ std::string Autopilot::abort_experiment(const std::string& why) {
   return {};
 }
 
+std::string Autopilot::conclude_experiment(const std::string& why) {
+  if (mode_ != Mode::kSelfOscillation) return "no experiment is running";
+  if (!monitor_.conclude()) return "the experiment has not oscillated both ways yet";
+  event(AutopilotEvent::Severity::kInfo,
+        "experiment " + std::to_string(experiment_id_) + " ended early: " + why);
+  finish_experiment();
+  return {};
+}
+
 std::string Autopilot::set_idle() {
   if (mode_ == Mode::kSelfOscillation) {
     monitor_.abort(MonitorFailure::kAborted, "aborted: idle commanded");

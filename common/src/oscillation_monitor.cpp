@@ -214,6 +214,15 @@ void OscillationMonitor::abort(MonitorFailure failure, std::string reason) {
   fail(failure, std::move(reason));
 }
 
+bool OscillationMonitor::conclude() {
+  if (progress_.phase != MonitorPhase::kCollecting) return false;
+  bool high = false, low = false;
+  for (const HalfPeriod& hp : history_) (hp.polarity > 0 ? high : low) = true;
+  if (!high || !low) return false;
+  progress_.phase = MonitorPhase::kConverged;
+  return true;
+}
+
 void OscillationMonitor::fail(MonitorFailure failure, std::string reason) {
   progress_.phase = MonitorPhase::kFailed;
   progress_.failure = failure;

@@ -112,7 +112,13 @@ ExperimentTuning tune_experiment(std::uint32_t experiment_id,
     t.fit_iterations = r.refined->iterations;
     t.fit_warning = r.refined->warning;
   }
-  for (int i = 0; i < kModelMethods; ++i) t.designs[i] = design_from(t.candidates[i], setup.design);
+  for (int i = 0; i < kModelMethods; ++i) {
+    if (setup.designs) {
+      t.designs[i] = design_from(t.candidates[i], setup.design);
+    } else {
+      t.designs[i].error = "not designed";
+    }
+  }
   return t;
 }
 

@@ -617,6 +617,27 @@ TEST_F(ConfigTest, SafetyKeys) {
             std::string::npos);
 }
 
+TEST_F(ConfigTest, ExperimentEndRule) {
+  AgentConfig c = load_config(kCharlie);
+  EXPECT_EQ(c.identification.end_rule, EndRule::kIntervals);
+  EXPECT_DOUBLE_EQ(c.identification.interval_target, 0.02);
+  json file = charlie_json();
+  file["experiment"].erase("end_rule");
+  file["experiment"].erase("interval_target");
+  c = parse_config(file.dump(), "inline.json");  // optional: the defaults
+  EXPECT_EQ(c.identification.end_rule, EndRule::kIntervals);
+  EXPECT_DOUBLE_EQ(c.identification.interval_target, 0.02);
+  file["experiment"]["end_rule"] = "consistency";
+  file["experiment"]["interval_target"] = 0.05;
+  c = parse_config(file.dump(), "inline.json");
+  EXPECT_EQ(c.identification.end_rule, EndRule::kConsistency);
+  EXPECT_DOUBLE_EQ(c.identification.interval_target, 0.05);
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["end_rule"] = "soon"; }),
+            file_ + ": experiment.end_rule must be \"intervals\" or \"consistency\", got \"soon\"");
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["interval_target"] = 0; }),
+            file_ + ": experiment.interval_target must be in [0.001, 0.5], got 0");
+}
+
 TEST_F(ConfigTest, CompassOutages) {
   json file = charlie_json();
   EXPECT_TRUE(parse_config(file.dump(), "inline.json").simulation.compass_outages.empty());

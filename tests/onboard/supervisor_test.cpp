@@ -2,6 +2,8 @@
 // approvals, duplicates and the ground-link watchdog, on the simulated vessel.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "helmtune/agent/supervisor.hpp"
 #include "helmtune/angles.hpp"
 #include "helmtune/trial.hpp"
@@ -43,13 +45,17 @@ class Harness {
       in.save = save_fails.empty() ? SaveOutcome{true, {}} : SaveOutcome{false, save_fails};
       save_asked = false;
     }
-    if (tuning && auto_tune) in.tuning = std::exchange(tuning, std::nullopt);
+    if (tuning && auto_tune) {
+      in.tuning = std::exchange(tuning, std::nullopt);
+      in.tuning_interim = tuning_interim;
+    }
     StepOutput out = sup.step(in);
     // The worker's job, done at once and answered in the next step.
     if (out.tuning_to_run) {
       const TuningJob& j = *out.tuning_to_run;
       tuning = tune_experiment(j.experiment_id, j.measurement, j.record, j.setup);
-      ++tunings;
+      tuning_interim = j.interim;
+      ++(j.interim ? interim_looks : tunings);
     }
     if (out.superseded) superseded.push_back(*out.superseded);
     vessel.command_rudder(out.rudder_rad);
@@ -131,7 +137,8 @@ class Harness {
   bool auto_save = true;
   bool auto_tune = true;
   std::optional<ExperimentTuning> tuning;
-  int tunings = 0;
+  bool tuning_interim = false;
+  int tunings = 0, interim_looks = 0;
   std::vector<ProposalRecord> superseded;
   bool save_asked = false;
   std::string save_fails;
@@ -606,6 +613,41 @@ TEST(Supervisor, NothingIsApprovedOrStartedWhileAnExperimentIsIdentified) {
   EXPECT_EQ(h.sup.identifying(), 0u);
   EXPECT_EQ(h.sup.proposal()->proposal_id, first + 1);
   EXPECT_EQ(h.superseded.back().proposal_id, first);
+}
+
+// The interval end rule ends the experiment once the refined fit of the record so far has
+// I_r and k_rr within +-2 %, sooner than the paper's consistency rule on the same vessel.
+TEST(Supervisor, IntervalRuleEndsTheExperimentBeforeTheConsistencyRule) {
+  auto run = [](EndRule rule, int& half_periods, int& looks, double& elapsed_s) {
+    AgentConfig c = test_config();
+    c.simulation = charlie_vessel();  // 40 deg/s servo, 2 Hz noisy compass, waves
+    c.identification.end_rule = rule;
+    Harness h(c);
+    EXPECT_TRUE(h.heading(30.0).accepted());
+    h.run(20.0);
+    EXPECT_TRUE(h.experiment());
+    half_periods = h.sup.autopilot().experiment_progress().half_periods;
+    elapsed_s = h.sup.autopilot().experiment_progress().elapsed_s;
+    looks = h.interim_looks;
+    EXPECT_TRUE(h.sup.proposal().has_value());
+    if (rule == EndRule::kIntervals) {
+      EXPECT_TRUE(h.has_event("ended early: 95 % intervals"));
+    }
+    return h.sup.proposal() ? h.sup.proposal()->model().model() : YawModel{};
+  };
+  int hp_int = 0, hp_cons = 0, looks_int = 0, looks_cons = 0;
+  double t_int = 0, t_cons = 0;
+  const YawModel by_intervals = run(EndRule::kIntervals, hp_int, looks_int, t_int);
+  const YawModel by_consistency = run(EndRule::kConsistency, hp_cons, looks_cons, t_cons);
+  std::printf("intervals: %d half-periods %.1f s, %d looks; consistency: %d half-periods %.1f s\n",
+              hp_int, t_int, looks_int, hp_cons, t_cons);
+  EXPECT_EQ(looks_cons, 0);
+  EXPECT_GT(looks_int, 0);
+  EXPECT_LT(hp_int, hp_cons);
+  const YawModel truth = charlie_vessel().truth;
+  EXPECT_NEAR(by_intervals.inertia, truth.inertia, 0.05 * truth.inertia);
+  EXPECT_NEAR(by_intervals.quadratic_drag, truth.quadratic_drag, 0.10 * truth.quadratic_drag);
+  EXPECT_NEAR(by_consistency.inertia, truth.inertia, 0.05 * truth.inertia);
 }
 
 }  // namespace

@@ -106,6 +106,10 @@ class Autopilot {
   std::string set_heading(double reference_rad);      // enters heading hold
   std::string start_experiment(const ExperimentParams& params);
   std::string abort_experiment(const std::string& why);
+  // Ends the running experiment as converged now, on the half-periods so far (e.g. because a
+  // refined fit of the record is already tight enough): identification and proposal as on
+  // convergence; `why` is logged.
+  std::string conclude_experiment(const std::string& why);
   std::string set_idle();
   std::string set_manual(double rudder_rad);
   std::string set_estimator(EstimatorKind kind);

@@ -68,6 +68,10 @@ class OscillationMonitor {
   void stop();  // back to idle, keeps nothing
   // Ends a collecting experiment as failed (kAborted) with a reason; keeps the history.
   void abort(MonitorFailure failure, std::string reason);
+  // Ends a collecting experiment as converged before the consistency rule says so (the
+  // caller judged the record sufficient). False, and nothing changes, unless collecting with
+  // at least one half-period of each polarity.
+  bool conclude();
 
   // Feed every control step, after the relay has been updated with the same input;
   // `new_sample` tells whether the input comes from a compass sample not seen before.

@@ -57,6 +57,7 @@ struct CandidateDesign {
 struct TuningSetup {
   DesignOptions design;
   FitOptions fit;
+  bool designs = true;               // false: identify only (e.g. a look at a running experiment)
 };
 
 struct ExperimentTuning {

@@ -452,6 +452,14 @@ std::string resolve(const std::string& path, const std::string& source) {
 
 }  // namespace
 
+const char* to_string(EndRule rule) {
+  switch (rule) {
+    case EndRule::kConsistency: return "consistency";
+    case EndRule::kIntervals: return "intervals";
+  }
+  return "?";
+}
+
 const char* to_string(LinkLossAction action) {
   switch (action) {
     case LinkLossAction::kContinue: return "continue";
@@ -516,7 +524,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
 
   const Section experiment =
       top.section("experiment", {"relay_deg", "hysteresis_deg", "consistent_measurements",
-                                 "max_relative_spread", "time_limit_s", "safety_band_deg"});
+                                 "max_relative_spread", "time_limit_s", "safety_band_deg",
+                                 "end_rule", "interval_target"});
   MonitorConfig& monitor = a.experiment.monitor;
   const double safety_band_deg = experiment.number("safety_band_deg", open_closed(0.0, 180.0));
   monitor.safety_band_rad = deg_to_rad(safety_band_deg);
@@ -527,6 +536,11 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   monitor.required = static_cast<int>(experiment.integer("consistent_measurements", 2, 50));
   monitor.max_relative_spread = experiment.number("max_relative_spread", open(0.0, 1.0));
   monitor.time_limit_s = experiment.number("time_limit_s", open_closed(0.0, 3600.0));
+  c.identification.end_rule = experiment.choice_or<EndRule>(
+      "end_rule", c.identification.end_rule,
+      {{"intervals", EndRule::kIntervals}, {"consistency", EndRule::kConsistency}});
+  c.identification.interval_target = experiment.number_or(
+      "interval_target", c.identification.interval_target, closed(0.001, 0.5));
 
   const Section design = top.section("design", {"omega_rad_s", "inertia_margin", "drag_margin"});
   // The design's own ranges, so that a setting that would make every design fail is refused

@@ -279,6 +279,47 @@ void Supervisor::adopt_tuning(ExperimentTuning tuning, StepOutput& out) {
         "identification", text.str());
 }
 
+// The interval end rule: at each half-period of a running experiment, once it has two
+// periods after the discarded first half-period, the record so far is fitted on the worker (one look at a time, k_r not tried).
+void Supervisor::ask_interim(StepOutput& out) {
+  if (config_.identification.end_rule != EndRule::kIntervals || interim_ != 0 ||
+      out.tuning_to_run || autopilot_.mode() != Mode::kSelfOscillation ||
+      autopilot_.experiment_progress().half_periods < 3) {
+    return;
+  }
+  TuningJob job;
+  job.experiment_id = autopilot_.experiment_id();
+  job.measurement = autopilot_.experiment_measurement();
+  job.record = autopilot_.experiment_record();
+  job.setup.fit.try_linear_drag = false;
+  job.setup.designs = false;
+  job.interim = true;
+  interim_ = job.experiment_id;
+  out.tuning_to_run = std::move(job);
+}
+
+// Ends the experiment when the 95 % intervals of I_r and k_rr are within the target.
+void Supervisor::judge_interim(const ExperimentTuning& t, StepOutput& out) {
+  interim_ = 0;
+  if (autopilot_.mode() != Mode::kSelfOscillation || t.experiment_id != autopilot_.experiment_id()) {
+    return;  // the experiment ended meanwhile
+  }
+  const ModelCandidate& r = t.candidate(ModelMethod::kRefined);
+  if (!r.available || t.fit_poor) return;
+  auto half = [](const Estimate& e) {
+    return e.value > 0.0 ? 0.5 * (e.upper95 - e.lower95) / e.value : 1e300;
+  };
+  const double hi = half(r.inertia), hk = half(r.quadratic_drag);
+  const double target = config_.identification.interval_target;
+  if (hi > target || hk > target) return;
+  std::ostringstream why;
+  why.precision(2);
+  why << std::fixed << "95 % intervals of I_r +-" << 100.0 * hi << " % and k_rr +-" << 100.0 * hk
+      << " % are within +-" << 100.0 * target << " % after "
+      << autopilot_.experiment_progress().half_periods << " half-periods";
+  if (autopilot_.conclude_experiment(why.str()).empty()) out.identification_progressed = true;
+}
+
 // The same experiment designed from another estimate: a new proposal id, so an approval
 // applies exactly what was shown.
 std::string Supervisor::choose_model(const CommandRequest& c, StepOutput& out) {
@@ -368,7 +409,13 @@ StepOutput Supervisor::step(const StepInput& in) {
     out.active_gains_changed = true;
   }
   if (in.save) finish_approval(*in.save, out);
-  if (in.tuning) adopt_tuning(*in.tuning, out);
+  if (in.tuning) {
+    if (in.tuning_interim) {
+      judge_interim(*in.tuning, out);
+    } else {
+      adopt_tuning(*in.tuning, out);
+    }
+  }
   // A bad propeller reading keeps the last good n^2.
   if (std::string err = autopilot_.set_propeller_n2(in.propeller_n2); !err.empty()) {
     if (err != last_propeller_error_) event(out, AutopilotEvent::Severity::kWarning, "vehicle", err);
@@ -379,6 +426,7 @@ StepOutput Supervisor::step(const StepInput& in) {
   out.rudder_rad = autopilot_.step(in.now_s, in.compass);
   out.identification_progressed = autopilot_.experiment_progressed();
   adopt_new_proposal(out);
+  if (out.identification_progressed) ask_interim(out);
   link_s_ = in.link_s;
   for (const Heartbeat& h : in.heartbeats) gate_.heartbeat(h.sender, h.session, h.stamp_ns, in.link_s);
   if (in.commands_dropped > 0) gate_.count_dropped(in.commands_dropped);

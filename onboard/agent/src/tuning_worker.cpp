@@ -78,6 +78,7 @@ void TuningWorker::run() {
     const double cpu0 = thread_cpu_s();
     Outcome o;
     o.tuning = tune_experiment(job.experiment_id, job.measurement, job.record, job.setup);
+    o.interim = job.interim;
     o.cpu_s = thread_cpu_s() - cpu0;
     {
       const std::lock_guard<std::mutex> lock(mutex_);

@@ -23,6 +23,18 @@ enum class LinkLossAction {
 };
 const char* to_string(LinkLossAction action);  // "continue", "heading_hold", "idle"
 
+// When a relay experiment may end (besides its time limit and safety band).
+enum class EndRule {
+  kConsistency,  // the paper's rule only: N consistent half-period pairs
+  kIntervals,    // also as soon as the refined fit's 95 % intervals of I_r and k_rr are tight
+};
+const char* to_string(EndRule rule);  // "consistency", "intervals"
+
+struct IdentificationConfig {
+  EndRule end_rule = EndRule::kIntervals;
+  double interval_target = 0.02;  // half-width of the 95 % intervals, relative to the value
+};
+
 struct SafetyConfig {
   double ground_link_timeout_s = 10.0;   // no ground station heard for this long: act
   LinkLossAction manual_link_loss = LinkLossAction::kHeadingHold;      // or kIdle
@@ -52,6 +64,7 @@ struct AgentConfig {
   AutopilotConfig autopilot;             // vehicle, estimator, experiment, design, gains
   VesselSimConfig simulation;            // the simulated vessel (the only vehicle for now)
   SafetyConfig safety;
+  IdentificationConfig identification;   // experiment.end_rule, experiment.interval_target
   DdsConfig dds;
   std::string state_dir = "state";       // approved gains live here (relative: to the file)
   RecordingConfig recording;

@@ -44,6 +44,7 @@ struct TuningJob {
   OscillationMeasurement measurement;
   ExperimentRecord record{0, 0};
   TuningSetup setup;
+  bool interim = false;  // a look at the running experiment (the interval end rule)
 };
 
 struct ActiveGainsRecord {
@@ -76,6 +77,7 @@ struct StepInput {
   std::uint64_t commands_malformed = 0;   // refused before the supervisor (answered there)
   std::optional<SaveOutcome> save;        // result of the save asked for by an earlier step
   std::optional<ExperimentTuning> tuning; // result of the TuningJob asked for by an earlier step
+  bool tuning_interim = false;            // of an interim job
 };
 
 struct SupervisorEvent {
@@ -135,6 +137,8 @@ class Supervisor {
   std::string choose_model(const CommandRequest& c, StepOutput& out);
   void propose(ProposalRecord record, StepOutput& out);
   void adopt_tuning(ExperimentTuning tuning, StepOutput& out);
+  void judge_interim(const ExperimentTuning& tuning, StepOutput& out);
+  void ask_interim(StepOutput& out);
   std::string check_proposal_id(std::uint32_t id) const;
   void finish_approval(const SaveOutcome& save, StepOutput& out);
   void adopt_new_proposal(StepOutput& out);
@@ -149,6 +153,7 @@ class Supervisor {
   std::uint32_t active_source_id_ = 0;  // 0: from the configuration
   std::uint32_t next_proposal_id_ = 1;
   std::uint32_t identifying_ = 0;       // experiment sent to the worker, 0 if none
+  std::uint32_t interim_ = 0;           // running experiment with an interim job out, 0 if none
   bool initial_gains_published_ = false;
   // The approval waiting for its save: the command to answer, the gains to switch to.
   struct PendingApproval {

@@ -16,7 +16,8 @@ class TuningWorker {
  public:
   struct Outcome {
     ExperimentTuning tuning;
-    double cpu_s = 0.0;   // CPU time of the job on the worker thread
+    bool interim = false;  // as in the job
+    double cpu_s = 0.0;    // CPU time of the job on the worker thread
   };
 
   TuningWorker();
