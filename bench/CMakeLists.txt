@@ -23,3 +23,7 @@ target_link_libraries(bench_identification PRIVATE helmtune_common benchmark::be
 # The Monte Carlo study of the identification methods (docs/identification.md).
 add_executable(helmtune-study study_main.cpp)
 target_link_libraries(helmtune-study PRIVATE helmtune_common helmtune_warnings)
+
+add_executable(bench_prediction prediction_bench.cpp)
+target_link_libraries(bench_prediction PRIVATE helmtune_common benchmark::benchmark
+                      helmtune_warnings)
