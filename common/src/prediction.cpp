@@ -227,20 +227,25 @@ Result<HeadingGains> design_gains_for_lag(const YawModel& model, const DesignOpt
   if (!(std::isfinite(lag_s) && lag_s >= 0.0)) {
     return make_error("design: lag must be finite and >= 0 s, got ", lag_s);
   }
-  if (lag_s == 0.0) return paper;
   const DesiredModel m = DesiredModel::bessel3(options.omega_rps);
   const double lag_max = 0.5 * m.a3 / m.a2;
   if (!(lag_s < lag_max)) {
     return make_error("design: lag ", lag_s, " s is too long for model frequency ",
                       options.omega_rps, " rad/s (must be below ", lag_max, " s)");
   }
+  if (lag_s == 0.0 && model.linear_drag == 0.0) return paper;
   const double c = lag_s * m.a3 / (m.a3 - lag_s * m.a2);
   // The polynomial K_I s^0 .. I_r s^3 of the lag-free loop: (1 + c s) G_m^-1 without s^4.
   const DesiredModel lag_free{m.a1 + c, m.a2 + c * m.a1, m.a3 + c * m.a2};
   HeadingGains g = *paper;
   g.k_i = model.inertia / lag_free.a3;
   g.k_p = lag_free.a1 * g.k_i;
-  g.k_d = lag_free.a2 * g.k_i;
+  // The linear drag adds to K_D in the loop's s^2 coefficient (it is not compensated).
+  g.k_d = lag_free.a2 * g.k_i - model.linear_drag;
+  if (!(g.k_d >= 0.0)) {
+    return make_error("design: the linear drag ", model.linear_drag, " V rad s exceeds K_D ",
+                      lag_free.a2 * g.k_i, " of eq. (10); choose a higher model frequency");
+  }
   g.yaw_rate_limit_rps = model.quadratic_drag > 0.0
                              ? derivative_limit(lag_free, model.inertia, model.quadratic_drag,
                                                 options.inertia_margin, options.drag_margin)

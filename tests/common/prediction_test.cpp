@@ -165,6 +165,30 @@ TEST(DesignForLag, ZeroLagIsThePapersDesignAndALagPlacesGmTimesAFirstOrderPole) 
   EXPECT_TRUE(design_gains_for_lag(m, o, 0.45).ok());
 }
 
+TEST(DesignForLag, LinearDragIsTakenOffTheDerivativeGain) {
+  // The study's linear-drag vessel: k_r 100, k_rr 500. Eq. (10) ignores k_r, which the loop
+  // adds to K_D uncompensated: the dominant poles lose damping.
+  const YawModel m{285.51, 500.0, 100.0, 1.0996};
+  DesignOptions o;
+  const HeadingGains paper = paper_gains(m);
+  const HeadingGains g = design_gains_for_lag(m, o, 0.0).value();
+  EXPECT_DOUBLE_EQ(g.k_d, paper.k_d - 100.0);
+  EXPECT_DOUBLE_EQ(g.k_p, paper.k_p);
+  EXPECT_DOUBLE_EQ(g.k_i, paper.k_i);
+  const LoopSetup s = shipped_setup();
+  const StepPrediction with = predict_step(m, g, o, EstimatorKind::kKalman, s);
+  const StepPrediction without = predict_step(m, paper, o, EstimatorKind::kKalman, s);
+  EXPECT_GT(without.metrics.overshoot, 0.05);
+  EXPECT_LT(with.metrics.overshoot, 0.01);
+  EXPECT_NEAR(with.first_max_ratio, 1.0, 0.05);
+
+  YawModel huge = m;
+  huge.linear_drag = 1000.0;  // more than K_D = 2.4329 w I_r = 313
+  const Result<HeadingGains> r = design_gains_for_lag(huge, o, 0.0);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().find("linear drag 1000"), std::string::npos) << r.error();
+}
+
 TEST(PredictStep, ApproachesGmWhenTheLoopIsNearlyContinuous) {
   // An ideal servo, a 100 Hz compass and a 0.01 s control period: eq. (7)'s loop.
   LoopSetup s = shipped_setup();
@@ -415,12 +439,13 @@ TEST(DesignForLoop, InvalidInputIsNamed) {
 
 // The designed gains on the noisy shipped plant (compass noise, quantisation, waves), eight
 // seeds. The prediction is noise-free: noise and waves move the heading about the response
-// by ~0.5 deg, which the overshoot (a maximum) reads as ~3 % more on a 30 deg step.
+// by ~0.5 deg, which the overshoot (a maximum) reads as ~3 % more on a 30 deg step, and move
+// the time of the flat first maximum by seconds. The rise time is not a maximum: it stays.
 TEST(DesignForLoop, DesignedGainsOnTheNoisyShippedPlant) {
   const YawModel m = shipped_model();
   const Result<LoopDesign> r = design_for_loop(m, DesignOptions{}, shipped_setup());
   ASSERT_TRUE(r.ok()) << r.error();
-  std::vector<double> overshoot, ratio;
+  std::vector<double> overshoot, ratio, rise;
   for (std::uint64_t seed = 1; seed <= 8; ++seed) {
     VesselSimConfig v = charlie_vessel();
     v.seed = seed;
@@ -429,20 +454,23 @@ TEST(DesignForLoop, DesignedGainsOnTheNoisyShippedPlant) {
     EXPECT_LT(f.overshoot, 0.08) << "seed " << seed;
     overshoot.push_back(f.overshoot);
     ratio.push_back(f.first_maximum_s / r->desired.first_maximum_s);
+    rise.push_back(f.rise_time_s / r->kf.metrics.rise_time_s);
   }
   EXPECT_NEAR(median(ratio), r->kf.first_max_ratio, 0.10);
   EXPECT_GT(median(overshoot), r->kf.metrics.overshoot + 0.01);  // the noise's share
   EXPECT_LT(median(overshoot), r->kf.metrics.overshoot + 0.05);
+  EXPECT_NEAR(median(rise), 1.0, 0.05);
   RecordProperty("noisy_median_overshoot", std::to_string(median(overshoot)));
   RecordProperty("noisy_median_first_max_ratio", std::to_string(median(ratio)));
   std::printf(
       "designed (omega_d %.4f): predicted %.3fx %.2f %%; noisy plant, 8 seeds, median "
-      "%.3fx %.2f %% (first max %.2f .. %.2fx, overshoot %.2f .. %.2f %%)\n",
+      "%.3fx %.2f %% (first max %.2f .. %.2fx, overshoot %.2f .. %.2f %%), rise / predicted "
+      "%.3f\n",
       r->design_omega_rps, r->kf.first_max_ratio, 100 * r->kf.metrics.overshoot, median(ratio),
       100 * median(overshoot), *std::min_element(ratio.begin(), ratio.end()),
       *std::max_element(ratio.begin(), ratio.end()),
       100 * *std::min_element(overshoot.begin(), overshoot.end()),
-      100 * *std::max_element(overshoot.begin(), overshoot.end()));
+      100 * *std::max_element(overshoot.begin(), overshoot.end()), median(rise));
 }
 
 }  // namespace

@@ -51,9 +51,11 @@ struct StepPrediction {
 // servo and compass (rate, delay), the given gains and estimator in the same Autopilot code
 // the boat runs (KF with the model, derivative limit, drag and bias compensation, compass
 // sampling). The loop holds the reference first (rudder trimmed against the model's bias,
-// for max(10 s, 2 G_m first maxima)), then the reference steps by step_rad. `design.omega_rps` names the G_m the result
-// is compared with: the operator's target. Throws std::invalid_argument naming the field for
-// an invalid model, gains, design frequency or setup.
+// for max(10 s, 2 G_m first maxima)), then the reference steps by step_rad. design.omega_rps
+// names the G_m the result is compared with: the operator's target. Throws
+// std::invalid_argument naming the field for an invalid model, gains, design frequency or
+// setup. Noise-free: on the boat compass noise and waves add to the overshoot of a single
+// step (+3 % on the shipped plant, docs/identification.md); the rise time stays.
 //
 // stable is false, with a warning naming it, when the loop diverges, limit-cycles, does not
 // settle within 2 % of the step in the record, or the rudder cannot hold the bias. A stable
@@ -67,8 +69,9 @@ StepPrediction predict_step(const YawModel& model, const HeadingGains& gains,
 // drag compensation: the I-PD places the closed loop at G_m(omega) / (1 + c s) with
 //   c = T a3 / (a3 - T a2),  K_I = I_r / (a3 + c a2),  K_P = K_I (a1 + c),  K_D = K_I (a2 + c a1)
 // (the coefficients of s^4 .. s^0 of (1 + c s)(a3 s^3 + a2 s^2 + a1 s + 1) against
-// I_r T s^4 + I_r s^3 + K_D s^2 + K_P s + K_I). T = 0 is design_gains(). Eq. (12) is evaluated
-// with the polynomial the gains give on the lag-free plant (a3 + c a2, a2 + c a1, a1 + c).
+// I_r T s^4 + I_r s^3 + (K_D + k_r) s^2 + K_P s + K_I): the model's linear drag k_r, which
+// K_D* does not compensate, is taken off K_D. T = 0 with k_r = 0 is design_gains(). Eq. (12)
+// is evaluated with the polynomial of the lag-free loop (a3 + c a2, a2 + c a1, a1 + c).
 // Errors name the parameter; T must be in [0, a3 / (2 a2)) = [0, 1 / (4.87 omega)).
 Result<HeadingGains> design_gains_for_lag(const YawModel& model, const DesignOptions& options,
                                           double lag_s);
@@ -86,13 +89,14 @@ struct LoopDesign {
 // Gains whose predicted loop with the `target` estimator matches G_m(options.omega_rps):
 // first maximum within 5 % of G_m's and overshoot <= 2 %. The design frequency w_d is
 // searched (a scan of 0.5 .. 2.5 times the target, then bisection of each bracket of the
-// first-max ratio) for the paper's design first; only if no w_d meets both figures is the
-// lag T of design_gains_for_lag() raised step by step (0.125 s to 1 s): the servo, the
-// compass sampling and delay and the estimator act as a lag the paper's eq. (7) does not
-// have, and designing for it restores G_m's damping. Of the candidates that meet both, the
-// one with the first maximum closest to G_m's. Errors name why: invalid input, or no gains
-// meet it (then the closest candidate, and the G_m that the gains with <= 2 % overshoot
-// would meet).
+// first-max ratio) for the paper's design first (design_gains_for_lag() with T = 0, i.e.
+// eqs. (8)-(10) with the model's k_r taken off K_D); only if no w_d meets both figures with
+// the first maximum within 2 % is the lag T raised step by step (0.125 s to 1 s): the
+// servo, the compass sampling and delay and the estimator act as a lag that eq. (7) does
+// not have, and designing for it restores G_m's damping. Of the candidates that meet both,
+// the one with the first maximum closest to G_m's. Errors name why: invalid input, or no
+// gains meet it (then the closest candidate, whether a 25 times faster servo would meet it,
+// and the G_m that gains with <= 2 % overshoot do meet).
 Result<LoopDesign> design_for_loop(const YawModel& model, const DesignOptions& options,
                                    const LoopSetup& setup,
                                    EstimatorKind target = EstimatorKind::kKalman);
