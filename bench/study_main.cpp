@@ -2,9 +2,13 @@
 // the DF corrected for the applied torque and compass delay, the refined output-error fit)
 // over seeded simulated experiments on several vessels. For each vessel and method: mean
 // bias and standard deviation of I_r, k_rr and tau*, 95 % interval coverage (refined fit),
-// and the time to convergence in oscillation periods. See docs/identification.md.
+// and the time to convergence in oscillation periods. Then, for each method (and the true
+// model), the 30 deg step on the true, noisy vessel with the gains proposed from that model,
+// both eqs. (8)-(10) at the target and design_for_loop() (KF), against G_m: the predicted
+// and the measured first-max ratio, overshoot and rise time, and the figures of the mean
+// response over the seeds (the noise averaged out). See docs/identification.md.
 //
-//   helmtune-study [--seeds N] [--vessel NAME] [--list]
+//   helmtune-study [--seeds N] [--vessel NAME] [--list] [--no-steps]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,10 +16,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "helmtune/angles.hpp"
+#include "helmtune/prediction.hpp"
 #include "helmtune/refined_identification.hpp"
 #include "helmtune/trial.hpp"
 
@@ -157,6 +163,140 @@ double refined_periods(const Experiment& e, const helmtune::RefinedFit& full,
   return length / period_s;
 }
 
+// The step figures of one design on the true vessel, over the seeds.
+struct StepStats {
+  Stats omega_ratio, predicted_ratio, predicted_overshoot, ratio, overshoot;
+  Stats predicted_rise, rise;  // 10-90 % rise time / G_m's
+  int n = 0, failed = 0, in_spec = 0;
+  std::string error;          // the first design error
+  std::vector<double> t_s, sum_y;  // for the mean response over the seeds
+};
+
+std::vector<double> centred_moving_average(const std::vector<double>& x, std::size_t width) {
+  std::vector<double> out(x.size());
+  const std::size_t half = width / 2;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const std::size_t lo = i >= half ? i - half : 0;
+    const std::size_t hi = std::min(x.size() - 1, i + half);
+    double sum = 0.0;
+    for (std::size_t j = lo; j <= hi; ++j) sum += x[j];
+    out[i] = sum / static_cast<double>(hi - lo + 1);
+  }
+  return out;
+}
+
+// The 30 deg step on the true (noisy) vessel with `gains` applied and the KF on `model`,
+// as after an approval: hold 90 deg for 40 s, step, 90 s of the true heading through a 2 s
+// centred moving average (the 2 Hz jitter is not the manoeuvre).
+struct TrueStep {
+  std::vector<double> t_s, y;  // y: the true heading from the old reference, unwrapped
+  helmtune::StepMetrics metrics;
+};
+
+TrueStep true_step(const helmtune::VesselSimConfig& v, helmtune::AutopilotConfig a,
+                   const helmtune::YawModel& model, const helmtune::HeadingGains& gains) {
+  a.prior_model = model;
+  a.initial_gains = gains;
+  a.estimator = helmtune::EstimatorKind::kKalman;
+  helmtune::SimulatedTrial trial(v, a);
+  auto& ap = trial.autopilot();
+  trial.run_for(1.0);
+  ap.set_heading(deg_to_rad(90.0));
+  trial.run_for(40.0);
+  const double from = ap.telemetry().reference_rad;
+  trial.set_recording(true);
+  ap.set_heading(from + deg_to_rad(30.0));
+  trial.run_for(90.0);
+  TrueStep out;
+  const helmtune::TrialSample& first = trial.record().front();
+  const double offset =
+      helmtune::heading_error(first.true_heading_rad, from) - first.true_heading_rad;
+  for (const helmtune::TrialSample& s : trial.record()) {
+    out.t_s.push_back(s.t_s - first.t_s);
+    out.y.push_back(s.true_heading_rad + offset);
+  }
+  out.metrics =
+      helmtune::step_metrics(out.t_s, centred_moving_average(out.y, 17), 0.0, deg_to_rad(30.0));
+  return out;
+}
+
+// Designs from `model` (eqs. 8-10 at the target, or design_for_loop), predicts, and measures
+// the step on the true vessel. `design` caches the design of a model that does not change.
+void add_step(StepStats& st, bool for_loop, const helmtune::YawModel& model,
+              const helmtune::VesselSimConfig& v, const helmtune::AutopilotConfig& a,
+              const helmtune::LoopSetup& setup, const helmtune::StepMetrics& gm,
+              std::optional<helmtune::Result<helmtune::LoopDesign>>* design = nullptr) {
+  helmtune::HeadingGains gains;
+  helmtune::StepPrediction predicted;
+  double omega = a.design.omega_rps;
+  if (for_loop) {
+    std::optional<helmtune::Result<helmtune::LoopDesign>> local;
+    auto& d = design ? *design : local;
+    if (!d) d = helmtune::design_for_loop(model, a.design, setup);
+    if (!d->ok()) {
+      ++st.failed;
+      if (st.error.empty()) st.error = d->error();
+      return;
+    }
+    gains = (*d)->gains;
+    predicted = (*d)->kf;
+    omega = (*d)->design_omega_rps;
+  } else {
+    const auto g = helmtune::design_gains(model, a.design);
+    if (!g.ok()) {
+      ++st.failed;
+      if (st.error.empty()) st.error = g.error();
+      return;
+    }
+    gains = *g;
+    predicted = helmtune::predict_step(model, gains, a.design, helmtune::EstimatorKind::kKalman,
+                                       setup);
+  }
+  const TrueStep step = true_step(v, a, model, gains);
+  const helmtune::StepMetrics& m = step.metrics;
+  const double ratio = m.first_maximum_s / gm.first_maximum_s;
+  st.predicted_rise.add(predicted.metrics.rise_time_s / gm.rise_time_s);
+  st.rise.add(m.rise_time_s / gm.rise_time_s);
+  if (st.sum_y.empty()) {
+    st.t_s = step.t_s;
+    st.sum_y.assign(step.y.size(), 0.0);
+  }
+  for (std::size_t i = 0; i < st.sum_y.size() && i < step.y.size(); ++i) st.sum_y[i] += step.y[i];
+  st.omega_ratio.add(omega / a.design.omega_rps);
+  st.predicted_ratio.add(predicted.first_max_ratio);
+  st.predicted_overshoot.add(predicted.metrics.overshoot);
+  st.ratio.add(ratio);
+  st.overshoot.add(m.overshoot);
+  st.in_spec += std::abs(ratio - 1.0) <= 0.05 && m.overshoot <= 0.02;
+  ++st.n;
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
+}
+
+void print_step_row(const char* model, const char* design, const StepStats& s,
+                    const helmtune::StepMetrics& gm) {
+  // The mean response over the seeds: what is left of the step when the noise averages out.
+  helmtune::StepMetrics mean;
+  if (s.n > 0) {
+    std::vector<double> y = s.sum_y;
+    for (double& x : y) x /= s.n;
+    mean = helmtune::step_metrics(s.t_s, y, 0.0, deg_to_rad(30.0));
+  }
+  std::printf("| %-12s | %-13s | %3d | %3d | %5.3f | %5.3f | %5.2f | %5.3f | %5.3f | "
+              "%5.3f .. %5.3f | %5.2f | %5.2f .. %5.2f | %5.3f | %3.0f | %5.3f | %5.2f |\n",
+              model, design, s.n, s.failed, s.omega_ratio.median(), s.predicted_ratio.median(),
+              100.0 * s.predicted_overshoot.median(), s.predicted_rise.median(), s.ratio.median(),
+              quantile(s.ratio.v, 0.25), quantile(s.ratio.v, 0.75), 100.0 * s.overshoot.median(),
+              100.0 * quantile(s.overshoot.v, 0.25), 100.0 * quantile(s.overshoot.v, 0.75),
+              s.rise.median(), s.n ? 100.0 * s.in_spec / s.n : NAN,
+              s.n ? mean.first_maximum_s / gm.first_maximum_s : NAN,
+              s.n ? 100.0 * mean.overshoot : NAN);
+}
+
 void print_row(const char* method, const MethodStats& s, bool intervals) {
   auto pct = [](double x) { return 100.0 * x; };
   std::printf("| %-12s | %3d | %+6.1f | %5.1f | %+6.1f | %5.1f | %+6.1f | %5.1f | %+6.2f | %5.2f |",
@@ -173,7 +313,7 @@ void print_row(const char* method, const MethodStats& s, bool intervals) {
 }
 
 int usage(const char* argv0) {
-  std::fprintf(stderr, "usage: %s [--seeds N] [--vessel NAME] [--list]\n", argv0);
+  std::fprintf(stderr, "usage: %s [--seeds N] [--vessel NAME] [--list] [--no-steps]\n", argv0);
   return 2;
 }
 
@@ -181,6 +321,7 @@ int usage(const char* argv0) {
 
 int main(int argc, char** argv) {
   int seeds = 100;
+  bool steps = true;
   std::string only;
   const std::vector<Vessel> all = vessels();
   for (int i = 1; i < argc; ++i) {
@@ -190,6 +331,8 @@ int main(int argc, char** argv) {
       if (*end != '\0' || seeds < 1) return usage(argv[0]);
     } else if (std::strcmp(argv[i], "--vessel") == 0 && i + 1 < argc) {
       only = argv[++i];
+    } else if (std::strcmp(argv[i], "--no-steps") == 0) {
+      steps = false;
     } else if (std::strcmp(argv[i], "--list") == 0) {
       for (const Vessel& v : all) std::printf("%-15s %s\n", v.name.c_str(), v.description.c_str());
       return 0;
@@ -222,6 +365,15 @@ int main(int argc, char** argv) {
     const double c = v.propeller_n2 * a.experiment.relay_rudder_rad;
     MethodStats paper, corrected, refined;
     int failed = 0;
+    // The step: the agent's KF tuned to the vessel's compass; the loop as configured.
+    helmtune::AutopilotConfig a_step = a;
+    a_step.compass_noise_std_rad = std::max(v.compass.noise_std_rad, deg_to_rad(0.1));
+    const helmtune::LoopSetup setup = helmtune::loop_setup(a_step, v.compass.rate_hz, 0.125);
+    const helmtune::StepMetrics gm =
+        helmtune::model_step_response(helmtune::DesiredModel::bessel3(a.design.omega_rps)).metrics;
+    // [model][0: eqs. (8)-(10), 1: design_for_loop]; model 3 is the truth.
+    StepStats step_stats[4][2];
+    std::optional<helmtune::Result<helmtune::LoopDesign>> truth_design;
     for (int s = 1; s <= seeds; ++s) {
       v.seed = static_cast<std::uint64_t>(s);
       Experiment e;
@@ -260,6 +412,18 @@ int main(int argc, char** argv) {
       refined.poor += f.poor;
       refined.kr += f.linear_drag_included;
       refined.periods.add(refined_periods(e, f, cp.model(), period));
+      if (steps) {
+        const helmtune::YawModel models[3] = {r.paper->model(), cp.model(), f.model()};
+        for (int k = 0; k < 3; ++k) {
+          for (int d = 0; d < 2; ++d) {
+            add_step(step_stats[k][d], d == 1, models[k], v, a_step, setup, gm);
+          }
+        }
+        for (int d = 0; d < 2; ++d) {
+          add_step(step_stats[3][d], d == 1, v.truth, v, a_step, setup, gm,
+                   d == 1 ? &truth_design : nullptr);
+        }
+      }
     }
     std::printf("### %s: %s (I_r %.0f, k_rr %.0f, k_r %.0f, tau* %+.1f%% of C)%s\n\n",
                 vessel.name.c_str(), vessel.description.c_str(), v.truth.inertia,
@@ -272,6 +436,30 @@ int main(int argc, char** argv) {
     print_row("DF corrected", corrected, false);
     print_row("refined", refined, true);
     std::printf("\n");
+    if (steps) {
+      std::printf("30 deg step on the true vessel with the proposed gains (KF), against "
+                  "G_m(%.2f rad/s): first maximum %.1f s, overshoot %.2f %%, rise %.1f s\n\n",
+                  a.design.omega_rps, gm.first_maximum_s, 100.0 * gm.overshoot, gm.rise_time_s);
+      std::printf("| model        | design        |   n | err | w_d/w | pred fm | pred os %% "
+                  "| pred rise | fm | fm IQR | os %% | os IQR %% | rise | in spec %% | mean fm "
+                  "| mean os %% |\n");
+      std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      const char* names[4] = {"DF paper", "DF corrected", "refined", "truth"};
+      for (int k = 0; k < 4; ++k) {
+        print_step_row(names[k], "eqs. (8)-(10)", step_stats[k][0], gm);
+        print_step_row(names[k], "for the loop", step_stats[k][1], gm);
+      }
+      for (int k = 0; k < 4; ++k) {
+        for (int d = 0; d < 2; ++d) {
+          if (!step_stats[k][d].error.empty()) {
+            std::printf("\n%s, %s: %d designs failed, e.g.: %s\n", names[k],
+                        d ? "for the loop" : "eqs. (8)-(10)", step_stats[k][d].failed,
+                        step_stats[k][d].error.c_str());
+          }
+        }
+      }
+      std::printf("\n");
+    }
     std::fflush(stdout);
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
