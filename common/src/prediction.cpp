@@ -174,6 +174,7 @@ StepPrediction predict_step(const YawModel& model, const HeadingGains& gains,
 
   out.metrics = step_metrics(t, y, 0.0, setup.step_rad);
   out.first_max_ratio = out.metrics.first_maximum_s / gm.first_maximum_s;
+  out.rise_ratio = out.metrics.rise_time_s / gm.rise_time_s;
 
   // Settled: inside the 2 % band over the last quarter of the record.
   const double tail_s = 0.25 * duration;
@@ -261,6 +262,7 @@ namespace {
 
 constexpr double kFirstMaxTolerance = 0.05;
 constexpr double kMaxOvershoot = 0.02;
+constexpr double kRiseTolerance = 0.20;
 
 struct Candidate {
   double omega_rps = 0.0;
@@ -272,14 +274,15 @@ struct Candidate {
 bool meets(const StepPrediction& p) {
   return p.stable && p.metrics.crossed_target &&
          std::abs(p.first_max_ratio - 1.0) <= kFirstMaxTolerance &&
-         p.metrics.overshoot <= kMaxOvershoot;
+         p.metrics.overshoot <= kMaxOvershoot && std::abs(p.rise_ratio - 1.0) <= kRiseTolerance;
 }
 
 // How far a stable candidate is from the specification, in units of its tolerances.
 double miss(const StepPrediction& p) {
   if (!p.stable || !p.metrics.crossed_target) return std::numeric_limits<double>::infinity();
-  return std::max(std::abs(p.first_max_ratio - 1.0) / kFirstMaxTolerance,
-                  p.metrics.overshoot / kMaxOvershoot);
+  return std::max({std::abs(p.first_max_ratio - 1.0) / kFirstMaxTolerance,
+                   p.metrics.overshoot / kMaxOvershoot,
+                   std::abs(p.rise_ratio - 1.0) / kRiseTolerance});
 }
 
 double log_ratio(const Candidate& c) { return std::abs(std::log(c.prediction.first_max_ratio)); }
@@ -298,7 +301,9 @@ struct Search {
         (!closest || miss(p) < miss(closest->prediction))) {
       closest = c;
     }
+    // Against G_m(omega / ratio) the rise ratio scales by the same 1 / ratio.
     if (p.stable && p.metrics.crossed_target && p.metrics.overshoot <= kMaxOvershoot &&
+        std::abs(p.rise_ratio / p.first_max_ratio - 1.0) <= kRiseTolerance &&
         (!damped || log_ratio(c) < log_ratio(*damped))) {
       damped = c;
     }
@@ -378,7 +383,8 @@ Result<LoopDesign> design_for_loop(const YawModel& model, const DesignOptions& o
     std::ostringstream msg;
     msg << "design for the loop: no gains give the " << name << " loop G_m("
         << fixed(options.omega_rps, 3) << " rad/s)'s first maximum ("
-        << fixed(out.desired.first_maximum_s, 1) << " s, within 5 %) with overshoot <= 2 % on "
+        << fixed(out.desired.first_maximum_s, 1)
+        << " s, within 5 %) with overshoot <= 2 % and its rise time (within 20 %) on "
         << "a " << fixed(rad_to_deg(setup.actuator.rudder_rate_rps), 1) << " deg/s servo and a "
         << fixed(setup.compass_rate_hz, 2) << " Hz compass";
     if (setup.actuator.compass_delay_s > 0.0) {
@@ -387,8 +393,9 @@ Result<LoopDesign> design_for_loop(const YawModel& model, const DesignOptions& o
     if (s.closest) {
       const StepPrediction& p = s.closest->prediction;
       msg << ". Closest: first maximum " << fixed(p.first_max_ratio, 2) << "x G_m's, overshoot "
-          << percent(p.metrics.overshoot) << " (design omega " << fixed(s.closest->omega_rps, 3)
-          << " rad/s, lag " << fixed(s.closest->lag_s, 3) << " s)";
+          << percent(p.metrics.overshoot) << ", rise " << fixed(p.rise_ratio, 2)
+          << "x (design omega " << fixed(s.closest->omega_rps, 3) << " rad/s, lag "
+          << fixed(s.closest->lag_s, 3) << " s)";
     } else {
       msg << ". No design frequency gave a stable loop";
     }

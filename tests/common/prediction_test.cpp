@@ -201,6 +201,7 @@ TEST(PredictStep, ApproachesGmWhenTheLoopIsNearlyContinuous) {
   EXPECT_NEAR(p.gm_first_maximum_s, 14.7, 0.05);
   EXPECT_NEAR(p.first_max_ratio, 1.0, 0.01);
   EXPECT_NEAR(p.metrics.overshoot, 0.0075, 0.001);
+  EXPECT_NEAR(p.rise_ratio, 1.0, 0.01);
   EXPECT_EQ(p.warning, "");
 }
 
@@ -314,6 +315,7 @@ void expect_meets(const LoopDesign& d, EstimatorKind kind) {
   EXPECT_TRUE(p.stable) << p.warning;
   EXPECT_NEAR(p.first_max_ratio, 1.0, 0.05);
   EXPECT_LE(p.metrics.overshoot, 0.02);
+  EXPECT_NEAR(p.rise_ratio, 1.0, 0.2);
   EXPECT_TRUE(p.metrics.crossed_target);
   EXPECT_NEAR(d.desired.first_maximum_s, 6.62 / d.target_omega_rps, 0.1);
   EXPECT_NEAR(p.metrics.first_maximum_s, d.desired.first_maximum_s,

@@ -42,6 +42,7 @@ struct StepPrediction {
   bool stable = false;                   // settles to the reference within the record
   StepMetrics metrics;                   // of the true heading (overshoot, first max, settling)
   double first_max_ratio = 0.0;          // first-max time / G_m(design.omega_rps)'s
+  double rise_ratio = 0.0;               // 10-90 % rise time / G_m's
   double gm_first_maximum_s = 0.0;       // G_m's first-max time
   double max_rudder_rate_rps = 0.0;      // largest commanded rudder rate (servo: setup's rate)
   std::string warning;                   // empty, or why the loop is unstable or far off G_m
@@ -87,7 +88,10 @@ struct LoopDesign {
 };
 
 // Gains whose predicted loop with the `target` estimator matches G_m(options.omega_rps):
-// first maximum within 5 % of G_m's and overshoot <= 2 %. The design frequency w_d is
+// first maximum within 5 % of G_m's and overshoot <= 2 %, and the rise time within 20 % (a
+// loop that rises fast and creeps to a late first maximum does not match G_m, though its
+// first maximum may be at G_m's: the time of a flat maximum is ill-conditioned, the rise time
+// is not). The design frequency w_d is
 // searched (a scan of 0.5 .. 2.5 times the target, then bisection of each bracket of the
 // first-max ratio) for the paper's design first (design_gains_for_lag() with T = 0, i.e.
 // eqs. (8)-(10) with the model's k_r taken off K_D); only if no w_d meets both figures with
