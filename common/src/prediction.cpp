@@ -287,9 +287,9 @@ double miss(const StepPrediction& p) {
 
 double log_ratio(const Candidate& c) { return std::abs(std::log(c.prediction.first_max_ratio)); }
 
-// best: meets both figures, first maximum closest to G_m's; closest: the smallest miss;
-// damped: overshoot <= 2 % with the first maximum closest to G_m's (those gains meet the G_m
-// of another omega).
+// best: meets the specification, first maximum closest to G_m's; closest: the smallest
+// miss; damped: overshoot <= 2 % with the first maximum closest to G_m's (those gains meet
+// the G_m of another omega).
 struct Search {
   std::optional<Candidate> best, closest, damped;
   int predictions = 0;
