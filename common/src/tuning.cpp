@@ -1,6 +1,7 @@
 #include "helmtune/tuning.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace helmtune {
 namespace {
@@ -48,21 +49,71 @@ PredictedStep nominal(const ModelStepResponse& gm) {
   return p;
 }
 
-CandidateDesign design_from(const ModelCandidate& c, const DesignOptions& options) {
+PredictedStep simulated(const StepPrediction& s) {
+  PredictedStep p;
+  p.stable = s.stable;
+  p.metrics = s.metrics;
+  p.first_max_ratio = s.first_max_ratio;
+  p.nominal = false;
+  p.warning = s.warning;
+  return p;
+}
+
+PredictedStep predict(const YawModel& model, const HeadingGains& gains,
+                      const DesignOptions& options, EstimatorKind estimator,
+                      const LoopSetup& loop) {
+  try {
+    return simulated(predict_step(model, gains, options, estimator, loop));
+  } catch (const std::invalid_argument& e) {
+    PredictedStep p;
+    p.warning = std::string("no prediction: ") + e.what();
+    return p;
+  }
+}
+
+CandidateDesign design_from(const ModelCandidate& c, const TuningSetup& setup) {
   CandidateDesign d;
   if (!c.available) {
     d.error = c.error;
     return d;
   }
-  const Result<HeadingGains> gains = design_gains(c.model(), options);
+  const YawModel model = c.model();
+  if (setup.loop) {
+    const Result<LoopDesign> loop = design_for_loop(model, setup.design, *setup.loop, setup.estimator);
+    if (loop.ok()) {
+      d.available = true;
+      d.gains = loop->gains;
+      d.design_omega_rps = loop->design_omega_rps;
+      d.design_lag_s = loop->design_lag_s;
+      d.euler_backward = simulated(loop->eb);
+      d.kalman = simulated(loop->kf);
+      return d;
+    }
+    // The paper's design, predicted as it is, with the reason the loop design failed.
+    const Result<HeadingGains> gains = design_gains_for_lag(model, setup.design, 0.0);
+    if (!gains.ok()) {
+      d.error = gains.error();
+      return d;
+    }
+    d.available = true;
+    d.gains = *gains;
+    d.design_omega_rps = setup.design.omega_rps;
+    d.euler_backward = predict(model, d.gains, setup.design, EstimatorKind::kEulerBackward, *setup.loop);
+    d.kalman = predict(model, d.gains, setup.design, EstimatorKind::kKalman, *setup.loop);
+    PredictedStep& target = setup.estimator == EstimatorKind::kKalman ? d.kalman : d.euler_backward;
+    target.warning = "gains by eqs. (8)-(10): " + loop.error() +
+                     (target.warning.empty() ? "" : "; " + target.warning);
+    return d;
+  }
+  const Result<HeadingGains> gains = design_gains(model, setup.design);
   if (!gains.ok()) {
     d.error = gains.error();
     return d;
   }
   d.available = true;
   d.gains = *gains;
-  d.design_omega_rps = options.omega_rps;
-  const ModelStepResponse gm = model_step_response(DesiredModel::bessel3(options.omega_rps));
+  d.design_omega_rps = setup.design.omega_rps;
+  const ModelStepResponse gm = model_step_response(DesiredModel::bessel3(setup.design.omega_rps));
   d.euler_backward = nominal(gm);
   d.kalman = nominal(gm);
   return d;
@@ -114,7 +165,7 @@ ExperimentTuning tune_experiment(std::uint32_t experiment_id,
   }
   for (int i = 0; i < kModelMethods; ++i) {
     if (setup.designs) {
-      t.designs[i] = design_from(t.candidates[i], setup.design);
+      t.designs[i] = design_from(t.candidates[i], setup);
     } else {
       t.designs[i].error = "not designed";
     }

@@ -83,7 +83,11 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   EXPECT_LT(proposal->fit().nrmse(), 0.15);
   EXPECT_DOUBLE_EQ(proposal->refined().gains().k_i(), proposal->gains().k_i());
   EXPECT_NE(agent_log().find(" ms of CPU"), std::string::npos) << agent_log();
-  EXPECT_NEAR(proposal->predicted_first_max_s(), 14.7, 0.3);
+  // Predicted by simulating the loop (servo, compass, KF): G_m's 14.7 s within 5 %.
+  EXPECT_FALSE(proposal->predicted_kf().nominal());
+  EXPECT_TRUE(proposal->predicted_kf().stable()) << proposal->predicted_kf().warning();
+  EXPECT_NEAR(proposal->predicted_first_max_s(), 14.7, 0.05 * 14.7);
+  EXPECT_LE(proposal->predicted_overshoot(), 0.02);
   const std::uint32_t id = proposal->proposal_id();
 
   // The experiment ended in heading hold on the old gains.

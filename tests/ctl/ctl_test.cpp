@@ -76,7 +76,8 @@ void expect_parameters_zero(const msg::Command& c, msg::CommandKind kind) {
   if (kind != msg::CMD_MANUAL_RUDDER) {
     EXPECT_EQ(c.rudder_rad(), 0.0);
   }
-  if (kind != msg::CMD_APPROVE_PROPOSAL && kind != msg::CMD_REJECT_PROPOSAL) {
+  if (kind != msg::CMD_APPROVE_PROPOSAL && kind != msg::CMD_REJECT_PROPOSAL &&
+      kind != msg::CMD_CHOOSE_MODEL) {
     EXPECT_EQ(c.proposal_id(), 0U);
   }
   if (kind != msg::CMD_START_EXPERIMENT) {
@@ -174,6 +175,72 @@ TEST(CtlCommandLine, ApproveAndRejectCarryTheProposalId) {
   const Parsed reject = parse("reject 18");
   expect_parameters_zero(reject.command, msg::CMD_REJECT_PROPOSAL);
   EXPECT_EQ(reject.command.proposal_id(), 18U);
+}
+
+TEST(CtlCommandLine, ChooseModelNamesTheProposalAndTheMethod) {
+  const Parsed c = parse("choose-model 4 corrected");
+  expect_parameters_zero(c.command, msg::CMD_CHOOSE_MODEL);
+  EXPECT_EQ(c.command.proposal_id(), 4U);
+  EXPECT_EQ(c.command.model_method(), msg::METHOD_CORRECTED_DF);
+  EXPECT_EQ(parse("choose-model 5 PAPER").command.model_method(), msg::METHOD_PAPER_DF);
+  EXPECT_EQ(parse("choose-model 5 refined").command.model_method(), msg::METHOD_REFINED);
+  EXPECT_TRUE(is_usage_error("choose-model 5 best"));
+  EXPECT_TRUE(is_usage_error("choose-model refined"));
+  EXPECT_FALSE(parse_model_method("df").has_value());
+}
+
+TEST(CtlFormat, ProposalTableShowsTheThreeEstimatesWithIntervalsAndPredictions) {
+  msg::GainsProposal p;
+  p.vehicle_id("charlie");
+  p.proposal_id(7);
+  p.experiment_id(3);
+  p.method(msg::METHOD_REFINED);
+  p.state(msg::PROPOSAL_PENDING);
+  auto estimate = [](double inertia, double drag, double half) {
+    msg::ModelEstimate e;
+    e.available(true);
+    e.has_intervals(half > 0.0);
+    e.designable(true);
+    e.inertia().value(inertia);
+    e.inertia().lower95(inertia - half);
+    e.inertia().upper95(inertia + half);
+    e.quadratic_drag().value(drag);
+    e.quadratic_drag().lower95(drag);
+    e.quadratic_drag().upper95(drag);
+    e.gains().k_i(inertia / 10.0);
+    return e;
+  };
+  p.paper_df(estimate(345.5, 792.0, 0.0));
+  p.corrected_df(estimate(271.2, 1120.0, 0.0));
+  p.refined(estimate(286.0, 1130.0, 4.5));
+  p.corrected_df().designable(false);
+  p.corrected_df().reason("k_rr must be > 0");
+  p.fit().nrmse(0.031);
+  p.fit().residuals_white(false);
+  p.fit().samples(109);
+  p.fit().effective_samples(41.0);
+  p.predicted_kf().stable(true);
+  p.predicted_kf().overshoot(0.012);
+  p.predicted_kf().first_max_s(15.1);
+  p.predicted_kf().first_max_ratio(1.03);
+  p.predicted_eb().stable(false);
+  p.predicted_eb().warning("EB loop limit-cycles");
+  const std::string t = format_table(p);
+  for (const char* part :
+       {"proposal 7 (vehicle charlie, experiment 3, PENDING): gains from the REFINED model",
+        "REFINED * [95 %]", "345.5", "271.2", "286 [281.5, 290.5]", "K_I", "34.55",
+        "CORRECTED_DF: k_rr must be > 0", "NRMSE 0.031, residuals coloured, 41 effective of 109",
+        "KF: overshoot 1.20 %, first max 15.1 s (1.03 x G_m)", "EB: UNSTABLE; EB loop limit-cycles"}) {
+    EXPECT_NE(t.find(part), std::string::npos) << part << " in\n" << t;
+  }
+  // The corrected DF has no gains: its K_I cell is a dash, not a number.
+  EXPECT_EQ(t.find("27.12"), std::string::npos) << t;
+  EXPECT_NE(format_line(p).find(" method=REFINED "), std::string::npos) << format_line(p);
+  EXPECT_NE(format_line(p).find(" I_r_95=[281.5,290.5] "), std::string::npos) << format_line(p);
+  const nlohmann::json j = nlohmann::json::parse(format_json(p));
+  EXPECT_EQ(j["method"], "REFINED");
+  EXPECT_EQ(j["refined"]["inertia"]["upper95"], 290.5);
+  EXPECT_EQ(j["predicted_eb"]["stable"], false);
 }
 
 TEST(CtlCommandLine, EstimatorByShortNameInAnyCase) {

@@ -6,6 +6,7 @@
 
 #include "helmtune/agent/supervisor.hpp"
 #include "helmtune/angles.hpp"
+#include "helmtune/prediction.hpp"
 #include "helmtune/trial.hpp"
 
 namespace helmtune::agent {
@@ -534,9 +535,17 @@ TEST(Supervisor, ProposalCarriesThreeEstimatesAndIsDesignedFromTheRefinedFit) {
   EXPECT_GT(refined.inertia.upper95, refined.inertia.value);
   EXPECT_GT(p.tuning.quality.samples, 50);
   EXPECT_LT(p.tuning.quality.nrmse, 0.15);
-  const HeadingGains expected = design_gains(refined.model(), c.autopilot.design).value();
-  EXPECT_DOUBLE_EQ(p.design().gains.k_i, expected.k_i);
-  EXPECT_DOUBLE_EQ(p.design().gains.k_d, expected.k_d);
+  // Designed against the predicted loop: the configured servo, compass and control rate.
+  const LoopSetup loop = loop_setup(c.autopilot, c.simulation.compass.rate_hz, 1.0 / c.control_rate_hz);
+  const LoopDesign expected = design_for_loop(refined.model(), c.autopilot.design, loop).value();
+  EXPECT_DOUBLE_EQ(p.design().gains.k_i, expected.gains.k_i);
+  EXPECT_DOUBLE_EQ(p.design().gains.k_d, expected.gains.k_d);
+  const PredictedStep& kf = p.design().kalman;
+  EXPECT_FALSE(kf.nominal);
+  EXPECT_TRUE(kf.stable) << kf.warning;
+  EXPECT_NEAR(kf.first_max_ratio, 1.0, 0.05);
+  EXPECT_LE(kf.metrics.overshoot, 0.02);
+  EXPECT_FALSE(p.design().euler_backward.nominal);
   EXPECT_TRUE(h.has_event("identified (refined)"));
 }
 
@@ -648,6 +657,31 @@ TEST(Supervisor, IntervalRuleEndsTheExperimentBeforeTheConsistencyRule) {
   EXPECT_NEAR(by_intervals.inertia, truth.inertia, 0.05 * truth.inertia);
   EXPECT_NEAR(by_intervals.quadratic_drag, truth.quadratic_drag, 0.10 * truth.quadratic_drag);
   EXPECT_NEAR(by_consistency.inertia, truth.inertia, 0.05 * truth.inertia);
+}
+
+// The agent refuses an estimator switch its own prediction calls unstable: on a 0.5 Hz
+// compass the backward difference cannot carry the loop the KF designed gains expect.
+TEST(Supervisor, AnEstimatorSwitchPredictedUnstableIsRefused) {
+  AgentConfig c = test_config();
+  c.simulation.compass.rate_hz = 0.5;
+  c.autopilot.compass_stale_s = 5.0;
+  Harness h(c);
+  ASSERT_TRUE(h.heading(20.0).accepted());
+  h.run(30.0);
+  ASSERT_TRUE(h.experiment());
+  const ProposalRecord p = *h.sup.proposal();
+  EXPECT_TRUE(p.design().kalman.stable) << p.design().kalman.warning;
+  ASSERT_TRUE(h.decide(CommandKind::kApprove, p.proposal_id).accepted());
+  ASSERT_TRUE(h.sup.active_design().has_value());
+  ASSERT_FALSE(p.design().euler_backward.stable);
+  CommandRequest eb;
+  eb.kind = CommandKind::kSetEstimator;
+  eb.estimator = EstimatorKind::kEulerBackward;
+  const CommandReply r = h.send(eb);
+  EXPECT_FALSE(r.accepted());
+  EXPECT_NE(r.reason.find("predicted loop with EB and the active gains is unstable"),
+            std::string::npos) << r.reason;
+  EXPECT_EQ(h.sup.autopilot().telemetry().estimator, EstimatorKind::kKalman);
 }
 
 }  // namespace

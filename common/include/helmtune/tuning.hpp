@@ -8,12 +8,14 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "helmtune/analysis.hpp"
 #include "helmtune/design.hpp"
 #include "helmtune/experiment_record.hpp"
 #include "helmtune/identification.hpp"
+#include "helmtune/prediction.hpp"
 #include "helmtune/refined_identification.hpp"
 
 namespace helmtune {
@@ -36,7 +38,8 @@ struct ModelCandidate {
   }
 };
 
-// The predicted 30 deg step of the closed loop with one estimator.
+// The predicted 30 deg step of the closed loop with one estimator (prediction.hpp), or G_m's
+// own figures when no loop was given to simulate (nominal).
 struct PredictedStep {
   bool stable = false;
   StepMetrics metrics;
@@ -51,13 +54,22 @@ struct CandidateDesign {
   std::string error;
   HeadingGains gains;
   double design_omega_rps = 0.0;     // the Bessel frequency eqs. (8)-(10) used
+  double design_lag_s = 0.0;         // the plant lag designed for (design_for_loop)
   PredictedStep euler_backward, kalman;
+  const PredictedStep& predicted(EstimatorKind e) const {
+    return e == EstimatorKind::kKalman ? kalman : euler_backward;
+  }
 };
 
 struct TuningSetup {
   DesignOptions design;
   FitOptions fit;
   bool designs = true;               // false: identify only (e.g. a look at a running experiment)
+  // The loop as it runs on the boat. Given: gains by design_for_loop() for `estimator` (the
+  // paper's design when that fails, said in the warning) and both estimators' steps
+  // predicted by predict_step(). Not given: the paper's design and G_m's figures.
+  std::optional<LoopSetup> loop;
+  EstimatorKind estimator = EstimatorKind::kKalman;
 };
 
 struct ExperimentTuning {

@@ -140,7 +140,7 @@ std::string Supervisor::execute(const CommandRequest& c, StepOutput& out) {
     case CommandKind::kReject:
       return reject(c, out);
     case CommandKind::kSetEstimator:
-      return autopilot_.set_estimator(c.estimator);
+      return set_estimator(c.estimator);
     case CommandKind::kManualRudder:
       return autopilot_.set_manual(c.rudder_rad);
     case CommandKind::kIdle:
@@ -189,7 +189,7 @@ std::string Supervisor::approve(const CommandRequest& c, StepOutput& out) {
     return e.what();
   }
   proposal_->state = ProposalState::kApproving;
-  pending_approval_ = PendingApproval{c, stored, link_s_};
+  pending_approval_ = PendingApproval{c, stored, link_s_, proposal_->design()};
   out.gains_to_save = stored;
   out.proposal_changed = true;
   return {};
@@ -212,6 +212,7 @@ void Supervisor::finish_approval(const SaveOutcome& save, StepOutput& out) {
   }
   if (reason.empty()) {
     active_source_id_ = id;
+    active_design_ = done.design;
     out.active_gains_changed = true;
   } else {
     event(out, AutopilotEvent::Severity::kError, "store", reason);
@@ -250,6 +251,9 @@ void Supervisor::adopt_new_proposal(StepOutput& out) {
   job.measurement = p->measurement;
   job.record = autopilot_.experiment_record();
   job.setup.design = config_.autopilot.design;
+  job.setup.loop = loop_setup(config_.autopilot, config_.simulation.compass.rate_hz,
+                              1.0 / config_.control_rate_hz);
+  job.setup.estimator = autopilot_.telemetry().estimator;
   identifying_ = p->experiment_id;
   out.tuning_to_run = std::move(job);
 }
@@ -318,6 +322,20 @@ void Supervisor::judge_interim(const ExperimentTuning& t, StepOutput& out) {
       << " % are within +-" << 100.0 * target << " % after "
       << autopilot_.experiment_progress().half_periods << " half-periods";
   if (autopilot_.conclude_experiment(why.str()).empty()) out.identification_progressed = true;
+}
+
+// A switch to an estimator with which the active gains' predicted loop is unstable is
+// refused; one that is only far off G_m is allowed (the ground station asks first).
+std::string Supervisor::set_estimator(EstimatorKind kind) {
+  if (active_design_) {
+    const PredictedStep& p = active_design_->predicted(kind);
+    if (!p.nominal && !p.stable) {
+      return std::string("the predicted loop with ") + to_string(kind) +
+             " and the active gains is unstable" + (p.warning.empty() ? "" : ": " + p.warning) +
+             "; estimator not changed";
+    }
+  }
+  return autopilot_.set_estimator(kind);
 }
 
 // The same experiment designed from another estimate: a new proposal id, so an approval

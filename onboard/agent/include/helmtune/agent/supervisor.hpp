@@ -119,6 +119,9 @@ class Supervisor {
   ActiveGainsRecord active_gains() const {
     return {autopilot_.active_gains(), active_source_id_};
   }
+  // The design of the approved proposal in force, with its predicted steps; none for the
+  // configured or restored gains.
+  const std::optional<CandidateDesign>& active_design() const { return active_design_; }
   bool approving() const { return pending_approval_.has_value(); }
   // The experiment whose identification runs on the worker, 0 if none.
   std::uint32_t identifying() const { return identifying_; }
@@ -135,6 +138,7 @@ class Supervisor {
   std::string approve(const CommandRequest& c, StepOutput& out);
   std::string reject(const CommandRequest& c, StepOutput& out);
   std::string choose_model(const CommandRequest& c, StepOutput& out);
+  std::string set_estimator(EstimatorKind kind);
   void propose(ProposalRecord record, StepOutput& out);
   void adopt_tuning(ExperimentTuning tuning, StepOutput& out);
   void judge_interim(const ExperimentTuning& tuning, StepOutput& out);
@@ -151,6 +155,7 @@ class Supervisor {
   Autopilot autopilot_;
   std::optional<ProposalRecord> proposal_;
   std::uint32_t active_source_id_ = 0;  // 0: from the configuration
+  std::optional<CandidateDesign> active_design_;  // of the approved proposal in force
   std::uint32_t next_proposal_id_ = 1;
   std::uint32_t identifying_ = 0;       // experiment sent to the worker, 0 if none
   std::uint32_t interim_ = 0;           // running experiment with an interim job out, 0 if none
@@ -160,6 +165,7 @@ class Supervisor {
     CommandRequest command;
     StoredGains stored;
     double link_s = 0.0;  // when it was admitted
+    CandidateDesign design;  // with its predictions
   };
   std::optional<PendingApproval> pending_approval_;
 
