@@ -348,7 +348,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       in.link_s = wake - wall0;
       if (save_ticket != 0) {
         if (std::optional<ag::AsyncGainsSaver::Result> r = saver->poll()) {
-          in.save = ag::SaveOutcome{r->ok, r->error};
+          in.save = ag::SaveOutcome{r->ok, r->error, r->current};
           save_ticket = 0;
         }
       }
@@ -393,13 +393,21 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       // The supervisor asks for one job at a time, but a final identification can follow an
       // interim look still running: it waits for the worker.
       if (out.tuning_to_run && !tuner.submit(*out.tuning_to_run)) tuning_queued = out.tuning_to_run;
+      if (out.gains_to_revert) {
+        ag::StoredGains g = *out.gains_to_revert;
+        g.approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                 std::chrono::system_clock::now().time_since_epoch())
+                                 .count();
+        save_ticket = saver->submit_revert(g);
+        if (save_ticket == 0) save_refused = ag::SaveOutcome{false, "the gains store is busy", {}};
+      }
       if (out.gains_to_save) {
         ag::StoredGains g = *out.gains_to_save;
         g.approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
                                  std::chrono::system_clock::now().time_since_epoch())
                                  .count();
         save_ticket = saver->submit(g);
-        if (save_ticket == 0) save_refused = ag::SaveOutcome{false, "the gains store is busy"};
+        if (save_ticket == 0) save_refused = ag::SaveOutcome{false, "the gains store is busy", {}};
       }
       // Health is for people: at its rate on the wall clock, whatever the simulation speed.
       if (in.link_s >= next_status_s) {
@@ -483,7 +491,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     std::optional<ag::SaveOutcome> last_save;
     if (save_ticket != 0 && saver) {
       if (auto r = saver->wait(std::chrono::milliseconds(2000))) {
-        last_save = ag::SaveOutcome{r->ok, r->error};
+        last_save = ag::SaveOutcome{r->ok, r->error, r->current};
       }
     }
     ag::StepOutput out = sup->stop(why, last_save);

@@ -6,7 +6,7 @@ namespace helmtune::agent {
 
 bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
   const auto kind = static_cast<std::uint32_t>(in.kind());
-  if (kind > static_cast<std::uint32_t>(msg::CMD_CHOOSE_MODEL)) {
+  if (kind > static_cast<std::uint32_t>(msg::CMD_REVERT_GAINS)) {
     error = "unknown command kind " + std::to_string(kind);
     return false;
   }
@@ -82,7 +82,7 @@ msg::CommandAck rejection_msg(const msg::Command& in, const std::string& reason,
   a.session(in.session());
   a.command_id(in.command_id());
   const bool known =
-      static_cast<std::uint32_t>(in.kind()) <= static_cast<std::uint32_t>(msg::CMD_CHOOSE_MODEL);
+      static_cast<std::uint32_t>(in.kind()) <= static_cast<std::uint32_t>(msg::CMD_REVERT_GAINS);
   a.kind(known ? in.kind() : msg::CMD_IDLE);
   a.result(msg::RESULT_REJECTED);
   a.reason(reason);

@@ -94,6 +94,8 @@ CommandKind from_msg(msg::CommandKind k) {
       return CommandKind::kIdle;
     case msg::CMD_CHOOSE_MODEL:
       return CommandKind::kChooseModel;
+    case msg::CMD_REVERT_GAINS:
+      return CommandKind::kRevert;
   }
   return CommandKind::kIdle;
 }
@@ -142,6 +144,8 @@ msg::CommandKind to_msg(CommandKind k) {
       return msg::CMD_IDLE;
     case CommandKind::kChooseModel:
       return msg::CMD_CHOOSE_MODEL;
+    case CommandKind::kRevert:
+      return msg::CMD_REVERT_GAINS;
   }
   return msg::CMD_IDLE;
 }

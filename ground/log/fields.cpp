@@ -102,6 +102,8 @@ std::string enum_name(msg::CommandKind v) {
       return "CMD_IDLE";
     case msg::CMD_CHOOSE_MODEL:
       return "CMD_CHOOSE_MODEL";
+    case msg::CMD_REVERT_GAINS:
+      return "CMD_REVERT_GAINS";
   }
   return std::to_string(static_cast<int>(v));
 }

@@ -105,6 +105,11 @@ void configure(CLI::App& app, Options& options) {
       ->required()
       ->check(CLI::IsMember({"paper", "corrected", "refined"}, CLI::ignore_case));
 
+  command_subcommand(app, options, "revert",
+                     "Return to the gains in force before the last approval (REVERT_GAINS); "
+                     "repeated, it walks back through the last 10 approvals to the configured gains",
+                     msg::CMD_REVERT_GAINS);
+
   CLI::App* estimator =
       command_subcommand(app, options, "estimator", "Choose the yaw-rate estimator (SET_ESTIMATOR)",
                          msg::CMD_SET_ESTIMATOR);
@@ -166,6 +171,7 @@ msg::Command command_for(const Options& options, const CommandHeader& header) {
           parse_model_method(options.model_method).value_or(msg::METHOD_REFINED));
     case msg::CMD_ABORT:
     case msg::CMD_IDLE:
+    case msg::CMD_REVERT_GAINS:
       break;
   }
   return make_command(header, options.kind);

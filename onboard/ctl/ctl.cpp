@@ -305,6 +305,8 @@ std::string_view to_string(msg::CommandKind kind) {
       return "IDLE";
     case msg::CMD_CHOOSE_MODEL:
       return "CHOOSE_MODEL";
+    case msg::CMD_REVERT_GAINS:
+      return "REVERT_GAINS";
   }
   return "UNKNOWN";
 }

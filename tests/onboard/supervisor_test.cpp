@@ -43,7 +43,8 @@ class Harness {
     in.link_s = t;
     in.commands = std::move(commands);
     if (save_asked && auto_save) {
-      in.save = save_fails.empty() ? SaveOutcome{true, {}} : SaveOutcome{false, save_fails};
+      in.save = save_fails.empty() ? SaveOutcome{true, {}, disk.back()}
+                                   : SaveOutcome{false, save_fails, {}};
       save_asked = false;
     }
     if (tuning && auto_tune) {
@@ -62,6 +63,19 @@ class Harness {
     vessel.command_rudder(out.rudder_rad);
     if (out.gains_to_save) {
       saved.push_back(*out.gains_to_save);
+      if (save_fails.empty()) disk.push_back(*out.gains_to_save);
+      save_asked = true;
+    }
+    // The store's revert: back one approval, or to the fallback after the first.
+    if (out.gains_to_revert) {
+      if (save_fails.empty()) {
+        if (disk.size() >= 2) {
+          disk.pop_back();
+        } else {
+          disk = {*out.gains_to_revert};
+        }
+      }
+      ++reverts;
       save_asked = true;
     }
     for (const auto& e : out.events) events.push_back(e.text);
@@ -144,6 +158,8 @@ class Harness {
   bool save_asked = false;
   std::string save_fails;
   std::vector<StoredGains> saved;
+  std::vector<StoredGains> disk;  // the store: current last
+  int reverts = 0;
   std::vector<std::string> events;
 };
 
@@ -510,6 +526,56 @@ TEST(Supervisor, StopCentresTheRudderAndAnswersAPendingApproval) {
 
 // On the shipped servo and waves the proposal carries the three estimates; the gains come
 // from the refined one, whose intervals cover the truth where the paper's DF is biased.
+// REVERT walks back through the approvals to the configured gains, each step acked once the
+// store has it, and is refused with nothing left to revert.
+TEST(Supervisor, RevertWalksBackToTheConfiguredGains) {
+  Harness h;
+  const HeadingGains configured = h.sup.active_gains().gains;
+  const CommandReply nothing = h.send(CommandKind::kRevert);
+  EXPECT_FALSE(nothing.accepted());
+  EXPECT_EQ(nothing.reason, "the configured gains are in force: nothing to revert");
+  ASSERT_TRUE(h.heading(20.0).accepted());
+  h.run(20.0);
+  ASSERT_TRUE(h.experiment());
+  const std::uint32_t first = h.sup.proposal()->proposal_id;
+  ASSERT_TRUE(h.decide(CommandKind::kApprove, first).accepted());
+  const HeadingGains first_gains = h.sup.active_gains().gains;
+  h.run(20.0);
+  ASSERT_TRUE(h.experiment());
+  const std::uint32_t second = h.sup.proposal()->proposal_id;
+  ASSERT_TRUE(h.decide(CommandKind::kApprove, second).accepted());
+  EXPECT_EQ(h.sup.active_gains().source_proposal_id, second);
+  EXPECT_NE(h.sup.active_gains().gains.k_i, first_gains.k_i);
+
+  const CommandReply back1 = h.send(CommandKind::kRevert);
+  ASSERT_TRUE(back1.accepted()) << back1.reason;
+  EXPECT_EQ(back1.reason, "gains of proposal " + std::to_string(first) + " in force");
+  EXPECT_EQ(h.sup.active_gains().source_proposal_id, first);
+  EXPECT_DOUBLE_EQ(h.sup.active_gains().gains.k_i, first_gains.k_i);
+  EXPECT_TRUE(h.has_event("gains of proposal " + std::to_string(second) + " reverted by ground-1"));
+
+  const CommandReply back2 = h.send(CommandKind::kRevert);
+  ASSERT_TRUE(back2.accepted()) << back2.reason;
+  EXPECT_EQ(back2.reason, "configured gains in force");
+  EXPECT_EQ(h.sup.active_gains().source_proposal_id, 0u);
+  EXPECT_DOUBLE_EQ(h.sup.active_gains().gains.k_i, configured.k_i);
+  EXPECT_DOUBLE_EQ(h.sup.active_gains().gains.k_d, configured.k_d);
+  EXPECT_FALSE(h.send(CommandKind::kRevert).accepted());
+  EXPECT_EQ(h.reverts, 2);
+
+  // A revert the store cannot write keeps the gains in force.
+  h.run(20.0);
+  ASSERT_TRUE(h.experiment());
+  ASSERT_TRUE(h.decide(CommandKind::kApprove, h.sup.proposal()->proposal_id).accepted());
+  const HeadingGains in_force = h.sup.active_gains().gains;
+  h.save_fails = "No space left on device";
+  const CommandReply failed = h.send(CommandKind::kRevert);
+  EXPECT_FALSE(failed.accepted());
+  EXPECT_NE(failed.reason.find("gains not reverted, current gains kept: No space left"),
+            std::string::npos) << failed.reason;
+  EXPECT_DOUBLE_EQ(h.sup.active_gains().gains.k_i, in_force.k_i);
+}
+
 TEST(Supervisor, ProposalCarriesThreeEstimatesAndIsDesignedFromTheRefinedFit) {
   AgentConfig c = test_config();
   c.simulation = charlie_vessel();  // 40 deg/s servo, 2 Hz noisy compass, waves

@@ -229,6 +229,8 @@ const char* to_string(CommandKind k) {
       return "IDLE";
     case CommandKind::kChooseModel:
       return "CHOOSE_MODEL";
+    case CommandKind::kRevert:
+      return "REVERT_GAINS";
   }
   return "?";
 }

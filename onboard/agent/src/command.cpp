@@ -42,6 +42,7 @@ const char* to_string(CommandKind kind) {
     case CommandKind::kManualRudder: return "MANUAL_RUDDER";
     case CommandKind::kIdle: return "IDLE";
     case CommandKind::kChooseModel: return "CHOOSE_MODEL";
+    case CommandKind::kRevert: return "REVERT_GAINS";
   }
   return "?";
 }

@@ -302,6 +302,16 @@ StoredGains GainsStore::revert() const {
   return *next.current;
 }
 
+StoredGains GainsStore::revert(const StoredGains& fallback) const {
+  ReadOutcome old = read_history(path());
+  if (!old.error.empty()) throw std::runtime_error("cannot revert: " + old.error);
+  if (old.history.current && !old.history.previous.empty()) return revert();
+  GainsHistory next;
+  next.current = fallback;
+  write(next);
+  return fallback;
+}
+
 void GainsStore::write(const GainsHistory& h) const {
   const std::string final_path = path();
   const std::string tmp_path = temp_path();
@@ -387,6 +397,10 @@ std::uint64_t AsyncGainsSaver::submit(const StoredGains& g) { return enqueue(Job
 
 std::uint64_t AsyncGainsSaver::submit_revert() { return enqueue(Job::kRevert, nullptr); }
 
+std::uint64_t AsyncGainsSaver::submit_revert(const StoredGains& fallback) {
+  return enqueue(Job::kRevertOrFallback, &fallback);
+}
+
 std::uint64_t AsyncGainsSaver::enqueue(Job job, const StoredGains* g) {
   const std::lock_guard<std::mutex> lock(callers_);
   const std::uint64_t ticket = next_ticket_.load(std::memory_order_relaxed);
@@ -445,8 +459,10 @@ void AsyncGainsSaver::run() {
       if (s.job == Job::kSave) {
         store_.save(s.gains);
         r.current = s.gains;
-      } else {
+      } else if (s.job == Job::kRevert) {
         r.current = store_.revert();
+      } else {
+        r.current = store_.revert(s.gains);
       }
       r.ok = true;
     } catch (const std::exception& e) {

@@ -80,8 +80,10 @@ std::optional<CommandReply> Supervisor::handle(const CommandRequest& c, double l
       break;
   }
   const std::string reason = execute(c, out);
-  // An approval that started its save is answered when the save completes.
-  if (reason.empty() && c.kind == CommandKind::kApprove) return std::nullopt;
+  // An approval or revert that started its write is answered when the write completes.
+  if (reason.empty() && (c.kind == CommandKind::kApprove || c.kind == CommandKind::kRevert)) {
+    return std::nullopt;
+  }
   CommandReply reply =
       reply_to(c, reason.empty() ? CommandResult::kAccepted : CommandResult::kRejected, reason);
   if (reason.empty() && c.kind == CommandKind::kChooseModel) {
@@ -147,6 +149,8 @@ std::string Supervisor::execute(const CommandRequest& c, StepOutput& out) {
       return autopilot_.set_idle();
     case CommandKind::kChooseModel:
       return choose_model(c, out);
+    case CommandKind::kRevert:
+      return revert(c, out);
   }
   return "unknown command kind";
 }
@@ -176,6 +180,7 @@ std::string Supervisor::approve(const CommandRequest& c, StepOutput& out) {
     return "experiment " + std::to_string(identifying_) +
            " is being identified; its proposal will supersede this one";
   }
+  if (pending_approval_) return "gains are being written; approve after";
   StoredGains stored;
   stored.gains = proposal_->design().gains;
   stored.model = proposal_->model().model();
@@ -195,15 +200,62 @@ std::string Supervisor::approve(const CommandRequest& c, StepOutput& out) {
   return {};
 }
 
+// REVERT: the store walks back (to the configured gains after the first approval); the
+// switch and the ack follow its answer, like an approval's.
+std::string Supervisor::revert(const CommandRequest& c, StepOutput& out) {
+  if (pending_approval_) return "gains are being saved; revert after";
+  if (autopilot_.mode() == Mode::kSelfOscillation) {
+    return "an experiment is running; gains not changed";
+  }
+  if (active_source_id_ == 0) return "the configured gains are in force: nothing to revert";
+  StoredGains configured;
+  configured.gains = config_.autopilot.initial_gains;
+  configured.model = config_.autopilot.prior_model;
+  configured.proposal_id = 0;
+  configured.approved_by = c.sender;
+  pending_approval_ = PendingApproval{c, configured, link_s_, {}, true};
+  out.gains_to_revert = configured;
+  return {};
+}
+
 void Supervisor::finish_approval(const SaveOutcome& save, StepOutput& out) {
   if (!pending_approval_) return;
   PendingApproval done = std::move(*pending_approval_);
   pending_approval_.reset();
+  if (done.revert) {
+    if (save.ok && save.current) done.stored = *save.current;
+  }
   std::string reason;
   if (!save.ok) {
-    reason = "approved gains not saved, old gains kept: " + save.error;
+    reason = done.revert ? "gains not reverted, current gains kept: " + save.error
+                         : "approved gains not saved, old gains kept: " + save.error;
+  } else if (done.revert && !save.current) {
+    reason = "gains not reverted: the store gave no gains back";
   } else {
     reason = autopilot_.apply_gains(done.stored.gains, done.stored.model);
+  }
+  if (done.revert) {
+    const std::uint32_t back = done.stored.proposal_id;
+    if (reason.empty()) {
+      const std::uint32_t from = active_source_id_;
+      active_source_id_ = back;
+      active_design_.reset();  // no prediction is kept for earlier gains
+      out.active_gains_changed = true;
+      event(out, AutopilotEvent::Severity::kWarning, "gains",
+            "gains of proposal " + std::to_string(from) + " reverted by " + done.command.sender +
+                ": " + (back == 0 ? "the configured gains" : "proposal " + std::to_string(back)) +
+                " in force");
+    } else {
+      event(out, AutopilotEvent::Severity::kError, "store", reason);
+    }
+    CommandReply reply = reply_to(
+        done.command, reason.empty() ? CommandResult::kAccepted : CommandResult::kRejected,
+        reason.empty() ? (back == 0 ? "configured gains in force"
+                                    : "gains of proposal " + std::to_string(back) + " in force")
+                       : reason);
+    gate_.complete(done.command, reply, done.link_s);
+    out.replies.push_back(std::move(reply));
+    return;
   }
   const std::uint32_t id = done.stored.proposal_id;
   if (proposal_ && proposal_->proposal_id == id) {
@@ -464,7 +516,7 @@ StepOutput Supervisor::step(const StepInput& in) {
 StepOutput Supervisor::stop(const std::string& why, const std::optional<SaveOutcome>& save) {
   StepOutput out;
   if (pending_approval_) {
-    finish_approval(save.value_or(SaveOutcome{false, "the agent stopped before the save completed"}),
+    finish_approval(save.value_or(SaveOutcome{false, "the agent stopped before the save completed", {}}),
                     out);
   }
   out.rudder_rad = autopilot_.safe_stop(why);

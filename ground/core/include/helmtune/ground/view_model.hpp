@@ -23,7 +23,7 @@ enum class Phase { kNotStarted, kCollecting, kConverged, kIdentified, kFailed, k
 enum class ProposalState { kPending, kApproved, kRejected, kSuperseded, kApproving };
 enum class CommandKind {
   kSetHeading, kStartExperiment, kAbort, kApprove, kReject, kSetEstimator, kManualRudder,
-  kIdle, kChooseModel,
+  kIdle, kChooseModel, kRevert,
 };
 enum class AckResult { kAccepted, kRejected, kExpired };
 enum class EventLevel { kInfo, kWarning, kError };

@@ -21,6 +21,7 @@ enum class CommandKind {
   kManualRudder,
   kIdle,
   kChooseModel,  // design the proposal again from another model estimate (model_method)
+  kRevert,       // back to the gains in force before the last approval (durable, acked after)
 };
 const char* to_string(CommandKind kind);
 

@@ -61,6 +61,9 @@ class GainsStore {
   // and failure-safe like save(). Throws when there is nothing to revert to or the file
   // cannot be read.
   StoredGains revert() const;
+  // The same, except that with no history `fallback` (e.g. the configured gains) becomes
+  // current and the history stays empty: the first approval can be reverted too.
+  StoredGains revert(const StoredGains& fallback) const;
 
   // The current gains; nullopt when there is no file. `error` (if non-null) explains a file
   // that was rejected, and is cleared otherwise.
@@ -117,6 +120,8 @@ class AsyncGainsSaver {
   std::uint64_t submit(const StoredGains& g);
   // Queues GainsStore::revert(), with the same tickets and limit as submit().
   std::uint64_t submit_revert();
+  // Queues GainsStore::revert(fallback).
+  std::uint64_t submit_revert(const StoredGains& fallback);
 
   // The next result in ticket order, or nullopt if it is not ready. Never blocks on disk.
   std::optional<Result> poll();
@@ -126,7 +131,7 @@ class AsyncGainsSaver {
   bool busy() const;
 
  private:
-  enum class Job { kSave, kRevert };
+  enum class Job { kSave, kRevert, kRevertOrFallback };
   struct Slot {
     Job job = Job::kSave;
     StoredGains gains;

@@ -59,10 +59,11 @@ struct Heartbeat {
   std::int64_t stamp_ns = 0;
 };
 
-// The outcome of writing approved gains to disk (off the control thread).
+// The outcome of writing approved gains to disk, or of a revert (off the control thread).
 struct SaveOutcome {
   bool ok = false;
   std::string error;
+  std::optional<StoredGains> current;  // a revert's result: the gains now current on disk
 };
 
 // Everything one control step takes in.
@@ -96,6 +97,8 @@ struct StepOutput {
   bool proposal_changed = false;
   bool active_gains_changed = false;
   std::optional<StoredGains> gains_to_save;  // write these; pass the outcome back in `save`
+  // Revert the store (GainsStore::revert with this fallback); the outcome comes back in `save`.
+  std::optional<StoredGains> gains_to_revert;
   std::optional<TuningJob> tuning_to_run;    // run this; pass the result back in `tuning`
   std::optional<ProposalRecord> superseded;  // publish before the new proposal
 };
@@ -122,6 +125,7 @@ class Supervisor {
   // The design of the approved proposal in force, with its predicted steps; none for the
   // configured or restored gains.
   const std::optional<CandidateDesign>& active_design() const { return active_design_; }
+  // An approval or a revert waits for the store.
   bool approving() const { return pending_approval_.has_value(); }
   // The experiment whose identification runs on the worker, 0 if none.
   std::uint32_t identifying() const { return identifying_; }
@@ -139,6 +143,7 @@ class Supervisor {
   std::string reject(const CommandRequest& c, StepOutput& out);
   std::string choose_model(const CommandRequest& c, StepOutput& out);
   std::string set_estimator(EstimatorKind kind);
+  std::string revert(const CommandRequest& c, StepOutput& out);
   void propose(ProposalRecord record, StepOutput& out);
   void adopt_tuning(ExperimentTuning tuning, StepOutput& out);
   void judge_interim(const ExperimentTuning& tuning, StepOutput& out);
@@ -166,6 +171,7 @@ class Supervisor {
     StoredGains stored;
     double link_s = 0.0;  // when it was admitted
     CandidateDesign design;  // with its predictions
+    bool revert = false;     // a REVERT: the gains come from the store's answer
   };
   std::optional<PendingApproval> pending_approval_;
 
