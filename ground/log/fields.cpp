@@ -280,6 +280,34 @@ void fields(const msg::AgentEvent& m, Row& r) {
   r.add("text", m.text());
 }
 
+void fields(const msg::ExperimentData& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("stamp_ns", m.stamp_ns());
+  r.add("experiment_id", m.experiment_id());
+  r.add("phase", m.phase());
+  r.add("reason", m.reason());
+  r.add("rudder_max_rad", m.rudder_max_rad());
+  r.add("rudder_rate_rps", m.rudder_rate_rps());
+  r.add("compass_delay_s", m.compass_delay_s());
+  r.add("propeller_n2", m.propeller_n2());
+  r.add("relay_rudder_rad", m.relay_rudder_rad());
+  r.add("relay_hysteresis_rad", m.relay_hysteresis_rad());
+  r.add("reference_rad", m.reference_rad());
+  r.add("start_time_s", m.start_time_s());
+  r.add("initial_rudder_rad", m.initial_rudder_rad());
+  r.add("truncated", m.truncated());
+  r.add("measurement_valid", m.measurement_valid());
+  r.add("relay_torque", m.relay_torque());
+  r.add("hysteresis_measured_rad", m.hysteresis_measured_rad());
+  r.add("amplitude_rad", m.amplitude_rad());
+  r.add("offset_rad", m.offset_rad());
+  r.add("time_high_s", m.time_high_s());
+  r.add("time_low_s", m.time_low_s());
+  r.add("mean_rate_sq", m.mean_rate_sq());
+  r.add("compass_samples", static_cast<std::uint64_t>(m.compass_stamp_s().size()));
+  r.add("steps", static_cast<std::uint64_t>(m.step_time_s().size()));
+}
+
 std::string_view topic_of(transport::MessageType type) {
   return with_type(type, []<typename T>() { return transport::MessageTraits<T>::kTopic; });
 }

@@ -49,6 +49,9 @@ void fields(const msg::CommandAck& m, Row& r);
 void fields(const msg::AgentStatus& m, Row& r);
 void fields(const msg::Heartbeat& m, Row& r);
 void fields(const msg::AgentEvent& m, Row& r);
+// The scalars and the number of compass samples and control steps; the samples themselves
+// are exported per experiment (experiment.hpp).
+void fields(const msg::ExperimentData& m, Row& r);
 
 // Calls f.template operator()<T>() with the message class of `type`.
 template <typename F>
@@ -70,6 +73,8 @@ decltype(auto) with_type(transport::MessageType type, F&& f) {
       return f.template operator()<msg::AgentStatus>();
     case transport::MessageType::kHeartbeat:
       return f.template operator()<msg::Heartbeat>();
+    case transport::MessageType::kExperimentData:
+      return f.template operator()<msg::ExperimentData>();
     case transport::MessageType::kAgentEvent:
       break;
   }
@@ -82,7 +87,7 @@ inline constexpr transport::MessageType kAllTypes[] = {
     transport::MessageType::kGainsProposal, transport::MessageType::kActiveGains,
     transport::MessageType::kCommand,       transport::MessageType::kCommandAck,
     transport::MessageType::kAgentStatus,   transport::MessageType::kHeartbeat,
-    transport::MessageType::kAgentEvent,
+    transport::MessageType::kAgentEvent,    transport::MessageType::kExperimentData,
 };
 
 std::string_view topic_of(transport::MessageType type);

@@ -110,6 +110,18 @@ LogInfo read_info(const std::filesystem::path& path) {
         continue;
       }
       proposals[p.proposal_id()] = p;
+    } else if (type == transport::MessageType::kExperimentData) {
+      msg::ExperimentData d;
+      if (!transport::from_cdr(m->data.data(), m->data.size(), d)) {
+        info.warnings.push_back(undecodable(channel->second, *m));
+        continue;
+      }
+      ExperimentInfo& e = experiments[d.experiment_id()];
+      e.experiment_id = d.experiment_id();
+      if (e.phase.empty()) e.phase = enum_name(d.phase());
+      e.recorded = true;
+      e.steps = d.step_time_s().size();
+      e.compass_samples = d.compass_stamp_s().size();
     }
   }
   for (const auto& [id, p] : proposals) {
@@ -165,6 +177,10 @@ void print_info(const LogInfo& info, std::ostream& out) {
       const ProposalInfo& p = *e.proposal;
       out << ", I_r " << number(p.inertia) << " k_rr " << number(p.quadratic_drag) << " tau* "
           << number(p.bias_torque) << ", proposal " << p.proposal_id << " " << p.state;
+    }
+    if (e.recorded) {
+      out << "; record of " << e.steps << " steps and " << e.compass_samples
+          << " compass samples (identify --experiment " << e.experiment_id << ")";
     }
     out << "\n";
   }

@@ -56,6 +56,9 @@ struct ExperimentInfo {
   std::string reason;                    // final, empty unless FAILED / ABORTED
   std::uint64_t end_ns = 0;              // log time of its last IdentificationStatus
   std::optional<ProposalInfo> proposal;  // the newest proposal of this experiment
+  bool recorded = false;                 // its ExperimentData is in the file (identify)
+  std::uint64_t steps = 0;               // control steps and compass samples it holds
+  std::uint64_t compass_samples = 0;
 };
 
 struct LogInfo {
@@ -119,7 +122,8 @@ struct ReplayOptions {
   double wait_readers_s = 0.0;  // wait this long for a telemetry reader before starting
 };
 
-// Republishes every message on its topic with the type's QoS; returns messages written.
+// Republishes every message on its topic with the type's QoS, except ExperimentData, which
+// the agent only records; returns messages written.
 // `stop` (may be null) is polled between messages. Throws mcap::Error for a bad file.
 std::uint64_t replay(const std::filesystem::path& path, const ReplayOptions& options,
                      const std::atomic<bool>* stop, std::ostream& log);

@@ -6,6 +6,7 @@
 #include <ostream>
 #include <thread>
 #include <tuple>
+#include <type_traits>
 
 #include "fields.hpp"
 #include "helmtune/transport/transport.hpp"
@@ -22,11 +23,15 @@ class Writers {
   // False when the bytes do not decode or DDS refused the sample.
   bool write(transport::MessageType type, const mcap::Message& m) {
     return with_type(type, [&]<typename T>() {
-      T sample;
-      if (!transport::from_cdr(m.data.data(), m.data.size(), sample)) return false;
-      auto& writer = slot<T>();
-      if (!writer) writer = std::make_unique<transport::Writer<T>>(node_);
-      return writer->write(sample);
+      if constexpr (std::is_same_v<T, msg::ExperimentData>) {
+        return false;  // recorded only: never replayed (see replay())
+      } else {
+        T sample;
+        if (!transport::from_cdr(m.data.data(), m.data.size(), sample)) return false;
+        auto& writer = slot<T>();
+        if (!writer) writer = std::make_unique<transport::Writer<T>>(node_);
+        return writer->write(sample);
+      }
     });
   }
 
@@ -61,7 +66,10 @@ std::uint64_t replay(const std::filesystem::path& path, const ReplayOptions& opt
   for (const mcap::Warning& w : reader.warnings()) log << "warning: " << w.text << "\n";
   std::map<std::uint16_t, transport::MessageType> types;
   for (const auto& [id, channel] : reader.channels()) {
-    if (const auto type = channel_type(channel, reader.schemas())) {
+    const auto type = channel_type(channel, reader.schemas());
+    if (type == transport::MessageType::kExperimentData) {
+      continue;  // the agent records it and does not publish it (idl/helmtune.idl)
+    } else if (type) {
       types[id] = *type;
     } else {
       log << "warning: channel " << id << " (topic " << channel.topic

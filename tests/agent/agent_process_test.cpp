@@ -154,7 +154,7 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   ASSERT_EQ(status, 0) << out;
   const nlohmann::json official = nlohmann::json::parse(out).at("indexed");
   EXPECT_EQ(official.at("used_summary"), true);
-  ASSERT_EQ(official.at("channels").size(), 9u);
+  ASSERT_EQ(official.at("channels").size(), 10u);
   for (const auto& c : official.at("channels")) {
     EXPECT_EQ(c.at("message_encoding"), "cdr");
     EXPECT_EQ(c.at("schema_name").get<std::string>().rfind("helmtune::msg::", 0), 0u);

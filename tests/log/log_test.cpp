@@ -225,7 +225,7 @@ TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
   EXPECT_NEAR(info.duration_s, 199.875, 1e-6);
   EXPECT_EQ(info.file_bytes, fs::file_size(*file_));
   EXPECT_EQ(info.messages, 1600u + 200u + 6u + 2u + 2u + 3u + 3u + 1u + 1u);
-  EXPECT_EQ(info.topics.size(), 9u);
+  EXPECT_EQ(info.topics.size(), 10u);
   EXPECT_EQ(topic(info, "helmtune/telemetry").count, kTelemetryCount);
   EXPECT_NEAR(topic(info, "helmtune/telemetry").rate_hz, 8.0, 0.08);
   EXPECT_EQ(topic(info, "helmtune/agent_status").count, 200u);
@@ -291,12 +291,13 @@ TEST_F(LogTest, TruncatedRecordingStillGivesInfoWithAWarning) {
 TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   const fs::path out = dir_->path() / "csv" / "nested";
   const ExportResult result = export_csv(*file_, out);
-  EXPECT_EQ(result.files.size(), 9u);
+  EXPECT_EQ(result.files.size(), 10u);
   EXPECT_EQ(result.rows, 1818u);
   EXPECT_TRUE(result.warnings.empty());
   for (const char* name :
        {"telemetry.csv", "identification.csv", "proposal.csv", "active_gains.csv", "command.csv",
-        "command_ack.csv", "agent_status.csv", "heartbeat.csv", "event.csv"}) {
+        "command_ack.csv", "agent_status.csv", "heartbeat.csv", "event.csv",
+        "experiment_data.csv"}) {
     EXPECT_TRUE(fs::exists(out / name)) << name;
   }
   const std::vector<std::string> lines = read_lines(out / "telemetry.csv");

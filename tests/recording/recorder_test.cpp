@@ -76,7 +76,7 @@ TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
     EXPECT_EQ(schema.encoding, "omgidl");
     EXPECT_EQ(schema.data, idl_text());
   }
-  ASSERT_EQ(channel_of.size(), 9u);
+  ASSERT_EQ(channel_of.size(), 10u);
   EXPECT_EQ(reader.schemas().at(reader.channels().at(channel_of["helmtune/telemetry"]).schema_id).name,
             "helmtune::msg::Telemetry");
   ASSERT_EQ(reader.metadata().size(), 1u);
@@ -108,6 +108,48 @@ TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
   EXPECT_EQ(commands, 1);
 }
 
+// The largest experiment record the IDL allows (16,384 steps, 8,192 compass samples, about
+// 0.7 MB of CDR) in one message: written in one chunk and read back unchanged.
+TEST_F(RecorderTest, AFullExperimentRecordComesBackWhole) {
+  msg::ExperimentData d;
+  d.vehicle_id("charlie");
+  d.experiment_id(3);
+  d.phase(msg::PHASE_IDENTIFIED);
+  for (int i = 0; i < 8192; ++i) {
+    d.compass_stamp_s().push_back(0.5 * i);
+    d.compass_heading_rad().push_back(1e-4 * i);
+  }
+  for (int i = 0; i < 16384; ++i) {
+    d.step_time_s().push_back(0.125 * i);
+    d.step_command_rad().push_back(i % 2 ? 0.4 : -0.4);
+    d.step_applied_rad().push_back(1e-5 * i);
+    d.step_applied_reported().push_back(i % 3 == 0);
+    d.step_propeller_n2().push_back(36.0);
+  }
+  const std::size_t bytes = transport::to_cdr(d).size();
+  EXPECT_GT(bytes, 8192u * 16 + 16384u * 33);
+  EXPECT_LT(bytes, 8192u * 16 + 16384u * 33 + 1024);
+  Recorder rec(options());
+  rec.record(telemetry(0), kT0);
+  rec.record(d, kT0 + 1);
+  rec.close();
+  EXPECT_EQ(rec.status().dropped, 0u);
+  mcap::Reader reader;
+  reader.open(rec.status().files.at(0));
+  EXPECT_TRUE(reader.warnings().empty());
+  int found = 0;
+  for (const mcap::Message& m : reader.read_messages()) {
+    if (reader.channels().at(m.channel_id).topic != "helmtune/experiment_data") continue;
+    EXPECT_EQ(reader.channels().at(m.channel_id).metadata.at("qos"), "Bulk");
+    msg::ExperimentData back;
+    ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), back));
+    EXPECT_EQ(back, d);
+    EXPECT_EQ(m.data.size(), bytes);
+    ++found;
+  }
+  EXPECT_EQ(found, 1);
+}
+
 TEST_F(RecorderTest, RotatesBySizeAndDurationEveryFileComplete) {
   RecorderOptions o = options();
   // A file holds the IDL once per channel: measure that overhead with an empty file first.
@@ -118,7 +160,9 @@ TEST_F(RecorderTest, RotatesBySizeAndDurationEveryFileComplete) {
     empty_size = fs::file_size(empty.status().files.at(0));
     fs::remove_all(dir_);
   }
-  o.rotate_bytes = empty_size + 16 * 1024;
+  // A new file starts with about half of that (the summary repeats the schemas and channels),
+  // so it rotates after about 16 KiB of messages whatever the size of the IDL.
+  o.rotate_bytes = empty_size / 2 + 16 * 1024;
   o.chunk_bytes = 4 * 1024;
   Recorder rec(o);
   // 2000 samples over 250 s; a new file every 16 KiB.
@@ -134,7 +178,7 @@ TEST_F(RecorderTest, RotatesBySizeAndDurationEveryFileComplete) {
     mcap::Reader r;
     r.open(f);
     EXPECT_TRUE(r.used_summary()) << f;
-    EXPECT_EQ(r.channels().size(), 9u);
+    EXPECT_EQ(r.channels().size(), 10u);
     // Rotation happens at the first message past the size: at most one chunk beyond it, plus
     // the summary (which repeats the schemas).
     EXPECT_LT(fs::file_size(f), o.rotate_bytes + o.chunk_bytes + empty_size) << f;

@@ -51,6 +51,10 @@ template <>
 struct PubSubOf<msg::AgentEvent> {
   using Type = msg::AgentEventPubSubType;
 };
+template <>
+struct PubSubOf<msg::ExperimentData> {
+  using Type = msg::ExperimentDataPubSubType;
+};
 
 }  // namespace
 
@@ -95,6 +99,7 @@ HELMTUNE_CDR_INSTANTIATE(msg::CommandAck)
 HELMTUNE_CDR_INSTANTIATE(msg::AgentStatus)
 HELMTUNE_CDR_INSTANTIATE(msg::Heartbeat)
 HELMTUNE_CDR_INSTANTIATE(msg::AgentEvent)
+HELMTUNE_CDR_INSTANTIATE(msg::ExperimentData)
 #undef HELMTUNE_CDR_INSTANTIATE
 
 }  // namespace helmtune::transport

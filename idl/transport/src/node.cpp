@@ -92,6 +92,8 @@ std::string_view type_name(MessageType type) {
       return "helmtune::msg::Heartbeat";
     case MessageType::kAgentEvent:
       return "helmtune::msg::AgentEvent";
+    case MessageType::kExperimentData:
+      return "helmtune::msg::ExperimentData";
   }
   return "?";
 }
@@ -199,6 +201,9 @@ dds::TypeSupport NodeImpl::register_type_locked(MessageType type) {
       break;
     case MessageType::kAgentEvent:
       support.reset(new msg::AgentEventPubSubType());
+      break;
+    case MessageType::kExperimentData:
+      support.reset(new msg::ExperimentDataPubSubType());
       break;
   }
   if (!support || support.register_type(participant_) != ReturnCode_t::RETCODE_OK) {

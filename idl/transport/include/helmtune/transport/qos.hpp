@@ -14,6 +14,7 @@ enum class Qos {
   Status,          // best-effort, volatile, keep-last 1
   Heartbeat,       // best-effort, volatile, keep-last 1 per sender
   Event,           // reliable, volatile, keep-last 32
+  Bulk,            // reliable, volatile, keep-last 1 (once-per-experiment data, recorded only)
 };
 
 struct QosProfile {
@@ -52,6 +53,8 @@ constexpr QosProfile qos_profile(Qos qos) {
       return {.reliable = false, .transient_local = false, .depth = 1, .per_sender = true};
     case Qos::Event:
       return {.reliable = true, .transient_local = false, .depth = 32, .per_sender = false};
+    case Qos::Bulk:
+      return {.reliable = true, .transient_local = false, .depth = 1, .per_sender = false};
   }
   return {};
 }
@@ -72,6 +75,8 @@ constexpr std::string_view to_string(Qos qos) {
       return "Heartbeat";
     case Qos::Event:
       return "Event";
+    case Qos::Bulk:
+      return "Bulk";
   }
   return "?";
 }

@@ -19,6 +19,7 @@ inline constexpr std::string_view kCommandAck = "helmtune/command_ack";
 inline constexpr std::string_view kAgentStatus = "helmtune/agent_status";
 inline constexpr std::string_view kHeartbeat = "helmtune/heartbeat";
 inline constexpr std::string_view kEvent = "helmtune/event";
+inline constexpr std::string_view kExperimentData = "helmtune/experiment_data";
 }  // namespace topic
 
 // The message types the transport knows how to register with DDS.
@@ -32,6 +33,7 @@ enum class MessageType {
   kAgentStatus,
   kHeartbeat,
   kAgentEvent,
+  kExperimentData,
 };
 
 // MessageTraits<T>: the type's id, its topic and its QoS preset (the defaults of Writer<T>
@@ -100,6 +102,13 @@ struct MessageTraits<msg::AgentEvent> {
   static constexpr MessageType kType = MessageType::kAgentEvent;
   static constexpr std::string_view kTopic = topic::kEvent;
   static constexpr Qos kQos = Qos::Event;
+};
+
+template <>
+struct MessageTraits<msg::ExperimentData> {
+  static constexpr MessageType kType = MessageType::kExperimentData;
+  static constexpr std::string_view kTopic = topic::kExperimentData;
+  static constexpr Qos kQos = Qos::Bulk;
 };
 
 template <typename T>
