@@ -212,6 +212,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   std::uint64_t commands_dropped = 0;   // the reader's count at the last step
   std::uint64_t drops_unreported = 0;  // dropped since the last warning
   std::uint32_t seq = 0;
+  std::uint32_t experiment_recorded = 0;  // the last experiment whose record is in the black box
   double loop_t = 0.0;
   std::string failure;  // why the loop ended early, if it did
   std::string standing_warning;
@@ -244,6 +245,16 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     publish(telemetry_w, ag::to_msg(ap, vid, mono_ns(), seq++));
     if (out.identification_progressed) {
       publish(ident_w, ag::identification_msg(ap, vid, mono_ns()));
+      // An ended experiment's record, once, to the black box only (helmtune-log identify).
+      if (recorder && ag::experiment_ended(ap) && ap.experiment_id() != experiment_recorded) {
+        experiment_recorded = ap.experiment_id();
+        try {
+          recorder->record(ag::experiment_msg(ap, vid, mono_ns()), unix_ns());
+        } catch (const std::exception& e) {
+          log_line(ap.telemetry().time_s, std::string("warning: experiment not recorded: ") +
+                                              e.what());
+        }
+      }
     }
     if (out.proposal_changed && sup->proposal()) {
       publish(proposal_w, ag::to_msg(*sup->proposal(), vid, mono_ns()));

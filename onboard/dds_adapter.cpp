@@ -1,5 +1,6 @@
 #include "dds_adapter.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace helmtune::agent {
@@ -229,6 +230,69 @@ msg::ActiveGains to_msg(const ActiveGainsRecord& a, const std::string& vehicle_i
   m.source_proposal_id(a.source_proposal_id);
   m.since_ns(stamp_ns);
   return m;
+}
+
+bool experiment_ended(const Autopilot& ap) {
+  const MonitorPhase phase = ap.experiment_progress().phase;
+  return ap.experiment_id() > 0 &&
+         (phase == MonitorPhase::kConverged || phase == MonitorPhase::kFailed);
+}
+
+msg::ExperimentData experiment_msg(const Autopilot& ap, const std::string& vehicle_id,
+                                   std::int64_t stamp_ns) {
+  constexpr std::size_t kMaxSteps = 16384, kMaxCompass = 8192;  // the IDL's bounds
+  const ExperimentRecord& rec = ap.experiment_record();
+  const MonitorProgress& p = ap.experiment_progress();
+  const ExperimentParams& params = ap.experiment_params();
+  const OscillationMeasurement m = ap.experiment_measurement();
+  msg::ExperimentData d;
+  d.vehicle_id(vehicle_id);
+  d.stamp_ns(stamp_ns);
+  d.experiment_id(ap.experiment_id());
+  d.phase(phase_msg(p));
+  d.reason(p.reason);
+  d.rudder_max_rad(rec.actuator().rudder_max_rad);
+  d.rudder_rate_rps(rec.actuator().rudder_rate_rps);
+  d.compass_delay_s(rec.actuator().compass_delay_s);
+  d.propeller_n2(rec.empty() ? ap.config().propeller_n2 : rec.steps().front().propeller_n2);
+  d.relay_rudder_rad(params.relay_rudder_rad);
+  d.relay_hysteresis_rad(params.hysteresis_rad);
+  d.reference_rad(rec.reference_rad());
+  d.start_time_s(rec.start_s());
+  d.initial_rudder_rad(rec.initial_rudder_rad());
+  // A window that converged and failed only in the design still measured the oscillation.
+  d.measurement_valid(p.phase == MonitorPhase::kConverged ||
+                      p.failure == MonitorFailure::kInconsistent);
+  d.relay_torque(m.relay_torque);
+  d.hysteresis_measured_rad(m.hysteresis_rad);
+  d.amplitude_rad(m.amplitude_rad);
+  d.offset_rad(m.offset_rad);
+  d.time_high_s(m.time_high_s);
+  d.time_low_s(m.time_low_s);
+  d.mean_rate_sq(m.mean_rate_sq);
+  const std::size_t nc = std::min(rec.compass().size(), kMaxCompass);
+  const std::size_t ns = std::min(rec.steps().size(), kMaxSteps);
+  d.truncated(rec.truncated() || nc < rec.compass().size() || ns < rec.steps().size());
+  d.compass_stamp_s().reserve(nc);
+  d.compass_heading_rad().reserve(nc);
+  for (std::size_t i = 0; i < nc; ++i) {
+    d.compass_stamp_s().push_back(rec.compass()[i].stamp_s);
+    d.compass_heading_rad().push_back(rec.compass()[i].heading_rad);
+  }
+  for (auto* v : {&d.step_time_s(), &d.step_command_rad(), &d.step_applied_rad(),
+                  &d.step_propeller_n2()}) {
+    v->reserve(ns);
+  }
+  d.step_applied_reported().reserve(ns);
+  for (std::size_t i = 0; i < ns; ++i) {
+    const RecordedStep& s = rec.steps()[i];
+    d.step_time_s().push_back(s.t_s);
+    d.step_command_rad().push_back(s.command_rad);
+    d.step_applied_rad().push_back(s.applied_rad);
+    d.step_applied_reported().push_back(s.applied_reported);
+    d.step_propeller_n2().push_back(s.propeller_n2);
+  }
+  return d;
 }
 
 }  // namespace helmtune::agent

@@ -38,4 +38,11 @@ msg::ActiveGains to_msg(const ActiveGainsRecord& a, const std::string& vehicle_i
                         std::int64_t stamp_ns);
 msg::GainsSet to_msg(const HeadingGains& g);
 
+// True once the last experiment has ended (converged, failed or aborted).
+bool experiment_ended(const Autopilot& ap);
+// The last experiment's record, measurement and outcome, for the black box (recorded, not
+// published). Sequences beyond the IDL bounds are cut and the message says truncated.
+msg::ExperimentData experiment_msg(const Autopilot& ap, const std::string& vehicle_id,
+                                   std::int64_t stamp_ns);
+
 }  // namespace helmtune::agent
