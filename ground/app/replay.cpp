@@ -72,6 +72,8 @@ ReplayFile load_replay(const std::filesystem::path& path) {
   auto cursor = reader.messages();
   for (std::optional<mcap::Message> raw = cursor.next(); raw; raw = cursor.next()) {
     const auto channel = channels.find(raw->channel_id);
+    // An experiment's record is for helmtune-log identify; the screen has nothing to show.
+    if (channel != channels.end() && channel->second.topic == topic::kExperimentData) continue;
     ReplayMessage m;
     m.log_time_ns = raw->log_time;
     if (channel == channels.end() || !decode(channel->second.topic, *raw, m)) {

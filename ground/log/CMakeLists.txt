@@ -1,11 +1,21 @@
-# helmtune-log: the desk tool for recorded trials (info, export, report, replay). The testable
-# parts are in helmtune_log_core; main.cpp only parses the command line.
+# helmtune-log: the desk tool for recorded trials (info, export, report, replay, identify). The
+# testable parts are in helmtune_log_core; main.cpp only parses the command line.
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
 
-add_library(helmtune_log_core STATIC log_core.cpp fields.cpp report.cpp replay.cpp)
+# The identification tables: common/ types in, text out; nothing of DDS or files, so that
+# any program with an IdentificationReport can print them.
+add_library(helmtune_identification_table STATIC identification_table.cpp)
+target_include_directories(helmtune_identification_table PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(helmtune_identification_table PUBLIC helmtune_common
+                      PRIVATE helmtune_warnings)
+
+add_library(helmtune_log_core STATIC log_core.cpp fields.cpp report.cpp replay.cpp experiment.cpp
+                                     identify.cpp)
 target_include_directories(helmtune_log_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(helmtune_log_core PUBLIC helmtune_recording helmtune_common
-                      PRIVATE helmtune_warnings)
+                      helmtune_identification_table
+                      PRIVATE nlohmann_json::nlohmann_json helmtune_warnings)
 
 add_executable(helmtune-log main.cpp)
 target_link_libraries(helmtune-log PRIVATE helmtune_log_core CLI11::CLI11 helmtune_warnings)

@@ -1,10 +1,14 @@
-// helmtune-log: info, export, report and replay of recorded trials (MCAP black-box files).
+// helmtune-log: info, export, report, replay and identify of recorded trials (MCAP black-box
+// files, experiment CSVs).
 #include <CLI/CLI.hpp>
 
 #include <atomic>
 #include <csignal>
 #include <iostream>
+#include <optional>
 
+#include "experiment.hpp"
+#include "identify.hpp"
 #include "log_core.hpp"
 
 namespace {
@@ -27,7 +31,9 @@ void print_warnings(const std::vector<std::string>& warnings) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"helmtune-log: inspect, export, plot and replay recorded helmtune trials (MCAP)"};
+  CLI::App app{
+      "helmtune-log: inspect, export, plot, replay and identify recorded helmtune "
+      "trials (MCAP)"};
   app.require_subcommand(1);
 
   std::vector<std::string> info_files;
@@ -35,9 +41,33 @@ int main(int argc, char** argv) {
   info->add_option("FILE", info_files, "MCAP recording(s)")->required();
 
   std::string export_file, export_dir;
-  CLI::App* exp = app.add_subcommand("export", "one CSV per topic");
+  std::optional<std::uint32_t> export_experiment;
+  CLI::App* exp = app.add_subcommand(
+      "export", "one CSV per topic, or with --experiment N that experiment's record as one CSV");
   exp->add_option("FILE", export_file, "MCAP recording")->required();
-  exp->add_option("--csv", export_dir, "output directory (created if missing)")->required();
+  exp->add_option("--csv", export_dir,
+                  "output directory (created if missing); with --experiment, the CSV file")
+      ->required();
+  exp->add_option("--experiment", export_experiment, "experiment id (see info)")
+      ->check(CLI::Range(1u, 0xffffffffu));
+
+  std::string identify_file, identify_method = "all", identify_config;
+  helmtune::log::DeskOptions identify_options;
+  std::optional<double> identify_omega;
+  CLI::App* idf = app.add_subcommand(
+      "identify", "identify a recorded experiment again: DF, corrected DF, refined fit, gains");
+  idf->add_option("FILE", identify_file, "MCAP recording or experiment CSV")->required();
+  idf->add_option("--experiment", identify_options.experiment,
+                  "experiment id (default: the file's last)")
+      ->check(CLI::Range(1u, 0xffffffffu));
+  idf->add_option("--method", identify_method, "df, corrected, refined or all")
+      ->check(CLI::IsMember({"df", "corrected", "refined", "all"}));
+  idf->add_option("--config", identify_config,
+                  "agent config whose design section the gains use (default: omega 0.45 rad/s, "
+                  "margins 0.1 and 0.2)");
+  idf->add_option("--omega", identify_omega,
+                  "Bessel model frequency [rad/s], overrides design.omega_rad_s")
+      ->check(CLI::Range(0.0, 10.0));
 
   std::string report_file, report_dir;
   CLI::App* rep = app.add_subcommand("report", "SVG plots, rudder PSD per estimator, index.html");
@@ -70,6 +100,36 @@ int main(int argc, char** argv) {
       }
     }
     return rc;
+  }
+  if (exp->parsed() && export_experiment) {
+    try {
+      const helmtune::log::LoadedExperiment e =
+          helmtune::log::load_experiment(export_file, export_experiment);
+      helmtune::log::write_experiment_csv(e.experiment, export_dir);
+      std::cout << "wrote " << export_dir << ": experiment " << e.experiment.experiment_id << ", "
+                << e.experiment.steps.size() << " control steps, " << e.experiment.compass.size()
+                << " compass samples\n";
+      print_warnings(e.warnings);
+    } catch (const std::exception& e) {
+      return fail(export_file, e.what());
+    }
+    return 0;
+  }
+  if (idf->parsed()) {
+    try {
+      identify_options.methods = *helmtune::parse_methods(identify_method);
+      identify_options.config = identify_config;
+      identify_options.omega_rps = identify_omega;
+      const helmtune::log::DeskIdentification d =
+          helmtune::log::identify_file(identify_file, identify_options);
+      helmtune::log::print_identification(d, std::cout);
+      if (!d.identified()) {
+        return fail(identify_file, "no model: every chosen method failed (see above)");
+      }
+    } catch (const std::exception& e) {
+      return fail(identify_file, e.what());
+    }
+    return 0;
   }
   if (exp->parsed()) {
     try {
