@@ -13,7 +13,8 @@ constexpr bool disjoint(const DomainBlock& a, const DomainBlock& b) {
 }
 
 constexpr DomainBlock kBlocks[] = {kCtlDomains,          kTransportDomains, kGroundE2eDomains,
-                                   kGroundReplayDomains, kLogDomains,       kAgentDomains};
+                                   kGroundReplayDomains, kLogDomains,       kLogAgentDomains,
+                                   kAgentDomains};
 
 constexpr bool all_valid_and_disjoint() {
   for (const DomainBlock& a : kBlocks) {

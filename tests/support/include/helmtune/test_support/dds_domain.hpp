@@ -17,14 +17,16 @@ struct DomainBlock {
 //   20-59    tests/dds           (HELMTUNE_TEST_DOMAIN_ID)
 //   60-99    tests/ground_e2e
 //   100-119  tests/ground_replay
-//   120-139  tests/log
+//   120-129  tests/log           (replay)
+//   130-139  tests/log           (identify: an agent records an experiment)
 //   140-229  tests/agent         (getpid() % 90 + 140, its own formula until it moves here)
 //   230-232  free
 inline constexpr DomainBlock kCtlDomains{1, 19, "HELMTUNE_CTL_TEST_DOMAIN_ID"};
 inline constexpr DomainBlock kTransportDomains{20, 40, "HELMTUNE_TEST_DOMAIN_ID"};
 inline constexpr DomainBlock kGroundE2eDomains{60, 40};
 inline constexpr DomainBlock kGroundReplayDomains{100, 20};
-inline constexpr DomainBlock kLogDomains{120, 20};
+inline constexpr DomainBlock kLogDomains{120, 10};
+inline constexpr DomainBlock kLogAgentDomains{130, 10};
 inline constexpr DomainBlock kAgentDomains{140, 90};
 
 // This process's id in `block`: first + getpid() % count, unless `block.env` is set.
