@@ -131,6 +131,78 @@ TEST(IdentificationErrors, InconsistentDataNeverYieldNaN) {
   EXPECT_NE(bad.error().find("T_H"), std::string::npos);
 }
 
+// predict_oscillation() solves the same harmonic balance for X_m and omega: with no delay it
+// gives back the oscillation that identify() turned into the model.
+TEST(PredictOscillation, InvertsIdentifyOnTable1) {
+  for (const Table1Row& row : kTable1) {
+    SCOPED_TRACE(row.xm_deg);
+    const OscillationMeasurement m = from_table(row);
+    const Result<IdentifiedParameters> id = identify(m);
+    ASSERT_TRUE(id.ok());
+    const Result<PredictedOscillation> quadratic =
+        predict_oscillation(id->model(), m.relay_torque, m.hysteresis_rad);
+    ASSERT_TRUE(quadratic.ok()) << quadratic.error();
+    EXPECT_NEAR(quadratic->amplitude_rad, m.amplitude_rad, 1e-9);
+    EXPECT_NEAR(quadratic->period_s, row.period_s, 1e-8);
+    EXPECT_NEAR(quadratic->half_period_s, 0.5 * row.period_s, 1e-8);
+    // The linear model of eq. (14) at the same point.
+    const YawModel linear{id->inertia, 0.0, id->linear_drag, 0.0};
+    const Result<PredictedOscillation> lin =
+        predict_oscillation(linear, m.relay_torque, m.hysteresis_rad);
+    ASSERT_TRUE(lin.ok()) << lin.error();
+    EXPECT_NEAR(lin->amplitude_rad, m.amplitude_rad, 1e-9);
+    EXPECT_NEAR(lin->period_s, row.period_s, 1e-8);
+  }
+}
+
+TEST(PredictOscillation, QuadraticDragAmplitudeDependsOnInertiaOverDragOnly) {
+  // Without delay and linear drag the phase balance alone fixes X_m:
+  // (x_a / X_m)^2 3 pi I_r / (8 k_rr x_a) = sqrt(1 - (x_a / X_m)^2); C only sets omega.
+  const double xa = deg_to_rad(10.0);
+  const Result<PredictedOscillation> a = predict_oscillation({200.0, 800.0, 0.0, 0.0}, 15.7, xa);
+  const Result<PredictedOscillation> b = predict_oscillation({400.0, 1600.0, 0.0, 0.0}, 3.0, xa);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_NEAR(a->amplitude_rad, b->amplitude_rad, 1e-9);
+  const double u = xa / a->amplitude_rad;
+  EXPECT_NEAR(u * u * 3.0 * kPi * 200.0 / (8.0 * 800.0 * xa), std::sqrt(1.0 - u * u), 1e-9);
+  EXPECT_NEAR(rad_to_deg(a->amplitude_rad), 15.03, 0.01);
+  // omega^2 = P / I_r, P proportional to C.
+  EXPECT_NEAR(a->omega_rps / b->omega_rps, std::sqrt(15.7 / 3.0 * 400.0 / 200.0), 1e-9);
+}
+
+TEST(PredictOscillation, DelayWidensAndSlowsTheOscillation) {
+  const YawModel charlie{285.51, 1140.4, 0.0, 0.0};
+  const double c = 36.0 * deg_to_rad(25.0), xa = deg_to_rad(10.0);
+  const Result<PredictedOscillation> none = predict_oscillation(charlie, c, xa, 0.0);
+  const Result<PredictedOscillation> lag = predict_oscillation(charlie, c, xa, 0.875);
+  ASSERT_TRUE(none.ok() && lag.ok());
+  EXPECT_NEAR(rad_to_deg(none->amplitude_rad), 15.04, 0.01);
+  EXPECT_NEAR(none->period_s, 14.07, 0.01);
+  EXPECT_NEAR(rad_to_deg(lag->amplitude_rad), 19.54, 0.01);
+  EXPECT_NEAR(lag->period_s, 17.14, 0.01);
+  // The phase balance holds with the delay: asin(x_a / X) + omega delay = atan(D / (I omega)).
+  const double w = lag->omega_rps, x = lag->amplitude_rad;
+  const double d = 8.0 * 1140.4 * x * w / (3.0 * kPi);
+  EXPECT_NEAR(std::asin(xa / x) + w * 0.875, std::atan(d / (285.51 * w)), 1e-9);
+  EXPECT_NEAR(4.0 * c / (kPi * x), w * std::hypot(285.51 * w, d), 1e-9);
+}
+
+TEST(PredictOscillation, BadInputAndNoOscillationAreClearErrors) {
+  const YawModel m{200.0, 800.0, 0.0, 0.0};
+  Result<PredictedOscillation> p = predict_oscillation(m, 0.0, 0.17);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.error().find("relay torque must be finite and > 0, got 0"), std::string::npos)
+      << p.error();
+  EXPECT_NE(predict_oscillation(m, 15.7, NAN).error().find("hysteresis"), std::string::npos);
+  EXPECT_NE(predict_oscillation(m, 15.7, 0.17, -1.0).error().find("delay"), std::string::npos);
+  EXPECT_NE(predict_oscillation({-1.0, 800.0, 0.0, 0.0}, 15.7, 0.17).error().find("inertia"),
+            std::string::npos);
+  // No drag: the relay and a double integrator have no steady oscillation.
+  p = predict_oscillation({200.0, 0.0, 0.0, 0.0}, 15.7, 0.17);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.error().find("no steady oscillation"), std::string::npos) << p.error();
+}
+
 TEST(DesignBessel, ModelFor045HasThePapersStepFigures) {
   const DesiredModel m = DesiredModel::bessel3(0.45);
   EXPECT_NEAR(m.a3, 1.0 / std::pow(0.45, 3), 1e-12);

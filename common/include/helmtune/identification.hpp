@@ -42,4 +42,22 @@ struct IdentifiedParameters {
 // torque balance of eq. (1) over whole periods). Errors name the inconsistent values.
 Result<IdentifiedParameters> identify(const OscillationMeasurement& m);
 
+// The oscillation a model should show under a relay: the harmonic balance behind eqs. (2),
+// (3), (14) solved for X_m and omega instead of the model,
+//   N(X_m) e^{-j omega delay} = I_r omega^2 - j omega (k_r + 8 k_rr X_m omega / (3 pi)).
+// `delay_s` lumps what makes the loop lag beyond the relay: compass latency, half a compass
+// sample (the switch lands on the first sample past x_a) and the servo's slew. With no delay
+// it is the exact inverse of identify() on a symmetric oscillation.
+struct PredictedOscillation {
+  double amplitude_rad = 0.0;     // X_m
+  double omega_rps = 0.0;
+  double period_s = 0.0;          // T = 2 pi / omega
+  double half_period_s = 0.0;     // T / 2, without bias
+};
+
+// Errors when an argument is not finite and > 0 (delay: >= 0) or no steady oscillation
+// exists (no drag at all, or a delay beyond a quarter period at every amplitude).
+Result<PredictedOscillation> predict_oscillation(const YawModel& model, double relay_torque,
+                                                 double hysteresis_rad, double delay_s = 0.0);
+
 }  // namespace helmtune
