@@ -1,6 +1,8 @@
 #include "helmtune/oscillation_monitor.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
@@ -25,6 +27,23 @@ double relative_spread(const std::vector<double>& v) {
   return sd / std::abs(mean);
 }
 
+struct Spreads {
+  double period = 0.0, amplitude = 0.0, hysteresis = 0.0;
+  bool under(double threshold) const {
+    return period < threshold && amplitude < threshold && hysteresis < threshold;
+  }
+};
+
+std::string fixed(double v, int digits) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(digits) << v;
+  return s.str();
+}
+
+std::string percent(double fraction) {
+  return std::isfinite(fraction) ? fixed(100.0 * fraction, 1) + " %" : "inf";
+}
+
 }  // namespace
 
 void MonitorConfig::validate() const {
@@ -43,6 +62,23 @@ void MonitorConfig::validate() const {
   if (!(safety_band_rad > 0.0 && safety_band_rad <= kPi)) {
     fail("safety_band_rad", safety_band_rad, "in (0, pi]");
   }
+  // A converging experiment needs N + 1 half-periods after the discarded first one.
+  const double min_periods = 0.5 * (required + 1);
+  if (!(time_limit_periods == 0.0 ||
+        (time_limit_periods >= min_periods && time_limit_periods <= 100.0))) {
+    const std::string allowed =
+        "0 (off) or in [" + fixed(min_periods, 1) + ", 100] ((half_periods_required + 1) / 2)";
+    fail("time_limit_periods", time_limit_periods, allowed.c_str());
+  }
+  if (!(stall_half_periods == 0.0 || (stall_half_periods > 1.0 && stall_half_periods <= 100.0))) {
+    fail("stall_half_periods", stall_half_periods, "0 (off) or in (1, 100]");
+  }
+  if (!(max_time_ratio == 0.0 || (max_time_ratio > 1.0 && max_time_ratio <= 100.0))) {
+    fail("max_time_ratio", max_time_ratio, "0 (off) or in (1, 100]");
+  }
+  if (!(max_bias_fraction > 0.0 && max_bias_fraction <= 1.0)) {
+    fail("max_bias_fraction", max_bias_fraction, "in (0, 1]");
+  }
 }
 
 OscillationMonitor::OscillationMonitor(const MonitorConfig& config) : config_(config) {
@@ -52,8 +88,12 @@ OscillationMonitor::OscillationMonitor(const MonitorConfig& config) : config_(co
   progress_.time_limit_s = config_.time_limit_s;
 }
 
-void OscillationMonitor::start(double relay_torque, double relay_input_rad, int relay_state) {
+void OscillationMonitor::start(double relay_torque, double relay_input_rad, int relay_state,
+                               double expected_half_period_s) {
   relay_torque_ = relay_torque;
+  expected_half_period_s_ = std::isfinite(expected_half_period_s) && expected_half_period_s > 0.0
+                                ? expected_half_period_s
+                                : 0.0;
   state_ = relay_state;
   current_duration_s_ = 0.0;
   current_extreme_rad_ = relay_input_rad;
@@ -63,16 +103,47 @@ void OscillationMonitor::start(double relay_torque, double relay_input_rad, int 
   recent_count_ = 0;
   first_discarded_ = false;
   history_.clear();
+  mean_period_s_ = 0.0;
   progress_ = MonitorProgress{};
   progress_.phase = MonitorPhase::kCollecting;
   progress_.required = config_.required;
   progress_.threshold = config_.max_relative_spread;
   progress_.time_limit_s = config_.time_limit_s;
+  progress_.expected_half_period_s = expected_half_period_s_;
 }
 
 void OscillationMonitor::stop() {
   history_.clear();
   progress_.phase = MonitorPhase::kIdle;
+}
+
+double OscillationMonitor::expected_half_period(int polarity) const {
+  // The prediction, or the half-periods of this polarity measured so far if they are longer
+  // (a bias lengthens one of them; a rough model may be short).
+  if (expected_half_period_s_ <= 0.0) return 0.0;
+  double sum = 0.0;
+  int n = 0;
+  for (const HalfPeriod& hp : history_) {
+    if (hp.polarity == polarity) {
+      sum += hp.duration_s;
+      ++n;
+    }
+  }
+  return n > 0 ? std::max(expected_half_period_s_, sum / n) : expected_half_period_s_;
+}
+
+std::string OscillationMonitor::window_summary() const {
+  std::ostringstream msg;
+  msg << progress_.consistent << " of " << config_.required << " consistent half-period pairs";
+  if (progress_.collected < 2) {
+    msg << " (" << progress_.collected << " recorded, too few for a spread)";
+  } else {
+    msg << " (spread over the last " << progress_.collected << ": period "
+        << percent(progress_.spread_period) << ", amplitude " << percent(progress_.spread_amplitude)
+        << ", x_a* " << percent(progress_.spread_hysteresis) << "; threshold "
+        << percent(config_.max_relative_spread) << ")";
+  }
+  return msg.str();
 }
 
 bool OscillationMonitor::update(double relay_input_rad, int relay_state, double dt_s,
@@ -86,6 +157,15 @@ bool OscillationMonitor::update(double relay_input_rad, int relay_state, double 
     std::ostringstream msg;
     msg << "heading error " << rad_to_deg(relay_input_rad) << " deg left the safety band of +-"
         << rad_to_deg(config_.safety_band_rad) << " deg";
+    // Pushing back towards zero for longer than a half-period: not an overshoot.
+    const double expected = expected_half_period(state_);
+    if (relay_state == state_ && relay_state * relay_input_rad > 0.0 && expected > 0.0 &&
+        current_duration_s_ > expected) {
+      msg << "; the relay has pushed back for " << fixed(current_duration_s_, 1)
+          << " s, longer than the expected half-period of " << fixed(expected, 1)
+          << " s: the relay torque C = " << fixed(relay_torque_, 2)
+          << " V rad is too weak against the disturbance";
+    }
     fail(MonitorFailure::kSafetyBand, msg.str());
     return true;
   }
@@ -132,12 +212,39 @@ bool OscillationMonitor::update(double relay_input_rad, int relay_state, double 
     sample_t_s_.push_back(progress_.elapsed_s);
     sample_e_rad_.push_back(relay_input_rad);
   }
+  if (progress_.phase != MonitorPhase::kCollecting) return true;
 
-  if (progress_.phase == MonitorPhase::kCollecting &&
-      progress_.elapsed_s > config_.time_limit_s) {
+  const double expected = expected_half_period(state_);
+  if (config_.stall_half_periods > 0.0 && expected > 0.0 &&
+      current_duration_s_ > config_.stall_half_periods * expected) {
     std::ostringstream msg;
-    msg << "time limit of " << config_.time_limit_s << " s reached with " << progress_.collected
-        << " of " << config_.required << " consistent measurements";
+    msg << "no relay switch for " << fixed(current_duration_s_, 1) << " s ("
+        << config_.stall_half_periods << " x the expected half-period of " << fixed(expected, 1)
+        << " s): the relay torque C = " << fixed(relay_torque_, 2)
+        << " V rad is too weak against the disturbance; heading error "
+        << fixed(rad_to_deg(relay_input_rad), 1) << " deg";
+    fail(MonitorFailure::kStalled, msg.str());
+    return true;
+  }
+
+  // The limit in force: seconds, or periods of the measured T once there is one.
+  double limit_s = config_.time_limit_s;
+  bool by_periods = false;
+  if (config_.time_limit_periods > 0.0 && mean_period_s_ > 0.0 &&
+      config_.time_limit_periods * mean_period_s_ < limit_s) {
+    limit_s = config_.time_limit_periods * mean_period_s_;
+    by_periods = true;
+  }
+  progress_.time_limit_s = limit_s;
+  if (progress_.elapsed_s > limit_s) {
+    std::ostringstream msg;
+    if (by_periods) {
+      msg << "time limit " << config_.time_limit_periods << " periods (" << fixed(limit_s, 1)
+          << " s at the measured T of " << fixed(mean_period_s_, 1) << " s) reached: ";
+    } else {
+      msg << "time limit " << config_.time_limit_s << " s reached: ";
+    }
+    msg << window_summary();
     fail(MonitorFailure::kTimeLimit, msg.str());
     return true;
   }
@@ -197,16 +304,69 @@ void OscillationMonitor::evaluate() {
     amplitude.push_back(0.5 * std::abs(a.extreme_rad - b.extreme_rad));
     hysteresis.push_back(0.5 * std::abs(a.switch_input_rad - b.switch_input_rad));
   }
-  progress_.collected = static_cast<int>(period.size());
-  progress_.spread_period = relative_spread(period);
-  progress_.spread_amplitude = relative_spread(amplitude);
-  progress_.spread_hysteresis = relative_spread(hysteresis);
-  if (progress_.collected >= config_.required &&
-      progress_.spread_period < config_.max_relative_spread &&
-      progress_.spread_amplitude < config_.max_relative_spread &&
-      progress_.spread_hysteresis < config_.max_relative_spread) {
-    progress_.phase = MonitorPhase::kConverged;
+  const auto spreads_of_last = [&](std::size_t k) {
+    const auto tail = [k](const std::vector<double>& v) {
+      return relative_spread(
+          std::vector<double>(v.end() - static_cast<std::ptrdiff_t>(k), v.end()));
+    };
+    return Spreads{tail(period), tail(amplitude), tail(hysteresis)};
+  };
+  const std::size_t n = period.size();
+  progress_.collected = static_cast<int>(n);
+  const Spreads window = spreads_of_last(n);
+  progress_.spread_period = window.period;
+  progress_.spread_amplitude = window.amplitude;
+  progress_.spread_hysteresis = window.hysteresis;
+  mean_period_s_ = 0.0;
+  for (double t : period) mean_period_s_ += t / static_cast<double>(n);
+  // The consistent run: the most of the newest measurements that are consistent together
+  // (a single one always is).
+  progress_.consistent = n > 0 ? 1 : 0;
+  for (std::size_t k = n; k >= 2; --k) {
+    if (spreads_of_last(k).under(config_.max_relative_spread)) {
+      progress_.consistent = static_cast<int>(k);
+      break;
+    }
   }
+  if (check_lopsided()) return;
+  if (progress_.consistent >= config_.required) progress_.phase = MonitorPhase::kConverged;
+}
+
+bool OscillationMonitor::check_lopsided() {
+  const int run = progress_.consistent;
+  if (run < 2) return false;
+  const OscillationMeasurement m = measurement(run);
+  if (!(m.time_high_s > 0.0 && m.time_low_s > 0.0)) return false;
+  const double ratio = std::max(m.time_high_s / m.time_low_s, m.time_low_s / m.time_high_s);
+  const std::string over =
+      " over the last " + std::to_string(run) + " consistent half-period pairs";
+  if (config_.max_time_ratio > 0.0 && ratio > config_.max_time_ratio) {
+    std::ostringstream msg;
+    msg << "oscillation too lopsided to identify: "
+        << (m.time_high_s > m.time_low_s ? "T_H / T_L = " : "T_L / T_H = ") << fixed(ratio, 2)
+        << " (T_H " << fixed(m.time_high_s, 1) << " s, T_L " << fixed(m.time_low_s, 1) << " s)"
+        << over << ", above the limit of " << config_.max_time_ratio
+        << ": the disturbance is too strong for the relay torque C = " << fixed(relay_torque_, 2)
+        << " V rad";
+    fail(MonitorFailure::kLopsided, msg.str());
+    return true;
+  }
+  // Eq. (4) with the drag balance, as identify() gives it; eq. (4) alone if it cannot.
+  const Result<IdentifiedParameters> id = identify(m);
+  const double bias =
+      id.ok() ? id->bias_torque
+              : m.relay_torque * (m.time_low_s - m.time_high_s) / (m.time_low_s + m.time_high_s);
+  if (std::abs(bias) > config_.max_bias_fraction * m.relay_torque) {
+    std::ostringstream msg;
+    msg << "bias torque too large: tau* = " << fixed(bias, 2) << " V rad"
+        << (id.ok() ? " (eq. 4 with the drag balance)" : " (eq. 4)") << over << " is "
+        << fixed(100.0 * std::abs(bias) / m.relay_torque, 0)
+        << " % of the relay torque C = " << fixed(m.relay_torque, 2)
+        << " V rad, above the limit of " << fixed(100.0 * config_.max_bias_fraction, 0) << " %";
+    fail(MonitorFailure::kLopsided, msg.str());
+    return true;
+  }
+  return false;
 }
 
 void OscillationMonitor::abort(MonitorFailure failure, std::string reason) {
@@ -221,16 +381,24 @@ void OscillationMonitor::fail(MonitorFailure failure, std::string reason) {
 }
 
 OscillationMeasurement OscillationMonitor::measurement() const {
+  return measurement(static_cast<int>(history_.size()) - 1);
+}
+
+OscillationMeasurement OscillationMonitor::measurement(int pairs) const {
+  const std::size_t used =
+      std::min(history_.size(), static_cast<std::size_t>(std::max(pairs, 0)) + 1);
+  const std::size_t first = history_.size() - used;
   double th = 0, tl = 0, peak_hi = 0, peak_lo = 0, sw_hi = 0, sw_lo = 0, rate_sq = 0;
   int n_hi = 0, n_lo = 0;
   // <r|r|> over whole periods only: an even number of the newest half-periods.
-  const std::size_t skip = history_.size() % 2;
+  const std::size_t skip = first + used % 2;
   double rate_sq_time = 0.0;
   for (std::size_t i = skip; i < history_.size(); ++i) {
     rate_sq += history_[i].rate_sq_integral;
     rate_sq_time += history_[i].duration_s;
   }
-  for (const HalfPeriod& hp : history_) {
+  for (std::size_t i = first; i < history_.size(); ++i) {
+    const HalfPeriod& hp = history_[i];
     if (hp.polarity > 0) {
       th += hp.duration_s;
       peak_hi += hp.extreme_rad;

@@ -2,6 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <initializer_list>
+#include <iomanip>
+#include <sstream>
+#include <string>
 
 #include "helmtune/angles.hpp"
 #include "helmtune/autopilot.hpp"
@@ -127,6 +132,175 @@ TEST(OscillationMonitor, ConvergesOnARegularOscillationAndMeasuresIt) {
   EXPECT_LT(m.hysteresis_rad, xa + 0.07);
 }
 
+// Feeds the monitor relay half-periods of given polarity and duration, the input a cosine arc
+// from +-x_a through the peak +-amp to -+x_a (the shape a relay loop gives), a compass sample
+// every step.
+class HalfPeriodFeeder {
+ public:
+  HalfPeriodFeeder(OscillationMonitor& mon, double amp, double xa, double dt = 0.125)
+      : mon_(mon), amp_(amp), xa_(xa), dt_(dt) {}
+  void feed(int polarity, double duration_s) {
+    const double th0 = -std::acos(xa_ / amp_), th1 = std::acos(-xa_ / amp_);
+    const int steps = static_cast<int>(std::lround(duration_s / dt_));
+    for (int k = 0; k < steps; ++k) {
+      const double th = th0 + (th1 - th0) * k / steps;
+      mon_.update(polarity * amp_ * std::cos(th), polarity, dt_);
+    }
+  }
+  // Alternating polarities from +1, one per duration.
+  void feed_all(std::initializer_list<double> durations_s) {
+    for (double d : durations_s) {
+      feed(polarity_, d);
+      polarity_ = -polarity_;
+    }
+  }
+
+ private:
+  OscillationMonitor& mon_;
+  double amp_, xa_, dt_;
+  int polarity_ = 1;
+};
+
+TEST(OscillationMonitor, TimeLimitCountsTheCurrentConsistentRun) {
+  MonitorConfig cfg;
+  cfg.time_limit_s = 60.0;
+  cfg.time_limit_periods = 0.0;
+  cfg.stall_half_periods = 0.0;
+  OscillationMonitor mon(cfg);
+  mon.start(10.0, 0.0, 1);
+  HalfPeriodFeeder f(mon, 0.3, 0.15);
+  // Discarded 3 s, then 10, 5, 5, 5, 5: pair periods 15, 10, 10, 10.
+  f.feed_all({3.0, 10.0, 5.0, 5.0, 5.0, 5.0});
+  mon.update(0.15, 1, 0.125);  // records the last 5 s half-period
+  ASSERT_EQ(mon.progress().phase, MonitorPhase::kCollecting);
+  EXPECT_EQ(mon.progress().collected, 4);
+  EXPECT_EQ(mon.progress().consistent, 3);
+  EXPECT_NEAR(mon.progress().spread_period, 2.5 / 11.25, 1e-12);
+  for (int k = 0; k < 8 * 40 && mon.progress().phase == MonitorPhase::kCollecting; ++k) {
+    mon.update(0.0, 1, 0.125);
+  }
+  EXPECT_EQ(mon.progress().failure, MonitorFailure::kTimeLimit);
+  EXPECT_NEAR(mon.progress().elapsed_s, 60.125, 1e-9);
+  EXPECT_EQ(mon.progress().reason,
+            "time limit 60 s reached: 3 of 5 consistent half-period pairs (spread over the last "
+            "4: period 22.2 %, amplitude 0.0 %, x_a* 0.0 %; threshold 10.0 %)");
+
+  // Before any pair there is no spread to give.
+  OscillationMonitor early(cfg);
+  early.start(10.0, 0.0, 1);
+  for (int k = 0; k < 8 * 61; ++k) early.update(0.01, 1, 0.125);
+  EXPECT_EQ(early.progress().reason,
+            "time limit 60 s reached: 0 of 5 consistent half-period pairs (0 recorded, too few "
+            "for a spread)");
+}
+
+TEST(OscillationMonitor, TimeLimitInPeriodsOfTheMeasuredPeriod) {
+  MonitorConfig cfg;
+  cfg.time_limit_periods = 3.0;  // the least N = 5 allows: (5 + 1) / 2
+  cfg.stall_half_periods = 0.0;
+  OscillationMonitor mon(cfg);
+  mon.start(10.0, 0.0, 1);
+  EXPECT_DOUBLE_EQ(mon.progress().time_limit_s, 300.0);  // T not known yet
+  HalfPeriodFeeder f(mon, 0.3, 0.15);
+  // Pair periods alternate 10, 12, 14, 12: never consistent at 10 %.
+  for (int k = 0; k < 10 && mon.progress().phase == MonitorPhase::kCollecting; ++k) {
+    f.feed_all({5.0, 5.0, 7.0, 7.0});
+  }
+  const MonitorProgress& p = mon.progress();
+  ASSERT_EQ(p.failure, MonitorFailure::kTimeLimit) << p.reason;
+  EXPECT_LT(p.time_limit_s, 3.0 * 14.0);
+  EXPECT_GT(p.time_limit_s, 3.0 * 10.0);
+  EXPECT_GT(p.elapsed_s, p.time_limit_s);
+  std::ostringstream head;
+  head << std::fixed << std::setprecision(1) << "time limit 3 periods (" << p.time_limit_s
+       << " s at the measured T of " << p.time_limit_s / 3.0 << " s) reached: " << p.consistent
+       << " of 5 consistent half-period pairs (spread over the last " << p.collected << ": period ";
+  EXPECT_EQ(p.reason.rfind(head.str(), 0), 0u) << p.reason << "\n" << head.str();
+}
+
+TEST(OscillationMonitor, NoSwitchWithinThreeExpectedHalfPeriodsEndsIt) {
+  MonitorConfig cfg;
+  OscillationMonitor mon(cfg);
+  mon.start(15.71, 0.0, 1, 7.5);
+  EXPECT_DOUBLE_EQ(mon.progress().expected_half_period_s, 7.5);
+  int steps = 0;
+  while (mon.progress().phase == MonitorPhase::kCollecting && steps < 8 * 60) {
+    mon.update(deg_to_rad(20.0), 1, 0.125);  // the relay pushes, the heading does not come
+    ++steps;
+  }
+  EXPECT_EQ(mon.progress().failure, MonitorFailure::kStalled);
+  EXPECT_EQ(steps, 181);  // 22.5 s is not yet more than 3 x 7.5 s
+  EXPECT_EQ(mon.progress().reason,
+            "no relay switch for 22.6 s (3 x the expected half-period of 7.5 s): the relay "
+            "torque C = 15.71 V rad is too weak against the disturbance; heading error 20.0 deg");
+
+  // Between switches it measures against the longer of the prediction and the half-periods
+  // of the same polarity already measured.
+  OscillationMonitor later(cfg);
+  later.start(15.71, 0.0, 1, 3.0);
+  HalfPeriodFeeder f(later, 0.3, 0.15);
+  f.feed_all({2.0, 8.0, 8.0, 8.0, 8.0});  // halves of 8 s: then 3 x 8 = 24 s allowed
+  f.feed(-1, 23.5);
+  EXPECT_EQ(later.progress().phase, MonitorPhase::kCollecting) << later.progress().reason;
+  f.feed(-1, 1.0);
+  EXPECT_EQ(later.progress().failure, MonitorFailure::kStalled);
+  EXPECT_NE(later.progress().reason.find(
+                "no relay switch for 24.1 s (3 x the expected half-period of 8.0 s)"),
+            std::string::npos)
+      << later.progress().reason;
+
+  // No expectation given: no such check.
+  OscillationMonitor off(cfg);
+  off.start(15.71, 0.0, 1);
+  for (int k = 0; k < 8 * 301; ++k) off.update(deg_to_rad(20.0), 1, 0.125);
+  EXPECT_EQ(off.progress().failure, MonitorFailure::kTimeLimit);
+}
+
+TEST(OscillationMonitor, LopsidedOscillationEndsAtTheSecondConsistentPair) {
+  MonitorConfig cfg;
+  OscillationMonitor mon(cfg);
+  mon.start(15.71, 0.0, 1);
+  HalfPeriodFeeder f(mon, 0.3, 0.15);
+  f.feed_all({2.0, 10.0, 3.0, 10.0});
+  EXPECT_EQ(mon.progress().phase, MonitorPhase::kCollecting);  // one pair so far
+  f.feed(1, 0.125);  // the switch that records the second 10 s low half: the second pair
+  EXPECT_EQ(mon.progress().failure, MonitorFailure::kLopsided);
+  EXPECT_EQ(mon.progress().consistent, 2);
+  EXPECT_EQ(mon.progress().reason,
+            "oscillation too lopsided to identify: T_L / T_H = 3.33 (T_H 3.0 s, T_L 10.0 s) "
+            "over the last 2 consistent half-period pairs, above the limit of 3: the "
+            "disturbance is too strong for the relay torque C = 15.71 V rad");
+  // A ratio within the limit converges.
+  OscillationMonitor even(cfg);
+  even.start(15.71, 0.0, 1);
+  HalfPeriodFeeder g(even, 0.3, 0.15);
+  for (int k = 0; k < 4; ++k) g.feed_all({4.0, 11.0});
+  EXPECT_EQ(even.progress().phase, MonitorPhase::kConverged) << even.progress().reason;
+}
+
+TEST(OscillationMonitor, BiasTorqueBeyondItsFractionOfCEndsIt) {
+  MonitorConfig cfg;
+  cfg.max_time_ratio = 0.0;  // off, to reach the bias test
+  OscillationMonitor mon(cfg);
+  mon.start(15.71, 0.0, 1);
+  HalfPeriodFeeder f(mon, 0.3, 0.15);
+  f.feed_all({2.0, 30.0, 2.0, 30.0});
+  f.feed(1, 0.125);
+  const MonitorProgress& p = mon.progress();
+  ASSERT_EQ(p.failure, MonitorFailure::kLopsided) << p.reason;
+  const OscillationMeasurement m = mon.measurement(2);
+  const Result<IdentifiedParameters> id = identify(m);
+  ASSERT_TRUE(id.ok()) << id.error();
+  EXPECT_NEAR(id->bias_torque_eq4, 15.71 * 28.0 / 32.0, 1e-9);  // eq. (4): 0.875 C
+  EXPECT_GT(std::abs(id->bias_torque), 0.8 * 15.71);
+  std::ostringstream want;
+  want << std::fixed << std::setprecision(2) << "bias torque too large: tau* = " << id->bias_torque
+       << " V rad (eq. 4 with the drag balance) over the last 2 consistent half-period pairs is "
+       << std::setprecision(0) << 100.0 * std::abs(id->bias_torque) / 15.71
+       << " % of the relay torque C = 15.71 V rad, above the limit of 80 %";
+  EXPECT_EQ(p.reason, want.str());
+}
+
 TEST(OscillationMonitor, GivesUpOnTimeLimitAndSafetyBandWithAReason) {
   MonitorConfig cfg;
   cfg.time_limit_s = 10.0;
@@ -135,7 +309,7 @@ TEST(OscillationMonitor, GivesUpOnTimeLimitAndSafetyBandWithAReason) {
   for (int k = 0; k < 100; ++k) mon.update(0.01, 1, 0.125);
   EXPECT_EQ(mon.progress().phase, MonitorPhase::kFailed);
   EXPECT_EQ(mon.progress().failure, MonitorFailure::kTimeLimit);
-  EXPECT_NE(mon.progress().reason.find("time limit of 10 s"), std::string::npos);
+  EXPECT_NE(mon.progress().reason.find("time limit 10 s reached"), std::string::npos);
 
   OscillationMonitor band(MonitorConfig{});
   band.start(10.0, 0.0, 1);
@@ -151,6 +325,37 @@ TEST(OscillationMonitor, RejectsBadConfig) {
   cfg = {};
   cfg.max_relative_spread = 0.0;
   EXPECT_THROW(OscillationMonitor{cfg}, std::invalid_argument);
+  const auto message = [](const std::function<void(MonitorConfig&)>& edit) {
+    MonitorConfig c;
+    edit(c);
+    try {
+      c.validate();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message([](MonitorConfig& c) { c.time_limit_periods = 2.5; }),
+            "experiment: time_limit_periods must be 0 (off) or in [3.0, 100] "
+            "((half_periods_required + 1) / 2), got 2.5");
+  EXPECT_NE(message([](MonitorConfig& c) {
+              c.required = 10;
+              c.time_limit_periods = 5.0;
+            }).find("must be 0 (off) or in [5.5, 100]"),
+            std::string::npos);
+  EXPECT_EQ(message([](MonitorConfig& c) { c.stall_half_periods = 1.0; }),
+            "experiment: stall_half_periods must be 0 (off) or in (1, 100], got 1");
+  EXPECT_EQ(message([](MonitorConfig& c) { c.max_time_ratio = NAN; }),
+            "experiment: max_time_ratio must be 0 (off) or in (1, 100], got nan");
+  EXPECT_EQ(message([](MonitorConfig& c) { c.max_bias_fraction = 0.0; }),
+            "experiment: max_bias_fraction must be in (0, 1], got 0");
+  EXPECT_EQ(message([](MonitorConfig& c) {
+              c.time_limit_periods = 0.0;
+              c.stall_half_periods = 0.0;
+              c.max_time_ratio = 0.0;
+              c.max_bias_fraction = 1.0;
+            }),
+            "");
 }
 
 // Autopilot modes and safety, on the simulated vessel.

@@ -12,6 +12,11 @@
 // The extreme of a half-period is the vertex of a parabola fitted to the compass samples
 // around the largest one: with constant torque and r ~ 0 at the turn the heading is close to
 // parabolic there, and the fit removes the upward bias that noise gives a sample maximum.
+//
+// It ends an experiment that cannot work as early as it can tell, with a reason: no relay
+// switch within a few expected half-periods (the relay does not overcome the disturbance), an
+// oscillation too lopsided for the describing function (T_H / T_L, or the bias torque of
+// eq. (4) against C), and the time limits, in seconds and in periods of the measured T.
 #pragma once
 
 #include <array>
@@ -29,12 +34,30 @@ struct MonitorConfig {
   double max_relative_spread = 0.10;  // relative standard deviation threshold
   double time_limit_s = 300.0;      // the experiment gives up after this
   double safety_band_rad = 1.05;    // |relay input| beyond this aborts (60 deg)
+  // Gives up after this many periods of the measured T (0: off); at least (N + 1) / 2, the
+  // least a converging experiment needs.
+  double time_limit_periods = 8.0;
+  // No relay switch for this many expected half-periods ends it (0: off; else > 1).
+  double stall_half_periods = 3.0;
+  // max(T_H / T_L, T_L / T_H) over the consistent run beyond this ends it (0: off; else > 1).
+  double max_time_ratio = 3.0;
+  // |tau*| over the consistent run beyond this fraction of C ends it, in (0, 1]; the autopilot
+  // also refuses an experiment whose model's bias is already beyond it.
+  double max_bias_fraction = 0.8;
 
   void validate() const;            // throws std::invalid_argument naming the field
 };
 
 enum class MonitorPhase { kIdle, kCollecting, kConverged, kFailed };
-enum class MonitorFailure { kNone, kTimeLimit, kSafetyBand, kAborted, kInconsistent };
+enum class MonitorFailure {
+  kNone,
+  kTimeLimit,
+  kSafetyBand,
+  kAborted,
+  kInconsistent,
+  kStalled,   // no relay switch within stall_half_periods expected half-periods
+  kLopsided,  // time ratio or bias torque beyond its limit
+};
 
 struct HalfPeriod {
   int polarity = 0;                 // relay state during it: +1 / -1
@@ -50,13 +73,15 @@ struct MonitorProgress {
   std::string reason;               // empty unless failed
   int half_periods = 0;             // recorded since the start (discarded one excluded)
   int collected = 0;                // measurements in the window, 0..required
+  int consistent = 0;               // the newest of them that are consistent together
   int required = 0;
   double spread_amplitude = 0.0;    // relative standard deviations over the window
   double spread_period = 0.0;
   double spread_hysteresis = 0.0;
   double threshold = 0.0;
   double elapsed_s = 0.0;
-  double time_limit_s = 0.0;
+  double time_limit_s = 0.0;        // the limit in force: time_limit_s, or fewer periods of T
+  double expected_half_period_s = 0.0;  // given at start; 0 when unknown
 };
 
 class OscillationMonitor {
@@ -64,7 +89,13 @@ class OscillationMonitor {
   explicit OscillationMonitor(const MonitorConfig& config = {});
 
   // Begins a new experiment with relay torque C (for the measurement it reports).
-  void start(double relay_torque, double relay_input_rad, int relay_state);
+  // `expected_half_period_s` (e.g. predict_oscillation()'s) arms the no-switch check; 0 or
+  // not finite leaves it off.
+  void start(double relay_torque, double relay_input_rad, int relay_state,
+             double expected_half_period_s);
+  void start(double relay_torque, double relay_input_rad, int relay_state) {
+    start(relay_torque, relay_input_rad, relay_state, 0.0);
+  }
   void stop();  // back to idle, keeps nothing
   // Ends a collecting experiment as failed (kAborted) with a reason; keeps the history.
   void abort(MonitorFailure failure, std::string reason);
@@ -77,17 +108,23 @@ class OscillationMonitor {
   const MonitorProgress& progress() const { return progress_; }
   // Averages over the converged window; valid once phase is kConverged.
   OscillationMeasurement measurement() const;
+  // The same over the newest `pairs` measurements only (pairs + 1 half-periods).
+  OscillationMeasurement measurement(int pairs) const;
   const std::deque<HalfPeriod>& history() const { return history_; }
 
  private:
   void record(const HalfPeriod& hp);
   double fitted_extreme(int polarity, double raw_extreme, double duration_s) const;
   void evaluate();
+  bool check_lopsided();
+  double expected_half_period(int polarity) const;
+  std::string window_summary() const;
   void fail(MonitorFailure failure, std::string reason);
 
   MonitorConfig config_;
   MonitorProgress progress_;
   double relay_torque_ = 0.0;
+  double expected_half_period_s_ = 0.0;
   int state_ = 0;
   double current_duration_s_ = 0.0;
   double current_extreme_rad_ = 0.0;
@@ -98,6 +135,7 @@ class OscillationMonitor {
   std::size_t recent_count_ = 0;
   bool first_discarded_ = false;
   std::deque<HalfPeriod> history_;  // the last required + 1 half-periods
+  double mean_period_s_ = 0.0;      // over the window; 0 before the first pair
 };
 
 }  // namespace helmtune
