@@ -19,6 +19,14 @@ std::string format_deg(double rad) {
   return s.str();
 }
 
+std::string fixed(double v, int digits) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+
 }  // namespace
 
 const char* to_string(Mode mode) {
@@ -72,6 +80,9 @@ void AutopilotConfig::validate() const {
   }
   if (!(compass_delay_s >= 0.0 && compass_delay_s <= 5.0)) {
     fail("compass_delay_s", compass_delay_s, "in [0, 5]");
+  }
+  if (!(compass_rate_hz > 0.0 && compass_rate_hz <= 1000.0)) {
+    fail("compass_rate_hz", compass_rate_hz, "in (0, 1000]");
   }
   prior_model.validate();
   initial_gains.validate();
@@ -311,6 +322,35 @@ std::string Autopilot::start_experiment(const ExperimentParams& params) {
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
+  const double torque = config_.propeller_n2 * params.relay_rudder_rad;  // C
+  if (params.hysteresis_rad < 3.0 * config_.compass_noise_std_rad) {
+    return "hysteresis " + format_deg(params.hysteresis_rad) +
+           " is below 3 x the compass noise standard deviation (3 x " +
+           fixed(rad_to_deg(config_.compass_noise_std_rad), 2) +
+           " deg = " + format_deg(3.0 * config_.compass_noise_std_rad) +
+           "): noise alone would switch the relay";
+  }
+  const double bias = std::abs(active_model_.bias_torque);
+  const double fraction = params.monitor.max_bias_fraction;
+  if (bias >= fraction * torque) {
+    const double needed_rad = bias / (fraction * config_.propeller_n2);
+    return "relay torque C = " + fixed(torque, 2) + " V rad (relay " +
+           format_deg(params.relay_rudder_rad) + " x n^2 " + fixed(config_.propeller_n2, 1) +
+           " V) is not above the active model's bias torque |tau*| = " + fixed(bias, 2) +
+           " V rad with margin: |tau*| must be below " + fixed(100.0 * fraction, 0) + " % of C; " +
+           (needed_rad < config_.rudder_max_rad
+                ? "use a relay above " + format_deg(needed_rad)
+                : "no relay within the rudder limit of " + format_deg(config_.rudder_max_rad) +
+                      " has it");
+  }
+  const Result<PredictedOscillation> expected = expected_oscillation(params);
+  if (expected.ok() && expected->amplitude_rad >= params.monitor.safety_band_rad) {
+    return "expected oscillation amplitude X_m = " + format_deg(expected->amplitude_rad) +
+           " (describing function of the active model I_r " + fixed(active_model_.inertia, 1) +
+           ", k_rr " + fixed(active_model_.quadratic_drag, 1) + " with relay " +
+           format_deg(params.relay_rudder_rad) + ", x_a " + format_deg(params.hysteresis_rad) +
+           ") is at or above the safety band of " + format_deg(params.monitor.safety_band_rad);
+  }
   const double reference =
       mode_ == Mode::kHeadingHold ? reference_rad_ : wrap_2pi(last_compass_heading_rad_);
   const double e = heading_error(reference, last_compass_heading_rad_);
@@ -324,12 +364,29 @@ std::string Autopilot::start_experiment(const ExperimentParams& params) {
   reference_rad_ = reference;
   relay_->reset(e);
   record_.start(now_s_, reference_rad_, rudder_rad_, actuator_model());
-  monitor_.start(config_.propeller_n2 * params.relay_rudder_rad, e, relay_->state());
+  expectation_.reset();
+  if (expected.ok()) expectation_ = *expected;
+  monitor_.start(torque, e, relay_->state(), expected.ok() ? expected->half_period_s : 0.0);
   ++experiment_id_;
   experiment_progressed_ = true;
   change_mode(Mode::kSelfOscillation, "experiment " + std::to_string(experiment_id_) +
                                           " about " + format_deg(reference_rad_));
+  if (!expected.ok()) {
+    event(AutopilotEvent::Severity::kWarning, expected.error() +
+                                                  ": the no-switch check of experiment " +
+                                                  std::to_string(experiment_id_) + " is off");
+  }
   return {};
+}
+
+Result<PredictedOscillation> Autopilot::expected_oscillation(const ExperimentParams& params) const {
+  // The loop lags by the compass latency, half a compass sample (the switch lands on the
+  // first sample past x_a) and half the servo's slew from -relay to +relay (the delay of its
+  // trapezoid's first harmonic).
+  const double delay_s = config_.compass_delay_s + 0.5 / config_.compass_rate_hz +
+                         params.relay_rudder_rad / config_.rudder_rate_rps;
+  return predict_oscillation(active_model_, config_.propeller_n2 * params.relay_rudder_rad,
+                             params.hysteresis_rad, delay_s);
 }
 
 std::string Autopilot::abort_experiment(const std::string& why) {

@@ -18,6 +18,7 @@
 #include "helmtune/estimators.hpp"
 #include "helmtune/experiment_record.hpp"
 #include "helmtune/heading_controller.hpp"
+#include "helmtune/identification.hpp"
 #include "helmtune/oscillation_monitor.hpp"
 #include "helmtune/relay.hpp"
 
@@ -42,6 +43,7 @@ struct AutopilotConfig {
   double rudder_max_rad = 0.611;      // 35 deg
   double rudder_rate_rps = 0.6981317;  // servo slew limit (40 deg/s), for the experiment record
   double compass_delay_s = 0.0;       // compass latency, for the experiment record
+  double compass_rate_hz = 2.0;       // compass sample rate, for the expected oscillation
   double compass_stale_s = 2.0;       // older than this: failsafe
   double max_step_s = 0.5;            // dt between steps is clamped to [0, max_step_s]
   EstimatorKind estimator = EstimatorKind::kKalman;
@@ -104,6 +106,9 @@ class Autopilot {
   // Commands. Each either applies completely and returns an empty string, or changes
   // nothing and returns the reason it was refused.
   std::string set_heading(double reference_rad);      // enters heading hold
+  // Also refused, with the numbers, when it cannot work: a hysteresis below 3 x the compass
+  // noise, an oscillation the active model expects at or beyond the safety band, or a relay
+  // torque C whose margin over the model's |bias| is below monitor.max_bias_fraction.
   std::string start_experiment(const ExperimentParams& params);
   std::string abort_experiment(const std::string& why);
   std::string set_idle();
@@ -131,6 +136,11 @@ class Autopilot {
   OscillationMeasurement experiment_measurement() const { return monitor_.measurement(); }
   std::uint32_t experiment_id() const { return experiment_id_; }
   const ExperimentParams& experiment_params() const { return experiment_; }
+  // What the active model predicts for these params on this loop (compass and servo lags
+  // included); an error when it predicts no steady oscillation.
+  Result<PredictedOscillation> expected_oscillation(const ExperimentParams& params) const;
+  // The prediction the running (or last) experiment started with, if there was one.
+  const std::optional<PredictedOscillation>& experiment_expectation() const { return expectation_; }
   // The last experiment's compass samples and applied rudder, for the refined identification.
   const ExperimentRecord& experiment_record() const { return record_; }
   ActuatorModel actuator_model() const;
@@ -161,6 +171,7 @@ class Autopilot {
   std::unique_ptr<Relay> relay_;
   ExperimentParams experiment_;
   std::uint32_t experiment_id_ = 0;
+  std::optional<PredictedOscillation> expectation_;
   bool experiment_progressed_ = false;
   ExperimentRecord record_;
   double reported_rudder_rad_ = std::numeric_limits<double>::quiet_NaN();
