@@ -16,6 +16,7 @@
 #include "helmtune/agent/config.hpp"
 #include "helmtune/angles.hpp"
 #include "helmtune/estimators.hpp"
+#include "helmtune/oscillation_monitor.hpp"
 #include "helmtune/trial.hpp"
 #include "helmtune/vessel_sim.hpp"
 
@@ -125,6 +126,11 @@ TEST_F(ConfigTest, CharlieMatchesTheReferenceVessel) {
                    ref_a.experiment.monitor.max_relative_spread);
   EXPECT_DOUBLE_EQ(a.experiment.monitor.time_limit_s, ref_a.experiment.monitor.time_limit_s);
   EXPECT_DOUBLE_EQ(a.experiment.monitor.safety_band_rad, deg_to_rad(60.0));
+  EXPECT_DOUBLE_EQ(a.experiment.monitor.time_limit_periods, 8.0);
+  EXPECT_DOUBLE_EQ(a.experiment.monitor.stall_half_periods, 3.0);
+  EXPECT_DOUBLE_EQ(a.experiment.monitor.max_time_ratio, 3.0);
+  EXPECT_DOUBLE_EQ(a.experiment.monitor.max_bias_fraction, 0.8);
+  EXPECT_DOUBLE_EQ(a.compass_rate_hz, c.simulation.compass.rate_hz);
   EXPECT_DOUBLE_EQ(a.design.omega_rps, ref_a.design.omega_rps);
   EXPECT_DOUBLE_EQ(a.design.inertia_margin, ref_a.design.inertia_margin);
   EXPECT_DOUBLE_EQ(a.design.drag_margin, ref_a.design.drag_margin);
@@ -274,6 +280,59 @@ TEST_F(ConfigTest, NegativeHysteresis) {
             file_ +
                 ": experiment.hysteresis_deg must be in (0, 60) (experiment.safety_band_deg), "
                 "got -10");
+}
+
+// The early-end checks of an experiment: 0 turns one off, other values have ranges.
+TEST_F(ConfigTest, ExperimentCheckKeys) {
+  const MonitorConfig defaults;
+  json file = charlie_json();
+  EXPECT_EQ(file["experiment"]["time_limit_periods"], defaults.time_limit_periods);
+  EXPECT_EQ(file["experiment"]["stall_half_periods"], defaults.stall_half_periods);
+  EXPECT_EQ(file["experiment"]["max_time_ratio"], defaults.max_time_ratio);
+  EXPECT_EQ(file["experiment"]["max_bias_fraction"], defaults.max_bias_fraction);
+  for (const char* key :
+       {"time_limit_periods", "stall_half_periods", "max_time_ratio", "max_bias_fraction"}) {
+    file["experiment"].erase(key);
+  }
+  const MonitorConfig absent =
+      parse_config(file.dump(), "inline.json").autopilot.experiment.monitor;
+  EXPECT_DOUBLE_EQ(absent.time_limit_periods, 8.0);
+  EXPECT_DOUBLE_EQ(absent.stall_half_periods, 3.0);
+  EXPECT_DOUBLE_EQ(absent.max_time_ratio, 3.0);
+  EXPECT_DOUBLE_EQ(absent.max_bias_fraction, 0.8);
+
+  file = charlie_json();
+  file["experiment"]["time_limit_periods"] = 0;
+  file["experiment"]["stall_half_periods"] = 0;
+  file["experiment"]["max_time_ratio"] = 0;
+  file["experiment"]["max_bias_fraction"] = 1;
+  const MonitorConfig off = parse_config(file.dump(), "inline.json").autopilot.experiment.monitor;
+  EXPECT_EQ(off.time_limit_periods, 0.0);
+  EXPECT_EQ(off.stall_half_periods, 0.0);
+  EXPECT_EQ(off.max_time_ratio, 0.0);
+  EXPECT_EQ(off.max_bias_fraction, 1.0);
+
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["time_limit_periods"] = 2.5; }),
+            file_ +
+                ": experiment.time_limit_periods must be 0 (off) or in [3, 100] "
+                "((experiment.consistent_measurements + 1) / 2), got 2.5");
+  EXPECT_EQ(error_for([](json& j) {
+              j["experiment"]["consistent_measurements"] = 20;
+              j["experiment"]["time_limit_periods"] = 8;
+            }),
+            file_ +
+                ": experiment.time_limit_periods must be 0 (off) or in [10.5, 100] "
+                "((experiment.consistent_measurements + 1) / 2), got 8");
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["stall_half_periods"] = 1; }),
+            file_ + ": experiment.stall_half_periods must be 0 (off) or in (1, 100], got 1");
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["max_time_ratio"] = -3; }),
+            file_ + ": experiment.max_time_ratio must be 0 (off) or in (1, 100], got -3");
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["max_time_ratio"] = "3"; }),
+            file_ + ": experiment.max_time_ratio must be a number, got \"3\"");
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["max_bias_fraction"] = 0; }),
+            file_ + ": experiment.max_bias_fraction must be in (0, 1], got 0");
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["max_bias_fraction"] = 1.2; }),
+            file_ + ": experiment.max_bias_fraction must be in (0, 1], got 1.2");
 }
 
 TEST_F(ConfigTest, BadVehicleId) {
@@ -511,6 +570,17 @@ TEST_F(ConfigTest, EveryRangeEndLoads) {
         j["experiment"]["consistent_measurements"] = 50;
         j["experiment"]["max_relative_spread"] = std::nextafter(1.0, 0.0);
         j["experiment"]["time_limit_s"] = 3600;
+        j["experiment"]["time_limit_periods"] = 100;
+        j["experiment"]["stall_half_periods"] = 100;
+        j["experiment"]["max_time_ratio"] = 100;
+        j["experiment"]["max_bias_fraction"] = 1;
+      },
+      [](json& j) {
+        j["experiment"]["consistent_measurements"] = 2;
+        j["experiment"]["time_limit_periods"] = 1.5;
+        j["experiment"]["stall_half_periods"] = std::nextafter(1.0, 2.0);
+        j["experiment"]["max_time_ratio"] = std::nextafter(1.0, 2.0);
+        j["experiment"]["max_bias_fraction"] = 5e-324;
       },
       [](json& j) {
         j["design"] = json{{"omega_rad_s", std::nextafter(10.0, 0.0)},

@@ -82,6 +82,9 @@ Interval open_closed(double lo, double hi, const std::string& note = {}) {
   return between(lo, true, hi, false, note);
 }
 Interval closed(double lo, double hi) { return between(lo, false, hi, false); }
+Interval closed_with_note(double lo, double hi, const std::string& note) {
+  return between(lo, false, hi, false, note);
+}
 Interval open(double lo, double hi, const std::string& note = {}) {
   return between(lo, true, hi, true, note);
 }
@@ -437,6 +440,14 @@ YawModel read_model(const Section& s, double torque, double step_s, const std::s
   return m;
 }
 
+// An optional key whose value 0 turns a check off; any other value must be in `allowed`.
+double zero_or(const Section& s, const char* key, double fallback, const Interval& allowed) {
+  if (!s.has(key)) return fallback;
+  const double v = s.number(key, Interval{});
+  if (v != 0.0 && !allowed.contains(v)) s.fail(key, "must be 0 (off) or " + allowed.text);
+  return v;
+}
+
 constexpr std::initializer_list<const char*> kModelKeys = {
     "inertia_v_rad_s2", "quadratic_drag_v_rad_s2", "linear_drag_v_rad_s", "bias_torque_v_rad"};
 
@@ -497,6 +508,7 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   const Section compass = top.section(
       "compass", {"rate_hz", "noise_std_deg", "quantisation_deg", "delay_s", "stale_s"});
   v.compass.rate_hz = compass.number("rate_hz", closed(0.1, 100.0));
+  a.compass_rate_hz = v.compass.rate_hz;  // for the oscillation it expects
   v.compass.noise_std_rad = deg_to_rad(compass.number("noise_std_deg", closed(0.01, 10.0)));
   a.compass_noise_std_rad = v.compass.noise_std_rad;
   v.compass.quantisation_rad = deg_to_rad(compass.number("quantisation_deg", closed(0.0, 10.0)));
@@ -514,9 +526,10 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
                                                          "the full rudder torque, propeller_n2_v "
                                                          "times rudder.max_deg in rad"));
 
-  const Section experiment =
-      top.section("experiment", {"relay_deg", "hysteresis_deg", "consistent_measurements",
-                                 "max_relative_spread", "time_limit_s", "safety_band_deg"});
+  const Section experiment = top.section(
+      "experiment", {"relay_deg", "hysteresis_deg", "consistent_measurements",
+                     "max_relative_spread", "time_limit_s", "safety_band_deg", "time_limit_periods",
+                     "stall_half_periods", "max_time_ratio", "max_bias_fraction"});
   MonitorConfig& monitor = a.experiment.monitor;
   const double safety_band_deg = experiment.number("safety_band_deg", open_closed(0.0, 180.0));
   monitor.safety_band_rad = deg_to_rad(safety_band_deg);
@@ -527,6 +540,17 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   monitor.required = static_cast<int>(experiment.integer("consistent_measurements", 2, 50));
   monitor.max_relative_spread = experiment.number("max_relative_spread", open(0.0, 1.0));
   monitor.time_limit_s = experiment.number("time_limit_s", open_closed(0.0, 3600.0));
+  // A converging experiment needs N + 1 half-periods after the discarded first one.
+  monitor.time_limit_periods =
+      zero_or(experiment, "time_limit_periods", monitor.time_limit_periods,
+              closed_with_note(0.5 * (monitor.required + 1), 100.0,
+                               "(experiment.consistent_measurements + 1) / 2"));
+  monitor.stall_half_periods = zero_or(experiment, "stall_half_periods", monitor.stall_half_periods,
+                                       open_closed(1.0, 100.0));
+  monitor.max_time_ratio =
+      zero_or(experiment, "max_time_ratio", monitor.max_time_ratio, open_closed(1.0, 100.0));
+  monitor.max_bias_fraction =
+      experiment.number_or("max_bias_fraction", monitor.max_bias_fraction, open_closed(0.0, 1.0));
 
   const Section design = top.section("design", {"omega_rad_s", "inertia_margin", "drag_margin"});
   // The design's own ranges, so that a setting that would make every design fail is refused
