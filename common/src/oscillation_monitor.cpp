@@ -62,13 +62,8 @@ void MonitorConfig::validate() const {
   if (!(safety_band_rad > 0.0 && safety_band_rad <= kPi)) {
     fail("safety_band_rad", safety_band_rad, "in (0, pi]");
   }
-  // A converging experiment needs N + 1 half-periods after the discarded first one.
-  const double min_periods = 0.5 * (required + 1);
-  if (!(time_limit_periods == 0.0 ||
-        (time_limit_periods >= min_periods && time_limit_periods <= 100.0))) {
-    const std::string allowed =
-        "0 (off) or in [" + fixed(min_periods, 1) + ", 100] ((half_periods_required + 1) / 2)";
-    fail("time_limit_periods", time_limit_periods, allowed.c_str());
+  if (!(time_limit_periods == 0.0 || (time_limit_periods >= 1.0 && time_limit_periods <= 100.0))) {
+    fail("time_limit_periods", time_limit_periods, "0 (off) or in [1, 100]");
   }
   if (!(stall_half_periods == 0.0 || (stall_half_periods > 1.0 && stall_half_periods <= 100.0))) {
     fail("stall_half_periods", stall_half_periods, "0 (off) or in (1, 100]");
@@ -115,6 +110,12 @@ void OscillationMonitor::start(double relay_torque, double relay_input_rad, int 
 void OscillationMonitor::stop() {
   history_.clear();
   progress_.phase = MonitorPhase::kIdle;
+}
+
+double OscillationMonitor::time_limit_periods() const {
+  // N + 1 half-periods after the discarded first one, and a period to spare.
+  if (config_.time_limit_periods <= 0.0) return 0.0;
+  return std::max(config_.time_limit_periods, 0.5 * (config_.required + 1) + 1.0);
 }
 
 double OscillationMonitor::expected_half_period(int polarity) const {
@@ -229,17 +230,17 @@ bool OscillationMonitor::update(double relay_input_rad, int relay_state, double 
 
   // The limit in force: seconds, or periods of the measured T once there is one.
   double limit_s = config_.time_limit_s;
+  const double periods = time_limit_periods();
   bool by_periods = false;
-  if (config_.time_limit_periods > 0.0 && mean_period_s_ > 0.0 &&
-      config_.time_limit_periods * mean_period_s_ < limit_s) {
-    limit_s = config_.time_limit_periods * mean_period_s_;
+  if (periods > 0.0 && mean_period_s_ > 0.0 && periods * mean_period_s_ < limit_s) {
+    limit_s = periods * mean_period_s_;
     by_periods = true;
   }
   progress_.time_limit_s = limit_s;
   if (progress_.elapsed_s > limit_s) {
     std::ostringstream msg;
     if (by_periods) {
-      msg << "time limit " << config_.time_limit_periods << " periods (" << fixed(limit_s, 1)
+      msg << "time limit " << periods << " periods (" << fixed(limit_s, 1)
           << " s at the measured T of " << fixed(mean_period_s_, 1) << " s) reached: ";
     } else {
       msg << "time limit " << config_.time_limit_s << " s reached: ";

@@ -196,7 +196,7 @@ TEST(OscillationMonitor, TimeLimitCountsTheCurrentConsistentRun) {
 
 TEST(OscillationMonitor, TimeLimitInPeriodsOfTheMeasuredPeriod) {
   MonitorConfig cfg;
-  cfg.time_limit_periods = 3.0;  // the least N = 5 allows: (5 + 1) / 2
+  cfg.time_limit_periods = 4.0;  // the least in force for N = 5: (5 + 1) / 2 + 1
   cfg.stall_half_periods = 0.0;
   OscillationMonitor mon(cfg);
   mon.start(10.0, 0.0, 1);
@@ -208,14 +208,27 @@ TEST(OscillationMonitor, TimeLimitInPeriodsOfTheMeasuredPeriod) {
   }
   const MonitorProgress& p = mon.progress();
   ASSERT_EQ(p.failure, MonitorFailure::kTimeLimit) << p.reason;
-  EXPECT_LT(p.time_limit_s, 3.0 * 14.0);
-  EXPECT_GT(p.time_limit_s, 3.0 * 10.0);
+  EXPECT_LT(p.time_limit_s, 4.0 * 14.0);
+  EXPECT_GT(p.time_limit_s, 4.0 * 10.0);
   EXPECT_GT(p.elapsed_s, p.time_limit_s);
   std::ostringstream head;
-  head << std::fixed << std::setprecision(1) << "time limit 3 periods (" << p.time_limit_s
-       << " s at the measured T of " << p.time_limit_s / 3.0 << " s) reached: " << p.consistent
+  head << std::fixed << std::setprecision(1) << "time limit 4 periods (" << p.time_limit_s
+       << " s at the measured T of " << p.time_limit_s / 4.0 << " s) reached: " << p.consistent
        << " of 5 consistent half-period pairs (spread over the last " << p.collected << ": period ";
   EXPECT_EQ(p.reason.rfind(head.str(), 0), 0u) << p.reason << "\n" << head.str();
+
+  // A larger N (from a command) raises the limit to (N + 1) / 2 + 1 periods: 6.5 for N = 10.
+  cfg.required = 10;
+  OscillationMonitor more(cfg);
+  more.start(10.0, 0.0, 1);
+  HalfPeriodFeeder g(more, 0.3, 0.15);
+  for (int k = 0; k < 10 && more.progress().phase == MonitorPhase::kCollecting; ++k) {
+    g.feed_all({5.0, 5.0, 7.0, 7.0});
+  }
+  ASSERT_EQ(more.progress().failure, MonitorFailure::kTimeLimit) << more.progress().reason;
+  EXPECT_EQ(more.progress().reason.rfind("time limit 6.5 periods (", 0), 0u)
+      << more.progress().reason;
+  EXPECT_GT(more.progress().time_limit_s, 6.5 * 10.0);
 }
 
 TEST(OscillationMonitor, NoSwitchWithinThreeExpectedHalfPeriodsEndsIt) {
@@ -335,14 +348,8 @@ TEST(OscillationMonitor, RejectsBadConfig) {
     }
     return std::string();
   };
-  EXPECT_EQ(message([](MonitorConfig& c) { c.time_limit_periods = 2.5; }),
-            "experiment: time_limit_periods must be 0 (off) or in [3.0, 100] "
-            "((half_periods_required + 1) / 2), got 2.5");
-  EXPECT_NE(message([](MonitorConfig& c) {
-              c.required = 10;
-              c.time_limit_periods = 5.0;
-            }).find("must be 0 (off) or in [5.5, 100]"),
-            std::string::npos);
+  EXPECT_EQ(message([](MonitorConfig& c) { c.time_limit_periods = 0.5; }),
+            "experiment: time_limit_periods must be 0 (off) or in [1, 100], got 0.5");
   EXPECT_EQ(message([](MonitorConfig& c) { c.stall_half_periods = 1.0; }),
             "experiment: stall_half_periods must be 0 (off) or in (1, 100], got 1");
   EXPECT_EQ(message([](MonitorConfig& c) { c.max_time_ratio = NAN; }),

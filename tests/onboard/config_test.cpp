@@ -312,17 +312,17 @@ TEST_F(ConfigTest, ExperimentCheckKeys) {
   EXPECT_EQ(off.max_time_ratio, 0.0);
   EXPECT_EQ(off.max_bias_fraction, 1.0);
 
-  EXPECT_EQ(error_for([](json& j) { j["experiment"]["time_limit_periods"] = 2.5; }),
+  EXPECT_EQ(error_for([](json& j) { j["experiment"]["time_limit_periods"] = 3.5; }),
             file_ +
-                ": experiment.time_limit_periods must be 0 (off) or in [3, 100] "
-                "((experiment.consistent_measurements + 1) / 2), got 2.5");
+                ": experiment.time_limit_periods must be 0 (off) or in [4, 100] "
+                "((experiment.consistent_measurements + 1) / 2 + 1), got 3.5");
   EXPECT_EQ(error_for([](json& j) {
               j["experiment"]["consistent_measurements"] = 20;
               j["experiment"]["time_limit_periods"] = 8;
             }),
             file_ +
-                ": experiment.time_limit_periods must be 0 (off) or in [10.5, 100] "
-                "((experiment.consistent_measurements + 1) / 2), got 8");
+                ": experiment.time_limit_periods must be 0 (off) or in [11.5, 100] "
+                "((experiment.consistent_measurements + 1) / 2 + 1), got 8");
   EXPECT_EQ(error_for([](json& j) { j["experiment"]["stall_half_periods"] = 1; }),
             file_ + ": experiment.stall_half_periods must be 0 (off) or in (1, 100], got 1");
   EXPECT_EQ(error_for([](json& j) { j["experiment"]["max_time_ratio"] = -3; }),
@@ -577,7 +577,7 @@ TEST_F(ConfigTest, EveryRangeEndLoads) {
       },
       [](json& j) {
         j["experiment"]["consistent_measurements"] = 2;
-        j["experiment"]["time_limit_periods"] = 1.5;
+        j["experiment"]["time_limit_periods"] = 2.5;
         j["experiment"]["stall_half_periods"] = std::nextafter(1.0, 2.0);
         j["experiment"]["max_time_ratio"] = std::nextafter(1.0, 2.0);
         j["experiment"]["max_bias_fraction"] = 5e-324;

@@ -34,8 +34,8 @@ struct MonitorConfig {
   double max_relative_spread = 0.10;  // relative standard deviation threshold
   double time_limit_s = 300.0;      // the experiment gives up after this
   double safety_band_rad = 1.05;    // |relay input| beyond this aborts (60 deg)
-  // Gives up after this many periods of the measured T (0: off); at least (N + 1) / 2, the
-  // least a converging experiment needs.
+  // Gives up after this many periods of the measured T (0: off), but never before
+  // (N + 1) / 2 + 1 of them: an N raised by a command still leaves one period to spare.
   double time_limit_periods = 8.0;
   // No relay switch for this many expected half-periods ends it (0: off; else > 1).
   double stall_half_periods = 3.0;
@@ -118,6 +118,7 @@ class OscillationMonitor {
   void evaluate();
   bool check_lopsided();
   double expected_half_period(int polarity) const;
+  double time_limit_periods() const;  // in force: the configured one, raised to fit N
   std::string window_summary() const;
   void fail(MonitorFailure failure, std::string reason);
 

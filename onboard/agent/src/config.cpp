@@ -82,9 +82,6 @@ Interval open_closed(double lo, double hi, const std::string& note = {}) {
   return between(lo, true, hi, false, note);
 }
 Interval closed(double lo, double hi) { return between(lo, false, hi, false); }
-Interval closed_with_note(double lo, double hi, const std::string& note) {
-  return between(lo, false, hi, false, note);
-}
 Interval open(double lo, double hi, const std::string& note = {}) {
   return between(lo, true, hi, true, note);
 }
@@ -540,11 +537,12 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   monitor.required = static_cast<int>(experiment.integer("consistent_measurements", 2, 50));
   monitor.max_relative_spread = experiment.number("max_relative_spread", open(0.0, 1.0));
   monitor.time_limit_s = experiment.number("time_limit_s", open_closed(0.0, 3600.0));
-  // A converging experiment needs N + 1 half-periods after the discarded first one.
+  // N + 1 half-periods after the discarded first one, and a period to spare: the least the
+  // monitor keeps in force.
   monitor.time_limit_periods =
       zero_or(experiment, "time_limit_periods", monitor.time_limit_periods,
-              closed_with_note(0.5 * (monitor.required + 1), 100.0,
-                               "(experiment.consistent_measurements + 1) / 2"));
+              between(0.5 * (monitor.required + 1) + 1.0, false, 100.0, false,
+                      "(experiment.consistent_measurements + 1) / 2 + 1"));
   monitor.stall_half_periods = zero_or(experiment, "stall_half_periods", monitor.stall_half_periods,
                                        open_closed(1.0, 100.0));
   monitor.max_time_ratio =
