@@ -335,12 +335,13 @@ void OscillationMonitor::evaluate() {
 
 bool OscillationMonitor::check_lopsided() {
   const int run = progress_.consistent;
-  if (run < 2) return false;
+  if (run < 1) return false;
   const OscillationMeasurement m = measurement(run);
   if (!(m.time_high_s > 0.0 && m.time_low_s > 0.0)) return false;
   const double ratio = std::max(m.time_high_s / m.time_low_s, m.time_low_s / m.time_high_s);
   const std::string over =
-      " over the last " + std::to_string(run) + " consistent half-period pairs";
+      run == 1 ? std::string(" over the last half-period pair")
+               : " over the last " + std::to_string(run) + " consistent half-period pairs";
   if (config_.max_time_ratio > 0.0 && ratio > config_.max_time_ratio) {
     std::ostringstream msg;
     msg << "oscillation too lopsided to identify: "

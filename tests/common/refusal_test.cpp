@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <iomanip>
 #include <sstream>
 #include <string>
@@ -40,6 +41,7 @@ struct Outcome {
   OscillationMeasurement measurement;
   double longest_half_s = 0.0;   // longest time between relay switches (or to the end)
   double expected_half_s = 0.0;  // the prediction the experiment started with
+  double worst_ratio = 0.0;      // max(T_H / T_L, T_L / T_H) of the window at any record
 };
 
 // Heading hold on 90 deg for 30 s, then the experiment until it ends.
@@ -58,6 +60,11 @@ Outcome run(const VesselSimConfig& v, const AutopilotConfig& a) {
   for (int k = 0; k < 8 * 400 && ap.mode() == Mode::kSelfOscillation; ++k) {
     trial.step();
     since += trial.control_period_s();
+    const OscillationMeasurement w = ap.experiment_measurement();
+    if (ap.experiment_progressed() && w.time_high_s > 0.0 && w.time_low_s > 0.0) {
+      out.worst_ratio = std::max(
+          out.worst_ratio, std::max(w.time_high_s / w.time_low_s, w.time_low_s / w.time_high_s));
+    }
     if (ap.mode() == Mode::kSelfOscillation && ap.telemetry().relay_state != state) {
       state = ap.telemetry().relay_state;
       out.longest_half_s = std::max(out.longest_half_s, since);
@@ -166,17 +173,21 @@ TEST(ExperimentEarlyEnd, ShippedPlantNeverTripsAnyCheck) {
     const OscillationMeasurement& x = o.measurement;
     const double period = x.time_high_s + x.time_low_s;
     worst_half = std::max(worst_half, o.longest_half_s / o.expected_half_s);
-    worst_ratio =
-        std::max(worst_ratio, std::max(x.time_high_s / x.time_low_s, x.time_low_s / x.time_high_s));
-    worst_bias =
-        std::max(worst_bias, std::abs(x.relay_torque * (x.time_low_s - x.time_high_s) / period) /
-                                 x.relay_torque);
+    worst_ratio = std::max(worst_ratio, o.worst_ratio);
+    const Result<IdentifiedParameters> id = identify(x);  // tau* as the bias test takes it
+    ASSERT_TRUE(id.ok()) << id.error();
+    worst_bias = std::max(worst_bias, std::abs(id->bias_torque) / x.relay_torque);
     worst_periods = std::max(worst_periods, o.progress.elapsed_s / period);
   }
   EXPECT_EQ(converged, 100);
-  // Measured: 1.28, 1.15, 0.07 (eq. 4 alone) and 4.24 against the limits 3, 3, 0.8 and 8.
+  std::printf(
+      "shipped plant, 100 seeds: %d converged; worst longest half-period %.2f x expected, "
+      "T ratio %.3f, |tau*| %.3f C, %.2f periods\n",
+      converged, worst_half, worst_ratio, worst_bias, worst_periods);
+  // Measured: 1.28, 1.20 (the first pair; 1.15 over the converged windows), 0.08 and 4.24
+  // against the limits 3, 3, 0.8 and 8.
   EXPECT_LT(worst_half, 1.5);
-  EXPECT_LT(worst_ratio, 1.25);
+  EXPECT_LT(worst_ratio, 1.3);
   EXPECT_LT(worst_bias, 0.10);
   EXPECT_LT(worst_periods, 5.0);
 }
@@ -188,9 +199,11 @@ VesselSimConfig with_bias(std::uint64_t seed, double fraction_of_c) {
 }
 
 TEST(ExperimentEarlyEnd, BiasOfOneCStopsTheSwitchingAndSaysSo) {
+  double latest_s = 0.0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     const Outcome o = run(with_bias(seed, 1.0), charlie_autopilot());
     ASSERT_EQ(o.refusal, "");
+    latest_s = std::max(latest_s, o.progress.elapsed_s);
     EXPECT_FALSE(o.converged);
     EXPECT_EQ(o.progress.failure, MonitorFailure::kStalled) << o.progress.reason;
     EXPECT_EQ(o.progress.reason.rfind("no relay switch for ", 0), 0u) << o.progress.reason;
@@ -202,12 +215,15 @@ TEST(ExperimentEarlyEnd, BiasOfOneCStopsTheSwitchingAndSaysSo) {
     // Three predicted half-periods after the last switch, not the 300 s time limit.
     EXPECT_LT(o.progress.elapsed_s, 40.0);
   }
+  std::printf("bias 1.0 C, 20 seeds: all ended by %.1f s\n", latest_s);
 }
 
 TEST(ExperimentEarlyEnd, BiasOfOnePointTwoCSaysTheRelayIsTooWeak) {
+  double latest_s = 0.0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     const Outcome o = run(with_bias(seed, 1.2), charlie_autopilot());
     ASSERT_EQ(o.refusal, "");
+    latest_s = std::max(latest_s, o.progress.elapsed_s);
     EXPECT_FALSE(o.converged);
     // It drifts out of the band (or stops switching) while the relay pushes back.
     EXPECT_TRUE(o.progress.failure == MonitorFailure::kSafetyBand ||
@@ -219,12 +235,15 @@ TEST(ExperimentEarlyEnd, BiasOfOnePointTwoCSaysTheRelayIsTooWeak) {
         << o.progress.reason;
     EXPECT_LT(o.progress.elapsed_s, 40.0);
   }
+  std::printf("bias 1.2 C, 20 seeds: all ended by %.1f s\n", latest_s);
 }
 
 TEST(ExperimentEarlyEnd, BiasOfZeroPointSevenCIsTooLopsided) {
+  double latest_s = 0.0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     const Outcome o = run(with_bias(seed, 0.7), charlie_autopilot());
     ASSERT_EQ(o.refusal, "");
+    latest_s = std::max(latest_s, o.progress.elapsed_s);
     EXPECT_FALSE(o.converged);
     EXPECT_EQ(o.progress.failure, MonitorFailure::kLopsided) << o.progress.reason;
     EXPECT_EQ(o.progress.reason.rfind("oscillation too lopsided to identify: T_L / T_H = ", 0), 0u)
@@ -235,15 +254,18 @@ TEST(ExperimentEarlyEnd, BiasOfZeroPointSevenCIsTooLopsided) {
     EXPECT_LT(ratio, 4.5);
     EXPECT_LT(o.progress.elapsed_s, 65.0);
   }
+  std::printf("bias 0.7 C, 20 seeds: all ended by %.1f s\n", latest_s);
 }
 
 TEST(ExperimentEarlyEnd, BiasTestNamesTheBiasWhenTheRatioTestIsOff) {
   AutopilotConfig a = charlie_autopilot();
   a.experiment.monitor.max_time_ratio = 0.0;
   a.experiment.monitor.stall_half_periods = 0.0;
+  double latest_s = 0.0;
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     const Outcome o = run(with_bias(seed, 0.9), a);
     ASSERT_EQ(o.refusal, "");
+    latest_s = std::max(latest_s, o.progress.elapsed_s);
     EXPECT_FALSE(o.converged);
     EXPECT_EQ(o.progress.failure, MonitorFailure::kLopsided) << o.progress.reason;
     EXPECT_EQ(o.progress.reason.rfind("bias torque too large: tau* = ", 0), 0u)
@@ -253,6 +275,8 @@ TEST(ExperimentEarlyEnd, BiasTestNamesTheBiasWhenTheRatioTestIsOff) {
         std::string::npos)
         << o.progress.reason;
   }
+  std::printf("bias 0.9 C, ratio and no-switch checks off, 20 seeds: all ended by %.1f s\n",
+              latest_s);
 }
 
 // The shipped vessel's bias (1.10 V rad) and waves against a 2 deg relay (C = 1.26 V rad), with
@@ -261,8 +285,10 @@ TEST(ExperimentEarlyEnd, TwoDegreeRelayAgainstTheShippedWavesEndsEarly) {
   AutopilotConfig a = charlie_autopilot();
   a.experiment.relay_rudder_rad = deg_to_rad(2.0);
   int stalled = 0, lopsided = 0;
+  double latest_s = 0.0;
   for (std::uint64_t seed = 1; seed <= 100; ++seed) {
     const Outcome o = run(shipped(seed), a);
+    latest_s = std::max(latest_s, o.progress.elapsed_s);
     ASSERT_EQ(o.refusal, "");
     EXPECT_FALSE(o.converged) << "seed " << seed;
     stalled += o.progress.failure == MonitorFailure::kStalled;
@@ -273,6 +299,8 @@ TEST(ExperimentEarlyEnd, TwoDegreeRelayAgainstTheShippedWavesEndsEarly) {
     EXPECT_LT(o.progress.elapsed_s, 200.0) << o.progress.reason;
   }
   EXPECT_EQ(stalled + lopsided, 100);
+  std::printf("2 deg relay, 100 seeds: %d no switch, %d lopsided, all ended by %.1f s\n", stalled,
+              lopsided, latest_s);
 }
 
 TEST(ExperimentTimeLimit, ReasonCountsTheConsistentRunOnTheShippedPlant) {

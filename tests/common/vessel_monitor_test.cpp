@@ -269,19 +269,36 @@ TEST(OscillationMonitor, NoSwitchWithinThreeExpectedHalfPeriodsEndsIt) {
   EXPECT_EQ(off.progress().failure, MonitorFailure::kTimeLimit);
 }
 
-TEST(OscillationMonitor, LopsidedOscillationEndsAtTheSecondConsistentPair) {
+TEST(OscillationMonitor, LopsidedOscillationEndsAtTheFirstPair) {
   MonitorConfig cfg;
   OscillationMonitor mon(cfg);
   mon.start(15.71, 0.0, 1);
   HalfPeriodFeeder f(mon, 0.3, 0.15);
-  f.feed_all({2.0, 10.0, 3.0, 10.0});
-  EXPECT_EQ(mon.progress().phase, MonitorPhase::kCollecting);  // one pair so far
-  f.feed(1, 0.125);  // the switch that records the second 10 s low half: the second pair
+  f.feed_all({2.0, 10.0, 3.0});
+  EXPECT_EQ(mon.progress().phase, MonitorPhase::kCollecting);  // one half-period so far
+  f.feed(-1, 0.125);  // the switch that records the 3 s high half: the first pair
   EXPECT_EQ(mon.progress().failure, MonitorFailure::kLopsided);
-  EXPECT_EQ(mon.progress().consistent, 2);
+  EXPECT_EQ(mon.progress().consistent, 1);
   EXPECT_EQ(mon.progress().reason,
             "oscillation too lopsided to identify: T_L / T_H = 3.33 (T_H 3.0 s, T_L 10.0 s) "
-            "over the last 2 consistent half-period pairs, above the limit of 3: the "
+            "over the last half-period pair, above the limit of 3: the disturbance is too "
+            "strong for the relay torque C = 15.71 V rad");
+  // Over a consistent run: periods of 8 and 8.25 s while T_L / T_H grows; over the run it
+  // is 1.67, 1.71, 1.78, 1.83, then 1.91 beyond the limit of 1.85.
+  MonitorConfig tight;
+  tight.max_time_ratio = 1.85;
+  OscillationMonitor run(tight);
+  run.start(15.71, 0.0, 1);
+  HalfPeriodFeeder h(run, 0.3, 0.15);
+  h.feed_all({2.0, 5.0, 3.0, 5.25, 2.75, 5.5});
+  EXPECT_EQ(run.progress().phase, MonitorPhase::kCollecting) << run.progress().reason;
+  EXPECT_EQ(run.progress().consistent, 3);
+  h.feed_all({2.5});
+  h.feed(-1, 0.125);
+  EXPECT_EQ(run.progress().failure, MonitorFailure::kLopsided);
+  EXPECT_EQ(run.progress().reason,
+            "oscillation too lopsided to identify: T_L / T_H = 1.91 (T_H 2.8 s, T_L 5.2 s) "
+            "over the last 5 consistent half-period pairs, above the limit of 1.85: the "
             "disturbance is too strong for the relay torque C = 15.71 V rad");
   // A ratio within the limit converges.
   OscillationMonitor even(cfg);
@@ -297,18 +314,18 @@ TEST(OscillationMonitor, BiasTorqueBeyondItsFractionOfCEndsIt) {
   OscillationMonitor mon(cfg);
   mon.start(15.71, 0.0, 1);
   HalfPeriodFeeder f(mon, 0.3, 0.15);
-  f.feed_all({2.0, 30.0, 2.0, 30.0});
-  f.feed(1, 0.125);
+  f.feed_all({2.0, 30.0, 2.0});
+  f.feed(-1, 0.125);
   const MonitorProgress& p = mon.progress();
   ASSERT_EQ(p.failure, MonitorFailure::kLopsided) << p.reason;
-  const OscillationMeasurement m = mon.measurement(2);
+  const OscillationMeasurement m = mon.measurement(1);
   const Result<IdentifiedParameters> id = identify(m);
   ASSERT_TRUE(id.ok()) << id.error();
   EXPECT_NEAR(id->bias_torque_eq4, 15.71 * 28.0 / 32.0, 1e-9);  // eq. (4): 0.875 C
   EXPECT_GT(std::abs(id->bias_torque), 0.8 * 15.71);
   std::ostringstream want;
   want << std::fixed << std::setprecision(2) << "bias torque too large: tau* = " << id->bias_torque
-       << " V rad (eq. 4 with the drag balance) over the last 2 consistent half-period pairs is "
+       << " V rad (eq. 4 with the drag balance) over the last half-period pair is "
        << std::setprecision(0) << 100.0 * std::abs(id->bias_torque) / 15.71
        << " % of the relay torque C = 15.71 V rad, above the limit of 80 %";
   EXPECT_EQ(p.reason, want.str());
