@@ -447,9 +447,9 @@ TEST_F(GroundReplayE2e, ReplaysAnAgentRecordedTrialWithItsApproval) {
   ASSERT_TRUE(wait_for_all({"HEADING_HOLD"}));
   tmux_.keys("n");  // the experiment starts
   ASSERT_TRUE(wait_for_all({"SELF_OSCILLATION", "COLLECTING"})) << "not at the experiment";
-  tmux_.keys("]");  // to the end of the recording
-  ASSERT_TRUE(
-      wait_for_all({"END", "HEADING_HOLD", "IDENTIFIED", "proposal #" + id[1].str() + " APPROVED"}))
+  tmux_.keys("]");  // to the end of the recording (HEADING_HOLD, or IDLE if the stop's last
+                    // sample made it into the file)
+  ASSERT_TRUE(wait_for_all({"END", "IDENTIFIED", "proposal #" + id[1].str() + " APPROVED"}))
       << "the approval is not on the screen";
   tmux_.keys("q");
   EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s));

@@ -730,7 +730,9 @@ TEST(Supervisor, IntervalRuleEndsTheExperimentBeforeTheConsistencyRule) {
 TEST(Supervisor, AnEstimatorSwitchPredictedUnstableIsRefused) {
   AgentConfig c = test_config();
   c.simulation.compass.rate_hz = 0.5;
+  c.autopilot.compass_rate_hz = 0.5;
   c.autopilot.compass_stale_s = 5.0;
+  c.autopilot.experiment.monitor.time_limit_periods = 0.0;  // converges after about 9 periods
   Harness h(c);
   ASSERT_TRUE(h.heading(20.0).accepted());
   h.run(30.0);
