@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -25,12 +26,67 @@ Telemetry make_telemetry(double heading_deg, double reference_deg, std::uint32_t
   return t;
 }
 
+StepPrediction nominal_step() {
+  StepPrediction step;
+  step.stable = true;
+  step.nominal = true;
+  step.overshoot = 0.0075;
+  step.first_max_s = 14.7;
+  step.settling_s = 20.1;
+  step.first_max_ratio = 1.0;
+  return step;
+}
+
 Proposal make_proposal(std::uint32_t id, ProposalState state = ProposalState::kPending) {
   Proposal p;
   p.proposal_id = id;
   p.experiment_id = 7;
   p.gains = {2.0, 30.0, 150.0, 1100.0, 0.2, 5.0};
   p.state = state;
+  p.predicted_kf = p.predicted_eb = nominal_step();
+  return p;
+}
+
+ParameterEstimate exact(double v) { return {v, 0.0, v, v}; }
+
+// The three estimates of the shipped boat's experiment (I_r 285.51, k_rr 1140.4, tau* 1.0996),
+// gains from the refined one, the fit passed, G_m's nominal step for both estimators.
+Proposal make_model_proposal(std::uint32_t id, ModelMethod method = ModelMethod::kRefined) {
+  Proposal p = make_proposal(id);
+  p.method = method;
+  p.omega_rps = 0.5342;
+  p.design_frequency_rps = 0.45;
+  ModelEstimate& paper = p.estimates[0];
+  paper.available = true;
+  paper.inertia = exact(345.4);
+  paper.quadratic_drag = exact(790.2);
+  paper.linear_drag = exact(0.0);
+  paper.bias_torque = exact(1.0996);
+  paper.designable = true;
+  paper.gains = {22.1, 121.3, 260.4, 790.2, 1.2, 1.0996};
+  ModelEstimate& corrected = p.estimates[1];
+  corrected.available = true;
+  corrected.inertia = exact(271.3);
+  corrected.quadratic_drag = exact(1120.7);
+  corrected.linear_drag = exact(0.0);
+  corrected.bias_torque = exact(1.09);
+  corrected.designable = true;
+  corrected.gains = {17.4, 95.2, 205.1, 1120.7, 1.2, 1.09};
+  ModelEstimate& refined = p.estimates[2];
+  refined.available = true;
+  refined.has_intervals = true;
+  refined.inertia = {285.51, 2.4, 281.2, 290.7};
+  refined.quadratic_drag = {1140.4, 61.0, 1020.3, 1260.2};
+  refined.linear_drag = exact(0.0);
+  refined.bias_torque = {1.0996, 0.025, 1.049, 1.151};
+  refined.designable = true;
+  refined.gains = {18.3, 100.4, 219.9, 1140.4, 1.2, 1.0996};
+  p.gains = p.estimate(method).gains;
+  p.fit.samples = 1200;
+  p.fit.nrmse = 0.0612;
+  p.fit.residuals_white = true;
+  p.fit.effective_samples = 812.4;
+  p.fit.iterations = 9;
   return p;
 }
 
@@ -668,14 +724,21 @@ TEST_F(ViewModelTest, ApproveConfirmSendsCapturedId) {
   Screen s = vm_.screen(1.0);
   EXPECT_EQ(s.overlay, Overlay::kConfirmApprove);
   EXPECT_NE(s.prompt.find("proposal 3"), std::string::npos);
-  ASSERT_GE(s.overlay_lines.size(), 7U);  // column titles + one line per gain
+  // The method first, then column titles and one line per gain.
+  EXPECT_EQ(s.overlay_lines[0].rfind("gains from the PAPER DF model", 0), 0U) << s.overlay_lines[0];
+  const auto head = std::find_if(s.overlay_lines.begin(), s.overlay_lines.end(),
+                                 [](const std::string& l) { return l.rfind("gain ", 0) == 0; });
+  ASSERT_NE(head, s.overlay_lines.end());
+  const std::size_t h = static_cast<std::size_t>(head - s.overlay_lines.begin());
+  ASSERT_GE(s.overlay_lines.size(), h + 7U);
   const char* names[] = {"K_I", "K_P", "K_D", "k_rr comp", "|r| limit", "tau*"};
   for (std::size_t i = 0; i < 6; ++i) {
-    EXPECT_EQ(s.overlay_lines[i + 1].rfind(names[i], 0), 0U) << s.overlay_lines[i + 1];
+    EXPECT_EQ(s.overlay_lines[h + i + 1].rfind(names[i], 0), 0U) << s.overlay_lines[h + i + 1];
   }
-  EXPECT_NE(s.overlay_lines[1].find("+100.0 %"), std::string::npos) << s.overlay_lines[1];
-  EXPECT_NE(s.overlay_lines[2].find("-25.0 %"), std::string::npos) << s.overlay_lines[2];
-  EXPECT_NE(s.overlay_lines[4].find("n/a"), std::string::npos) << s.overlay_lines[4];
+  EXPECT_NE(s.overlay_lines[h + 1].find("+100.0 %"), std::string::npos) << s.overlay_lines[h + 1];
+  EXPECT_NE(s.overlay_lines[h + 2].find("-25.0 %"), std::string::npos) << s.overlay_lines[h + 2];
+  EXPECT_NE(s.overlay_lines[h + 4].find("n/a"), std::string::npos) << s.overlay_lines[h + 4];
+  EXPECT_EQ(s.overlay_severities.size(), s.overlay_lines.size());
 
   const auto cmds = vm_.on_key('y', 1.5);
   ASSERT_EQ(cmds.size(), 1U);
@@ -980,7 +1043,7 @@ TEST_F(ViewModelTest, HelpListsEveryKey) {
   Screen s = vm_.screen(1.0);
   EXPECT_EQ(s.overlay, Overlay::kHelp);
   for (const char* key :
-       {"h ", "e ", "x ", "i ", "m ", "f ", "a ", "r ", "v ", "? ", "q ", "Esc"}) {
+       {"h ", "e ", "x ", "i ", "m ", "f ", "a ", "r ", "c ", "v ", "? ", "q ", "Esc"}) {
     EXPECT_TRUE(std::any_of(s.overlay_lines.begin(), s.overlay_lines.end(),
                             [&](const std::string& l) { return l.rfind(key, 0) == 0; }))
         << key;
@@ -1111,6 +1174,503 @@ TEST(ViewModelEvents, NamesTheVehicleWithSeveral) {
   EXPECT_TRUE(has_event(vm.screen(0.1), "usv2: HEADING_HOLD -> IDLE"));
 }
 
+// ---- The proposal's models ---------------------------------------------------------------
+
+TEST_F(ViewModelTest, ThreeEstimatesSideBySideWithTheRefinedIntervals) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  const Screen s = vm_.screen(1.0);
+  ASSERT_TRUE(s.model.has_value());
+  const ModelPanel& m = *s.model;
+  EXPECT_EQ(m.method, "REFINED");
+  const char* names[] = {"PAPER DF", "CORRECTED DF", "REFINED"};
+  const char* labels[] = {"paper", "corr", "refined"};
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(m.estimates[i].name, names[i]);
+    EXPECT_EQ(m.estimates[i].label, labels[i]);
+    EXPECT_EQ(m.estimates[i].method, static_cast<ModelMethod>(i));
+    EXPECT_TRUE(m.estimates[i].available);
+    EXPECT_TRUE(m.estimates[i].designable);
+    EXPECT_EQ(m.estimates[i].current, i == 2) << i;
+    EXPECT_EQ(m.estimates[i].has_intervals, i == 2) << i;
+    EXPECT_EQ(m.estimates[i].reason, "");
+  }
+  EXPECT_EQ(m.estimates[0].inertia, "345");
+  EXPECT_EQ(m.estimates[0].quadratic_drag, "790");
+  EXPECT_EQ(m.estimates[0].linear_drag, "0");
+  EXPECT_EQ(m.estimates[0].bias_torque, "1.10");
+  EXPECT_EQ(m.estimates[1].inertia, "271");
+  EXPECT_EQ(m.estimates[1].quadratic_drag, "1121");
+  EXPECT_EQ(m.estimates[1].bias_torque, "1.09");
+  EXPECT_EQ(m.estimates[2].inertia, "286 [281-291]");
+  EXPECT_EQ(m.estimates[2].quadratic_drag, "1140 [1020-1260]");
+  EXPECT_EQ(m.estimates[2].linear_drag, "0");  // k_r not kept: no interval
+  EXPECT_EQ(m.estimates[2].bias_torque, "1.10 [1.05-1.15]");
+  EXPECT_EQ(m.estimates[0].k_i, "22.1");
+  EXPECT_EQ(m.estimates[1].k_p, "95.2");
+  EXPECT_EQ(m.estimates[2].k_d, "219.9");
+  EXPECT_EQ(m.omega, "0.534");
+  EXPECT_EQ(m.design_omega, "0.450");
+  EXPECT_TRUE(m.warnings.empty());
+  EXPECT_EQ(s.proposal_status, "PENDING");
+  EXPECT_EQ(s.proposal_severity, Severity::kWarning);
+  EXPECT_TRUE(s.proposal_decidable);
+  EXPECT_TRUE(has_event(s, "new gains proposal 3 from experiment 7 (REFINED model)"));
+}
+
+TEST_F(ViewModelTest, SmallAndNegativeEstimatesKeepThreeFigures) {
+  Proposal p = make_model_proposal(3);
+  p.estimates[2].bias_torque = {-0.5213, 0.04, -0.6021, -0.4407};
+  p.estimates[2].linear_drag = {12.34, 3.0, 6.52, 18.16};
+  p.estimates[0].bias_torque = exact(0.004321);
+  p.estimates[1].inertia = exact(12345.6);
+  p.estimates[1].quadratic_drag = exact(std::numeric_limits<double>::quiet_NaN());
+  vm_.on_proposal("usv1", p, 1.0);
+  const ModelPanel m = *vm_.screen(1.0).model;
+  EXPECT_EQ(m.estimates[1].quadratic_drag, "?");  // a broken figure, not a crash
+  EXPECT_EQ(m.estimates[2].bias_torque, "-0.521 [-0.602..-0.441]");
+  EXPECT_EQ(m.estimates[2].linear_drag, "12.3 [6.5-18.2]");
+  EXPECT_EQ(m.estimates[0].bias_torque, "0.004321");
+  EXPECT_EQ(m.estimates[1].inertia, "12346");
+}
+
+TEST_F(ViewModelTest, UnavailableAndUndesignableEstimatesSayWhy) {
+  Proposal p = make_model_proposal(3, ModelMethod::kCorrectedDf);
+  p.estimates[2] = ModelEstimate{};
+  p.estimates[2].reason = "refined fit did not converge in 40 iterations";
+  p.estimates[0].designable = false;
+  p.estimates[0].reason = "k_rr 790 below the design margin";
+  vm_.on_proposal("usv1", p, 1.0);
+  const Screen s = vm_.screen(1.0);
+  const ModelPanel& m = *s.model;
+  EXPECT_EQ(m.method, "CORRECTED DF");
+  EXPECT_TRUE(m.estimates[1].current);
+  EXPECT_FALSE(m.estimates[2].available);
+  EXPECT_EQ(m.estimates[2].inertia, "-");
+  EXPECT_EQ(m.estimates[2].quadratic_drag, "-");
+  EXPECT_EQ(m.estimates[2].bias_torque, "-");
+  EXPECT_EQ(m.estimates[2].k_i, "-");
+  EXPECT_EQ(m.estimates[2].reason, "refined fit did not converge in 40 iterations");
+  EXPECT_FALSE(m.fit.available);
+  EXPECT_TRUE(m.estimates[0].available);
+  EXPECT_FALSE(m.estimates[0].designable);
+  EXPECT_EQ(m.estimates[0].inertia, "345");
+  EXPECT_EQ(m.estimates[0].k_p, "-");
+  EXPECT_EQ(m.estimates[0].reason, "no gains: k_rr 790 below the design margin");
+  EXPECT_TRUE(m.warnings.empty());  // the refined fit failing is not a poor fit
+}
+
+TEST_F(ViewModelTest, FitVerdictWhiteOrPoor) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  FitView f = vm_.screen(1.0).model->fit;
+  EXPECT_TRUE(f.available);
+  EXPECT_EQ(f.nrmse, "0.061");
+  EXPECT_EQ(f.residuals, "white");
+  EXPECT_EQ(f.effective, "812/1200");
+  EXPECT_FALSE(f.linear_drag_included);
+  EXPECT_FALSE(f.poor);
+  EXPECT_EQ(f.severity, Severity::kGood);
+
+  Proposal p = make_model_proposal(4, ModelMethod::kCorrectedDf);
+  p.fit.nrmse = 0.3104;
+  p.fit.residuals_white = false;
+  p.fit.linear_drag_included = true;
+  p.fit.poor = true;
+  p.fit.warning = "NRMSE 0.31 above 0.20: the model misses the recorded heading";
+  vm_.on_proposal("usv1", p, 2.0);
+  const Screen s = vm_.screen(2.0);
+  f = s.model->fit;
+  EXPECT_EQ(f.nrmse, "0.310");
+  EXPECT_EQ(f.residuals, "coloured");
+  EXPECT_TRUE(f.linear_drag_included);
+  EXPECT_TRUE(f.poor);
+  EXPECT_EQ(f.severity, Severity::kWarning);
+  EXPECT_EQ(f.warning, p.fit.warning);
+  ASSERT_EQ(s.model->warnings.size(), 1U);
+  EXPECT_EQ(s.model->warnings[0],
+            "refined fit POOR (NRMSE 0.310, residuals coloured): NRMSE 0.31 above 0.20: the "
+            "model misses the recorded heading");
+}
+
+TEST_F(ViewModelTest, PredictedStepsForBothEstimatorsNominalMarked) {
+  Proposal p = make_model_proposal(3);
+  p.predicted_eb = {true, false, 0.0412, 12.94, 31.06, 0.8803, ""};
+  vm_.on_proposal("usv1", p, 1.0);
+  const ModelPanel m = *vm_.screen(1.0).model;
+  const StepView& kf = m.steps[0];
+  EXPECT_EQ(kf.estimator, "KF");
+  EXPECT_TRUE(kf.in_use);  // the fixture's telemetry runs the Kalman filter
+  EXPECT_TRUE(kf.stable);
+  EXPECT_TRUE(kf.nominal);
+  EXPECT_EQ(kf.overshoot, "0.75%");
+  EXPECT_EQ(kf.first_max, "14.7s");
+  EXPECT_EQ(kf.ratio, "1.00");
+  EXPECT_EQ(kf.settling, "20.1s");
+  EXPECT_EQ(kf.severity, Severity::kNormal);
+  const StepView& eb = m.steps[1];
+  EXPECT_EQ(eb.estimator, "EB");
+  EXPECT_FALSE(eb.in_use);
+  EXPECT_FALSE(eb.nominal);  // a simulation of the loop
+  EXPECT_EQ(eb.overshoot, "4.12%");
+  EXPECT_EQ(eb.first_max, "12.9s");
+  EXPECT_EQ(eb.ratio, "0.88");
+  EXPECT_EQ(eb.settling, "31.1s");
+  EXPECT_TRUE(m.warnings.empty());
+}
+
+TEST_F(ViewModelTest, UnstableLoopWithTheEstimatorInUseIsAWarning) {
+  Proposal p = make_model_proposal(3);
+  p.predicted_kf.stable = false;
+  p.predicted_kf.warning = "closed loop diverges with the 2 Hz compass";
+  p.predicted_eb.stable = false;
+  vm_.on_proposal("usv1", p, 1.0);
+  Screen s = vm_.screen(1.0);
+  EXPECT_FALSE(s.model->steps[0].stable);
+  EXPECT_EQ(s.model->steps[0].severity, Severity::kWarning);
+  EXPECT_EQ(s.model->steps[1].severity, Severity::kNormal);  // EB not in use
+  ASSERT_EQ(s.model->warnings.size(), 1U);
+  EXPECT_EQ(s.model->warnings[0],
+            "KF (in use): loop predicted UNSTABLE with these gains: closed loop diverges with "
+            "the 2 Hz compass");
+
+  // The agent switches to EB: now EB's prediction is the one that matters.
+  Telemetry t = make_telemetry(90.0, 90.0, 2);
+  t.estimator = Estimator::kEulerBackward;
+  vm_.on_telemetry("usv1", t, 1.1);
+  s = vm_.screen(1.1);
+  EXPECT_EQ(s.model->steps[0].severity, Severity::kNormal);
+  EXPECT_EQ(s.model->steps[1].severity, Severity::kWarning);
+  ASSERT_EQ(s.model->warnings.size(), 1U);
+  EXPECT_EQ(s.model->warnings[0], "EB (in use): loop predicted UNSTABLE with these gains");
+}
+
+TEST(ViewModelModels, WithoutTelemetryBothEstimatorsCount) {
+  ViewModel vm(ViewModelConfig{});
+  Proposal p = make_model_proposal(3);
+  p.predicted_eb.warning = "first maximum 1.6 x G_m's";
+  vm.on_proposal("usv1", p, 1.0);
+  const ModelPanel m = *vm.screen(1.0).model;
+  EXPECT_TRUE(m.steps[0].in_use);
+  EXPECT_TRUE(m.steps[1].in_use);
+  ASSERT_EQ(m.warnings.size(), 1U);
+  EXPECT_EQ(m.warnings[0], "EB: first maximum 1.6 x G_m's");
+}
+
+TEST_F(ViewModelTest, ApproveConfirmationListsTheMethodAndTheWarnings) {
+  Proposal p = make_model_proposal(3);
+  p.fit.poor = true;
+  p.fit.warning = "residuals coloured";
+  p.predicted_kf.stable = false;
+  vm_.on_proposal("usv1", p, 1.0);
+  vm_.on_key('a', 1.0);
+  const Screen s = vm_.screen(1.0);
+  ASSERT_EQ(s.overlay, Overlay::kConfirmApprove);
+  ASSERT_EQ(s.overlay_severities.size(), s.overlay_lines.size());
+  ASSERT_GE(s.overlay_lines.size(), 4U);
+  EXPECT_EQ(s.overlay_lines[0],
+            "gains from the REFINED model: I_r 286 [281-291]  k_rr 1140 [1020-1260]  tau* 1.10 "
+            "[1.05-1.15]");
+  EXPECT_EQ(s.overlay_severities[0], Severity::kNormal);
+  EXPECT_EQ(s.overlay_lines[1],
+            "refined fit POOR (NRMSE 0.061, residuals white): residuals coloured");
+  EXPECT_EQ(s.overlay_severities[1], Severity::kWarning);
+  EXPECT_EQ(s.overlay_lines[2], "KF (in use): loop predicted UNSTABLE with these gains");
+  EXPECT_EQ(s.overlay_severities[2], Severity::kWarning);
+  const std::string& kf = s.overlay_lines[s.overlay_lines.size() - 2];
+  EXPECT_EQ(kf, "predicted 30 deg step, KF (in use): UNSTABLE");
+  EXPECT_EQ(s.overlay_severities[s.overlay_lines.size() - 2], Severity::kWarning);
+  EXPECT_EQ(s.overlay_lines.back(),
+            "predicted 30 deg step, EB: overshoot 0.75%, first max 14.7s (1.00 x G_m), "
+            "settling 20.1s; nominal: G_m's own figures, the loop not simulated");
+  EXPECT_EQ(s.overlay_severities.back(), Severity::kNormal);
+  // Still sends the captured id: the warnings inform, the operator decides.
+  const auto cmds = vm_.on_key('y', 1.1);
+  ASSERT_EQ(cmds.size(), 1U);
+  EXPECT_EQ(cmds[0].proposal_id, 3U);
+}
+
+// ---- Choosing the model ------------------------------------------------------------------
+
+TEST_F(ViewModelTest, ChooseModelOverlaySendsTheCapturedProposal) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  EXPECT_TRUE(vm_.on_key('c', 1.0).empty());
+  Screen s = vm_.screen(1.0);
+  ASSERT_EQ(s.overlay, Overlay::kChooseModel);
+  EXPECT_EQ(s.model_cursor, 2U);  // on the current one
+  EXPECT_EQ(s.prompt,
+            "design proposal 3 (experiment 7) for usv1 from which model? (1-3 or Up/Down, "
+            "Enter: choose; Esc: cancel)");
+  ASSERT_EQ(s.overlay_lines.size(), 3U);
+  EXPECT_EQ(s.overlay_lines[1],
+            "refined fit: NRMSE 0.061, residuals white, 812/1200 samples effective");
+  EXPECT_EQ(s.overlay_lines[2],
+            "Choosing sends CHOOSE_MODEL for proposal 3: the agent designs experiment 7 again "
+            "from that model under a NEW proposal id. Proposal 3 is then superseded; approval "
+            "('a') applies to the new proposal only.");
+  EXPECT_EQ(s.footer, "1-3 choose  Up/Down move  Enter choose  Esc cancel");
+  EXPECT_TRUE(vm_.on_key('x', 1.0).empty());  // no abort behind the overlay
+  EXPECT_EQ(vm_.screen(1.0).overlay, Overlay::kChooseModel);
+
+  const auto cmds = vm_.on_key('2', 1.2);
+  ASSERT_EQ(cmds.size(), 1U);
+  EXPECT_EQ(cmds[0].kind, CommandKind::kChooseModel);
+  EXPECT_EQ(cmds[0].proposal_id, 3U);
+  EXPECT_EQ(cmds[0].model_method, ModelMethod::kCorrectedDf);
+  EXPECT_EQ(cmds[0].vehicle_id, "usv1");
+  s = vm_.screen(1.2);
+  EXPECT_EQ(s.overlay, Overlay::kNone);
+  EXPECT_EQ(s.pending,
+            "choice of the CORRECTED DF model for proposal 3 sent, waiting for the agent");
+  EXPECT_TRUE(has_event(s, "sent CHOOSE_MODEL 3 CORRECTED DF"));
+  EXPECT_EQ(s.proposal_status, "PENDING  model choice sent");
+}
+
+TEST_F(ViewModelTest, ChooseModelWithTheCursor) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  vm_.on_key('c', 1.0);
+  for (int i = 0; i < 3; ++i) vm_.on_key(kKeyUp, 1.0);
+  EXPECT_EQ(vm_.screen(1.0).model_cursor, 0U);  // stops at the first
+  vm_.on_key(kKeyDown, 1.0);
+  vm_.on_key(kKeyDown, 1.0);
+  vm_.on_key(kKeyDown, 1.0);
+  EXPECT_EQ(vm_.screen(1.0).model_cursor, 2U);  // and at the last
+  vm_.on_key(kKeyUp, 1.0);
+  vm_.on_key(kKeyUp, 1.0);
+  const auto cmds = vm_.on_key(kKeyEnter, 1.1);
+  ASSERT_EQ(cmds.size(), 1U);
+  EXPECT_EQ(cmds[0].model_method, ModelMethod::kPaperDf);
+  EXPECT_EQ(cmds[0].proposal_id, 3U);
+}
+
+TEST_F(ViewModelTest, ChoosingTheCurrentModelIsRefusedOnScreen) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  vm_.on_key('c', 1.0);
+  EXPECT_TRUE(vm_.on_key('3', 1.0).empty());
+  Screen s = vm_.screen(1.0);
+  EXPECT_EQ(s.overlay, Overlay::kChooseModel);
+  EXPECT_EQ(s.prompt,
+            "proposal 3 is already designed from the REFINED model: choose another, Esc cancels");
+  vm_.on_key(kKeyUp, 1.0);  // moving restores the question
+  EXPECT_NE(vm_.screen(1.0).prompt.find("from which model?"), std::string::npos);
+}
+
+TEST_F(ViewModelTest, AnUnavailableModelIsRefusedWithItsReason) {
+  Proposal p = make_model_proposal(3, ModelMethod::kRefined);
+  p.estimates[1] = ModelEstimate{};
+  p.estimates[1].reason = "no applied-torque record in the experiment";
+  p.estimates[0].designable = false;
+  p.estimates[0].reason = "design frequency above the servo's bandwidth";
+  vm_.on_proposal("usv1", p, 1.0);
+  vm_.on_key('c', 1.0);
+  EXPECT_TRUE(vm_.on_key('2', 1.0).empty());
+  Screen s = vm_.screen(1.0);
+  EXPECT_EQ(s.overlay, Overlay::kChooseModel);
+  EXPECT_EQ(s.prompt, "CORRECTED DF cannot be chosen: no applied-torque record in the experiment");
+  const Event* e = find_event(s, "model choice for proposal 3: CORRECTED DF cannot be chosen");
+  ASSERT_NE(e, nullptr);
+  EXPECT_EQ(e->severity, Severity::kWarning);
+  EXPECT_TRUE(vm_.on_key('1', 1.0).empty());
+  EXPECT_EQ(vm_.screen(1.0).prompt,
+            "PAPER DF cannot be chosen: no gains could be designed from it: design frequency "
+            "above the servo's bandwidth");
+  EXPECT_TRUE(vm_.on_key(kKeyEnter, 1.0).empty());  // the cursor is on PAPER DF
+  EXPECT_TRUE(vm_.screen(1.0).pending.empty());
+}
+
+TEST_F(ViewModelTest, ChooseModelCancelSendsNothing) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  vm_.on_key('c', 1.0);
+  EXPECT_TRUE(vm_.on_key(kKeyEscape, 1.0).empty());
+  const Screen s = vm_.screen(1.0);
+  EXPECT_EQ(s.overlay, Overlay::kNone);
+  EXPECT_TRUE(has_event(s, "model choice for proposal 3 cancelled"));
+  EXPECT_TRUE(s.pending.empty());
+  EXPECT_TRUE(s.proposal_decidable);
+}
+
+TEST_F(ViewModelTest, ANewProposalWhileChoosingClosesTheOverlay) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  vm_.on_key('c', 1.0);
+  vm_.on_proposal("usv1", make_model_proposal(4), 1.1);
+  const Screen s = vm_.screen(1.1);
+  EXPECT_EQ(s.overlay, Overlay::kNone);
+  const Event* e = find_event(
+      s, "proposal 4 arrived while choosing a model for proposal 3: dialog closed, nothing sent");
+  ASSERT_NE(e, nullptr);
+  EXPECT_EQ(e->severity, Severity::kWarning);
+  EXPECT_TRUE(vm_.on_key('2', 1.2).empty());
+  // Opened again, it captures the new one.
+  vm_.on_key('c', 1.3);
+  const auto cmds = vm_.on_key('1', 1.3);
+  ASSERT_EQ(cmds.size(), 1U);
+  EXPECT_EQ(cmds[0].proposal_id, 4U);
+}
+
+TEST_F(ViewModelTest, ChooseModelNeedsAPendingProposal) {
+  EXPECT_TRUE(vm_.on_key('c', 1.0).empty());
+  EXPECT_EQ(vm_.screen(1.0).overlay, Overlay::kNone);
+  EXPECT_TRUE(has_event(vm_.screen(1.0), "model choice: no pending proposal"));
+  vm_.on_proposal("usv1", make_model_proposal(3, ModelMethod::kRefined), 1.0);
+  vm_.on_proposal(
+      "usv1",
+      [] {
+        Proposal p = make_model_proposal(3);
+        p.state = ProposalState::kApproved;
+        return p;
+      }(),
+      1.1);
+  EXPECT_TRUE(vm_.on_key('c', 1.2).empty());
+  EXPECT_EQ(vm_.screen(1.2).overlay, Overlay::kNone);
+  EXPECT_TRUE(
+      has_event(vm_.screen(1.2), "model choice: no pending proposal (proposal 3 APPROVED)"));
+}
+
+// The flow on the wire: CHOOSE_MODEL, the ack "new proposal 4 ...", the old one published as
+// SUPERSEDED, then the new one PENDING. At no point can 'a' approve proposal 3.
+TEST_F(ViewModelTest, ASupersededProposalIsNeverApproved) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  vm_.on_key('c', 1.0);
+  const auto choose = vm_.on_key('2', 1.0);
+  ASSERT_EQ(choose.size(), 1U);
+
+  // Sent, not answered: deciding on 3 waits.
+  EXPECT_TRUE(vm_.on_key('a', 1.1).empty());
+  Screen s = vm_.screen(1.1);
+  EXPECT_EQ(s.overlay, Overlay::kNone);
+  EXPECT_FALSE(s.proposal_decidable);
+  EXPECT_TRUE(has_event(s, "proposal 3: the model choice waits for the agent"));
+  EXPECT_TRUE(vm_.on_key('r', 1.1).empty());
+  EXPECT_EQ(vm_.screen(1.1).overlay, Overlay::kNone);
+  EXPECT_TRUE(vm_.on_key('c', 1.1).empty());
+  EXPECT_EQ(vm_.screen(1.1).overlay, Overlay::kNone);
+
+  // Accepted: 3 is superseded before its SUPERSEDED arrives.
+  vm_.on_ack("usv1",
+             {choose[0].command_id, "ground", 1, CommandKind::kChooseModel, AckResult::kAccepted,
+              "new proposal 4 from the corrected DF model"},
+             1.2);
+  s = vm_.screen(1.2);
+  EXPECT_TRUE(has_event(s,
+                        "agent accepted CHOOSE_MODEL 3 CORRECTED DF (new proposal 4 from the "
+                        "corrected DF model)"));
+  EXPECT_EQ(s.proposal_status, "SUPERSEDED  new proposal follows");
+  EXPECT_EQ(s.proposal_severity, Severity::kNormal);
+  EXPECT_FALSE(s.proposal_decidable);
+  EXPECT_FALSE(s.gains[0].proposed.has_value());  // its gains are no longer on offer
+  EXPECT_TRUE(vm_.on_key('a', 1.2).empty());
+  EXPECT_EQ(vm_.screen(1.2).overlay, Overlay::kNone);
+  EXPECT_TRUE(has_event(vm_.screen(1.2), "proposal 3 was superseded by the model choice"));
+  EXPECT_TRUE(vm_.on_key('y', 1.2).empty());
+
+  // The agent's SUPERSEDED for 3.
+  Proposal old = make_model_proposal(3);
+  old.state = ProposalState::kSuperseded;
+  vm_.on_proposal("usv1", old, 1.3);
+  s = vm_.screen(1.3);
+  EXPECT_EQ(s.proposal_status, "SUPERSEDED");
+  EXPECT_TRUE(has_event(s, "proposal 3 SUPERSEDED"));
+  EXPECT_TRUE(vm_.on_key('a', 1.3).empty());
+  EXPECT_EQ(vm_.screen(1.3).overlay, Overlay::kNone);
+  EXPECT_TRUE(has_event(vm_.screen(1.3), "proposal 3 was superseded, the new one follows"));
+
+  // The new one: approvable, and approval carries its id.
+  vm_.on_proposal("usv1", make_model_proposal(4, ModelMethod::kCorrectedDf), 1.4);
+  s = vm_.screen(1.4);
+  EXPECT_EQ(s.proposal->proposal_id, 4U);
+  EXPECT_EQ(s.proposal_status, "PENDING  replaces #3");
+  EXPECT_EQ(s.model->method, "CORRECTED DF");
+  EXPECT_TRUE(s.proposal_decidable);
+  EXPECT_TRUE(has_event(s, "new gains proposal 4 from experiment 7 (CORRECTED DF model)"));
+  ASSERT_TRUE(s.gains[0].proposed.has_value());
+  EXPECT_DOUBLE_EQ(*s.gains[0].proposed, 17.4);
+
+  // A late copy of 3's SUPERSEDED does not hide 4.
+  vm_.on_proposal("usv1", old, 1.45);
+  EXPECT_EQ(vm_.screen(1.45).proposal->proposal_id, 4U);
+
+  vm_.on_key('a', 1.5);
+  s = vm_.screen(1.5);
+  ASSERT_EQ(s.overlay, Overlay::kConfirmApprove);
+  EXPECT_NE(s.prompt.find("approve proposal 4"), std::string::npos);
+  EXPECT_EQ(s.overlay_lines[0], "gains from the CORRECTED DF model: I_r 271  k_rr 1121  tau* 1.09");
+  EXPECT_EQ(s.overlay_lines[1],
+            "refined fit: NRMSE 0.061, residuals white, 812/1200 samples effective");
+  const auto approve = vm_.on_key('y', 1.5);
+  ASSERT_EQ(approve.size(), 1U);
+  EXPECT_EQ(approve[0].kind, CommandKind::kApprove);
+  EXPECT_EQ(approve[0].proposal_id, 4U);
+}
+
+// Keep-last 1: a reader may see the new proposal without the old one's SUPERSEDED.
+TEST_F(ViewModelTest, TheNewProposalAloneReplacesTheOld) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  vm_.on_key('a', 1.0);
+  vm_.on_proposal("usv1", make_model_proposal(4, ModelMethod::kPaperDf), 1.1);
+  EXPECT_EQ(vm_.screen(1.1).overlay, Overlay::kNone);  // the dialog for 3 closed
+  EXPECT_TRUE(vm_.on_key('y', 1.1).empty());
+  const Screen s = vm_.screen(1.1);
+  EXPECT_EQ(s.proposal_status, "PENDING  replaces #3");
+  vm_.on_key('a', 1.2);
+  const auto cmds = vm_.on_key('y', 1.2);
+  ASSERT_EQ(cmds.size(), 1U);
+  EXPECT_EQ(cmds[0].proposal_id, 4U);
+}
+
+TEST_F(ViewModelTest, ARefusedModelChoiceLeavesTheProposalDecidable) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  vm_.on_key('c', 1.0);
+  const auto choose = vm_.on_key('1', 1.0);
+  ASSERT_EQ(choose.size(), 1U);
+  vm_.on_ack("usv1",
+             {choose[0].command_id, "ground", 1, CommandKind::kChooseModel, AckResult::kRejected,
+              "paper DF model unusable: k_rr not positive"},
+             1.2);
+  const Screen s = vm_.screen(1.2);
+  EXPECT_TRUE(has_event(s, "agent rejected CHOOSE_MODEL 3 PAPER DF: paper DF model unusable"));
+  EXPECT_EQ(s.proposal_status, "PENDING");
+  EXPECT_TRUE(s.proposal_decidable);
+  vm_.on_key('a', 1.3);
+  const auto cmds = vm_.on_key('y', 1.3);
+  ASSERT_EQ(cmds.size(), 1U);
+  EXPECT_EQ(cmds[0].proposal_id, 3U);
+}
+
+// An answer that never comes blocks deciding for 10 s; then the agent's own id check decides.
+TEST_F(ViewModelTest, AnUnansweredModelChoiceBlocksForTenSeconds) {
+  vm_.on_proposal("usv1", make_model_proposal(3), 1.0);
+  vm_.on_key('c', 1.0);
+  ASSERT_EQ(vm_.on_key('2', 1.0).size(), 1U);
+  EXPECT_FALSE(vm_.screen(10.9).proposal_decidable);
+  vm_.on_key('a', 10.9);
+  EXPECT_EQ(vm_.screen(10.9).overlay, Overlay::kNone);
+  EXPECT_TRUE(vm_.screen(11.1).proposal_decidable);
+  vm_.on_key('a', 11.1);
+  EXPECT_EQ(vm_.screen(11.1).overlay, Overlay::kConfirmApprove);
+}
+
+TEST_F(ViewModelTest, ProposalStatusTexts) {
+  const std::pair<ProposalState, std::pair<const char*, Severity>> cases[] = {
+      {ProposalState::kPending, {"PENDING", Severity::kWarning}},
+      {ProposalState::kApproved, {"APPROVED", Severity::kGood}},
+      {ProposalState::kRejected, {"REJECTED", Severity::kNormal}},
+      {ProposalState::kSuperseded, {"SUPERSEDED", Severity::kNormal}},
+      {ProposalState::kApproving, {"APPROVING", Severity::kNormal}},
+  };
+  std::uint32_t id = 10;
+  for (const auto& [state, expected] : cases) {
+    Proposal p = make_model_proposal(id++);
+    p.state = state;
+    vm_.on_proposal("usv1", p, 1.0);
+    const Screen s = vm_.screen(1.0);
+    EXPECT_EQ(s.proposal_status, expected.first);
+    EXPECT_EQ(s.proposal_severity, expected.second) << expected.first;
+    EXPECT_EQ(s.proposal_decidable, state == ProposalState::kPending) << expected.first;
+  }
+}
+
+TEST_F(ViewModelTest, FooterNamesTheModelKey) {
+  EXPECT_NE(vm_.screen(1.0).footer.find("c model"), std::string::npos);
+}
+
 // ---- Replay and heartbeat ----------------------------------------------------------------
 
 TEST(ViewModelReplay, CommandsDisabled) {
@@ -1119,7 +1679,7 @@ TEST(ViewModelReplay, CommandsDisabled) {
   ViewModel vm(config);
   vm.on_telemetry("usv1", make_telemetry(0.0, 0.0, 1, Mode::kSelfOscillation), 0.0);
   vm.on_proposal("usv1", make_proposal(3), 0.0);
-  for (int key : {'h', 'e', 'x', 'i', 'm', 'f', 'a', 'r'}) {
+  for (int key : {'h', 'e', 'x', 'i', 'm', 'f', 'a', 'r', 'c'}) {
     EXPECT_TRUE(vm.on_key(key, 1.0).empty()) << static_cast<char>(key);
     EXPECT_TRUE(vm.on_key('y', 1.0).empty());
     EXPECT_TRUE(vm.on_key(kKeyEnter, 1.0).empty());

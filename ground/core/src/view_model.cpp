@@ -17,11 +17,14 @@ constexpr std::size_t kFieldMaxChars = 16;
 constexpr double kHeartbeatPeriodS = 1.0;
 constexpr double kNoAnswerAfterS = 2.0;       // the pending line then counts the wait
 constexpr double kRudderToleranceDeg = 1e-9;  // typing the limit itself is allowed
+// A model choice without an answer blocks deciding on its proposal this long; after that the
+// agent's own proposal-id check is what stands between an approval and a superseded id.
+constexpr double kChoiceAnswerWaitS = 10.0;
 
 constexpr const char* kReplayDisabled = "replay: commands are disabled";
 constexpr const char* kMainFooter =
     "h heading  e experiment  x ABORT  i idle  m manual  f estimator  a approve  r reject  "
-    "v vehicle  ? help  q quit";
+    "c model  v vehicle  ? help  q quit";
 constexpr const char* kReplayFooter = "REPLAY (commands disabled)  v vehicle  ? help  q quit";
 
 std::string fixed(double value, int decimals) {
@@ -41,6 +44,148 @@ std::string significant(double value) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.4g", value);
   return buf;
+}
+
+// About three significant figures without an exponent: 285.51 -> "286", 1140.4 -> "1140",
+// 1.0996 -> "1.10"; `decimals` < 0 picks them from the value.
+std::string figure(double value, int decimals = -1) {
+  if (!std::isfinite(value)) return "?";
+  if (decimals < 0) {
+    const double magnitude = std::abs(value);
+    if (magnitude == 0.0) return "0";
+    if (magnitude < 0.01) return significant(value);
+    decimals = std::max(0, 2 - static_cast<int>(std::floor(std::log10(magnitude))));
+  }
+  return fixed(value, decimals);
+}
+
+int decimals_of(double value) {
+  const double magnitude = std::abs(value);
+  if (!std::isfinite(magnitude) || magnitude == 0.0 || magnitude < 0.01) return 3;
+  return std::max(0, 2 - static_cast<int>(std::floor(std::log10(magnitude))));
+}
+
+// "286 [281-291]" with the 95 % interval, "345" without; the bounds get the value's decimals
+// and ".." between them when the lower one is negative.
+std::string estimate_text(const ModelEstimate& e, const ParameterEstimate& p) {
+  if (!e.available) return "-";
+  if (!e.has_intervals || p.lower95 == p.upper95) return figure(p.value);
+  const int decimals = p.value == 0.0
+                           ? decimals_of(std::max(std::abs(p.lower95), std::abs(p.upper95)))
+                           : decimals_of(p.value);
+  const std::string value = p.value == 0.0 ? "0" : figure(p.value, decimals);
+  return value + " [" + figure(p.lower95, decimals) + (p.lower95 < 0.0 ? ".." : "-") +
+         figure(p.upper95, decimals) + "]";
+}
+
+StepView step_view(const char* name, const StepPrediction& p, bool in_use) {
+  StepView v;
+  v.estimator = name;
+  v.in_use = in_use;
+  v.stable = p.stable;
+  v.nominal = p.nominal;
+  v.overshoot = fixed(100.0 * p.overshoot, 2) + "%";
+  v.first_max = fixed(p.first_max_s, 1) + "s";
+  v.ratio = fixed(p.first_max_ratio, 2);
+  v.settling = fixed(p.settling_s, 1) + "s";
+  v.warning = p.warning;
+  v.severity = in_use && (!p.stable || !p.warning.empty()) ? Severity::kWarning : Severity::kNormal;
+  return v;
+}
+
+std::optional<Estimator> estimator_in_use(bool have_telemetry, const Telemetry& t) {
+  if (!have_telemetry) return std::nullopt;
+  return t.estimator;
+}
+
+// The screen's view of a proposal's three estimates, the fit and the predicted steps.
+// `in_use`: the estimator of the newest telemetry; unknown: both count as in use.
+ModelPanel model_panel(const Proposal& p, std::optional<Estimator> in_use) {
+  constexpr const char* kLabels[] = {"paper", "corr", "refined"};
+  ModelPanel m;
+  m.method = to_string(p.method);
+  for (std::size_t i = 0; i < kModelMethods; ++i) {
+    const ModelEstimate& e = p.estimates[i];
+    EstimateView& v = m.estimates[i];
+    v.method = static_cast<ModelMethod>(i);
+    v.name = to_string(v.method);
+    v.label = kLabels[i];
+    v.available = e.available;
+    v.designable = e.available && e.designable;
+    v.current = v.method == p.method;
+    v.has_intervals = e.available && e.has_intervals;
+    v.inertia = estimate_text(e, e.inertia);
+    v.quadratic_drag = estimate_text(e, e.quadratic_drag);
+    v.linear_drag = estimate_text(e, e.linear_drag);
+    v.bias_torque = estimate_text(e, e.bias_torque);
+    v.k_i = v.designable ? significant(e.gains.k_i) : "-";
+    v.k_p = v.designable ? significant(e.gains.k_p) : "-";
+    v.k_d = v.designable ? significant(e.gains.k_d) : "-";
+    if (!e.available) {
+      v.reason = e.reason.empty() ? "not available" : e.reason;
+    } else if (!e.designable) {
+      v.reason = "no gains: " + (e.reason.empty() ? std::string("design failed") : e.reason);
+    }
+  }
+  const ModelEstimate& refined = p.estimate(ModelMethod::kRefined);
+  FitView& f = m.fit;
+  f.available = refined.available;
+  if (f.available) {
+    f.nrmse = fixed(p.fit.nrmse, 3);
+    f.residuals = p.fit.residuals_white ? "white" : "coloured";
+    f.effective = fixed(p.fit.effective_samples, 0) + "/" + std::to_string(p.fit.samples);
+    f.linear_drag_included = p.fit.linear_drag_included;
+    f.poor = p.fit.poor;
+    f.warning = p.fit.warning;
+    f.severity = f.poor ? Severity::kWarning : Severity::kGood;
+    if (f.poor) {
+      m.warnings.push_back("refined fit POOR (NRMSE " + f.nrmse + ", residuals " + f.residuals +
+                           ")" + (f.warning.empty() ? "" : ": " + f.warning));
+    }
+  }
+  const bool kf = !in_use || *in_use == Estimator::kKalman;
+  const bool eb = !in_use || *in_use == Estimator::kEulerBackward;
+  m.steps[0] = step_view("KF", p.predicted_kf, kf);
+  m.steps[1] = step_view("EB", p.predicted_eb, eb);
+  for (const StepView& step : m.steps) {
+    if (step.severity != Severity::kWarning) continue;
+    const std::string who = step.estimator + (in_use ? " (in use)" : "");
+    if (!step.stable) {
+      m.warnings.push_back(who + ": loop predicted UNSTABLE with these gains" +
+                           (step.warning.empty() ? "" : ": " + step.warning));
+    } else {
+      m.warnings.push_back(who + ": " + step.warning);
+    }
+  }
+  m.omega = fixed(p.omega_rps, 3);
+  m.design_omega = fixed(p.design_frequency_rps, 3);
+  return m;
+}
+
+// "I_r 286 [281-291]  k_rr 1140 [1020-1260]  tau* 1.10 [1.05-1.15]"
+std::string estimate_line(const EstimateView& e) {
+  return "I_r " + e.inertia + "  k_rr " + e.quadratic_drag + "  tau* " + e.bias_torque;
+}
+
+// "refined fit: NRMSE 0.061, residuals white, 812/1200 samples effective[, POOR][: warning]"
+std::string fit_line(const FitView& f) {
+  return "refined fit: NRMSE " + f.nrmse + ", residuals " + f.residuals + ", " + f.effective +
+         " samples effective" + (f.poor ? ", POOR" : "") +
+         (f.warning.empty() ? "" : ": " + f.warning);
+}
+
+// "KF (in use): overshoot 0.75 %, first max 14.7 s (1.00 x G_m), settling 20.1 s"
+std::string step_line(const StepView& v) {
+  std::string text = v.estimator + (v.in_use ? " (in use)" : "") + ": ";
+  if (!v.stable) {
+    text += "UNSTABLE";
+  } else {
+    text += "overshoot " + v.overshoot + ", first max " + v.first_max + " (" + v.ratio +
+            " x G_m), settling " + v.settling;
+    if (v.nominal) text += "; nominal: G_m's own figures, the loop not simulated";
+  }
+  if (!v.warning.empty()) text += "; " + v.warning;
+  return text;
 }
 
 std::optional<double> parse_number(const std::string& text) {
@@ -168,6 +313,8 @@ std::vector<std::string> help_lines() {
       "f      switch the yaw-rate estimator (EB <-> KF)",
       "a      approve the pending gains proposal (shows the diff; y confirms)",
       "r      reject the pending gains proposal (y confirms)",
+      "c      design the pending proposal from another model (paper DF, corrected DF,",
+      "       refined): a NEW proposal id follows, and approval applies to that one",
       "v      pick the vehicle (Up/Down, Enter)",
       "?      this help",
       "q      quit (asks first while an experiment runs)",
@@ -229,6 +376,18 @@ const char* to_string(CommandKind k) {
       return "IDLE";
     case CommandKind::kChooseModel:
       return "CHOOSE_MODEL";
+  }
+  return "?";
+}
+
+const char* to_string(ModelMethod m) {
+  switch (m) {
+    case ModelMethod::kPaperDf:
+      return "PAPER DF";
+    case ModelMethod::kCorrectedDf:
+      return "CORRECTED DF";
+    case ModelMethod::kRefined:
+      return "REFINED";
   }
   return "?";
 }
@@ -353,32 +512,49 @@ void ViewModel::on_identification(const std::string& vehicle, const Identificati
 void ViewModel::on_proposal(const std::string& vehicle, const Proposal& p, double now_s) {
   VehicleState& v = vehicle_state(vehicle, now_s);
   const std::string name = "proposal " + std::to_string(p.proposal_id);
-  if (!v.proposal || v.proposal->proposal_id != p.proposal_id) {
+  const bool new_id = !v.proposal || v.proposal->proposal_id != p.proposal_id;
+  // A replaced proposal's last word arriving after its successor: logged, the successor stays.
+  if (new_id && v.proposal && p.state == ProposalState::kSuperseded &&
+      p.proposal_id < v.proposal->proposal_id && v.proposal->state == ProposalState::kPending) {
+    add_event(now_s, Severity::kNormal, prefix(vehicle) + name + " SUPERSEDED");
+    return;
+  }
+  if (new_id) {
     if (p.state == ProposalState::kPending) {
       add_event(now_s, Severity::kGood,
                 prefix(vehicle) + "new gains " + name + " from experiment " +
-                    std::to_string(p.experiment_id) + ": 'a' approve, 'r' reject");
+                    std::to_string(p.experiment_id) + " (" + to_string(p.method) +
+                    " model): 'a' approve, 'r' reject, 'c' other model");
     } else {
       add_event(now_s, Severity::kNormal, prefix(vehicle) + name + " (" + to_string(p.state) + ")");
     }
+    const bool old_replaced = v.proposal && (v.proposal->state == ProposalState::kSuperseded ||
+                                             v.proposal->state == ProposalState::kPending ||
+                                             v.superseded == v.proposal->proposal_id);
+    v.replaced.reset();
+    if (old_replaced && p.state == ProposalState::kPending) v.replaced = v.proposal->proposal_id;
+    v.choice_for.reset();
+    v.superseded.reset();
   } else if (v.proposal->state != p.state) {
     add_event(now_s, p.state == ProposalState::kApproved ? Severity::kGood : Severity::kNormal,
               prefix(vehicle) + name + " " + to_string(p.state));
+    if (p.state != ProposalState::kPending) v.choice_for.reset();
   }
   v.proposal = p;
 
-  const bool confirming =
-      overlay_ == Overlay::kConfirmApprove || overlay_ == Overlay::kConfirmReject;
+  const bool confirming = overlay_ == Overlay::kConfirmApprove ||
+                          overlay_ == Overlay::kConfirmReject || overlay_ == Overlay::kChooseModel;
   if (confirming && vehicle == confirm_vehicle_ &&
       (p.proposal_id != confirm_proposal_id_ || p.state != ProposalState::kPending)) {
     const std::string captured = "proposal " + std::to_string(confirm_proposal_id_);
     const std::string why = p.proposal_id != confirm_proposal_id_
                                 ? name + " arrived"
                                 : captured + " is now " + to_string(p.state);
+    const char* doing =
+        overlay_ == Overlay::kChooseModel ? " while choosing a model for " : " while confirming ";
     close_overlay();
-    add_event(
-        now_s, Severity::kWarning,
-        prefix(vehicle) + why + " while confirming " + captured + ": dialog closed, nothing sent");
+    add_event(now_s, Severity::kWarning,
+              prefix(vehicle) + why + doing + captured + ": dialog closed, nothing sent");
   }
 }
 
@@ -406,6 +582,28 @@ void ViewModel::on_ack(const std::string& vehicle, const Ack& a, double now_s) {
   if (pending_id_ == a.command_id) pending_id_.reset();
 
   const bool accepted = a.result == AckResult::kAccepted;
+  if (sent.kind == CommandKind::kChooseModel) {
+    auto vit = vehicles_.find(sent.vehicle);
+    if (vit != vehicles_.end()) {
+      VehicleState& vs = vit->second;
+      if (vs.choice_for == sent.proposal_id) vs.choice_for.reset();
+      // Accepted: the agent superseded it, whether or not its SUPERSEDED has arrived yet.
+      if (accepted && vs.proposal && vs.proposal->proposal_id == sent.proposal_id &&
+          vs.proposal->state == ProposalState::kPending) {
+        vs.superseded = sent.proposal_id;
+        const bool deciding = overlay_ == Overlay::kConfirmApprove ||
+                              overlay_ == Overlay::kConfirmReject ||
+                              overlay_ == Overlay::kChooseModel;
+        if (deciding && confirm_vehicle_ == sent.vehicle &&
+            confirm_proposal_id_ == sent.proposal_id) {
+          close_overlay();
+          add_event(now_s, Severity::kWarning,
+                    prefix(sent.vehicle) + "proposal " + std::to_string(sent.proposal_id) +
+                        " superseded by the model choice: dialog closed, nothing sent");
+        }
+      }
+    }
+  }
   const char* verdict = accepted                          ? "accepted "
                         : a.result == AckResult::kExpired ? "refused as expired "
                                                           : "rejected ";
@@ -487,6 +685,8 @@ std::vector<CommandOut> ViewModel::on_key(int key, double now_s) {
     case Overlay::kVehiclePicker:
       picker_key(key, now_s);
       return {};
+    case Overlay::kChooseModel:
+      return choose_key(key, now_s);
   }
   return {};
 }
@@ -538,6 +738,7 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
     case 'f':
     case 'a':
     case 'r':
+    case 'c':
       break;
     default:
       return {};
@@ -593,6 +794,9 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
     case 'r':
       open_confirm(Overlay::kConfirmReject, now_s);
       return {};
+    case 'c':
+      open_choose(now_s);
+      return {};
     default:
       return {};
   }
@@ -602,10 +806,40 @@ void ViewModel::help_key(int key) {
   if (key == kKeyEscape || key == '?' || key == kKeyEnter) close_overlay();
 }
 
+// Why 'a', 'r' or 'c' cannot act on the shown proposal; empty when they can. A proposal the
+// agent superseded (by its message or by accepting a model choice), or one whose model choice
+// is still unanswered, is never approved from here.
+std::string ViewModel::not_decidable(const VehicleState& v, double now_s) const {
+  if (!v.proposal) return "no pending proposal";
+  const Proposal& p = *v.proposal;
+  const std::string name = "proposal " + std::to_string(p.proposal_id);
+  if (p.state == ProposalState::kSuperseded) {
+    return "no pending proposal: " + name + " was superseded, the new one follows";
+  }
+  if (p.state != ProposalState::kPending) {
+    return "no pending proposal (" + name + " " + to_string(p.state) + ")";
+  }
+  if (v.superseded == p.proposal_id) {
+    return "no pending proposal: " + name +
+           " was superseded by the model choice, the new one follows";
+  }
+  if (v.choice_for == p.proposal_id && now_s - v.choice_sent_s < kChoiceAnswerWaitS) {
+    return name + ": the model choice waits for the agent; decide on the new proposal";
+  }
+  return {};
+}
+
+void ViewModel::add_overlay_line(std::string text, Severity severity) {
+  overlay_severities_.resize(overlay_lines_.size(), Severity::kNormal);
+  overlay_lines_.push_back(std::move(text));
+  overlay_severities_.push_back(severity);
+}
+
 void ViewModel::open_confirm(Overlay overlay, double now_s) {
   const VehicleState* v = current_state();
-  if (v == nullptr || !v->proposal || v->proposal->state != ProposalState::kPending) {
-    add_event(now_s, Severity::kWarning, "no pending proposal");
+  const std::string why = v == nullptr ? "no pending proposal" : not_decidable(*v, now_s);
+  if (!why.empty()) {
+    add_event(now_s, Severity::kWarning, why);
     return;
   }
   const Proposal& p = *v->proposal;
@@ -618,9 +852,16 @@ void ViewModel::open_confirm(Overlay overlay, double now_s) {
                      std::to_string(p.experiment_id) + ") for " + current_ +
                      "? (y: " + (approve ? "approve" : "reject") + ", any other key: cancel)";
   overlay_lines_.clear();
+  overlay_severities_.clear();
+  const ModelPanel m = model_panel(p, estimator_in_use(v->have_telemetry, v->telemetry));
+  add_overlay_line("gains from the " + m.method +
+                   " model: " + estimate_line(m.estimates[static_cast<std::size_t>(p.method)]));
+  for (const std::string& w : m.warnings) add_overlay_line(w, Severity::kWarning);
+  if (m.fit.available && !m.fit.poor) add_overlay_line(fit_line(m.fit));
+  add_overlay_line("");
   char buf[160];
   std::snprintf(buf, sizeof buf, "%-10s %12s    %12s  %9s", "gain", "active", "proposed", "change");
-  overlay_lines_.emplace_back(buf);
+  add_overlay_line(buf);
   for (const GainRow& row : gain_rows(v)) {
     const std::string change = row.change_percent ? (row.change_percent.value() >= 0.0 ? "+" : "") +
                                                         fixed(row.change_percent.value(), 1) + " %"
@@ -629,12 +870,112 @@ void ViewModel::open_confirm(Overlay overlay, double now_s) {
     std::snprintf(buf, sizeof buf, "%-10s %12s -> %12s  %9s%s", row.name.c_str(),
                   significant(row.active).c_str(), significant(row.proposed.value_or(0.0)).c_str(),
                   change.c_str(), unit);
-    overlay_lines_.emplace_back(buf);
+    add_overlay_line(buf);
   }
-  std::snprintf(buf, sizeof buf,
-                "predicted: overshoot %.2f %%, first maximum %.1f s, settling %.1f s",
-                100.0 * p.predicted_overshoot, p.predicted_first_max_s, p.predicted_settling_s);
-  overlay_lines_.emplace_back(buf);
+  for (const StepView& step : m.steps) {
+    add_overlay_line("predicted 30 deg step, " + step_line(step), step.severity);
+  }
+}
+
+void ViewModel::open_choose(double now_s) {
+  const VehicleState* v = current_state();
+  const std::string why = v == nullptr ? "no pending proposal" : not_decidable(*v, now_s);
+  if (!why.empty()) {
+    add_event(now_s, Severity::kWarning, "model choice: " + why);
+    return;
+  }
+  const Proposal& p = *v->proposal;
+  const std::string id = std::to_string(p.proposal_id);
+  const std::string experiment = std::to_string(p.experiment_id);
+  overlay_ = Overlay::kChooseModel;
+  confirm_vehicle_ = current_;
+  confirm_proposal_id_ = p.proposal_id;
+  model_cursor_ = static_cast<std::size_t>(p.method);
+  title_ = prompt_ = "design proposal " + id + " (experiment " + experiment + ") for " + current_ +
+                     " from which model? (1-3 or Up/Down, Enter: choose; Esc: cancel)";
+  overlay_lines_.clear();
+  overlay_severities_.clear();
+  add_overlay_line("* the proposed gains come from it   - cannot be chosen");
+  const ModelPanel m = model_panel(p, estimator_in_use(v->have_telemetry, v->telemetry));
+  if (m.fit.available) {
+    add_overlay_line(fit_line(m.fit), m.fit.poor ? Severity::kWarning : Severity::kNormal);
+  }
+  add_overlay_line("Choosing sends CHOOSE_MODEL for proposal " + id +
+                   ": the agent designs experiment " + experiment +
+                   " again from that model under a NEW proposal id. Proposal " + id +
+                   " is then superseded; approval ('a') applies to the new proposal only.");
+}
+
+std::vector<CommandOut> ViewModel::choose_key(int key, double now_s) {
+  if (key == kKeyEscape) {
+    const std::string vehicle = confirm_vehicle_;
+    const std::uint32_t id = confirm_proposal_id_;
+    close_overlay();
+    add_event(now_s, Severity::kNormal,
+              prefix(vehicle) + "model choice for proposal " + std::to_string(id) + " cancelled");
+  } else if (key == kKeyUp) {
+    if (model_cursor_ > 0) --model_cursor_;
+    prompt_ = title_;
+  } else if (key == kKeyDown) {
+    if (model_cursor_ + 1 < kModelMethods) ++model_cursor_;
+    prompt_ = title_;
+  } else if (key >= '1' && key < '1' + static_cast<int>(kModelMethods)) {
+    model_cursor_ = static_cast<std::size_t>(key - '1');
+    return choose(model_cursor_, now_s);
+  } else if (key == kKeyEnter) {
+    return choose(model_cursor_, now_s);
+  }
+  return {};
+}
+
+// Sends CHOOSE_MODEL for the proposal captured when the overlay opened, or says on screen
+// why that model cannot be chosen (the overlay stays open).
+std::vector<CommandOut> ViewModel::choose(std::size_t index, double now_s) {
+  const std::string vehicle = confirm_vehicle_;
+  const std::uint32_t id = confirm_proposal_id_;
+  const std::string name = "proposal " + std::to_string(id);
+  auto it = vehicles_.find(vehicle);
+  std::string why;
+  if (it == vehicles_.end() || !it->second.proposal || it->second.proposal->proposal_id != id) {
+    why = name + " is no longer shown";
+  } else {
+    why = not_decidable(it->second, now_s);
+  }
+  if (!why.empty()) {
+    close_overlay();
+    add_event(now_s, Severity::kWarning, prefix(vehicle) + why + ": nothing sent");
+    return {};
+  }
+  VehicleState& v = it->second;
+  const Proposal& p = *v.proposal;
+  const auto method = static_cast<ModelMethod>(index);
+  const ModelEstimate& e = p.estimate(method);
+  const std::string model = to_string(method);
+  if (method == p.method) {
+    prompt_ =
+        name + " is already designed from the " + model + " model: choose another, Esc cancels";
+    return {};
+  }
+  if (!e.available || !e.designable) {
+    const std::string reason = !e.available
+                                   ? (e.reason.empty() ? "not available" : e.reason)
+                                   : "no gains could be designed from it" +
+                                         (e.reason.empty() ? std::string() : ": " + e.reason);
+    prompt_ = model + " cannot be chosen: " + reason;
+    add_event(now_s, Severity::kWarning,
+              prefix(vehicle) + "model choice for " + name + ": " + prompt_);
+    return {};
+  }
+  close_overlay();
+  v.choice_for = id;
+  v.choice_sent_s = now_s;
+  CommandOut c;
+  c.vehicle_id = vehicle;
+  c.kind = CommandKind::kChooseModel;
+  c.proposal_id = id;
+  c.model_method = method;
+  return send(c, "choice of the " + model + " model for " + name, std::to_string(id) + " " + model,
+              now_s);
 }
 
 std::vector<CommandOut> ViewModel::confirm_key(int key, double now_s) {
@@ -701,8 +1042,10 @@ void ViewModel::close_overlay() {
   title_.clear();
   prompt_.clear();
   overlay_lines_.clear();
+  overlay_severities_.clear();
   form_.clear();
   form_index_ = 0;
+  model_cursor_ = 0;
   confirm_vehicle_.clear();
   confirm_proposal_id_ = 0;
 }
@@ -806,8 +1149,8 @@ std::vector<CommandOut> ViewModel::send(CommandOut command, std::string what, st
   add_event(now_s, Severity::kNormal,
             prefix(command.vehicle_id) + "sent " + to_string(command.kind) +
                 (detail.empty() ? "" : " " + detail));
-  sent_[command.command_id] = {command.vehicle_id, command.kind, std::move(what),
-                               std::move(detail)};
+  sent_[command.command_id] = {command.vehicle_id, command.kind, std::move(what), std::move(detail),
+                               command.proposal_id};
   while (sent_.size() > kSentKept) sent_.erase(sent_.begin());
   pending_id_ = command.command_id;
   pending_since_s_ = now_s;
@@ -828,7 +1171,8 @@ std::vector<GainRow> ViewModel::gain_rows(const VehicleState* v) const {
   Gains active;
   if (v != nullptr && v->have_active_gains) active = v->active_gains.gains;
   const Gains* proposed = nullptr;
-  if (v != nullptr && v->proposal && v->proposal->state == ProposalState::kPending) {
+  if (v != nullptr && v->proposal && v->proposal->state == ProposalState::kPending &&
+      v->superseded != v->proposal->proposal_id) {
     proposed = &v->proposal->gains;
   }
   struct Spec {
@@ -910,6 +1254,25 @@ Screen ViewModel::screen(double now_s) const {
       s.phase_severity = phase_severity(id.phase);
     }
     s.proposal = v->proposal;
+    if (v->proposal) {
+      const Proposal& p = *v->proposal;
+      s.model = model_panel(p, estimator_in_use(v->have_telemetry, v->telemetry));
+      s.proposal_decidable = not_decidable(*v, now_s).empty();
+      s.proposal_status = to_string(p.state);
+      s.proposal_severity = p.state == ProposalState::kPending    ? Severity::kWarning
+                            : p.state == ProposalState::kApproved ? Severity::kGood
+                                                                  : Severity::kNormal;
+      if (p.state == ProposalState::kPending) {
+        if (v->superseded == p.proposal_id) {
+          s.proposal_status = "SUPERSEDED  new proposal follows";
+          s.proposal_severity = Severity::kNormal;
+        } else if (v->choice_for == p.proposal_id) {
+          s.proposal_status = "PENDING  model choice sent";
+        } else if (v->replaced) {
+          s.proposal_status += "  replaces #" + std::to_string(*v->replaced);
+        }
+      }
+    }
     s.have_active_gains = v->have_active_gains;
     s.active_source_proposal_id = v->active_gains.source_proposal_id;
     s.status = v->status;
@@ -929,6 +1292,9 @@ Screen ViewModel::screen(double now_s) const {
   s.overlay = overlay_;
   s.prompt = prompt_;
   s.overlay_lines = overlay_lines_;
+  s.overlay_severities = overlay_severities_;
+  s.overlay_severities.resize(s.overlay_lines.size(), Severity::kNormal);
+  s.model_cursor = model_cursor_;
   s.form = form_;
   for (std::size_t i = 0; i < s.form.size(); ++i) s.form[i].selected = i == form_index_;
   std::size_t index = 0;
@@ -974,6 +1340,9 @@ Screen ViewModel::screen(double now_s) const {
       break;
     case Overlay::kVehiclePicker:
       s.footer = "Up/Down move  Enter select  Esc close";
+      break;
+    case Overlay::kChooseModel:
+      s.footer = "1-3 choose  Up/Down move  Enter choose  Esc cancel";
       break;
   }
   return s;

@@ -4,6 +4,7 @@
 // ncurses front end draws Screen and feeds keys back.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -27,9 +28,13 @@ enum class CommandKind {
 };
 enum class AckResult { kAccepted, kRejected, kExpired };
 enum class EventLevel { kInfo, kWarning, kError };
+// The estimate of the yaw model gains are designed from (IDL order).
+enum class ModelMethod { kPaperDf, kCorrectedDf, kRefined };
+inline constexpr std::size_t kModelMethods = 3;
 
 const char* to_string(Mode m);          // "IDLE", "HEADING_HOLD", ...
 const char* to_string(CommandKind k);   // "SET_HEADING", ...
+const char* to_string(ModelMethod m);   // "PAPER DF", "CORRECTED DF", "REFINED"
 
 struct Telemetry {
   double loop_time_s = 0.0;
@@ -61,14 +66,59 @@ struct Gains {
   double bias_torque = 0.0;
 };
 
+// One identified parameter; for the DF estimates lower95 = upper95 = value.
+struct ParameterEstimate {
+  double value = 0.0, std_error = 0.0, lower95 = 0.0, upper95 = 0.0;
+};
+
+// One estimate of I_r r' = -k_rr r|r| - k_r r + n^2 delta + tau* (units as on the wire).
+struct ModelEstimate {
+  bool available = false;
+  std::string reason;                // why not available, or why no gains could be designed
+  bool has_intervals = false;
+  ParameterEstimate inertia, quadratic_drag, linear_drag, bias_torque;
+  bool designable = false;
+  Gains gains;                       // designed from it, when designable
+};
+
+// How well the refined model reproduces the experiment.
+struct FitQuality {
+  std::uint32_t samples = 0;
+  double nrmse = 0.0;
+  bool residuals_white = false;
+  double effective_samples = 0.0;
+  bool linear_drag_included = false;
+  bool poor = false;
+  std::uint32_t iterations = 0;
+  std::string warning;
+};
+
+// The predicted 30 deg step of the loop with the proposed gains and one estimator.
+struct StepPrediction {
+  bool stable = false;
+  bool nominal = false;              // G_m's own figures, the loop not simulated
+  double overshoot = 0.0;            // fraction
+  double first_max_s = 0.0, settling_s = 0.0;
+  double first_max_ratio = 0.0;      // first_max_s / G_m's
+  std::string warning;
+};
+
 struct Proposal {
   std::uint32_t proposal_id = 0, experiment_id = 0;
+  ModelMethod method = ModelMethod::kPaperDf;  // the estimate `gains` were designed from
   double inertia = 0.0, quadratic_drag = 0.0, linear_drag = 0.0, bias_torque = 0.0;
   double omega_rps = 0.0;
   Gains gains;
   double design_frequency_rps = 0.0;
   double predicted_overshoot = 0.0, predicted_first_max_s = 0.0, predicted_settling_s = 0.0;
   ProposalState state = ProposalState::kPending;
+  std::array<ModelEstimate, kModelMethods> estimates;  // indexed by ModelMethod
+  FitQuality fit;                                      // of the refined estimate
+  StepPrediction predicted_eb, predicted_kf;
+
+  const ModelEstimate& estimate(ModelMethod m) const {
+    return estimates[static_cast<std::size_t>(m)];
+  }
 };
 
 struct ActiveGains {
@@ -112,8 +162,9 @@ struct CommandOut {
   CommandKind kind = CommandKind::kIdle;
   double heading_rad = 0.0;          // SET_HEADING, [0, 2 pi)
   double rudder_rad = 0.0;           // MANUAL_RUDDER
-  std::uint32_t proposal_id = 0;     // APPROVE / REJECT
+  std::uint32_t proposal_id = 0;     // APPROVE / REJECT / CHOOSE_MODEL
   Estimator estimator = Estimator::kKalman;
+  ModelMethod model_method = ModelMethod::kRefined;  // CHOOSE_MODEL
   double relay_rudder_rad = 0.0;     // START_EXPERIMENT; 0: the agent's default
   double hysteresis_rad = 0.0;
   std::uint32_t half_periods_required = 0;
@@ -150,6 +201,59 @@ struct GainRow {
   std::optional<double> change_percent;
 };
 
+// One of the three model estimates as shown: figures formatted for the screen.
+struct EstimateView {
+  ModelMethod method = ModelMethod::kPaperDf;
+  std::string name;                  // "PAPER DF", "CORRECTED DF", "REFINED"
+  std::string label;                 // short column title: "paper", "corr", "refined"
+  bool available = false, designable = false;
+  bool current = false;              // the proposed gains came from it
+  bool has_intervals = false;
+  // "286 [281-291]" with the 95 % interval, "345" without, "-" when not available.
+  std::string inertia, quadratic_drag, linear_drag, bias_torque;
+  std::string k_i, k_p, k_d;         // gains designed from it; "-" when not designable
+  std::string reason;                // why not available or not designable; else empty
+};
+
+// The refined fit's verdict.
+struct FitView {
+  bool available = false;            // the refined estimate exists
+  std::string nrmse;                 // "0.061"
+  std::string residuals;             // "white" / "coloured"
+  std::string effective;             // "812/1200": effective of all samples
+  bool linear_drag_included = false;
+  bool poor = false;                 // shown as POOR
+  std::string warning;
+  Severity severity = Severity::kNormal;  // warning when poor, good when it passed
+};
+
+// The predicted 30 deg step with one estimator.
+struct StepView {
+  std::string estimator;             // "KF" / "EB"
+  bool in_use = false;               // the estimator of the newest telemetry
+  bool stable = false;               // false: shown as UNSTABLE
+  bool nominal = false;              // G_m's own figures, not a simulation of the loop
+  std::string overshoot;             // "0.75%"
+  std::string first_max;             // "14.7s"
+  std::string ratio;                 // "1.00": first maximum / G_m's
+  std::string settling;              // "20.1s"
+  std::string warning;
+  Severity severity = Severity::kNormal;  // warning when the one in use is unstable or warns
+};
+
+// The proposal's models: shown beside the gains, and in the model choice overlay.
+struct ModelPanel {
+  std::string method;                // "REFINED": where the proposed gains came from
+  std::array<EstimateView, kModelMethods> estimates;  // indexed by ModelMethod
+  FitView fit;
+  std::array<StepView, 2> steps;     // KF, EB
+  std::string omega;                 // identified 2 pi / T [rad/s], "0.534"
+  std::string design_omega;          // the Bessel design frequency [rad/s]
+  // Shown prominently (warning severity) before approval: a poor refined fit, the loop
+  // predicted unstable (or with a warning) with the estimator in use.
+  std::vector<std::string> warnings;
+};
+
 enum class Overlay {
   kNone,
   kHelp,
@@ -160,6 +264,7 @@ enum class Overlay {
   kManualForm,       // type rudder degrees
   kExperimentForm,   // fields prefilled from the defaults; Up/Down select, type to edit
   kVehiclePicker,    // Up/Down select, Enter picks
+  kChooseModel,      // the pending proposal designed from another model: 1-3 or Up/Down, Enter
 };
 
 struct FormField {
@@ -212,6 +317,10 @@ struct Screen {
   // Gains
   std::vector<GainRow> gains;        // active beside proposed, with the change in percent
   std::optional<Proposal> proposal;  // the pending one (or the latest, with its state)
+  std::optional<ModelPanel> model;   // with the proposal
+  std::string proposal_status;       // "PENDING", "PENDING  replaces #3", "SUPERSEDED", ...
+  Severity proposal_severity = Severity::kNormal;  // pending: warning, approved: good
+  bool proposal_decidable = false;   // 'a', 'r' and 'c' act on it
   std::uint32_t active_source_proposal_id = 0;
   bool have_active_gains = false;
 
@@ -230,6 +339,8 @@ struct Screen {
   Overlay overlay = Overlay::kNone;
   std::string prompt;                // text of the overlay's question or form title
   std::vector<std::string> overlay_lines;  // diff lines, help lines...
+  std::vector<Severity> overlay_severities;  // one per overlay line
+  std::size_t model_cursor = 0;      // kChooseModel: the highlighted estimate (ModelMethod)
   std::vector<FormField> form;
   std::vector<VehicleRow> vehicles;
   std::string pending;               // "approval of proposal 3 sent, waiting for the agent"
@@ -298,6 +409,11 @@ class ViewModel {
     bool have_identification = false;
     Identification identification;
     std::optional<Proposal> proposal;
+    // A CHOOSE_MODEL sent for this proposal id and not answered yet, and when.
+    std::optional<std::uint32_t> choice_for;
+    double choice_sent_s = 0.0;
+    std::optional<std::uint32_t> superseded;  // the agent accepted a model choice for it
+    std::optional<std::uint32_t> replaced;    // the shown proposal replaced this one
     bool have_active_gains = false;
     ActiveGains active_gains;
     std::optional<AgentStatus> status;
@@ -309,6 +425,7 @@ class ViewModel {
     CommandKind kind = CommandKind::kIdle;
     std::string what;    // "approval of proposal 3"
     std::string detail;  // "3", shown after the kind in ack events
+    std::uint32_t proposal_id = 0;
   };
 
   VehicleState& vehicle_state(const std::string& vehicle, double now_s);
@@ -326,6 +443,11 @@ class ViewModel {
   std::vector<CommandOut> confirm_key(int key, double now_s);
   void picker_key(int key, double now_s);
   void help_key(int key);
+  std::vector<CommandOut> choose_key(int key, double now_s);
+  std::string not_decidable(const VehicleState& v, double now_s) const;  // empty: decidable
+  void open_choose(double now_s);
+  std::vector<CommandOut> choose(std::size_t index, double now_s);
+  void add_overlay_line(std::string text, Severity severity = Severity::kNormal);
   bool commands_allowed(double now_s);
   void open_form(Overlay overlay, std::string title, std::vector<FormField> fields);
   void open_confirm(Overlay overlay, double now_s);
@@ -344,6 +466,8 @@ class ViewModel {
   std::string title_;                         // the overlay's prompt when there is no error
   std::string prompt_;
   std::vector<std::string> overlay_lines_;
+  std::vector<Severity> overlay_severities_;
+  std::size_t model_cursor_ = 0;
   std::vector<FormField> form_;
   std::size_t form_index_ = 0;
   std::size_t picker_index_ = 0;
