@@ -122,6 +122,30 @@ EventLevel from_msg(msg::EventSeverity s) {
   return EventLevel::kError;
 }
 
+ModelMethod from_msg(msg::ModelMethod m) {
+  switch (m) {
+    case msg::METHOD_PAPER_DF:
+      return ModelMethod::kPaperDf;
+    case msg::METHOD_CORRECTED_DF:
+      return ModelMethod::kCorrectedDf;
+    case msg::METHOD_REFINED:
+      return ModelMethod::kRefined;
+  }
+  return ModelMethod::kPaperDf;
+}
+
+msg::ModelMethod to_msg(ModelMethod m) {
+  switch (m) {
+    case ModelMethod::kPaperDf:
+      return msg::METHOD_PAPER_DF;
+    case ModelMethod::kCorrectedDf:
+      return msg::METHOD_CORRECTED_DF;
+    case ModelMethod::kRefined:
+      return msg::METHOD_REFINED;
+  }
+  return msg::METHOD_PAPER_DF;
+}
+
 msg::CommandKind to_msg(CommandKind k) {
   switch (k) {
     case CommandKind::kSetHeading:
@@ -204,10 +228,54 @@ Gains from_msg(const msg::GainsSet& m) {
   return g;
 }
 
+ParameterEstimate from_msg(const msg::ParameterEstimate& m) {
+  return {m.value(), m.std_error(), m.lower95(), m.upper95()};
+}
+
+ModelEstimate from_msg(const msg::ModelEstimate& m) {
+  ModelEstimate e;
+  e.available = m.available();
+  e.reason = m.reason();
+  e.has_intervals = m.has_intervals();
+  e.inertia = from_msg(m.inertia());
+  e.quadratic_drag = from_msg(m.quadratic_drag());
+  e.linear_drag = from_msg(m.linear_drag());
+  e.bias_torque = from_msg(m.bias_torque());
+  e.designable = m.designable();
+  e.gains = from_msg(m.gains());
+  return e;
+}
+
+FitQuality from_msg(const msg::FitQuality& m) {
+  FitQuality f;
+  f.samples = m.samples();
+  f.nrmse = m.nrmse();
+  f.residuals_white = m.residuals_white();
+  f.effective_samples = m.effective_samples();
+  f.linear_drag_included = m.linear_drag_included();
+  f.poor = m.poor();
+  f.iterations = m.iterations();
+  f.warning = m.warning();
+  return f;
+}
+
+StepPrediction from_msg(const msg::StepPrediction& m) {
+  StepPrediction s;
+  s.stable = m.stable();
+  s.nominal = m.nominal();
+  s.overshoot = m.overshoot();
+  s.first_max_s = m.first_max_s();
+  s.settling_s = m.settling_s();
+  s.first_max_ratio = m.first_max_ratio();
+  s.warning = m.warning();
+  return s;
+}
+
 Proposal from_msg(const msg::GainsProposal& m) {
   Proposal p;
   p.proposal_id = m.proposal_id();
   p.experiment_id = m.experiment_id();
+  p.method = from_msg(m.method());
   p.inertia = m.inertia();
   p.quadratic_drag = m.quadratic_drag();
   p.linear_drag = m.linear_drag();
@@ -219,6 +287,12 @@ Proposal from_msg(const msg::GainsProposal& m) {
   p.predicted_first_max_s = m.predicted_first_max_s();
   p.predicted_settling_s = m.predicted_settling_s();
   p.state = from_msg(m.state());
+  p.estimates[static_cast<std::size_t>(ModelMethod::kPaperDf)] = from_msg(m.paper_df());
+  p.estimates[static_cast<std::size_t>(ModelMethod::kCorrectedDf)] = from_msg(m.corrected_df());
+  p.estimates[static_cast<std::size_t>(ModelMethod::kRefined)] = from_msg(m.refined());
+  p.fit = from_msg(m.fit());
+  p.predicted_eb = from_msg(m.predicted_eb());
+  p.predicted_kf = from_msg(m.predicted_kf());
   return p;
 }
 
@@ -284,6 +358,7 @@ msg::Command to_msg(const CommandOut& c, const std::string& sender, std::uint64_
   m.rudder_rad(c.rudder_rad);
   m.proposal_id(c.proposal_id);
   m.estimator(to_msg(c.estimator));
+  m.model_method(to_msg(c.model_method));
   m.relay_rudder_rad(c.relay_rudder_rad);
   m.hysteresis_rad(c.hysteresis_rad);
   m.half_periods_required(c.half_periods_required);

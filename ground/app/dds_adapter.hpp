@@ -19,12 +19,18 @@ ProposalState from_msg(msg::ProposalState s);        // unknown: kSuperseded
 CommandKind from_msg(msg::CommandKind k);            // unknown: kIdle
 AckResult from_msg(msg::CommandResult r);            // unknown: kRejected
 EventLevel from_msg(msg::EventSeverity s);           // unknown: kError
+ModelMethod from_msg(msg::ModelMethod m);            // unknown: kPaperDf
 msg::CommandKind to_msg(CommandKind k);
 msg::Estimator to_msg(Estimator e);
+msg::ModelMethod to_msg(ModelMethod m);
 
 Telemetry from_msg(const msg::Telemetry& m);
 Identification from_msg(const msg::IdentificationStatus& m);
 Gains from_msg(const msg::GainsSet& m);
+ParameterEstimate from_msg(const msg::ParameterEstimate& m);
+ModelEstimate from_msg(const msg::ModelEstimate& m);
+FitQuality from_msg(const msg::FitQuality& m);
+StepPrediction from_msg(const msg::StepPrediction& m);
 Proposal from_msg(const msg::GainsProposal& m);
 ActiveGains from_msg(const msg::ActiveGains& m);
 Ack from_msg(const msg::CommandAck& m);

@@ -1,7 +1,8 @@
 # The ground station's replay: the controller and the file loading as unit tests, and
-# helmtune-ground --replay / --record end to end in a detached tmux session.
+# helmtune-ground --replay / --record end to end in a detached tmux session; the DDS adapter.
 helmtune_add_tests(helmtune_ground_replay_tests
-                   SOURCES replay_test.cpp ${PROJECT_SOURCE_DIR}/ground/app/replay.cpp
+                   SOURCES replay_test.cpp dds_adapter_test.cpp
+                           ${PROJECT_SOURCE_DIR}/ground/app/replay.cpp
                            ${PROJECT_SOURCE_DIR}/ground/app/dds_adapter.cpp
                    LIBS helmtune_ground_core helmtune_recording helmtune_transport
                         helmtune_test_support)

@@ -1,0 +1,136 @@
+// The ground station's DDS adapter: a proposal's estimates, fit and predictions reach the
+// view-model field by field, and a model choice goes out with its method.
+#include "dds_adapter.hpp"
+
+#include <gtest/gtest.h>
+
+namespace helmtune::ground {
+namespace {
+
+msg::ParameterEstimate estimate(double value, double std_error, double lower, double upper) {
+  msg::ParameterEstimate e;
+  e.value(value);
+  e.std_error(std_error);
+  e.lower95(lower);
+  e.upper95(upper);
+  return e;
+}
+
+TEST(GroundAdapter, ProposalCarriesTheThreeEstimatesFitAndPredictions) {
+  msg::GainsProposal m;
+  m.proposal_id(4);
+  m.experiment_id(2);
+  m.method(msg::METHOD_CORRECTED_DF);
+  m.state(msg::PROPOSAL_PENDING);
+  msg::ModelEstimate paper;
+  paper.available(true);
+  paper.inertia(estimate(345.4, 0.0, 345.4, 345.4));
+  paper.designable(false);
+  paper.reason("k_rr below the margin");
+  m.paper_df(paper);
+  msg::ModelEstimate corrected;
+  corrected.available(true);
+  corrected.quadratic_drag(estimate(1120.7, 0.0, 1120.7, 1120.7));
+  corrected.designable(true);
+  msg::GainsSet g;
+  g.k_i(17.4);
+  g.k_p(95.2);
+  g.k_d(205.1);
+  corrected.gains(g);
+  m.corrected_df(corrected);
+  msg::ModelEstimate refined;
+  refined.available(true);
+  refined.has_intervals(true);
+  refined.inertia(estimate(285.51, 2.4, 281.2, 290.7));
+  refined.linear_drag(estimate(3.1, 1.2, 0.7, 5.5));
+  refined.bias_torque(estimate(1.0996, 0.025, 1.049, 1.151));
+  m.refined(refined);
+  msg::FitQuality fit;
+  fit.samples(1200);
+  fit.nrmse(0.0612);
+  fit.residuals_white(true);
+  fit.effective_samples(812.4);
+  fit.linear_drag_included(true);
+  fit.poor(true);
+  fit.iterations(9);
+  fit.warning("coloured");
+  m.fit(fit);
+  msg::StepPrediction kf;
+  kf.stable(true);
+  kf.nominal(true);
+  kf.overshoot(0.0075);
+  kf.first_max_s(14.7);
+  kf.settling_s(20.1);
+  kf.first_max_ratio(1.0);
+  m.predicted_kf(kf);
+  msg::StepPrediction eb;
+  eb.stable(false);
+  eb.warning("diverges");
+  m.predicted_eb(eb);
+
+  const Proposal p = from_msg(m);
+  EXPECT_EQ(p.proposal_id, 4U);
+  EXPECT_EQ(p.method, ModelMethod::kCorrectedDf);
+  const ModelEstimate& a = p.estimate(ModelMethod::kPaperDf);
+  EXPECT_TRUE(a.available);
+  EXPECT_FALSE(a.designable);
+  EXPECT_EQ(a.reason, "k_rr below the margin");
+  EXPECT_DOUBLE_EQ(a.inertia.value, 345.4);
+  const ModelEstimate& c = p.estimate(ModelMethod::kCorrectedDf);
+  EXPECT_TRUE(c.designable);
+  EXPECT_DOUBLE_EQ(c.quadratic_drag.value, 1120.7);
+  EXPECT_DOUBLE_EQ(c.gains.k_i, 17.4);
+  EXPECT_DOUBLE_EQ(c.gains.k_p, 95.2);
+  EXPECT_DOUBLE_EQ(c.gains.k_d, 205.1);
+  const ModelEstimate& r = p.estimate(ModelMethod::kRefined);
+  EXPECT_TRUE(r.has_intervals);
+  EXPECT_DOUBLE_EQ(r.inertia.value, 285.51);
+  EXPECT_DOUBLE_EQ(r.inertia.std_error, 2.4);
+  EXPECT_DOUBLE_EQ(r.inertia.lower95, 281.2);
+  EXPECT_DOUBLE_EQ(r.inertia.upper95, 290.7);
+  EXPECT_DOUBLE_EQ(r.linear_drag.upper95, 5.5);
+  EXPECT_DOUBLE_EQ(r.bias_torque.lower95, 1.049);
+  EXPECT_EQ(p.fit.samples, 1200U);
+  EXPECT_DOUBLE_EQ(p.fit.nrmse, 0.0612);
+  EXPECT_TRUE(p.fit.residuals_white);
+  EXPECT_DOUBLE_EQ(p.fit.effective_samples, 812.4);
+  EXPECT_TRUE(p.fit.linear_drag_included);
+  EXPECT_TRUE(p.fit.poor);
+  EXPECT_EQ(p.fit.iterations, 9U);
+  EXPECT_EQ(p.fit.warning, "coloured");
+  EXPECT_TRUE(p.predicted_kf.stable);
+  EXPECT_TRUE(p.predicted_kf.nominal);
+  EXPECT_DOUBLE_EQ(p.predicted_kf.overshoot, 0.0075);
+  EXPECT_DOUBLE_EQ(p.predicted_kf.first_max_s, 14.7);
+  EXPECT_DOUBLE_EQ(p.predicted_kf.settling_s, 20.1);
+  EXPECT_DOUBLE_EQ(p.predicted_kf.first_max_ratio, 1.0);
+  EXPECT_FALSE(p.predicted_eb.stable);
+  EXPECT_EQ(p.predicted_eb.warning, "diverges");
+}
+
+TEST(GroundAdapter, ModelMethodsMapBothWays) {
+  for (ModelMethod m : {ModelMethod::kPaperDf, ModelMethod::kCorrectedDf, ModelMethod::kRefined}) {
+    EXPECT_EQ(from_msg(to_msg(m)), m);
+  }
+  EXPECT_EQ(to_msg(ModelMethod::kCorrectedDf), msg::METHOD_CORRECTED_DF);
+  EXPECT_EQ(from_msg(static_cast<msg::ModelMethod>(17)), ModelMethod::kPaperDf);
+}
+
+TEST(GroundAdapter, ChooseModelCommandCarriesTheMethodAndProposal) {
+  CommandOut c;
+  c.vehicle_id = "usv1";
+  c.command_id = 5;
+  c.kind = CommandKind::kChooseModel;
+  c.proposal_id = 3;
+  c.model_method = ModelMethod::kCorrectedDf;
+  const msg::Command m = to_msg(c, "station", 99, 123);
+  EXPECT_EQ(m.kind(), msg::CMD_CHOOSE_MODEL);
+  EXPECT_EQ(m.proposal_id(), 3U);
+  EXPECT_EQ(m.model_method(), msg::METHOD_CORRECTED_DF);
+  EXPECT_EQ(m.command_id(), 5U);
+  EXPECT_EQ(m.sender(), "station");
+  EXPECT_EQ(m.session(), 99U);
+}
+
+}  // namespace
+}  // namespace helmtune::ground
