@@ -450,28 +450,6 @@ void ident_lines(Rect r, const Screen& s, bool labels) {
   }
 }
 
-const char* proposal_state_text(ProposalState p) {
-  switch (p) {
-    case ProposalState::kPending:
-      return "PENDING";
-    case ProposalState::kApproved:
-      return "APPROVED";
-    case ProposalState::kRejected:
-      return "REJECTED";
-    case ProposalState::kSuperseded:
-      return "SUPERSEDED";
-    case ProposalState::kApproving:
-      return "APPROVING";
-  }
-  return "?";
-}
-
-Severity proposal_severity(ProposalState p) {
-  return p == ProposalState::kPending    ? Severity::kWarning
-         : p == ProposalState::kApproved ? Severity::kGood
-                                         : Severity::kNormal;
-}
-
 std::string active_source(const Screen& s) {
   return s.active_source_proposal_id == 0 ? "config"
                                           : fmt("#%u", s.active_source_proposal_id);
@@ -482,53 +460,246 @@ void proposal_summary(Line& line, const Screen& s) {
     line.add("no proposal");
     return;
   }
-  const Proposal& p = *s.proposal;
-  line.add(fmt("proposal #%u ", p.proposal_id), A_BOLD)
-      .add(proposal_state_text(p.state), severity_attr(proposal_severity(p.state)) | A_BOLD);
+  line.add(fmt("proposal #%u ", s.proposal->proposal_id), A_BOLD)
+      .add(s.proposal_status, severity_attr(s.proposal_severity) | A_BOLD);
 }
 
 std::string change_text(const GainRow& row) {
   return row.change_percent ? fmt("%+.1f%%", *row.change_percent) : "";
 }
 
-void gains_panel(Rect r, const Screen& s) {
-  if (r.h <= 0) return;
-  int y = r.y;
-  const int right = r.x + r.w;
-  {
-    Line line(y++, r.x, right);
-    line.add("active from ").add(s.have_active_gains ? active_source(s) : "--", A_BOLD).gap(3);
-    proposal_summary(line, s);
-    if (s.proposal) line.add(fmt(" (exp %u)", s.proposal->experiment_id));
+// ---- the proposal's models ------------------------------------------------------------------
+// Lines carry a priority: when the panel is short, the least important go first (0 stays).
+
+struct Segment {
+  std::string text;
+  attr_t attr = A_NORMAL;
+};
+
+struct PanelLine {
+  int priority = 0;
+  std::vector<Segment> segments;
+};
+
+// Title, method and warnings; gains and the step with the estimator in use; the estimates
+// and the fit; tau*, the other estimator and the column titles; k_r and reasons.
+enum Priority : int { kMust = 0, kHigh = 1, kMid = 2, kLow = 3, kDetail = 4 };
+
+void draw_lines(Rect r, std::vector<PanelLine> lines) {
+  while (!lines.empty() && static_cast<int>(lines.size()) > r.h) {
+    auto drop = lines.begin();
+    for (auto it = lines.begin(); it != lines.end(); ++it) {
+      if (it->priority >= drop->priority) drop = it;  // the last of the least important
+    }
+    lines.erase(drop);
   }
-  if (y < r.y + r.h) {
-    put(y++, r.x, r.w, fmt("%-10s %10s %10s %8s", "gain", "active", "proposed", "change"), A_BOLD);
-  }
-  for (const GainRow& row : s.gains) {
-    if (y >= r.y + r.h) return;
-    const bool changed = row.change_percent && std::fabs(*row.change_percent) >= 0.05;
-    Line line(y++, r.x, right);
-    line.add(fmt("%-10s %10s ", row.name.c_str(), number(row.active).c_str()))
-        .add(fmt("%10s %8s", row.proposed ? number(*row.proposed).c_str() : "-",
-                 change_text(row).c_str()),
-             changed ? A_BOLD : A_NORMAL);
-  }
-  if (!s.proposal) return;
-  const Proposal& p = *s.proposal;
-  if (y < r.y + r.h) {
-    put(y++, r.x, r.w,
-        fmt("model I_r %.4g  k_rr %.4g  k_r %.3g  tau* %.4g  w %.3f", p.inertia,
-            p.quadratic_drag, p.linear_drag, p.bias_torque, p.omega_rps));
-  }
-  if (y < r.y + r.h) {
-    put(y++, r.x, r.w,
-        fmt("design w_d %.3f: Mp %.2f%%  t_max %.1f s  t_s %.1f s",
-            p.design_frequency_rps, p.predicted_overshoot * 100.0, p.predicted_first_max_s,
-            p.predicted_settling_s));
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    Line line(r.y + static_cast<int>(i), r.x, r.x + r.w);
+    for (const Segment& seg : lines[i].segments) line.add(seg.text, seg.attr);
   }
 }
 
-// Compact gains: a title line, then two gains per line, then the model.
+std::string first_fitting(std::initializer_list<std::string> variants, int width) {
+  for (const std::string& v : variants) {
+    if (static_cast<int>(v.size()) <= width) return v;
+  }
+  return *(variants.end() - 1);
+}
+
+// Broken at spaces into lines of at most `width` (hard when a word is longer).
+std::vector<std::string> wrap_text(std::string rest, std::size_t width) {
+  std::vector<std::string> out;
+  width = std::max<std::size_t>(width, 1);
+  while (rest.size() > width) {
+    std::size_t cut = rest.rfind(' ', width);
+    if (cut == std::string::npos || cut == 0) cut = width;
+    out.push_back(rest.substr(0, cut));
+    rest = rest.substr(cut);
+    if (!rest.empty() && rest.front() == ' ') rest.erase(0, 1);
+  }
+  out.push_back(rest);
+  return out;
+}
+
+// The prominent warnings, "! " first, at most `max_lines` lines each.
+void warning_lines(std::vector<PanelLine>& out, const ModelPanel& m, int width,
+                   std::size_t max_lines) {
+  const attr_t attr = severity_attr(Severity::kWarning);
+  for (const std::string& w : m.warnings) {
+    const std::vector<std::string> parts =
+        wrap_text(w, static_cast<std::size_t>(std::max(8, width - 2)));
+    for (std::size_t i = 0; i < parts.size() && i < max_lines; ++i) {
+      out.push_back(
+          {kMust,
+           {{std::string(i == 0 ? severity_marker(Severity::kWarning) : "  ") + parts[i], attr}}});
+    }
+  }
+}
+
+std::string padded(std::string text, std::size_t width) {
+  if (text.size() < width) text.resize(width, ' ');
+  return text;
+}
+
+// The three estimates side by side: a title row, then I_r, k_rr (k_r), tau*. '*' marks the
+// one the gains came from; the refined column carries its 95 % intervals.
+void model_table(std::vector<PanelLine>& out, const ModelPanel& m, int width, bool with_k_r) {
+  using Cell = std::string EstimateView::*;
+  const std::pair<const char*, Cell> rows[] = {{"I_r", &EstimateView::inertia},
+                                               {"k_rr", &EstimateView::quadratic_drag},
+                                               {"k_r", &EstimateView::linear_drag},
+                                               {"tau*", &EstimateView::bias_torque}};
+  std::array<std::string, kModelMethods> head;
+  std::array<std::size_t, kModelMethods> col{};
+  for (std::size_t i = 0; i < kModelMethods; ++i) {
+    const EstimateView& e = m.estimates[i];
+    head[i] = std::string(e.current ? "*" : "") + e.label + (e.has_intervals ? " [95%]" : "");
+    col[i] = head[i].size();
+    for (const auto& row : rows) col[i] = std::max(col[i], (e.*row.second).size());
+  }
+  const std::size_t first = 5;
+  const bool wide = first + col[0] + col[1] + col[2] + 4 <= static_cast<std::size_t>(width);
+  auto line = [&](int priority, const std::string& name, auto cell) {
+    PanelLine l{priority, {{padded(name, first), A_BOLD}}};
+    for (std::size_t i = 0; i < kModelMethods; ++i) {
+      std::string text = cell(i);
+      if (!wide && m.estimates[i].has_intervals) text = text.substr(0, text.find(" ["));
+      const bool last = i + 1 == kModelMethods;
+      l.segments.push_back(
+          {last ? text : padded(text, (wide ? col[i] : std::min<std::size_t>(col[i], 8)) + 2),
+           m.estimates[i].current ? A_BOLD : A_NORMAL});
+    }
+    out.push_back(std::move(l));
+  };
+  line(kMid, "", [&](std::size_t i) {
+    const EstimateView& e = m.estimates[i];
+    return std::string(e.current ? "*" : "") + e.label + (e.has_intervals && wide ? " [95%]" : "");
+  });
+  for (const auto& [name, cell] : rows) {
+    if (!with_k_r && cell == &EstimateView::linear_drag) continue;
+    const int priority = cell == &EstimateView::linear_drag   ? kDetail
+                         : cell == &EstimateView::bias_torque ? kLow
+                                                              : kMid;
+    line(priority, name, [&, c = cell](std::size_t i) { return m.estimates[i].*c; });
+  }
+}
+
+std::string fit_text(const FitView& f, int width) {
+  if (!f.available) return "fit: no refined estimate";
+  const std::string verdict = f.poor ? "fit POOR" : "fit";
+  return first_fitting(
+      {verdict + " NRMSE " + f.nrmse + "  residuals " + f.residuals + "  " + f.effective +
+           " effective  k_r " + (f.linear_drag_included ? "kept" : "dropped"),
+       verdict + " NRMSE " + f.nrmse + "  residuals " + f.residuals + "  " + f.effective + " eff",
+       verdict + " NRMSE " + f.nrmse + " " + f.residuals, verdict + " " + f.nrmse},
+      width);
+}
+
+// "KF (in use): Mp 0.75%  tmax 14.7s (1.00 x G_m)  ts 20.1s  nominal", shortened to fit.
+std::string step_text(const StepView& v, int width) {
+  // Labels of one width, so that both estimators get the same variant and line up.
+  const std::string who = padded(v.estimator + (v.in_use ? " (in use):" : ":"), 12);
+  const std::string tag = std::string(v.in_use ? "use " : "    ") + v.estimator;
+  const std::string warn = v.warning.empty() ? "" : "  " + v.warning;
+  if (!v.stable) return first_fitting({who + " UNSTABLE" + warn, tag + " UNSTABLE" + warn}, width);
+  const std::string nom = v.nominal ? "  nominal" : "";
+  return first_fitting(
+      {who + " Mp " + v.overshoot + "  tmax " + v.first_max + " (" + v.ratio + " x G_m)  ts " +
+           v.settling + nom + warn,
+       who + " Mp " + v.overshoot + "  tmax " + v.first_max + " " + v.ratio + "xG_m" + nom,
+       tag + " Mp " + v.overshoot + " tmax " + v.first_max + " " + v.ratio + "xG_m" +
+           (v.nominal ? " nom" : ""),
+       tag + " " + v.overshoot + " " + v.first_max + " " + v.ratio + "xG_m" +
+           (v.nominal ? " nom" : "")},
+      width);
+}
+
+// "! " in front only of a warning, so that the rest stays aligned and short.
+std::string marked(Severity s, const std::string& text) {
+  return s == Severity::kWarning || s == Severity::kAlarm ? severity_marker(s) + text : text;
+}
+
+void fit_and_steps(std::vector<PanelLine>& out, const ModelPanel& m, int width, bool fit_warning) {
+  const int mark = m.fit.severity == Severity::kWarning ? 2 : 0;
+  out.push_back(
+      {kMid,
+       {{marked(m.fit.severity, fit_text(m.fit, width - mark)), severity_attr(m.fit.severity)}}});
+  if (fit_warning && m.fit.available && !m.fit.poor && !m.fit.warning.empty()) {
+    for (const std::string& part :
+         wrap_text(m.fit.warning, static_cast<std::size_t>(std::max(8, width - 2)))) {
+      out.push_back({kDetail, {{"  " + part}}});
+    }
+  }
+  for (const StepView& step : m.steps) {
+    const int step_mark = step.severity == Severity::kWarning ? 2 : 0;
+    out.push_back({step.in_use ? kHigh : kLow,
+                   {{marked(step.severity, step_text(step, width - step_mark)),
+                     severity_attr(step.severity)}}});
+  }
+}
+
+std::vector<PanelLine> gains_lines(const Screen& s, int width) {
+  std::vector<PanelLine> lines;
+  {
+    PanelLine title{
+        kMust,
+        {{"active from "}, {s.have_active_gains ? active_source(s) : "--", A_BOLD}, {"   "}}};
+    if (!s.proposal) {
+      title.segments.push_back({"no proposal"});
+    } else {
+      title.segments.push_back({fmt("proposal #%u ", s.proposal->proposal_id), A_BOLD});
+      title.segments.push_back({s.proposal_status, severity_attr(s.proposal_severity) | A_BOLD});
+      const std::string exp = fmt(" (exp %u)", s.proposal->experiment_id);
+      std::size_t used = exp.size();
+      for (const Segment& seg : title.segments) used += seg.text.size();
+      if (used <= static_cast<std::size_t>(width)) title.segments.push_back({exp});
+    }
+    lines.push_back(std::move(title));
+  }
+  if (s.model) {
+    const ModelPanel& m = *s.model;
+    lines.push_back({kMust,
+                     {{"gains from "},
+                      {m.method, A_BOLD},
+                      {"  w " + m.omega + " rad/s  w_d " + m.design_omega + " rad/s"}}});
+    warning_lines(lines, m, width, 3);
+  }
+  lines.push_back(
+      {kLow, {{fmt("%-10s %10s %10s %8s", "gain", "active", "proposed", "change"), A_BOLD}}});
+  for (const GainRow& row : s.gains) {
+    const bool changed = row.change_percent && std::fabs(*row.change_percent) >= 0.05;
+    lines.push_back({kHigh,
+                     {{fmt("%-10s %10s ", row.name.c_str(), number(row.active).c_str())},
+                      {fmt("%10s %8s", row.proposed ? number(*row.proposed).c_str() : "-",
+                           change_text(row).c_str()),
+                       changed ? A_BOLD : A_NORMAL}}});
+  }
+  if (s.model) {
+    const ModelPanel& m = *s.model;
+    model_table(lines, m, width, true);
+    for (const EstimateView& e : m.estimates) {
+      if (!e.reason.empty()) lines.push_back({kDetail, {{"- " + e.label + ": " + e.reason}}});
+    }
+    fit_and_steps(lines, m, width, true);
+  }
+  return lines;
+}
+
+void gains_panel(Rect r, const Screen& s) {
+  if (r.h > 0) draw_lines(r, gains_lines(s, r.w));
+}
+
+// Number of lines gains_compact draws.
+int gains_compact_lines(const Screen& s, int w) {
+  if (!s.model) return 2 + static_cast<int>((s.gains.size() + 1) / 2);
+  std::vector<PanelLine> warnings;
+  warning_lines(warnings, *s.model, w, 2);
+  return 1 + static_cast<int>(warnings.size()) + 1 + static_cast<int>(s.gains.size());
+}
+
+// Compact gains: a title line; without a proposal two gains per line and the model; with one,
+// its warnings, then the gains down the left half and the three models, the fit and the
+// predicted steps down the right half.
 int gains_compact(int y, int bottom, const Screen& s) {
   const int w = cols();
   if (y >= bottom) return y;
@@ -536,30 +707,45 @@ int gains_compact(int y, int bottom, const Screen& s) {
     Line line(y++, 0, w);
     line.add("GAINS ", A_BOLD).add("act ").add(s.have_active_gains ? active_source(s) : "--").gap(2);
     proposal_summary(line, s);
-    if (s.proposal) {
-      const Proposal& p = *s.proposal;
-      line.add(fmt("  w_d %.2f Mp %.1f%% tmax %.1fs", p.design_frequency_rps,
-                   p.predicted_overshoot * 100.0, p.predicted_first_max_s));
-    }
+    if (s.model) line.add("  from ").add(s.model->method, A_BOLD);
   }
   const int half = w / 2;
-  for (std::size_t i = 0; i < s.gains.size() && y < bottom; i += 2) {
-    for (std::size_t j = i; j < std::min(i + 2, s.gains.size()); ++j) {
-      const GainRow& row = s.gains[j];
-      const int x = (j == i) ? 0 : half;
-      std::string text = fmt(" %-9s %9s", row.name.c_str(), number(row.active).c_str());
-      if (row.proposed) text += fmt(" >%9s %s", number(*row.proposed).c_str(), change_text(row).c_str());
-      put(y, x, half - 1, text, row.proposed ? A_BOLD : A_NORMAL);
+  if (!s.model) {
+    for (std::size_t i = 0; i < s.gains.size() && y < bottom; i += 2) {
+      for (std::size_t j = i; j < std::min(i + 2, s.gains.size()); ++j) {
+        const GainRow& row = s.gains[j];
+        const int x = (j == i) ? 0 : half;
+        std::string text = fmt(" %-9s %9s", row.name.c_str(), number(row.active).c_str());
+        if (row.proposed)
+          text += fmt(" >%9s %s", number(*row.proposed).c_str(), change_text(row).c_str());
+        put(y, x, half - 1, text, row.proposed ? A_BOLD : A_NORMAL);
+      }
+      ++y;
     }
-    ++y;
+    return y;
   }
-  if (s.proposal && y < bottom) {
-    const Proposal& p = *s.proposal;
-    put(y++, 0, w,
-        fmt(" model I_r %.5g  k_rr %.5g  k_r %.4g  tau* %.4g", p.inertia, p.quadratic_drag,
-            p.linear_drag, p.bias_torque));
+  std::vector<PanelLine> warnings;
+  warning_lines(warnings, *s.model, w, 2);
+  for (const PanelLine& l : warnings) {
+    if (y >= bottom) return y;
+    draw_lines({y++, 0, 1, w}, {l});
   }
-  return y;
+  std::vector<PanelLine> left{
+      {kLow, {{fmt(" %-9s %9s  %9s %s", "gain", "active", "proposed", "chg"), A_BOLD}}}};
+  for (const GainRow& row : s.gains) {
+    std::string text = fmt(" %-9s %9s", row.name.c_str(), number(row.active).c_str());
+    if (row.proposed)
+      text += fmt(" >%9s %s", number(*row.proposed).c_str(), change_text(row).c_str());
+    left.push_back({kHigh, {{text, row.proposed ? A_BOLD : A_NORMAL}}});
+  }
+  const int right_w = w - half;
+  std::vector<PanelLine> right;
+  model_table(right, *s.model, right_w, false);
+  fit_and_steps(right, *s.model, right_w, false);
+  const int h = std::min(static_cast<int>(std::max(left.size(), right.size())), bottom - y);
+  draw_lines({y, 0, h, half - 1}, left);
+  draw_lines({y, half, h, right_w}, right);
+  return y + h;
 }
 
 std::string event_time(double t_s, const DrawContext& ctx) {
@@ -639,7 +825,10 @@ void wide_layout(const Screen& s, const DrawContext& ctx) {
   y += rudder_h;
   const Rect relay = frame({y, 0, relay_h, left_w}, "RELAY");
   if (s.have_telemetry && relay.h > 0) relay_line(relay.y, relay.x + 1, relay.w - 2, s, false);
-  const int ident_h = 8, gains_h = std::min(12, body - ident_h - 4);
+  // Gains as tall as their lines (frame included), leaving the events at least 3.
+  const int ident_h = 8;
+  const int gains_wanted = static_cast<int>(gains_lines(s, right_w - 4).size()) + 2;
+  const int gains_h = std::max(0, std::min(gains_wanted, body - ident_h - 3));
   ident_lines(inset(frame({1, left_w, ident_h, right_w}, "IDENTIFICATION")), s, false);
   gains_panel(inset(frame({1 + ident_h, left_w, gains_h, right_w}, "GAINS")), s);
   events_panel(inset(frame({1 + ident_h + gains_h, left_w, body - ident_h - gains_h, right_w},
@@ -652,8 +841,7 @@ void compact_layout(const Screen& s, const DrawContext& ctx) {
   int y = 1;
   // Fixed lines: heading 1, rudder 1, relay 1, identification 3, gains up to 5; the chart
   // and the events share what is left.
-  const int gains_lines = 2 + static_cast<int>((s.gains.size() + 1) / 2);
-  const int fixed = 1 + 1 + 1 + 3 + gains_lines;
+  const int fixed = 1 + 1 + 1 + 3 + gains_compact_lines(s, w);
   const int spare = std::max(0, bottom - y - fixed);
   const int chart_h = spare >= 6 ? spare / 2 : 0;
   if (!s.have_telemetry) {
@@ -694,6 +882,42 @@ struct BoxLine {
   attr_t attr = A_NORMAL;
 };
 
+// The model choice: one row per estimate with its key, '>' the cursor, '*' where the gains
+// came from, '-' one that cannot be chosen (its reason below it); gains when wide enough.
+std::vector<BoxLine> model_choice_rows(const ModelPanel& m, std::size_t cursor, int width) {
+  std::size_t name_w = 5, ir = 3, krr = 4, tau = 4;
+  for (const EstimateView& e : m.estimates) {
+    name_w = std::max(name_w, e.name.size());
+    ir = std::max(ir, e.inertia.size());
+    krr = std::max(krr, e.quadratic_drag.size());
+    tau = std::max(tau, e.bias_torque.size());
+  }
+  auto row = [&](const std::string& a, const std::string& b, const std::string& c,
+                 const std::string& d, const std::string& gains) {
+    std::string text =
+        padded(a, name_w + 2) + padded(b, ir + 2) + padded(c, krr + 2) + padded(d, tau + 2);
+    if (static_cast<int>(text.size() + gains.size()) + 7 <= width) text += gains;
+    return text;
+  };
+  std::vector<BoxLine> out;
+  out.push_back(
+      {"       " + row("model", "I_r", "k_rr", "tau*", fmt("%-9s %-9s %s", "K_I", "K_P", "K_D")),
+       A_BOLD});
+  for (std::size_t i = 0; i < m.estimates.size(); ++i) {
+    const EstimateView& e = m.estimates[i];
+    const bool choosable = e.designable && !e.current;
+    const std::string lead = fmt("%s %zu %s ", i == cursor ? ">" : " ", i + 1,
+                                 e.current ? "*" : (e.designable ? " " : "-"));
+    const std::string gains = fmt("%-9s %-9s %s", e.k_i.c_str(), e.k_p.c_str(), e.k_d.c_str());
+    attr_t attr = i == cursor ? A_REVERSE : (choosable || e.current ? A_NORMAL : A_DIM);
+    if (e.current) attr |= A_BOLD;
+    out.push_back(
+        {lead + " " + row(e.name, e.inertia, e.quadratic_drag, e.bias_torque, gains), attr});
+    if (!e.reason.empty()) out.push_back({"         " + e.reason, A_DIM});
+  }
+  return out;
+}
+
 // The view-model's prompt says what the keys do; the box adds the form fields and the rows.
 std::vector<BoxLine> overlay_content(const Screen& s) {
   std::vector<BoxLine> out;
@@ -724,6 +948,14 @@ std::vector<BoxLine> overlay_content(const Screen& s) {
       if (!s.overlay_lines.empty()) out.push_back({""});
       break;
     }
+    case Overlay::kChooseModel:
+      if (s.model) {
+        for (BoxLine& l : model_choice_rows(*s.model, s.model_cursor, cols() - 8)) {
+          out.push_back(std::move(l));
+        }
+        out.push_back({""});
+      }
+      break;
     case Overlay::kVehiclePicker:
       for (const VehicleRow& v : s.vehicles) {
         out.push_back({fmt("%s %-16s %-10s %5.1fs %-16s", v.current ? "*" : " ",
@@ -734,7 +966,11 @@ std::vector<BoxLine> overlay_content(const Screen& s) {
       if (!s.overlay_lines.empty()) out.push_back({""});
       break;
   }
-  for (const std::string& l : s.overlay_lines) out.push_back({l});
+  for (std::size_t i = 0; i < s.overlay_lines.size(); ++i) {
+    const Severity sev =
+        i < s.overlay_severities.size() ? s.overlay_severities[i] : Severity::kNormal;
+    out.push_back({marked(sev, s.overlay_lines[i]), severity_attr(sev)});
+  }
   while (!out.empty() && out.back().text.empty()) out.pop_back();
   return out;
 }
@@ -743,15 +979,7 @@ std::vector<BoxLine> overlay_content(const Screen& s) {
 std::vector<BoxLine> wrap(const std::vector<BoxLine>& lines, std::size_t width) {
   std::vector<BoxLine> out;
   for (const BoxLine& l : lines) {
-    std::string rest = l.text;
-    while (rest.size() > width) {
-      std::size_t cut = rest.rfind(' ', width);
-      if (cut == std::string::npos || cut == 0) cut = width;
-      out.push_back({rest.substr(0, cut), l.attr});
-      rest = rest.substr(cut);
-      if (!rest.empty() && rest.front() == ' ') rest.erase(0, 1);
-    }
-    out.push_back({rest, l.attr});
+    for (std::string& part : wrap_text(l.text, width)) out.push_back({std::move(part), l.attr});
   }
   return out;
 }
@@ -776,6 +1004,8 @@ const char* overlay_title(Overlay o) {
       return "START EXPERIMENT";
     case Overlay::kVehiclePicker:
       return "VEHICLES";
+    case Overlay::kChooseModel:
+      return "DESIGN FROM WHICH MODEL?";
   }
   return "";
 }
