@@ -110,27 +110,37 @@ class GroundE2e : public ::testing::Test {
     }
   }
 
-  void start_agent() {
-    agent_ = ts::ChildProcess({HELMTUNE_AGENT, "--config", config_path_, "--speed", "20",
+  // config/charlie.json as shipped (40 deg/s servo, noisy 2 Hz compass, waves); only the
+  // state and recording directories moved into the scratch directory.
+  void use_shipped_plant() {
+    std::ifstream in(std::string(HELMTUNE_SOURCE_DIR) + "/config/charlie.json");
+    nlohmann::json config = nlohmann::json::parse(in);
+    config["state_dir"] = (dir_ / "state").string();
+    config["recording"]["directory"] = (dir_ / "logs").string();
+    std::ofstream(config_path_) << config.dump(2);
+  }
+
+  void start_agent(const std::string& speed = "20") {
+    agent_ = ts::ChildProcess({HELMTUNE_AGENT, "--config", config_path_, "--speed", speed,
                                "--domain", std::to_string(test_domain()), "--vehicle", vehicle_},
                               dir_ / "agent.log");
     ASSERT_TRUE(agent_.started());
   }
 
   // The ground station in a detached 120x40 tmux session; the pane stays after it exits.
-  void start_ground(const std::string& env = {}) {
+  void start_ground(const std::string& env = {}, int columns = 120, int rows = 40) {
     const std::string command =
         env + " " + quote(HELMTUNE_GROUND) + " --domain " + std::to_string(test_domain()) +
         " --vehicle " + quote(vehicle_) + " --sender " + quote("e2e-" + vehicle_) +
         " --link-timeout " + std::to_string(kLinkTimeoutS) + " 2>" +
         quote((dir_ / "ground.err").string()) + "; echo GROUND EXITED $?; sleep 600";
-    ASSERT_TRUE(tmux_.start(command, 120, 40)) << "tmux new-session failed";
+    ASSERT_TRUE(tmux_.start(command, columns, rows)) << "tmux new-session failed";
   }
 
   // Agent and station up, the link shown OK, heading hold on 90 deg.
-  void bring_up() {
-    start_agent();
-    start_ground();
+  void bring_up(const std::string& speed = "20", int columns = 120, int rows = 40) {
+    start_agent(speed);
+    start_ground({}, columns, rows);
     ASSERT_TRUE(tmux_.wait_for_text("LINK OK", 60s)) << "no telemetry on the screen";
     tmux_.keys("h");
     ASSERT_TRUE(tmux_.wait_for_text("SET HEADING", 10s)) << "no heading form";
@@ -161,6 +171,8 @@ class GroundE2e : public ::testing::Test {
     }
     return *pending_proposal(*s);
   }
+
+  void choose_the_corrected_model(int columns, int rows);
 
   ts::ScratchDir scratch_{"helmtune-ground-e2e"};
   const fs::path dir_ = scratch_.path();
@@ -198,6 +210,68 @@ TEST_F(GroundE2e, ApprovalSwitchesToTheProposedGains) {
       30s))
       << "active K_I did not become " << proposed;
   EXPECT_TRUE(tmux_.wait_for_text("proposal #" + std::to_string(id) + " APPROVED", 10s));
+}
+
+// The shipped boat as it is, at 40x: the station shows the refined estimate with its 95 %
+// interval; the operator designs the proposal from the corrected DF model from the keyboard;
+// the new proposal id shows with CORRECTED, and only it can be approved. `columns` x `rows`:
+// the two-column layout from 120 columns, the stacked one at 80x24.
+void GroundE2e::choose_the_corrected_model(int columns, int rows) {
+  ts::TmuxSession& tmux = tmux_;
+  use_shipped_plant();
+  ASSERT_NO_FATAL_FAILURE(bring_up("40", columns, rows));
+  const unsigned first = run_experiment();
+  ASSERT_GT(first, 0u);
+
+  // I_r: paper, corrected, then the refined value with its interval.
+  const std::regex inertia(R"(I_r\s+(\d+)\s+(\d+)\s+(\d+) \[(\d+)-(\d+)\])");
+  std::smatch m;
+  const auto table =
+      tmux.wait_for([&](const std::string& x) { return std::regex_search(x, m, inertia); }, 10s);
+  ASSERT_TRUE(table) << "no refined I_r with its interval on the screen";
+  std::regex_search(*table, m, inertia);
+  const double refined = std::stod(m[3].str()), lower = std::stod(m[4].str()),
+               upper = std::stod(m[5].str());
+  EXPECT_LE(lower, refined);
+  EXPECT_GE(upper, refined);
+  EXPECT_NEAR(refined / 285.51, 1.0, 0.10) << "refined I_r against the simulated truth";
+  EXPECT_TRUE(has_line_with(*table, {"from REFINED"})) << "not designed from the refined fit";
+
+  tmux.keys("c");
+  ASSERT_TRUE(tmux.wait_for_all({"DESIGN FROM WHICH MODEL?", "CORRECTED DF", "under a NEW"}, 10s))
+      << "no model choice overlay";
+  tmux.keys("2");
+  const unsigned second = first + 1;
+  const std::string pending = "proposal #" + std::to_string(second) + " PENDING";
+  const auto chosen = tmux.wait_for_all(
+      {pending + "  replaces #" + std::to_string(first), "from CORRECTED DF"}, 30s);
+  ASSERT_TRUE(chosen) << "the new proposal from the corrected DF model is not shown";
+  EXPECT_TRUE(tmux.wait_for(
+      [](const std::string& x) { return has_line_with(x, {"accepted CHOOSE_MODEL"}); }, 10s))
+      << "no acknowledgement of the model choice";
+
+  // 'a' now confirms the new proposal only.
+  tmux.keys("a");
+  const std::regex confirm(R"(approve proposal (\d+) \(experiment)");
+  const auto dialog =
+      tmux.wait_for([&](const std::string& x) { return std::regex_search(x, m, confirm); }, 10s);
+  ASSERT_TRUE(dialog) << "no approval confirmation";
+  std::regex_search(*dialog, m, confirm);
+  EXPECT_EQ(std::stoul(m[1].str()), second);
+  EXPECT_TRUE(has_line_with(*dialog, {"gains from the CORRECTED DF model"}));
+  tmux.keys("y");
+  const std::string id = "#" + std::to_string(second);
+  EXPECT_TRUE(tmux.wait_for_all(
+      {"proposal " + id + " APPROVED", (columns >= 120 ? "active from " : "act ") + id}, 30s))
+      << "the corrected DF proposal was not approved";
+}
+
+TEST_F(GroundE2e, OperatorChoosesTheCorrectedModelOnTheShippedPlantAt120x40) {
+  choose_the_corrected_model(120, 40);
+}
+
+TEST_F(GroundE2e, OperatorChoosesTheCorrectedModelOnTheShippedPlantAt80x24) {
+  choose_the_corrected_model(80, 24);
 }
 
 TEST_F(GroundE2e, RejectionKeepsTheActiveGains) {
