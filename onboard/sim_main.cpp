@@ -154,6 +154,7 @@ void load_config(const std::string& path, helmtune::VesselSimConfig& v,
   a.rudder_max_rad = v.rudder.max_rad;
   a.rudder_rate_rps = v.rudder.rate_rps;
   a.compass_delay_s = v.compass.delay_s;
+  a.compass_rate_hz = v.compass.rate_hz;  // the expected oscillation (refusals, no-switch check)
   a.compass_noise_std_rad = std::max(v.compass.noise_std_rad, deg_to_rad(0.05));
   a.experiment.relay_rudder_rad =
       deg_to_rad(c.number("experiment.relay_deg", false, rad_to_deg(a.experiment.relay_rudder_rad)));
