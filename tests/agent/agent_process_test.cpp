@@ -179,10 +179,12 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
     EXPECT_EQ(c.at("schema_name").get<std::string>().rfind("helmtune::msg::", 0), 0u);
   }
   for (const auto& sc : official.at("schemas")) EXPECT_EQ(sc.at("encoding"), "omgidl");
+  // A channel without messages has no count in the statistics (nor in the official reader's).
+  const auto& counts = log.statistics().channel_message_counts;
   for (const auto& [topic, cid] : channel) {
-    EXPECT_EQ(official.at("message_counts").value(topic, -1),
-              static_cast<long long>(log.statistics().channel_message_counts.at(cid)))
-        << topic;
+    const long long ours = counts.count(cid) ? static_cast<long long>(counts.at(cid)) : 0;
+    EXPECT_EQ(official.at("message_counts").value(topic, 0LL), ours) << topic;
+    EXPECT_GT(ours, 0) << topic << " has no message";
   }
   start_agent(40.0);
   Client late(vehicle_, "late-ground");

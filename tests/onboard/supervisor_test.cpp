@@ -2,6 +2,7 @@
 // approvals, duplicates and the ground-link watchdog, on the simulated vessel.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "helmtune/agent/supervisor.hpp"
@@ -60,6 +61,9 @@ class Harness {
       ++(j.interim ? interim_looks : tunings);
     }
     if (out.superseded) superseded.push_back(*out.superseded);
+    if (out.identification_progressed) {
+      progress_phases.push_back(sup.autopilot().experiment_progress().phase);
+    }
     vessel.command_rudder(out.rudder_rad);
     if (out.gains_to_save) {
       saved.push_back(*out.gains_to_save);
@@ -155,6 +159,7 @@ class Harness {
   bool tuning_interim = false;
   int tunings = 0, interim_looks = 0;
   std::vector<ProposalRecord> superseded;
+  std::vector<MonitorPhase> progress_phases;  // at each step that reported progress
   bool save_asked = false;
   std::string save_fails;
   std::vector<StoredGains> saved;
@@ -708,6 +713,10 @@ TEST(Supervisor, IntervalRuleEndsTheExperimentBeforeTheConsistencyRule) {
     if (rule == EndRule::kIntervals) {
       EXPECT_TRUE(h.has_event("ended early: 95 % intervals"));
     }
+    // The end is reported (published as IDENTIFIED, recorded), whichever rule ended it.
+    EXPECT_EQ(std::count(h.progress_phases.begin(), h.progress_phases.end(),
+                         MonitorPhase::kConverged),
+              1);
     return h.sup.proposal() ? h.sup.proposal()->model().model() : YawModel{};
   };
   int hp_int = 0, hp_cons = 0, looks_int = 0, looks_cons = 0;

@@ -494,7 +494,8 @@ StepOutput Supervisor::step(const StepInput& in) {
     last_propeller_error_.clear();
   }
   out.rudder_rad = autopilot_.step(in.now_s, in.compass);
-  out.identification_progressed = autopilot_.experiment_progressed();
+  // (An experiment concluded by an interim look above has progressed too.)
+  out.identification_progressed = out.identification_progressed || autopilot_.experiment_progressed();
   adopt_new_proposal(out);
   if (out.identification_progressed) ask_interim(out);
   link_s_ = in.link_s;
