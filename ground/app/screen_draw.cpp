@@ -931,6 +931,7 @@ std::vector<BoxLine> overlay_content(const Screen& s) {
     case Overlay::kConfirmApprove:
     case Overlay::kConfirmReject:
     case Overlay::kConfirmQuit:
+    case Overlay::kConfirmRevert:
       break;
     case Overlay::kHeadingForm:
     case Overlay::kManualForm:
@@ -996,6 +997,8 @@ const char* overlay_title(Overlay o) {
       return "CONFIRM REJECT";
     case Overlay::kConfirmQuit:
       return "CONFIRM QUIT";
+    case Overlay::kConfirmRevert:
+      return "CONFIRM REVERT";
     case Overlay::kHeadingForm:
       return "SET HEADING";
     case Overlay::kManualForm:

@@ -832,6 +832,36 @@ TEST_F(ViewModelTest, RejectConfirmFlow) {
   EXPECT_EQ(vm_.screen(1.1).pending, "rejection of proposal 5 sent, waiting for the agent");
 }
 
+TEST_F(ViewModelTest, RevertConfirmFlowNamesTheGainsInForce) {
+  // The configured gains in force (source 0): nothing to revert, nothing sent.
+  EXPECT_TRUE(vm_.on_key('u', 1.0).empty());
+  EXPECT_EQ(vm_.screen(1.0).overlay, Overlay::kNone);
+  EXPECT_TRUE(has_event(vm_.screen(1.0), "revert: the configured gains are in force"));
+
+  vm_.on_active_gains("usv1", make_active(7), 1.0);
+  vm_.on_key('u', 1.1);
+  Screen s = vm_.screen(1.1);
+  EXPECT_EQ(s.overlay, Overlay::kConfirmRevert);
+  EXPECT_NE(s.prompt.find("revert the gains of proposal 7"), std::string::npos) << s.prompt;
+  EXPECT_EQ(s.footer, "y confirm  any other key cancels");
+  EXPECT_TRUE(vm_.on_key('n', 1.1).empty());
+  EXPECT_TRUE(has_event(vm_.screen(1.1), "revert of the gains of proposal 7 cancelled"));
+
+  // The gains change while the question is open: nothing is sent.
+  vm_.on_key('u', 1.2);
+  vm_.on_active_gains("usv1", make_active(8), 1.2);
+  EXPECT_TRUE(vm_.on_key('y', 1.2).empty());
+  EXPECT_TRUE(has_event(vm_.screen(1.2), "the gains in force changed meanwhile: nothing sent"));
+
+  vm_.on_key('u', 1.3);
+  const auto cmds = vm_.on_key('y', 1.3);
+  ASSERT_EQ(cmds.size(), 1U);
+  EXPECT_EQ(cmds[0].kind, CommandKind::kRevert);
+  EXPECT_EQ(cmds[0].vehicle_id, "usv1");
+  EXPECT_EQ(vm_.screen(1.3).pending,
+            "revert of the gains of proposal 8 sent, waiting for the agent");
+}
+
 // ---- Acks --------------------------------------------------------------------------------
 
 TEST_F(ViewModelTest, AcceptedAckClearsPending) {

@@ -24,7 +24,7 @@ constexpr double kChoiceAnswerWaitS = 10.0;
 constexpr const char* kReplayDisabled = "replay: commands are disabled";
 constexpr const char* kMainFooter =
     "h heading  e experiment  x ABORT  i idle  m manual  f estimator  a approve  r reject  "
-    "c model  v vehicle  ? help  q quit";
+    "c model  u revert  v vehicle  ? help  q quit";
 constexpr const char* kReplayFooter = "REPLAY (commands disabled)  v vehicle  ? help  q quit";
 
 std::string fixed(double value, int decimals) {
@@ -315,6 +315,8 @@ std::vector<std::string> help_lines() {
       "r      reject the pending gains proposal (y confirms)",
       "c      design the pending proposal from another model (paper DF, corrected DF,",
       "       refined): a NEW proposal id follows, and approval applies to that one",
+      "u      revert: back to the gains in force before the last approval (y confirms);",
+      "       repeated, it walks back through the approvals to the configured gains",
       "v      pick the vehicle (Up/Down, Enter)",
       "?      this help",
       "q      quit (asks first while an experiment runs)",
@@ -680,6 +682,8 @@ std::vector<CommandOut> ViewModel::on_key(int key, double now_s) {
     case Overlay::kConfirmReject:
     case Overlay::kConfirmQuit:
       return confirm_key(key, now_s);
+    case Overlay::kConfirmRevert:
+      return revert_key(key, now_s);
     case Overlay::kHeadingForm:
     case Overlay::kManualForm:
     case Overlay::kExperimentForm:
@@ -741,6 +745,7 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
     case 'a':
     case 'r':
     case 'c':
+    case 'u':
       break;
     default:
       return {};
@@ -799,9 +804,55 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
     case 'c':
       open_choose(now_s);
       return {};
+    case 'u':
+      open_revert(now_s);
+      return {};
     default:
       return {};
   }
+}
+
+// REVERT asks first, naming the gains in force; the agent answers which gains it restored.
+void ViewModel::open_revert(double now_s) {
+  const VehicleState* v = current_state();
+  if (v == nullptr || !v->have_active_gains) {
+    add_event(now_s, Severity::kWarning, "revert: the gains in force are not known yet: nothing sent");
+    return;
+  }
+  if (v->active_gains.source_proposal_id == 0) {
+    add_event(now_s, Severity::kWarning,
+              "revert: the configured gains are in force: nothing to revert");
+    return;
+  }
+  confirm_vehicle_ = current_;
+  confirm_proposal_id_ = v->active_gains.source_proposal_id;
+  overlay_ = Overlay::kConfirmRevert;
+  title_ = prompt_ = "revert the gains of proposal " + std::to_string(confirm_proposal_id_) +
+                     " to the ones in force before it? (y: revert, any other key: cancel)";
+  overlay_lines_ = {"the agent switches at once, bumplessly, and says which gains it restored",
+                    "(an earlier approval, or the configured gains after the first one)"};
+}
+
+std::vector<CommandOut> ViewModel::revert_key(int key, double now_s) {
+  const std::string vehicle = confirm_vehicle_;
+  const std::uint32_t id = confirm_proposal_id_;
+  close_overlay();
+  const std::string what = "revert of the gains of proposal " + std::to_string(id);
+  if (key != 'y') {
+    add_event(now_s, Severity::kNormal, prefix(vehicle) + what + " cancelled");
+    return {};
+  }
+  auto it = vehicles_.find(vehicle);
+  if (it == vehicles_.end() || !it->second.have_active_gains ||
+      it->second.active_gains.source_proposal_id != id) {
+    add_event(now_s, Severity::kWarning,
+              prefix(vehicle) + "the gains in force changed meanwhile: nothing sent");
+    return {};
+  }
+  CommandOut c;
+  c.vehicle_id = vehicle;
+  c.kind = CommandKind::kRevert;
+  return send(c, what, std::to_string(id), now_s);
 }
 
 void ViewModel::help_key(int key) {
@@ -1331,6 +1382,7 @@ Screen ViewModel::screen(double now_s) const {
     case Overlay::kConfirmApprove:
     case Overlay::kConfirmReject:
     case Overlay::kConfirmQuit:
+    case Overlay::kConfirmRevert:
       s.footer = "y confirm  any other key cancels";
       break;
     case Overlay::kHeadingForm:

@@ -265,6 +265,7 @@ enum class Overlay {
   kExperimentForm,   // fields prefilled from the defaults; Up/Down select, type to edit
   kVehiclePicker,    // Up/Down select, Enter picks
   kChooseModel,      // the pending proposal designed from another model: 1-3 or Up/Down, Enter
+  kConfirmRevert,    // back to the gains before the last approval; 'y' sends
 };
 
 struct FormField {
@@ -443,6 +444,8 @@ class ViewModel {
   std::vector<CommandOut> confirm_key(int key, double now_s);
   void picker_key(int key, double now_s);
   void help_key(int key);
+  void open_revert(double now_s);
+  std::vector<CommandOut> revert_key(int key, double now_s);
   std::vector<CommandOut> choose_key(int key, double now_s);
   std::string not_decidable(const VehicleState& v, double now_s) const;  // empty: decidable
   void open_choose(double now_s);
