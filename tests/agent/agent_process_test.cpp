@@ -192,6 +192,30 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   ASSERT_TRUE(restored.has_value()) << agent_log();
   EXPECT_EQ(restored->source_proposal_id(), id);
   EXPECT_DOUBLE_EQ(restored->gains().k_i(), proposal->gains().k_i());
+
+  // REVERT after the first approval: the configured gains, acked once on disk, and still in
+  // force after another restart.
+  ASSERT_TRUE(late.wait_matched()) << agent_log();
+  msg::Command revert;
+  revert.kind(msg::CMD_REVERT_GAINS);
+  const auto reverted = late.send(revert);
+  ASSERT_TRUE(accepted(reverted)) << (reverted ? reverted->reason() : "no ack") << agent_log();
+  EXPECT_EQ(reverted->reason(), "configured gains in force");
+  const auto configured = late.wait_for(
+      late.gains_r, [](auto& g) { return g.source_proposal_id() == 0; }, 5s);
+  ASSERT_TRUE(configured.has_value()) << agent_log();
+  EXPECT_DOUBLE_EQ(configured->gains().k_i(), 18.225);  // config/charlie.json initial_gains
+  const auto nothing = late.send(revert);
+  ASSERT_TRUE(nothing.has_value());
+  EXPECT_EQ(nothing->result(), msg::RESULT_REJECTED);
+  EXPECT_EQ(nothing->reason(), "the configured gains are in force: nothing to revert");
+  EXPECT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+  start_agent(40.0);
+  Client after(vehicle_, "after-ground");
+  const auto kept = after.wait_for(after.gains_r, [](auto&) { return true; }, 10s);
+  ASSERT_TRUE(kept.has_value()) << agent_log();
+  EXPECT_EQ(kept->source_proposal_id(), 0u);
+  EXPECT_DOUBLE_EQ(kept->gains().k_i(), 18.225);
 }
 
 // A recorded trial with a heading hold on each estimator: helmtune-log report finds both
