@@ -76,12 +76,20 @@ Result<YawModel> method_model(const IdentificationReport& r, IdentificationMetho
 
 std::vector<MethodGains> design_from(const IdentificationReport& r,
                                      const std::vector<IdentificationMethod>& methods,
-                                     const DesignOptions& design) {
+                                     const DesignOptions& design,
+                                     const std::optional<LoopSetup>& loop) {
   std::vector<MethodGains> out;
   for (const IdentificationMethod m : methods) {
     MethodGains g;
     g.method = m;
-    if (m == IdentificationMethod::kPaper && r.paper.ok()) {
+    if (loop) {
+      if (const Result<YawModel> model = method_model(r, m); model.ok()) {
+        const Result<LoopDesign> d = design_for_loop(*model, design, *loop);
+        g.gains = d.ok() ? Result<HeadingGains>(d->gains) : design_gains_for_lag(*model, design, 0.0);
+      } else {
+        g.gains = Error{"no model: " + model.error()};
+      }
+    } else if (m == IdentificationMethod::kPaper && r.paper.ok()) {
       g.gains = design_gains(*r.paper, design);
     } else if (m == IdentificationMethod::kCorrected && r.corrected.ok()) {
       g.gains = design_gains(r.corrected->parameters, design);
@@ -98,7 +106,8 @@ std::vector<MethodGains> design_from(const IdentificationReport& r,
 std::string format_identification(const IdentificationReport& r,
                                   const std::vector<IdentificationMethod>& methods,
                                   const std::vector<MethodGains>& gains,
-                                  const DesignOptions& design) {
+                                  const DesignOptions& design,
+                                  const std::optional<LoopSetup>& loop) {
   using M = IdentificationMethod;
   std::string out;
   const bool refined = has(methods, M::kRefined);
@@ -174,9 +183,17 @@ std::string format_identification(const IdentificationReport& r,
 
   // Gains.
   if (!gains.empty()) {
-    out += format("\ngains designed at omega %s rad/s (inertia margin %s, drag margin %s):\n",
+    out += format("\ngains designed at omega %s rad/s (inertia margin %s, drag margin %s)",
                   g6(design.omega_rps).c_str(), g6(design.inertia_margin).c_str(),
                   g6(design.drag_margin).c_str());
+    if (loop) {
+      out += format(",\n  for the loop as recorded (KF, servo %s deg/s, compass %s Hz delayed %s s,"
+                    " control period %s s), as the agent proposes them",
+                    g6(rad_to_deg(loop->actuator.rudder_rate_rps)).c_str(),
+                    g6(loop->compass_rate_hz).c_str(), g6(loop->actuator.compass_delay_s).c_str(),
+                    g6(loop->control_period_s).c_str());
+    }
+    out += ":\n";
     out += format("%-14s %10s %10s %10s %10s %10s %10s\n", "method", "K_I", "K_P", "K_D",
                   "k_rr comp", "|r| limit", "tau*");
     for (const MethodGains& g : gains) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "helmtune/design.hpp"
+#include "helmtune/prediction.hpp"
 #include "helmtune/refined_identification.hpp"
 
 namespace helmtune {
@@ -30,17 +31,20 @@ struct MethodGains {
   Result<HeadingGains> gains = Error{"not designed"};
 };
 
-// design_gains() from each method's model (the paper's with its identified parameters, as
-// the agent does).
+// Gains from each method's model. Without `loop`: design_gains(), eqs. (8)-(10), (12) (the
+// paper's with its identified parameters). With it: design_for_loop() for the KF, as the
+// agent proposes them, falling back to the paper's design when no gains meet G_m there.
 std::vector<MethodGains> design_from(const IdentificationReport& report,
                                      const std::vector<IdentificationMethod>& methods,
-                                     const DesignOptions& design);
+                                     const DesignOptions& design,
+                                     const std::optional<LoopSetup>& loop = std::nullopt);
 
 // The tables for `methods` (the refined fit's quality only when it is among them); `gains`
-// as design_from() gives them, designed with `design`.
+// as design_from() gives them, designed with `design` (and `loop`, if it was given).
 std::string format_identification(const IdentificationReport& report,
                                   const std::vector<IdentificationMethod>& methods,
                                   const std::vector<MethodGains>& gains,
-                                  const DesignOptions& design);
+                                  const DesignOptions& design,
+                                  const std::optional<LoopSetup>& loop = std::nullopt);
 
 }  // namespace helmtune

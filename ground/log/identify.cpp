@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "identify.hpp"
 
 #include <cmath>
@@ -64,6 +65,32 @@ DesignOptions read_design_options(const std::filesystem::path& config) {
   return o;
 }
 
+std::optional<LoopSetup> recorded_loop(const RecordedExperiment& e) {
+  auto median_step = [](std::vector<double> t) {
+    std::vector<double> dt;
+    for (std::size_t i = 1; i < t.size(); ++i) dt.push_back(t[i] - t[i - 1]);
+    if (dt.empty()) return 0.0;
+    std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+    return dt[dt.size() / 2];
+  };
+  std::vector<double> steps, compass;
+  for (const auto& s : e.steps) steps.push_back(s.t_s);
+  for (const auto& c : e.compass) compass.push_back(c.stamp_s);
+  const double period = median_step(steps), compass_dt = median_step(compass);
+  if (!(period > 0.0 && compass_dt > 0.0) || e.steps.empty()) return std::nullopt;
+  LoopSetup l;
+  l.propeller_n2 = e.steps.back().propeller_n2;
+  l.actuator = e.actuator;
+  l.compass_rate_hz = 1.0 / compass_dt;
+  l.control_period_s = period;
+  try {
+    l.validate();
+  } catch (const std::invalid_argument&) {
+    return std::nullopt;
+  }
+  return l;
+}
+
 IdentificationReport identify_recorded(const RecordedExperiment& e,
                                        std::vector<std::string>* warnings, const FitOptions& fit) {
   const ExperimentRecord record = to_record(e, warnings);
@@ -100,7 +127,8 @@ DeskIdentification identify_file(const std::filesystem::path& file, const DeskOp
   d.warnings = std::move(loaded.warnings);
   d.note = std::move(loaded.note);
   d.report = identify_recorded(d.experiment, &d.warnings);
-  d.gains = design_from(d.report, d.methods, d.design);
+  d.loop = recorded_loop(d.experiment);
+  d.gains = design_from(d.report, d.methods, d.design, d.loop);
   return d;
 }
 
@@ -133,7 +161,7 @@ std::string describe(const RecordedExperiment& e) {
 void print_identification(const DeskIdentification& d, std::ostream& out) {
   if (!d.note.empty()) out << d.note << "\n";
   out << describe(d.experiment) << "\n";
-  out << format_identification(d.report, d.methods, d.gains, d.design);
+  out << format_identification(d.report, d.methods, d.gains, d.design, d.loop);
   for (const std::string& w : d.warnings) out << "warning: " << w << "\n";
 }
 

@@ -27,6 +27,11 @@ IdentificationReport identify_recorded(const RecordedExperiment& e,
                                        std::vector<std::string>* warnings = nullptr,
                                        const FitOptions& fit = {});
 
+// The loop as the experiment recorded it (servo, compass delay, n^2, compass rate and control
+// period from the stamps; the KF tuning the shipped defaults), for the gains the agent would
+// propose; nullopt when the record is too short to tell.
+std::optional<LoopSetup> recorded_loop(const RecordedExperiment& e);
+
 struct DeskOptions {
   std::optional<std::uint32_t> experiment;  // unset: the file's last
   std::vector<IdentificationMethod> methods = *parse_methods("all");
@@ -40,6 +45,7 @@ struct DeskIdentification {
   DesignOptions design;
   std::vector<IdentificationMethod> methods;
   std::vector<MethodGains> gains;
+  std::optional<LoopSetup> loop;  // the gains were designed for it
   std::vector<std::string> warnings;
   std::string note;         // which experiment, when not asked for
   bool identified() const;  // some selected method gave a model

@@ -233,10 +233,23 @@ TEST_F(IdentifyTest, ExecutablePrintsTheTablesOfTheCsv) {
       << r.out;
   EXPECT_NE(r.out.find("residuals coloured"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("gains designed at omega 0.45 rad/s"), std::string::npos) << r.out;
+  // As the agent proposes them: designed for the loop the experiment recorded.
+  EXPECT_NE(r.out.find("for the loop as recorded (KF, servo 40 deg/s, compass 2 Hz delayed 0 s, "
+                       "control period 0.125 s)"),
+            std::string::npos)
+      << r.out;
+  DeskOptions o;
+  o.config = kShippedConfig;
+  const DeskIdentification d = identify_file(kGolden, o);
+  ASSERT_TRUE(d.loop.has_value());
+  const YawModel refined = method_model(d.report, IdentificationMethod::kRefined).value();
+  const LoopDesign expected = design_for_loop(refined, d.design, *d.loop).value();
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex(R"(\nrefined +(\S+) +(\S+) +(\S+))")))
       << r.out;
-  EXPECT_NEAR(std::stod(m[1]), kRefinedKi, 0.01);
+  EXPECT_NEAR(std::stod(m[1]), expected.gains.k_i, 0.01);
+  // Within a few % of eqs. (8)-(10) at the operator's omega on this plant (w_d / w ~ 1).
+  EXPECT_NEAR(std::stod(m[1]) / kRefinedKi, 1.0, 0.05);
 
   // One method; --omega overrides the config: K_I = I_r omega^3 (eq. 8).
   const ts::ProgramResult df =
@@ -247,7 +260,13 @@ TEST_F(IdentifyTest, ExecutablePrintsTheTablesOfTheCsv) {
   EXPECT_EQ(df.out.find("refined fit"), std::string::npos) << df.out;
   EXPECT_NE(df.out.find("gains designed at omega 0.3 rad/s"), std::string::npos) << df.out;
   ASSERT_TRUE(std::regex_search(df.out, m, std::regex(R"(\nDF \(paper\) +(\S+))"))) << df.out;
-  EXPECT_NEAR(std::stod(m[1]), kPaperInertia * 0.3 * 0.3 * 0.3, 0.01);
+  // K_I = I_r w_d^3 (eq. 8) at the design frequency the loop needs for G_m(0.3).
+  DeskOptions slow = o;
+  slow.omega_rps = 0.3;
+  const DeskIdentification ds = identify_file(kGolden, slow);
+  ASSERT_TRUE(ds.gains[0].gains.ok()) << ds.gains[0].gains.error();
+  EXPECT_NEAR(std::stod(m[1]), ds.gains[0].gains->k_i, 0.01);
+  EXPECT_NEAR(std::stod(m[1]) / (kPaperInertia * 0.3 * 0.3 * 0.3), 1.0, 0.10);
 }
 
 TEST_F(IdentifyTest, McapRegeneratedFromTheCsvGivesTheSameNumbers) {
