@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "helmtune/analysis.hpp"
 #include "helmtune/angles.hpp"
 #include "helmtune/prediction.hpp"
 #include "helmtune/refined_identification.hpp"
@@ -172,19 +173,6 @@ struct StepStats {
   std::vector<double> t_s, sum_y;  // for the mean response over the seeds
 };
 
-std::vector<double> centred_moving_average(const std::vector<double>& x, std::size_t width) {
-  std::vector<double> out(x.size());
-  const std::size_t half = width / 2;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const std::size_t lo = i >= half ? i - half : 0;
-    const std::size_t hi = std::min(x.size() - 1, i + half);
-    double sum = 0.0;
-    for (std::size_t j = lo; j <= hi; ++j) sum += x[j];
-    out[i] = sum / static_cast<double>(hi - lo + 1);
-  }
-  return out;
-}
-
 // The 30 deg step on the true (noisy) vessel with `gains` applied and the KF on `model`,
 // as after an approval: hold 90 deg for 40 s, step, 90 s of the true heading through a 2 s
 // centred moving average (the 2 Hz jitter is not the manoeuvre).
@@ -216,7 +204,7 @@ TrueStep true_step(const helmtune::VesselSimConfig& v, helmtune::AutopilotConfig
     out.y.push_back(s.true_heading_rad + offset);
   }
   out.metrics =
-      helmtune::step_metrics(out.t_s, centred_moving_average(out.y, 17), 0.0, deg_to_rad(30.0));
+      helmtune::step_metrics(out.t_s, helmtune::centred_moving_average(out.y, 17), 0.0, deg_to_rad(30.0));
   return out;
 }
 

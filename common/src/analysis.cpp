@@ -260,4 +260,18 @@ RudderActivity rudder_activity(const std::vector<double>& t_s, const std::vector
   return a;
 }
 
+// The heading through a short centred window: a step's shape without the compass jitter.
+std::vector<double> centred_moving_average(const std::vector<double>& x, std::size_t width) {
+  std::vector<double> out(x.size());
+  const std::size_t half = width / 2;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const std::size_t lo = i >= half ? i - half : 0;
+    const std::size_t hi = std::min(x.size() - 1, i + half);
+    double sum = 0.0;
+    for (std::size_t j = lo; j <= hi; ++j) sum += x[j];
+    out[i] = sum / static_cast<double>(hi - lo + 1);
+  }
+  return out;
+}
+
 }  // namespace helmtune

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "helmtune/angles.hpp"
+#include "helmtune/text.hpp"
 
 namespace helmtune {
 namespace {
@@ -19,13 +20,6 @@ std::string format_deg(double rad) {
   return s.str();
 }
 
-std::string fixed(double v, int digits) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << v;
-  return s.str();
-}
 
 }  // namespace
 

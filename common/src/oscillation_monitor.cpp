@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 
 #include "helmtune/angles.hpp"
+#include "helmtune/text.hpp"
 
 namespace helmtune {
 namespace {
@@ -34,15 +35,7 @@ struct Spreads {
   }
 };
 
-std::string fixed(double v, int digits) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(digits) << v;
-  return s.str();
-}
 
-std::string percent(double fraction) {
-  return std::isfinite(fraction) ? fixed(100.0 * fraction, 1) + " %" : "inf";
-}
 
 }  // namespace
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "helmtune/angles.hpp"
+#include "helmtune/text.hpp"
 #include "helmtune/trial.hpp"
 
 namespace helmtune {
@@ -22,21 +23,7 @@ void require(bool ok, const char* name, double value, const char* allowed) {
   }
 }
 
-std::string percent(double fraction) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(1);
-  s << 100.0 * fraction << " %";
-  return s.str();
-}
 
-std::string fixed(double v, int digits) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(digits);
-  s << v;
-  return s.str();
-}
 
 // G_m's step figures, sampled finely enough for any omega.
 StepMetrics desired_metrics(double omega_rps) {

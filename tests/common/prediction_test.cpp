@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "helmtune/analysis.hpp"
 #include "helmtune/angles.hpp"
 #include "helmtune/prediction.hpp"
 #include "helmtune/trial.hpp"
@@ -34,19 +35,6 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-std::vector<double> centred_moving_average(const std::vector<double>& x, std::size_t width) {
-  std::vector<double> out(x.size());
-  const std::size_t half = width / 2;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    const std::size_t lo = i >= half ? i - half : 0;
-    const std::size_t hi = std::min(x.size() - 1, i + half);
-    double sum = 0.0;
-    for (std::size_t j = lo; j <= hi; ++j) sum += x[j];
-    out[i] = sum / static_cast<double>(hi - lo + 1);
-  }
-  return out;
 }
 
 // A 30 deg step measured on a SimulatedTrial built here, as closed_loop_test.cpp does it:

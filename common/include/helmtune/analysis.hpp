@@ -65,4 +65,8 @@ struct RudderActivity {
 };
 RudderActivity rudder_activity(const std::vector<double>& t_s, const std::vector<double>& rudder);
 
+// The centred moving average of `x` over `width` samples (fewer where the window meets
+// an end).
+std::vector<double> centred_moving_average(const std::vector<double>& x, std::size_t width);
+
 }  // namespace helmtune
