@@ -404,20 +404,13 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       // The supervisor asks for one job at a time, but a final identification can follow an
       // interim look still running: it waits for the worker.
       if (out.tuning_to_run && !tuner.submit(*out.tuning_to_run)) tuning_queued = out.tuning_to_run;
-      if (out.gains_to_revert) {
-        ag::StoredGains g = *out.gains_to_revert;
+      // Approvals and reverts go to the saver, stamped with the wall clock.
+      if (out.gains_to_save || out.gains_to_revert) {
+        ag::StoredGains g = out.gains_to_save ? *out.gains_to_save : *out.gains_to_revert;
         g.approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
                                  std::chrono::system_clock::now().time_since_epoch())
                                  .count();
-        save_ticket = saver->submit_revert(g);
-        if (save_ticket == 0) save_refused = ag::SaveOutcome{false, "the gains store is busy", {}};
-      }
-      if (out.gains_to_save) {
-        ag::StoredGains g = *out.gains_to_save;
-        g.approved_unix_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                                 std::chrono::system_clock::now().time_since_epoch())
-                                 .count();
-        save_ticket = saver->submit(g);
+        save_ticket = out.gains_to_save ? saver->submit(g) : saver->submit_revert(g);
         if (save_ticket == 0) save_refused = ag::SaveOutcome{false, "the gains store is busy", {}};
       }
       // Health is for people: at its rate on the wall clock, whatever the simulation speed.

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "helmtune/angles.hpp"
+
 namespace helmtune {
 namespace {
 
@@ -78,6 +80,7 @@ CandidateDesign design_from(const ModelCandidate& c, const TuningSetup& setup) {
     return d;
   }
   const YawModel model = c.model();
+  std::string loop_error;
   if (setup.loop) {
     const Result<LoopDesign> loop = design_for_loop(model, setup.design, *setup.loop, setup.estimator);
     if (loop.ok()) {
@@ -89,23 +92,10 @@ CandidateDesign design_from(const ModelCandidate& c, const TuningSetup& setup) {
       d.kalman = simulated(loop->kf);
       return d;
     }
-    // The paper's design, predicted as it is, with the reason the loop design failed.
-    const Result<HeadingGains> gains = design_gains_for_lag(model, setup.design, 0.0);
-    if (!gains.ok()) {
-      d.error = gains.error();
-      return d;
-    }
-    d.available = true;
-    d.gains = *gains;
-    d.design_omega_rps = setup.design.omega_rps;
-    d.euler_backward = predict(model, d.gains, setup.design, EstimatorKind::kEulerBackward, *setup.loop);
-    d.kalman = predict(model, d.gains, setup.design, EstimatorKind::kKalman, *setup.loop);
-    PredictedStep& target = setup.estimator == EstimatorKind::kKalman ? d.kalman : d.euler_backward;
-    target.warning = "gains by eqs. (8)-(10): " + loop.error() +
-                     (target.warning.empty() ? "" : "; " + target.warning);
-    return d;
+    loop_error = loop.error();
   }
-  const Result<HeadingGains> gains = design_gains(model, setup.design);
+  // The paper's design, eqs. (8)-(10), (12): without a loop, or when no gains meet G_m there.
+  const Result<HeadingGains> gains = design_gains_for_lag(model, setup.design, 0.0);
   if (!gains.ok()) {
     d.error = gains.error();
     return d;
@@ -113,9 +103,17 @@ CandidateDesign design_from(const ModelCandidate& c, const TuningSetup& setup) {
   d.available = true;
   d.gains = *gains;
   d.design_omega_rps = setup.design.omega_rps;
-  const ModelStepResponse gm = model_step_response(DesiredModel::bessel3(setup.design.omega_rps));
-  d.euler_backward = nominal(gm);
-  d.kalman = nominal(gm);
+  if (!setup.loop) {
+    const ModelStepResponse gm = model_step_response(DesiredModel::bessel3(setup.design.omega_rps));
+    d.euler_backward = nominal(gm);
+    d.kalman = nominal(gm);
+    return d;
+  }
+  d.euler_backward = predict(model, d.gains, setup.design, EstimatorKind::kEulerBackward, *setup.loop);
+  d.kalman = predict(model, d.gains, setup.design, EstimatorKind::kKalman, *setup.loop);
+  PredictedStep& target = setup.estimator == EstimatorKind::kKalman ? d.kalman : d.euler_backward;
+  target.warning = "gains by eqs. (8)-(10): " + loop_error +
+                   (target.warning.empty() ? "" : "; " + target.warning);
   return d;
 }
 
@@ -149,7 +147,7 @@ ExperimentTuning tune_experiment(std::uint32_t experiment_id,
   t.experiment_id = experiment_id;
   t.measurement = measurement;
   const double period = measurement.time_high_s + measurement.time_low_s;
-  t.omega_rps = period > 0.0 ? 2.0 * 3.14159265358979323846 / period : 0.0;
+  t.omega_rps = period > 0.0 ? 2.0 * kPi / period : 0.0;
   const IdentificationReport r = identify_experiment(measurement, record, setup.fit);
   t.candidates[0] = from_df(ModelMethod::kPaperDf, r.paper);
   t.candidates[1] = from_df(ModelMethod::kCorrectedDf,
