@@ -189,6 +189,14 @@ struct Options {
   std::string replay_file;
 };
 
+Event note(double t_s, Severity severity, std::string text) {
+  Event e;
+  e.t_s = t_s;
+  e.severity = severity;
+  e.text = std::move(text);
+  return e;
+}
+
 // Events of the front end (recorder, replay), shown among the view-model's by time.
 void merge_events(Screen& s, const std::vector<Event>& extra) {
   if (extra.empty()) return;
@@ -279,7 +287,7 @@ class Station {
     const recording::RecorderStatus status = recorder_->status();
     s.recording = status.recording;
     if (!status.warning.empty() && status.warning != recorder_warning_) {
-      events_.push_back({now, Severity::kAlarm, status.warning});
+      events_.push_back(note(now, Severity::kAlarm, status.warning));
     }
     recorder_warning_ = status.warning;
   }
@@ -403,11 +411,11 @@ class Replayer {
         vm_(std::make_unique<ViewModel>(config_)) {
     const double start = to_seconds(controller_.start_ns());
     const double length = to_seconds(controller_.end_ns() - controller_.start_ns());
-    events_.push_back({start, Severity::kNormal,
-                       "replay of " + path + ": " + std::to_string(messages_.size()) +
-                           " messages, " + duration_text(length)});
+    events_.push_back(note(start, Severity::kNormal,
+                           "replay of " + path + ": " + std::to_string(messages_.size()) +
+                               " messages, " + duration_text(length)));
     for (const std::string& w : file.warnings) {
-      events_.push_back({start, Severity::kWarning, "replay: " + w});
+      events_.push_back(note(start, Severity::kWarning, "replay: " + w));
     }
   }
 
@@ -474,8 +482,8 @@ class Replayer {
         return true;
       case 'n':
         if (!controller_.next_mark()) {
-          events_.push_back({to_seconds(controller_.position_ns()), Severity::kNormal,
-                             "replay: no later mode change or experiment start"});
+          events_.push_back(note(to_seconds(controller_.position_ns()), Severity::kNormal,
+                                 "replay: no later mode change or experiment start"));
         }
         return true;
       case '+':

@@ -954,6 +954,8 @@ std::vector<BoxLine> overlay_content(const Screen& s) {
   switch (s.overlay) {
     case Overlay::kNone:
     case Overlay::kHelp:
+    case Overlay::kEventDetail:
+    case Overlay::kConfirmCommand:
     case Overlay::kConfirmApprove:
     case Overlay::kConfirmReject:
     case Overlay::kConfirmQuit:
@@ -1028,6 +1030,10 @@ const char* overlay_title(Overlay o) {
       return "CONFIRM REVERT";
     case Overlay::kConfirmValidate:
       return "CONFIRM VALIDATION STEP";
+    case Overlay::kConfirmCommand:
+      return "CONFIRM";
+    case Overlay::kEventDetail:
+      return "EVENT";
     case Overlay::kHeadingForm:
       return "SET HEADING";
     case Overlay::kManualForm:

@@ -463,21 +463,39 @@ TEST_F(ViewModelTest, ActiveGainsOnlyFromTheAgent) {
 
 // ---- Keys: immediate commands ------------------------------------------------------------
 
-TEST_F(ViewModelTest, AbortAndIdleAreImmediate) {
+TEST_F(ViewModelTest, AbortIsImmediateAndIdleAsksFirstOutOfIdle) {
+  // In a plain heading hold there is nothing to abort: the agent would refuse it.
+  EXPECT_TRUE(vm_.on_key('x', 1.0).empty());
+  EXPECT_TRUE(has_event(vm_.screen(1.0), "abort: nothing to abort in HEADING_HOLD: nothing sent"));
+  // Manual rudder: ABORT goes at once, without a question.
+  vm_.on_telemetry("usv1", make_telemetry(90.0, 90.0, 2, Mode::kManual), 1.0);
   auto cmds = vm_.on_key('x', 1.0);
   ASSERT_EQ(cmds.size(), 1U);
   EXPECT_EQ(cmds[0].kind, CommandKind::kAbort);
   EXPECT_EQ(cmds[0].vehicle_id, "usv1");
   EXPECT_EQ(vm_.screen(1.0).overlay, Overlay::kNone);
-  cmds = vm_.on_key('i', 1.0);
+  // Leaving a mode for IDLE asks; any key but 'y' cancels.
+  EXPECT_TRUE(vm_.on_key('i', 1.0).empty());
+  Screen s = vm_.screen(1.0);
+  EXPECT_EQ(s.overlay, Overlay::kConfirmCommand);
+  EXPECT_NE(s.prompt.find("leave MANUAL for IDLE"), std::string::npos) << s.prompt;
+  EXPECT_TRUE(vm_.on_key('n', 1.0).empty());
+  EXPECT_TRUE(has_event(vm_.screen(1.0), "idle cancelled"));
+  cmds = type(vm_, "iy");
+  ASSERT_EQ(cmds.size(), 1U);
+  EXPECT_EQ(cmds[0].kind, CommandKind::kIdle);
+  EXPECT_EQ(cmds[0].command_id, 2U);
+  // Already IDLE: nothing to lose, sent at once.
+  vm_.on_telemetry("usv1", make_telemetry(90.0, 90.0, 3, Mode::kIdle), 1.1);
+  cmds = vm_.on_key('i', 1.1);
   ASSERT_EQ(cmds.size(), 1U);
   EXPECT_EQ(cmds[0].kind, CommandKind::kIdle);
 }
 
 TEST_F(ViewModelTest, CommandIdsCountFromOneAndHeartbeatsTakeNone) {
-  const auto a = vm_.on_key('x', 1.0);
+  const auto a = type(vm_, "iy");
   const auto hb = vm_.heartbeat(1.0);
-  const auto b = vm_.on_key('i', 1.0);
+  const auto b = type(vm_, "iy");
   ASSERT_EQ(a.size(), 1U);
   ASSERT_TRUE(hb.has_value());
   ASSERT_EQ(b.size(), 1U);
@@ -489,7 +507,7 @@ TEST(ViewModelKeys, FirstCommandIdFromConfig) {
   ViewModelConfig config;
   config.first_command_id = 1000;
   ViewModel vm(config);
-  vm.on_telemetry("usv1", make_telemetry(0.0, 0.0, 1), 0.0);
+  vm.on_telemetry("usv1", make_telemetry(0.0, 0.0, 1, Mode::kManual), 0.0);
   const auto cmds = vm.on_key('x', 0.0);
   ASSERT_EQ(cmds.size(), 1U);
   EXPECT_EQ(cmds[0].command_id, 1000U);
@@ -505,12 +523,17 @@ TEST(ViewModelKeys, NoVehicleNothingSent) {
 }
 
 TEST_F(ViewModelTest, EstimatorToggleSendsTheOtherOne) {
-  auto cmds = vm_.on_key('f', 1.0);  // telemetry shows KF
+  // In a heading hold the loop changes: asked first.
+  EXPECT_TRUE(vm_.on_key('f', 1.0).empty());  // telemetry shows KF
+  EXPECT_EQ(vm_.screen(1.0).overlay, Overlay::kConfirmCommand);
+  EXPECT_NE(vm_.screen(1.0).prompt.find("KF -> EB in HEADING_HOLD"), std::string::npos);
+  auto cmds = vm_.on_key('y', 1.0);
   ASSERT_EQ(cmds.size(), 1U);
   EXPECT_EQ(cmds[0].kind, CommandKind::kSetEstimator);
   EXPECT_EQ(cmds[0].estimator, Estimator::kEulerBackward);
 
-  Telemetry t = make_telemetry(90.0, 90.0, 2);
+  // In IDLE it is sent at once.
+  Telemetry t = make_telemetry(90.0, 90.0, 2, Mode::kIdle);
   t.estimator = Estimator::kEulerBackward;
   vm_.on_telemetry("usv1", t, 1.1);
   cmds = vm_.on_key('f', 1.2);
@@ -526,10 +549,22 @@ TEST(ViewModelKeys, EstimatorToggleNeedsTelemetry) {
 
 // ---- Keys: forms -------------------------------------------------------------------------
 
-TEST_F(ViewModelTest, HeadingFormSendsRadiansWrapped) {
+TEST_F(ViewModelTest, HeadingFormRefusesValuesOutsideACompassCircle) {
+  for (const char* text : {"400", "-5", "360"}) {
+    vm_.on_key('h', 1.0);
+    type(vm_, text);
+    EXPECT_TRUE(vm_.on_key(kKeyEnter, 1.0).empty()) << text;
+    const Screen s = vm_.screen(1.0);
+    EXPECT_EQ(s.overlay, Overlay::kHeadingForm) << text;
+    EXPECT_EQ(s.prompt, std::string("heading [deg]: ") + text + " is outside [0, 360)");
+    EXPECT_EQ(s.form[0].text, text);  // kept for correcting
+    vm_.on_key(kKeyEscape, 1.0);
+  }
+}
+
+TEST_F(ViewModelTest, HeadingFormSendsRadians) {
   const std::pair<const char*, double> cases[] = {
-      {"90", kPi / 2.0}, {"450", kPi / 2.0},    {"-90", 1.5 * kPi},
-      {"360", 0.0},      {"12.5", 12.5 * kDeg},
+      {"90", kPi / 2.0}, {"0", 0.0}, {"359.9", 359.9 * kDeg}, {"12.5", 12.5 * kDeg},
   };
   for (const auto& [text, rad] : cases) {
     EXPECT_TRUE(vm_.on_key('h', 1.0).empty());
@@ -960,6 +995,7 @@ TEST_F(ViewModelTest, RejectedAckShowsTheReason) {
 }
 
 TEST_F(ViewModelTest, RejectedAbortIsAnAlarm) {
+  vm_.on_telemetry("usv1", make_telemetry(90.0, 90.0, 2, Mode::kSelfOscillation), 1.0);
   const auto cmds = vm_.on_key('x', 1.0);
   ASSERT_EQ(cmds.size(), 1U);
   vm_.on_ack("usv1",
@@ -972,8 +1008,9 @@ TEST_F(ViewModelTest, RejectedAbortIsAnAlarm) {
 }
 
 TEST_F(ViewModelTest, OlderAckKeepsNewerPending) {
+  vm_.on_telemetry("usv1", make_telemetry(90.0, 90.0, 2, Mode::kManual), 1.0);
   const auto a = vm_.on_key('x', 1.0);
-  const auto b = vm_.on_key('i', 1.0);
+  const auto b = type(vm_, "iy");
   ASSERT_EQ(a.size(), 1U);
   ASSERT_EQ(b.size(), 1U);
   vm_.on_ack("usv1", {a[0].command_id, "ground", 1, CommandKind::kAbort, AckResult::kAccepted, ""},
@@ -987,13 +1024,13 @@ TEST_F(ViewModelTest, OlderAckKeepsNewerPending) {
 }
 
 TEST_F(ViewModelTest, PendingCountsTheWait) {
-  vm_.on_key('i', 1.0);
+  type(vm_, "iy");
   EXPECT_EQ(vm_.screen(2.0).pending, "idle sent, waiting for the agent");
   EXPECT_EQ(vm_.screen(4.0).pending, "idle sent, waiting for the agent (no answer for 3 s)");
 }
 
 TEST_F(ViewModelTest, AcksOfAnotherSessionAreIgnored) {
-  const auto cmds = vm_.on_key('i', 1.0);
+  const auto cmds = type(vm_, "iy");
   ASSERT_EQ(cmds.size(), 1U);
   const std::size_t events = vm_.screen(1.0).events.size();
   // The same station name in a previous run: same id, another session.
@@ -1162,7 +1199,7 @@ TEST_F(ViewModelTest, VehiclePickerSwitches) {
   EXPECT_EQ(s.mode, "IDLE");
   EXPECT_FALSE(s.have_active_gains);
 
-  const auto cmds = vm_.on_key('x', 1.1);
+  const auto cmds = vm_.on_key('i', 1.1);  // usv2 is IDLE: sent at once
   ASSERT_EQ(cmds.size(), 1U);
   EXPECT_EQ(cmds[0].vehicle_id, "usv2");
   const auto hb = vm_.heartbeat(1.1);
@@ -1236,10 +1273,11 @@ TEST(ViewModelEvents, CappedAtMaxEvents) {
   config.max_events = 3;
   ViewModel vm(config);
   vm.on_telemetry("usv1", make_telemetry(0.0, 0.0, 1), 0.0);
-  for (int i = 0; i < 10; ++i) vm.on_key('x', i);
+  for (int i = 0; i < 10; ++i) vm.on_local_event(i, Severity::kNormal, "note " + std::to_string(i));
   const Screen s = vm.screen(10.0);
   ASSERT_EQ(s.events.size(), 3U);
   EXPECT_DOUBLE_EQ(s.events.back().t_s, 9.0);
+  EXPECT_EQ(s.events.front().text, "note 7");
 }
 
 TEST(ViewModelEvents, NamesTheVehicleWithSeveral) {
@@ -1769,7 +1807,6 @@ TEST(ViewModelReplay, CommandsDisabled) {
   for (int key : {'h', 'e', 'x', 'i', 'm', 'f', 'a', 'r', 'c'}) {
     EXPECT_TRUE(vm.on_key(key, 1.0).empty()) << static_cast<char>(key);
     EXPECT_TRUE(vm.on_key('y', 1.0).empty());
-    EXPECT_TRUE(vm.on_key(kKeyEnter, 1.0).empty());
     EXPECT_EQ(vm.screen(1.0).overlay, Overlay::kNone);
   }
   const Screen s = vm.screen(1.0);

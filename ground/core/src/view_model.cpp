@@ -22,10 +22,19 @@ constexpr double kRudderToleranceDeg = 1e-9;  // typing the limit itself is allo
 constexpr double kChoiceAnswerWaitS = 10.0;
 
 constexpr const char* kReplayDisabled = "replay: commands are disabled";
-constexpr const char* kMainFooter =
-    "h heading  e experiment  x ABORT  i idle  m manual  f estimator  a approve  r reject  "
-    "c model  s validate  u revert  v vehicle  ? help  q quit";
-constexpr const char* kReplayFooter = "REPLAY (commands disabled)  v vehicle  ? help  q quit";
+struct MainKey {
+  int key;
+  const char* label;
+};
+constexpr MainKey kMainKeys[] = {
+    {'h', "heading"}, {'e', "experiment"}, {'x', "ABORT"},    {'i', "idle"},
+    {'m', "manual"},  {'f', "estimator"},  {'a', "approve"},  {'r', "reject"},
+    {'c', "model"},   {'s', "validate"},   {'u', "revert"},   {'v', "vehicle"},
+    {'l', "log filter"}, {'?', "help"},    {'q', "quit"},
+};
+constexpr const char* kReplayFooter =
+    "REPLAY  space pause  . step  < > 10 s  [ ] 60 s  n next mark  + - speed  "
+    "Up/Down log  l filter  v vehicle  ? help  q quit";
 
 std::string fixed(double value, int decimals) {
   char buf[64];
@@ -294,6 +303,16 @@ bool seq_went_back(std::uint32_t previous, std::uint32_t seq) {
 
 bool gives_up(Phase p) { return p == Phase::kFailed || p == Phase::kAborted; }
 
+double wrap360_deg(double deg) {
+  const double w = std::fmod(deg, 360.0);
+  return w < 0.0 ? w + 360.0 : w;
+}
+
+double wrap180_deg(double deg) {
+  const double w = wrap360_deg(deg + 180.0) - 180.0;
+  return w;
+}
+
 void trim_chart(std::deque<ChartPoint>& chart, double oldest_s) {
   while (!chart.empty() && chart.front().t_s < oldest_s) chart.pop_front();
 }
@@ -306,15 +325,47 @@ std::vector<ChartPoint> window(const std::deque<ChartPoint>& chart, double oldes
   return out;
 }
 
+std::vector<std::string> replay_help_lines() {
+  return {
+      "REPLAY: the recording is shown as it was received; no command is sent.",
+      "space  pause / play",
+      ".      one step (paused)",
+      "< >    back / forward 10 s       [ ]  back / forward 60 s",
+      "n      next mode change or experiment start",
+      "+ -    faster / slower",
+      "Up/Down PgUp/PgDn Home End  move in the event log; Enter shows a line in full",
+      "l      event log filter: all, warnings, alarms",
+      "v      pick the vehicle (Up/Down, Enter)",
+      "?      this help        q  quit",
+  };
+}
+
+std::vector<std::string> glossary_lines() {
+  return {
+      "",
+      "glossary (the paper's symbols)",
+      "X_m    oscillation amplitude of the heading error [deg]",
+      "x_a    relay hysteresis [deg]; x_a* the measured one",
+      "w      oscillation frequency 2 pi / T [rad/s]; w_d the Bessel design frequency",
+      "T      oscillation period [s]; T_H, T_L the high and low half-periods",
+      "tau*   bias torque, e.g. a current or an asymmetric hull [V rad]",
+      "I_r    yaw inertia [V rad s2/rad]; k_rr quadratic yaw drag [V rad s2/rad2]",
+      "K_I K_P K_D  I-PD gains; torque in V rad (n^2 x rudder)",
+      "EB KF  yaw-rate estimator: Euler backward difference, Kalman filter",
+      "spread relative standard deviation of the last half-periods (the end test)",
+  };
+}
+
 std::vector<std::string> help_lines() {
   return {
       "h      set the heading to hold [deg] (Enter sends, Esc cancels)",
       "e      start the relay experiment: relay, hysteresis, half-periods, time limit",
       "x      ABORT now: ends the experiment, manual rudder or validation step (holding",
       "       the heading the boat has now; no confirmation)",
-      "i      idle now: rudder centred",
+      "i      idle: rudder centred (asks first unless already IDLE)",
       "m      manual rudder [deg], within the vehicle's rudder limit",
-      "f      switch the yaw-rate estimator (EB <-> KF)",
+      "f      switch the yaw-rate estimator (EB <-> KF; asks first in a heading hold",
+      "       or an experiment)",
       "a      approve the pending gains proposal (shows the diff; y confirms)",
       "r      reject the pending gains proposal (y confirms)",
       "c      design the pending proposal from another model (paper DF, corrected DF,",
@@ -324,8 +375,11 @@ std::vector<std::string> help_lines() {
       "s      validation step: the agent steps the heading (30 deg by default) on the",
       "       approved gains and judges the step against their prediction (y confirms)",
       "v      pick the vehicle (Up/Down, Enter)",
+      "Up/Down PgUp/PgDn Home End  move in the event log; Enter shows a line in full,",
+      "       End or Esc follows the newest again",
+      "l      event log filter: all, warnings, alarms",
       "?      this help",
-      "q      quit (asks first while an experiment runs)",
+      "q      quit (asks first while an experiment runs or a proposal waits)",
       "Up/Down/Tab  move between fields; Backspace deletes",
       "Enter  send the form / select",
       "Esc    close any dialog, form or list",
@@ -388,6 +442,18 @@ const char* to_string(CommandKind k) {
       return "REVERT_GAINS";
     case CommandKind::kValidateStep:
       return "VALIDATE_STEP";
+  }
+  return "?";
+}
+
+const char* to_string(EventFilter f) {
+  switch (f) {
+    case EventFilter::kAll:
+      return "all";
+    case EventFilter::kWarnings:
+      return "warnings";
+    case EventFilter::kAlarms:
+      return "alarms";
   }
   return "?";
 }
@@ -489,9 +555,21 @@ void ViewModel::on_telemetry(const std::string& vehicle, const Telemetry& t, dou
   }
   count_seq(v, t.seq);
 
+  // The chart's heading is continuous: each sample moves it by the wrapped change, so a
+  // 0/360 crossing is a small step; the reference is drawn at its wrapped error from it.
+  const double heading_deg = rad_to_deg(wrap_2pi(t.heading_rad));
+  if (v.heading_chart.empty()) {
+    v.unwrapped_heading_deg = heading_deg;
+  } else {
+    v.unwrapped_heading_deg += wrap180_deg(heading_deg - wrap360_deg(v.unwrapped_heading_deg));
+  }
+  const double band_deg =
+      t.mode == Mode::kSelfOscillation ? rad_to_deg(std::abs(t.relay_hysteresis_rad)) : 0.0;
   v.heading_chart.push_back(
-      {now_s, rad_to_deg(wrap_2pi(t.heading_rad)), rad_to_deg(wrap_2pi(t.reference_rad))});
-  v.rudder_chart.push_back({now_s, rad_to_deg(t.rudder_cmd_rad), 0.0});
+      {now_s, v.unwrapped_heading_deg,
+       v.unwrapped_heading_deg + rad_to_deg(heading_error(t.reference_rad, t.heading_rad)),
+       band_deg});
+  v.rudder_chart.push_back({now_s, rad_to_deg(t.rudder_cmd_rad), 0.0, 0.0});
   trim_chart(v.heading_chart, now_s - config_.chart_window_s);
   trim_chart(v.rudder_chart, now_s - config_.chart_window_s);
 
@@ -681,16 +759,171 @@ void ViewModel::on_status(const std::string& vehicle, const AgentStatus& s, doub
   }
   if (v.status && s.overruns > v.status->overruns) {
     add_event(now_s, Severity::kWarning,
-              prefix(vehicle) + "control loop overruns: " + std::to_string(s.overruns));
+              prefix(vehicle) + "control loop overruns: " + std::to_string(s.overruns),
+              prefix(vehicle) + "control loop overruns");
   }
   v.status = s;
+  v.status_s = now_s;
 }
 
 // ---- Events ------------------------------------------------------------------------------
 
-void ViewModel::add_event(double now_s, Severity severity, std::string text) {
-  events_.push_back({now_s, severity, std::move(text)});
-  while (events_.size() > std::max<std::size_t>(config_.max_events, 1)) events_.pop_front();
+void ViewModel::add_event(double now_s, Severity severity, std::string text,
+                          std::string fold_key) {
+  if (fold_key.empty()) fold_key = text;
+  std::optional<double> agent_t;
+  if (const VehicleState* v = current_state()) agent_t = agent_time(*v, now_s);
+  if (!events_.empty() && events_.back().fold_key == fold_key &&
+      events_.back().severity == severity) {
+    Event& last = events_.back();
+    ++last.repeats;
+    last.t_s = now_s;
+    last.text = std::move(text);
+    last.agent_t_s = agent_t;
+    return;
+  }
+  Event e;
+  e.t_s = now_s;
+  e.severity = severity;
+  e.text = std::move(text);
+  e.agent_t_s = agent_t;
+  e.fold_key = std::move(fold_key);
+  events_.push_back(std::move(e));
+  while (events_.size() > std::max<std::size_t>(config_.max_events, 1)) {
+    events_.pop_front();
+    ++events_dropped_;
+  }
+  if (selected_event_ && *selected_event_ < events_dropped_) selected_event_ = events_dropped_;
+}
+
+void ViewModel::on_local_event(double now_s, Severity severity, std::string text) {
+  add_event(now_s, severity, std::move(text));
+}
+
+// The agent's loop time at local time now_s: the last telemetry's, run on at the agent's
+// speed factor; none before telemetry.
+std::optional<double> ViewModel::agent_time(const VehicleState& v, double now_s) const {
+  if (!v.have_telemetry) return std::nullopt;
+  const double speed = v.status ? v.status->speed_factor : 1.0;
+  return v.telemetry.loop_time_s + std::max(0.0, now_s - v.telemetry_s) * speed;
+}
+
+namespace {
+bool passes(EventFilter f, Severity s) {
+  switch (f) {
+    case EventFilter::kAll:
+      return true;
+    case EventFilter::kWarnings:
+      return s == Severity::kWarning || s == Severity::kAlarm;
+    case EventFilter::kAlarms:
+      return s == Severity::kAlarm;
+  }
+  return true;
+}
+}  // namespace
+
+std::vector<std::size_t> ViewModel::shown_events() const {
+  std::vector<std::size_t> shown;
+  for (std::size_t i = 0; i < events_.size(); ++i) {
+    if (passes(filter_, events_[i].severity)) shown.push_back(i);
+  }
+  return shown;
+}
+
+// Up/Down select an older/newer line (Down past the newest follows the newest again),
+// PgUp/PgDn move ten, Home the oldest, End follows, Enter opens the detail view, 'l' cycles
+// the filter. Returns false for any other key.
+bool ViewModel::log_key(int key, double now_s) {
+  constexpr std::size_t kPage = 10;
+  if (key == 'l') {
+    filter_ = filter_ == EventFilter::kAll        ? EventFilter::kWarnings
+              : filter_ == EventFilter::kWarnings ? EventFilter::kAlarms
+                                                  : EventFilter::kAll;
+    selected_event_.reset();
+    (void)now_s;
+    return true;
+  }
+  if (key != kKeyUp && key != kKeyDown && key != kKeyPageUp && key != kKeyPageDown &&
+      key != kKeyHome && key != kKeyEnd && key != kKeyEnter && key != kKeyEscape) {
+    return false;
+  }
+  const std::vector<std::size_t> shown = shown_events();
+  if (key == kKeyEnd || key == kKeyEscape || shown.empty()) {
+    selected_event_.reset();
+    return key != kKeyEnter || !shown.empty();
+  }
+  // Position of the selection among the shown lines; none selected: just past the newest.
+  std::size_t pos = shown.size();
+  if (selected_event_) {
+    for (std::size_t i = 0; i < shown.size(); ++i) {
+      if (events_dropped_ + shown[i] <= *selected_event_) pos = i;
+    }
+  }
+  auto select = [&](std::size_t p) {
+    if (p >= shown.size()) {
+      selected_event_.reset();
+    } else {
+      selected_event_ = events_dropped_ + shown[p];
+    }
+  };
+  switch (key) {
+    case kKeyUp:
+      select(pos == 0 ? 0 : pos - 1);
+      break;
+    case kKeyPageUp:
+      select(pos > kPage ? pos - kPage : 0);
+      break;
+    case kKeyDown:
+      select(pos + 1);
+      break;
+    case kKeyPageDown:
+      select(pos + kPage);
+      break;
+    case kKeyHome:
+      select(0);
+      break;
+    case kKeyEnter:
+      if (!selected_event_) select(shown.size() - 1);
+      open_event_detail();
+      break;
+    default:
+      break;
+  }
+  return true;
+}
+
+void ViewModel::open_event_detail() {
+  if (!selected_event_ || *selected_event_ < events_dropped_) return;
+  const std::size_t index = static_cast<std::size_t>(*selected_event_ - events_dropped_);
+  if (index >= events_.size()) return;
+  const Event& e = events_[index];
+  overlay_ = Overlay::kEventDetail;
+  const char* level = e.severity == Severity::kAlarm     ? "alarm"
+                      : e.severity == Severity::kWarning ? "warning"
+                      : e.severity == Severity::kGood    ? "good"
+                                                         : "info";
+  title_ = prompt_ = std::string("event, ") + level +
+                     (e.repeats > 1 ? ", repeated " + std::to_string(e.repeats) + " times" : "") +
+                     " (Up/Down older/newer, Esc closes)";
+  overlay_lines_ = {e.text};
+  overlay_severities_ = {e.severity};
+  if (e.agent_t_s) overlay_lines_.push_back("agent time " + fixed(*e.agent_t_s, 1) + " s");
+}
+
+void ViewModel::event_detail_key(int key) {
+  if (key == kKeyUp || key == kKeyDown) {
+    const std::vector<std::size_t> shown = shown_events();
+    std::size_t pos = 0;
+    for (std::size_t i = 0; i < shown.size(); ++i) {
+      if (selected_event_ && events_dropped_ + shown[i] <= *selected_event_) pos = i;
+    }
+    if (key == kKeyUp && pos > 0) --pos;
+    if (key == kKeyDown && pos + 1 < shown.size()) ++pos;
+    if (pos < shown.size()) selected_event_ = events_dropped_ + shown[pos];
+    open_event_detail();
+    return;
+  }
+  if (key == kKeyEscape || key == kKeyEnter || key == 'q') close_overlay();
 }
 
 // Names the vehicle once the station knows more than one.
@@ -731,6 +964,11 @@ std::vector<CommandOut> ViewModel::on_key(int key, double now_s) {
       return {};
     case Overlay::kChooseModel:
       return choose_key(key, now_s);
+    case Overlay::kEventDetail:
+      event_detail_key(key);
+      return {};
+    case Overlay::kConfirmCommand:
+      return confirm_command_key(key, now_s);
   }
   return {};
 }
@@ -748,22 +986,35 @@ bool ViewModel::commands_allowed(double now_s) {
 }
 
 std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
+  if (log_key(key, now_s)) return {};
   switch (key) {
-    case '?':
+    case '?': {
       overlay_ = Overlay::kHelp;
-      title_ = prompt_ = "keys";
-      overlay_lines_ = help_lines();
+      title_ = prompt_ = config_.replay ? "replay keys" : "keys";
+      overlay_lines_ = config_.replay ? replay_help_lines() : help_lines();
+      for (const std::string& line : glossary_lines()) overlay_lines_.push_back(line);
+      overlay_severities_.assign(overlay_lines_.size(), Severity::kNormal);
       return {};
-    case 'q':
-      if (config_.replay || !experiment_running()) {
+    }
+    case 'q': {
+      const VehicleState* cur = current_state();
+      const bool pending = cur != nullptr && cur->proposal &&
+                           cur->proposal->state == ProposalState::kPending &&
+                           cur->superseded != cur->proposal->proposal_id;
+      if (config_.replay || (!experiment_running() && !pending)) {
         quit_ = true;
       } else {
         overlay_ = Overlay::kConfirmQuit;
         title_ = prompt_ =
-            "an experiment is running: without this station's heartbeat the agent aborts it. "
-            "Quit? (y: quit, any other key: stay)";
+            experiment_running()
+                ? "an experiment is running: without this station's heartbeat the agent "
+                  "aborts it. Quit? (y: quit, any other key: stay)"
+                : "proposal " + std::to_string(cur->proposal->proposal_id) +
+                      " waits for a decision: quitting leaves it undecided (and a demo stops "
+                      "its agent). Quit? (y: quit, any other key: stay)";
       }
       return {};
+    }
     case 'v':
       overlay_ = Overlay::kVehiclePicker;
       title_ = prompt_ = vehicles_.empty() ? "no vehicle seen yet" : "pick the vehicle";
@@ -790,6 +1041,10 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
       return {};
   }
   if (!commands_allowed(now_s)) return {};
+  if (const std::string why = unavailable(key, now_s); !why.empty()) {
+    add_event(now_s, Severity::kWarning, why + ": nothing sent");
+    return {};
+  }
 
   const VehicleState* v = current_state();
   CommandOut c;
@@ -823,7 +1078,14 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
       return send(c, "abort", "", now_s);
     case 'i':
       c.kind = CommandKind::kIdle;
-      return send(c, "idle", "", now_s);
+      if (v == nullptr || !v->have_telemetry || v->telemetry.mode == Mode::kIdle) {
+        return send(c, "idle", "", now_s);
+      }
+      ask_before(c, "idle", "",
+                 std::string("leave ") + to_string(v->telemetry.mode) +
+                     " for IDLE: the rudder centres and nothing holds the heading. "
+                     "Send? (y: send, any other key: cancel)");
+      return {};
     case 'f':
       if (v == nullptr || !v->have_telemetry) {
         add_event(now_s, Severity::kWarning, "estimator: no telemetry yet, nothing sent");
@@ -832,6 +1094,17 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
       c.kind = CommandKind::kSetEstimator;
       c.estimator = v->telemetry.estimator == Estimator::kKalman ? Estimator::kEulerBackward
                                                                  : Estimator::kKalman;
+      if (v->telemetry.mode == Mode::kHeadingHold || v->telemetry.mode == Mode::kSelfOscillation) {
+        ask_before(c, std::string("estimator switch to ") + to_string(c.estimator),
+                   to_string(c.estimator),
+                   std::string("switch the yaw-rate estimator ") + to_string(v->telemetry.estimator) +
+                       " -> " + to_string(c.estimator) + " in " + to_string(v->telemetry.mode) +
+                       (v->telemetry.mode == Mode::kSelfOscillation
+                            ? " (the relay goes on; heading hold after it uses the new one)"
+                            : ": the loop's yaw rate changes now") +
+                       ". Send? (y: send, any other key: cancel)");
+        return {};
+      }
       return send(c, std::string("estimator switch to ") + to_string(c.estimator),
                   to_string(c.estimator), now_s);
     case 'a':
@@ -852,6 +1125,59 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
     default:
       return {};
   }
+}
+
+void ViewModel::ask_before(CommandOut command, std::string what, std::string detail,
+                           std::string question) {
+  overlay_ = Overlay::kConfirmCommand;
+  title_ = prompt_ = std::move(question);
+  overlay_lines_.clear();
+  confirm_vehicle_ = command.vehicle_id;
+  asked_ = AskedCommand{std::move(command), std::move(what), std::move(detail)};
+}
+
+std::vector<CommandOut> ViewModel::confirm_command_key(int key, double now_s) {
+  std::optional<AskedCommand> asked = std::move(asked_);
+  close_overlay();
+  if (!asked) return {};
+  if (key != 'y') {
+    add_event(now_s, Severity::kNormal, prefix(asked->command.vehicle_id) + asked->what + " cancelled");
+    return {};
+  }
+  return send(std::move(asked->command), std::move(asked->what), std::move(asked->detail), now_s);
+}
+
+// What the agent refuses in its current mode (supervisor.cpp, autopilot.cpp), so that the
+// station says so at once instead of sending and showing the refusal.
+std::string ViewModel::unavailable(int key, double now_s) const {
+  (void)now_s;
+  const VehicleState* v = current_state();
+  if (v == nullptr || !v->have_telemetry) return {};
+  const Mode mode = v->telemetry.mode;
+  const bool validating = v->active_gains.validation.state == ValidationState::kRunning;
+  switch (key) {
+    case 'e':
+      if (mode == Mode::kSelfOscillation) return "experiment: one is already running";
+      if (mode == Mode::kFailsafe) return "experiment: in FAILSAFE, hold a heading first";
+      break;
+    case 'x':
+      if (mode != Mode::kSelfOscillation && mode != Mode::kManual && !validating) {
+        return std::string("abort: nothing to abort in ") + to_string(mode);
+      }
+      break;
+    case 'a':
+      if (mode == Mode::kSelfOscillation) return "approve: not while an experiment runs";
+      break;
+    case 's':
+      if (mode != Mode::kHeadingHold) {
+        return std::string("validation: needs HEADING_HOLD, the vehicle is in ") + to_string(mode);
+      }
+      if (validating) return "validation: one is already running";
+      break;
+    default:
+      break;
+  }
+  return {};
 }
 
 // The validation step asks first: the boat turns by the agent's configured step.
@@ -939,7 +1265,12 @@ std::vector<CommandOut> ViewModel::revert_key(int key, double now_s) {
 }
 
 void ViewModel::help_key(int key) {
-  if (key == kKeyEscape || key == '?' || key == kKeyEnter) close_overlay();
+  const std::size_t last = overlay_lines_.empty() ? 0 : overlay_lines_.size() - 1;
+  if (key == kKeyUp && overlay_scroll_ > 0) --overlay_scroll_;
+  if (key == kKeyDown && overlay_scroll_ < last) ++overlay_scroll_;
+  if (key == kKeyPageUp) overlay_scroll_ = overlay_scroll_ > 10 ? overlay_scroll_ - 10 : 0;
+  if (key == kKeyPageDown) overlay_scroll_ = std::min(last, overlay_scroll_ + 10);
+  if (key == kKeyEscape || key == '?' || key == kKeyEnter || key == 'q') close_overlay();
 }
 
 // Why 'a', 'r' or 'c' cannot act on the shown proposal; empty when they can. A proposal the
@@ -1182,8 +1513,10 @@ void ViewModel::close_overlay() {
   form_.clear();
   form_index_ = 0;
   model_cursor_ = 0;
+  overlay_scroll_ = 0;
   confirm_vehicle_.clear();
   confirm_proposal_id_ = 0;
+  asked_.reset();
 }
 
 std::vector<CommandOut> ViewModel::form_key(int key, double now_s) {
@@ -1220,6 +1553,11 @@ std::vector<CommandOut> ViewModel::submit_form(double now_s) {
     const std::optional<double> deg = parse_number(form_[0].text);
     if (!deg) {
       number_error(form_[0], "a number");
+      return {};
+    }
+    // Typed as a compass heading: 400 or -5 is a typing error, not 40 or 355.
+    if (!(*deg >= 0.0 && *deg < 360.0)) {
+      prompt_ = form_[0].label + ": " + form_[0].text + " is outside [0, 360)";
       return {};
     }
     c.kind = CommandKind::kSetHeading;
@@ -1313,21 +1651,24 @@ std::vector<GainRow> ViewModel::gain_rows(const VehicleState* v) const {
   }
   struct Spec {
     const char* name;
+    const char* unit;
     double Gains::*field;
     double scale;
   };
+  // Torque in the paper's units, V rad (n^2 delta); the yaw-rate limit in deg/s.
   const Spec specs[] = {
-      {"K_I", &Gains::k_i, 1.0},
-      {"K_P", &Gains::k_p, 1.0},
-      {"K_D", &Gains::k_d, 1.0},
-      {"k_rr comp", &Gains::drag_comp, 1.0},
-      {"|r| limit", &Gains::yaw_rate_limit_rps, rad_to_deg(1.0)},
-      {"tau*", &Gains::bias_torque, 1.0},
+      {"K_I", "V rad/(rad s)", &Gains::k_i, 1.0},
+      {"K_P", "V rad/rad", &Gains::k_p, 1.0},
+      {"K_D", "V rad s/rad", &Gains::k_d, 1.0},
+      {"k_rr comp", "V rad s2/rad2", &Gains::drag_comp, 1.0},
+      {"|r| limit", "deg/s", &Gains::yaw_rate_limit_rps, rad_to_deg(1.0)},
+      {"tau*", "V rad", &Gains::bias_torque, 1.0},
   };
   std::vector<GainRow> rows;
   for (const Spec& s : specs) {
     GainRow r;
     r.name = s.name;
+    r.unit = s.unit;
     const double a = active.*s.field;
     r.active = a * s.scale;
     if (proposed != nullptr) {
@@ -1338,6 +1679,25 @@ std::vector<GainRow> ViewModel::gain_rows(const VehicleState* v) const {
     rows.push_back(std::move(r));
   }
   return rows;
+}
+
+// The standing alarms of the current vehicle, most severe first.
+std::vector<Alarm> ViewModel::alarms(const VehicleState* v, double now_s) const {
+  std::vector<Alarm> out;
+  if (v == nullptr || !v->have_telemetry) return out;
+  const LinkState link = link_state(*v, now_s);
+  if (link == LinkState::kLost) {
+    out.push_back({"LINK LOST", fixed(now_s - v->telemetry_s, 0) + " s", Severity::kAlarm});
+  }
+  const Telemetry& t = v->telemetry;
+  if (t.mode == Mode::kFailsafe) out.push_back({"FAILSAFE", "", Severity::kAlarm});
+  if (v->status && !v->status->compass_healthy) {
+    out.push_back({"COMPASS STALE", fixed(t.compass_age_s, 1) + " s", Severity::kAlarm});
+  }
+  if (v->active_gains.validation.state == ValidationState::kOutside) {
+    out.push_back({"VALIDATION OUTSIDE", "u reverts", Severity::kAlarm});
+  }
+  return out;
 }
 
 Screen ViewModel::screen(double now_s) const {
@@ -1454,7 +1814,44 @@ Screen ViewModel::screen(double now_s) const {
     }
   }
   s.gains = gain_rows(v);
-  s.events.assign(events_.begin(), events_.end());
+  const std::vector<std::size_t> shown = shown_events();
+  for (std::size_t i : shown) {
+    if (selected_event_ && events_dropped_ + i == *selected_event_) {
+      s.event_selected = s.events.size();
+    }
+    s.events.push_back(events_[i]);
+  }
+  s.event_filter = filter_;
+  s.events_hidden = events_.size() - shown.size();
+
+  s.alarms = alarms(v, now_s);
+  // A new alarm (by its name, without the running figures) rings once.
+  std::vector<std::string> names;
+  for (const Alarm& a : s.alarms) names.push_back(a.name);
+  for (const std::string& n : names) {
+    if (std::find(raised_alarms_.begin(), raised_alarms_.end(), n) == raised_alarms_.end()) {
+      ++alarms_raised_;
+    }
+  }
+  raised_alarms_ = std::move(names);
+  s.alarms_raised = alarms_raised_;
+  if (v != nullptr) {
+    if (v->have_telemetry && s.link == LinkState::kLost) {
+      s.stale = true;
+      s.values_age_s = now_s - v->telemetry_s;
+      s.stale_reason = "LINK LOST";
+    }
+    if (const std::optional<double> t = agent_time(*v, now_s)) {
+      const double speed = v->status ? v->status->speed_factor : 1.0;
+      s.speed_factor = speed;
+      s.show_agent_time = std::abs(speed - 1.0) > 1e-6;
+      s.agent_time_s = s.stale ? v->telemetry.loop_time_s : *t;
+    }
+    if (v->proposal && v->proposal->state == ProposalState::kPending &&
+        v->superseded != v->proposal->proposal_id) {
+      s.proposal_flag = "PROPOSAL #" + std::to_string(v->proposal->proposal_id) + " WAITING";
+    }
+  }
 
   s.overlay = overlay_;
   s.prompt = prompt_;
@@ -1462,6 +1859,7 @@ Screen ViewModel::screen(double now_s) const {
   s.overlay_severities = overlay_severities_;
   s.overlay_severities.resize(s.overlay_lines.size(), Severity::kNormal);
   s.model_cursor = model_cursor_;
+  s.overlay_scroll = overlay_scroll_;
   s.form = form_;
   for (std::size_t i = 0; i < s.form.size(); ++i) s.form[i].selected = i == form_index_;
   std::size_t index = 0;
@@ -1488,11 +1886,24 @@ Screen ViewModel::screen(double now_s) const {
 
   switch (overlay_) {
     case Overlay::kNone:
-      s.footer = config_.replay ? kReplayFooter : kMainFooter;
+      if (config_.replay) {
+        s.footer = kReplayFooter;
+        break;
+      }
+      for (const MainKey& k : kMainKeys) {
+        KeyHint hint{std::string(1, static_cast<char>(k.key)), k.label,
+                     unavailable(k.key, now_s).empty()};
+        if (hint.available) s.footer += (s.footer.empty() ? "" : "  ") + hint.key + " " + hint.label;
+        s.keys.push_back(std::move(hint));
+      }
       break;
     case Overlay::kHelp:
-      s.footer = "Esc close";
+      s.footer = "Up/Down PgUp/PgDn scroll  Esc close";
       break;
+    case Overlay::kEventDetail:
+      s.footer = "Up/Down older/newer  Esc close";
+      break;
+    case Overlay::kConfirmCommand:
     case Overlay::kConfirmApprove:
     case Overlay::kConfirmReject:
     case Overlay::kConfirmQuit:

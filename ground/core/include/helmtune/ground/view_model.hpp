@@ -203,19 +203,42 @@ enum class LinkState { kNoData, kOk, kStale, kLost };
 // How a link state is shown: OK good, STALE warning, LOST alarm, no data yet normal.
 Severity link_severity(LinkState link);
 
+// Heading chart: a heading, b reference [deg], both continuous (unwrapped: no jump at the
+// 0/360 crossing, a turn of 400 deg reads 400 deg); label them modulo 360. band: the relay's
+// hysteresis x_a [deg] while an experiment runs (the relay switches at b +- band), else 0.
+// Rudder chart: a the command [deg], b 0, band 0.
 struct ChartPoint {
   double t_s = 0.0;                  // local receive time
-  double a = 0.0, b = 0.0;           // heading chart: heading, reference [deg]; rudder: cmd, 0
+  double a = 0.0, b = 0.0;
+  double band = 0.0;
 };
 
+// One line of the event log. Repeats of the same event (the same fold key in a row) are
+// folded into one line: the newest text and time, shown with "x 12".
 struct Event {
-  double t_s = 0.0;                  // local time it happened
+  double t_s = 0.0;                  // local time it happened (the newest of the repeats)
   Severity severity = Severity::kNormal;
-  std::string text;
+  std::string text;                  // full, never cut: the detail view shows all of it
+  std::uint32_t repeats = 1;
+  std::optional<double> agent_t_s;   // the agent's loop time then, when known
+  std::string fold_key;              // events with equal keys in a row fold; empty: the text
 };
+
+// A standing alarm, shown in one style in the header: LINK LOST, FAILSAFE, COMPASS STALE,
+// RUDDER FAULT, VALIDATION OUTSIDE, AGENT STOPPED.
+struct Alarm {
+  std::string name;                  // "LINK LOST": what rings the bell when it appears
+  std::string detail;                // "12 s": running figures, shown after the name
+  Severity severity = Severity::kAlarm;
+};
+
+// The event log's filter: everything, warnings and alarms, alarms only.
+enum class EventFilter { kAll, kWarnings, kAlarms };
+const char* to_string(EventFilter f);  // "all", "warnings", "alarms"
 
 struct GainRow {
   std::string name;                  // "K_I", "K_P", "K_D", "k_rr comp", "|r| limit", "tau*"
+  std::string unit;                  // "V rad/(rad s)", ..., "deg/s"
   double active = 0.0;
   std::optional<double> proposed;    // when a proposal is pending
   std::optional<double> change_percent;
@@ -288,12 +311,22 @@ enum class Overlay {
   kChooseModel,      // the pending proposal designed from another model: 1-3 or Up/Down, Enter
   kConfirmRevert,    // back to the gains before the last approval; 'y' sends
   kConfirmValidate,  // a validation step on the gains in force; 'y' sends
+  kConfirmCommand,   // a mode-changing command (IDLE, estimator switch, ...); 'y' sends
+  kEventDetail,      // the selected event's full text; Up/Down older/newer, Esc closes
 };
 
 struct FormField {
   std::string label;                 // "relay [deg]"
   std::string text;                  // what is typed
   bool selected = false;
+};
+
+// One key of the main screen's legend; unavailable: the agent would refuse it now (shown
+// dimmed; pressing it says why).
+struct KeyHint {
+  std::string key;                   // "h", "x"
+  std::string label;                 // "heading", "ABORT"
+  bool available = true;
 };
 
 struct VehicleRow {
@@ -308,6 +341,21 @@ struct VehicleRow {
 struct Screen {
   // Header
   std::string vehicle_id;            // empty until a vehicle is seen
+  // Standing alarms, most severe first, and how many alarms have been raised so far: the
+  // front end rings the bell or flashes once each time the count grows.
+  std::vector<Alarm> alarms;
+  std::uint64_t alarms_raised = 0;
+  std::string proposal_flag;         // "PROPOSAL #3 WAITING" while one waits for a decision
+  // Old values: the link is LOST or the agent has stopped. The panels show their values
+  // dimmed, with values_age_s; stale_reason says why ("LINK LOST", "AGENT STOPPED").
+  bool stale = false;
+  double values_age_s = 0.0;
+  std::string stale_reason;
+  // The agent's own clock when it runs faster (or slower) than real time: shown beside the
+  // wall clock, and beside each event's time.
+  bool show_agent_time = false;
+  double agent_time_s = 0.0;         // the agent's loop time now (extrapolated)
+  double speed_factor = 1.0;
   std::string mode;                  // "HEADING_HOLD", or "NO DATA"
   Severity mode_severity = Severity::kNormal;  // failsafe alarm, experiment warning, ...
   LinkState link = LinkState::kNoData;
@@ -362,19 +410,25 @@ struct Screen {
   Severity agent_alert_severity = Severity::kNormal;
   std::string devices;               // the devices' lines joined, for the status line
 
-  // Events, newest last (the front end shows the tail that fits)
+  // The event log, filtered and folded, oldest first. Without a selection the front end shows
+  // the newest lines that fit; with one, a window that holds the selected line, highlighted.
   std::vector<Event> events;
+  std::optional<std::size_t> event_selected;  // index into events
+  EventFilter event_filter = EventFilter::kAll;
+  std::size_t events_hidden = 0;     // left out by the filter
 
   // Interaction
   Overlay overlay = Overlay::kNone;
   std::string prompt;                // text of the overlay's question or form title
   std::vector<std::string> overlay_lines;  // diff lines, help lines...
   std::vector<Severity> overlay_severities;  // one per overlay line
+  std::size_t overlay_scroll = 0;    // the first overlay line shown (help: Up/Down scroll)
   std::size_t model_cursor = 0;      // kChooseModel: the highlighted estimate (ModelMethod)
   std::vector<FormField> form;
   std::vector<VehicleRow> vehicles;
   std::string pending;               // "approval of proposal 3 sent, waiting for the agent"
-  std::string footer;                // key legend
+  std::string footer;                // key legend (available keys only)
+  std::vector<KeyHint> keys;         // the main screen's keys, available or not
 };
 
 struct ViewModelConfig {
@@ -402,6 +456,10 @@ inline constexpr int kKeyBackspace = 127;
 inline constexpr int kKeyUp = 0x101;
 inline constexpr int kKeyDown = 0x102;
 inline constexpr int kKeyTab = 9;
+inline constexpr int kKeyPageUp = 0x103;
+inline constexpr int kKeyPageDown = 0x104;
+inline constexpr int kKeyHome = 0x105;
+inline constexpr int kKeyEnd = 0x106;
 
 class ViewModel {
  public:
@@ -417,6 +475,8 @@ class ViewModel {
   void on_ack(const std::string& vehicle, const Ack& a, double now_s);
   void on_status(const std::string& vehicle, const AgentStatus& s, double now_s);
   void on_agent_event(const std::string& vehicle, const AgentEvent& e, double now_s);
+  // An event of the front end (recorder, replay): it joins the one event log.
+  void on_local_event(double now_s, Severity severity, std::string text);
 
   // One key press; returns the commands to send now (none, or one). Never sends in replay.
   std::vector<CommandOut> on_key(int key, double now_s);
@@ -449,6 +509,8 @@ class ViewModel {
     std::optional<AgentStatus> status;
     std::deque<AgentEvent> agent_events;
     std::optional<AgentEvent> alert;           // newest warning or error
+    double status_s = 0.0;                     // local time of the last status
+    double unwrapped_heading_deg = 0.0;        // the heading chart's continuous heading
   };
   struct SentCommand {
     std::string vehicle;
@@ -463,7 +525,13 @@ class ViewModel {
   LinkState link_state(const VehicleState& v, double now_s) const;
   void check_links(double now_s);
   void count_seq(VehicleState& v, std::uint32_t seq);  // loss bookkeeping
-  void add_event(double now_s, Severity severity, std::string text);
+  void add_event(double now_s, Severity severity, std::string text, std::string fold_key = {});
+  std::optional<double> agent_time(const VehicleState& v, double now_s) const;
+  std::vector<std::size_t> shown_events() const;  // indices into events_ that pass the filter
+  bool log_key(int key, double now_s);             // true: the key moved the log
+  void open_event_detail();
+  void event_detail_key(int key);
+  std::vector<Alarm> alarms(const VehicleState* v, double now_s) const;
   std::string prefix(const std::string& vehicle) const;
   bool experiment_running() const;
   std::vector<GainRow> gain_rows(const VehicleState* v) const;
@@ -471,6 +539,11 @@ class ViewModel {
   std::vector<CommandOut> main_key(int key, double now_s);
   std::vector<CommandOut> form_key(int key, double now_s);
   std::vector<CommandOut> confirm_key(int key, double now_s);
+  // A command that asks first: the question, then 'y' sends it as prepared.
+  void ask_before(CommandOut command, std::string what, std::string detail, std::string question);
+  std::vector<CommandOut> confirm_command_key(int key, double now_s);
+  // Why the agent would refuse this key's action now (empty: it would not).
+  std::string unavailable(int key, double now_s) const;
   void picker_key(int key, double now_s);
   void help_key(int key);
   void open_revert(double now_s);
@@ -497,6 +570,13 @@ class ViewModel {
   bool quit_ = false;
   std::map<std::string, VehicleState> vehicles_;
   std::deque<Event> events_;
+  std::uint64_t events_dropped_ = 0;           // popped from the front: events_[i] is number
+                                               // events_dropped_ + i of the session
+  std::optional<std::uint64_t> selected_event_;  // that number; none: follow the newest
+  EventFilter filter_ = EventFilter::kAll;
+  // Alarms already counted (by text), and how many were raised: the bell rings on a new one.
+  mutable std::vector<std::string> raised_alarms_;
+  mutable std::uint64_t alarms_raised_ = 0;
 
   Overlay overlay_ = Overlay::kNone;
   std::string title_;                         // the overlay's prompt when there is no error
@@ -504,11 +584,17 @@ class ViewModel {
   std::vector<std::string> overlay_lines_;
   std::vector<Severity> overlay_severities_;
   std::size_t model_cursor_ = 0;
+  std::size_t overlay_scroll_ = 0;
   std::vector<FormField> form_;
   std::size_t form_index_ = 0;
   std::size_t picker_index_ = 0;
   std::string confirm_vehicle_;               // captured when a confirmation opens
   std::uint32_t confirm_proposal_id_ = 0;
+  struct AskedCommand {
+    CommandOut command;
+    std::string what, detail;
+  };
+  std::optional<AskedCommand> asked_;         // kConfirmCommand's command
 
   std::uint64_t next_command_id_ = 1;
   std::map<std::uint64_t, SentCommand> sent_;  // awaiting their ack, oldest first
