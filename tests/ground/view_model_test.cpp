@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -1842,6 +1843,295 @@ TEST(ViewModelHeartbeat, AtMostOncePerSecond) {
   EXPECT_NEAR(sent[1], 1.1, 1e-9);
   EXPECT_NEAR(sent[2], 2.1, 1e-9);
   EXPECT_TRUE(vm.screen(2.6).pending.empty());  // heartbeats are not "pending"
+}
+
+// ---- An operator's trust: alarms, stale values, the chart, the event log -------------------
+
+namespace trust {
+
+// The telemetry seq / time of a stream at 8 Hz.
+void stream(ViewModel& vm, const std::vector<double>& headings_deg, double reference_deg,
+            Mode mode = Mode::kHeadingHold, double t0 = 0.0, std::uint32_t seq0 = 1) {
+  for (std::size_t i = 0; i < headings_deg.size(); ++i) {
+    Telemetry t = make_telemetry(headings_deg[i], reference_deg, seq0 + static_cast<std::uint32_t>(i), mode);
+    t.relay_hysteresis_rad = 10.0 * kDeg;
+    vm.on_telemetry("usv1", t, t0 + 0.125 * static_cast<double>(i));
+  }
+}
+
+}  // namespace trust
+
+TEST(ViewModelChart, HeadingIsContinuousOverTheNorthCrossing) {
+  ViewModel vm(ViewModelConfig{});
+  // 350 -> 10 deg through north, reference 0: no 360 deg jump, the reference beside it.
+  trust::stream(vm, {350.0, 355.0, 359.0, 2.0, 6.0, 10.0}, 0.0);
+  const Screen s = vm.screen(1.0);
+  ASSERT_EQ(s.heading_chart.size(), 6U);
+  const double expected[] = {350.0, 355.0, 359.0, 362.0, 366.0, 370.0};
+  for (std::size_t i = 0; i < 6; ++i) {
+    EXPECT_NEAR(s.heading_chart[i].a, expected[i], 1e-9) << i;
+    EXPECT_NEAR(s.heading_chart[i].b, 360.0, 1e-9) << i;  // reference 0 = 360 beside it
+    EXPECT_DOUBLE_EQ(s.heading_chart[i].band, 0.0);       // no experiment: no band
+  }
+  // The numbers on the screen stay compass values.
+  EXPECT_NEAR(s.heading_deg, 10.0, 1e-9);
+  EXPECT_NEAR(s.error_deg, -10.0, 1e-9);
+}
+
+TEST(ViewModelChart, AFullTurnReadsAsOneAndTheRelayBandShowsInAnExperiment) {
+  ViewModel vm(ViewModelConfig{});
+  std::vector<double> turn;
+  for (int i = 0; i <= 40; ++i) turn.push_back(std::fmod(10.0 * i, 360.0));  // 0..400 deg
+  trust::stream(vm, turn, 0.0, Mode::kSelfOscillation);
+  const Screen s = vm.screen(5.0);
+  ASSERT_EQ(s.heading_chart.size(), 41U);
+  EXPECT_NEAR(s.heading_chart.back().a, 400.0, 1e-9);
+  EXPECT_NEAR(s.heading_chart.back().band, 10.0, 1e-9);  // x_a [deg]
+}
+
+TEST(ViewModelAlarms, LinkLossIsAStandingAlarmThatRingsOnceAndMarksValuesStale) {
+  ViewModel vm(ViewModelConfig{});
+  trust::stream(vm, {90.0}, 90.0);
+  Screen s = vm.screen(0.2);
+  EXPECT_TRUE(s.alarms.empty());
+  EXPECT_FALSE(s.stale);
+  EXPECT_EQ(s.alarms_raised, 0U);
+  s = vm.screen(4.0);  // lost after 3 s
+  ASSERT_EQ(s.alarms.size(), 1U);
+  EXPECT_EQ(s.alarms[0].name, "LINK LOST");
+  EXPECT_EQ(s.alarms[0].detail, "4 s");
+  EXPECT_EQ(s.alarms[0].severity, Severity::kAlarm);
+  EXPECT_EQ(s.alarms_raised, 1U);
+  EXPECT_TRUE(s.stale);
+  EXPECT_NEAR(s.values_age_s, 4.0, 1e-9);
+  EXPECT_EQ(s.stale_reason, "LINK LOST");
+  // The same alarm a frame later does not ring again; its figure runs on.
+  s = vm.screen(9.0);
+  EXPECT_EQ(s.alarms_raised, 1U);
+  EXPECT_EQ(s.alarms[0].detail, "9 s");
+  // Back, then lost again: a new alarm.
+  trust::stream(vm, {90.0}, 90.0, Mode::kHeadingHold, 10.0, 2);
+  s = vm.screen(10.1);
+  EXPECT_TRUE(s.alarms.empty());
+  EXPECT_FALSE(s.stale);
+  s = vm.screen(14.0);
+  EXPECT_EQ(s.alarms_raised, 2U);
+}
+
+TEST(ViewModelAlarms, FailsafeCompassAndValidationAlarmsInOneList) {
+  ViewModel vm(ViewModelConfig{});
+  trust::stream(vm, {90.0}, 90.0, Mode::kFailsafe);
+  AgentStatus st;
+  st.compass_healthy = false;
+  vm.on_status("usv1", st, 0.1);
+  ActiveGains g = make_active(3);
+  g.validation.state = ValidationState::kOutside;
+  vm.on_active_gains("usv1", g, 0.1);
+  const Screen s = vm.screen(0.2);
+  ASSERT_EQ(s.alarms.size(), 3U);
+  EXPECT_EQ(s.alarms[0].name, "FAILSAFE");
+  EXPECT_EQ(s.alarms[1].name, "COMPASS STALE");
+  EXPECT_EQ(s.alarms[2].name, "VALIDATION OUTSIDE");
+  EXPECT_EQ(s.alarms_raised, 3U);
+}
+
+TEST(ViewModelAlarms, AWaitingProposalIsFlaggedUntilDecided) {
+  ViewModel vm(ViewModelConfig{});
+  trust::stream(vm, {90.0}, 90.0);
+  vm.on_proposal("usv1", make_proposal(3), 0.1);
+  EXPECT_EQ(vm.screen(0.2).proposal_flag, "PROPOSAL #3 WAITING");
+  vm.on_proposal("usv1", make_proposal(3, ProposalState::kRejected), 0.3);
+  EXPECT_EQ(vm.screen(0.4).proposal_flag, "");
+}
+
+TEST(ViewModelAlarms, AgentTimeShownWhenTheAgentRunsFaster) {
+  ViewModel vm(ViewModelConfig{});
+  Telemetry t = make_telemetry(90.0, 90.0, 1);
+  t.loop_time_s = 100.0;
+  vm.on_telemetry("usv1", t, 10.0);
+  EXPECT_FALSE(vm.screen(10.0).show_agent_time);
+  AgentStatus st;
+  st.compass_healthy = true;
+  st.speed_factor = 4.0;
+  vm.on_status("usv1", st, 10.0);
+  const Screen s = vm.screen(10.5);
+  EXPECT_TRUE(s.show_agent_time);
+  EXPECT_NEAR(s.agent_time_s, 102.0, 1e-9);  // 0.5 s of station time at x4
+  EXPECT_DOUBLE_EQ(s.speed_factor, 4.0);
+  vm.on_local_event(10.5, Severity::kNormal, "a note");
+  ASSERT_TRUE(find_event(vm.screen(10.5), "a note")->agent_t_s.has_value());
+  EXPECT_NEAR(*find_event(vm.screen(10.5), "a note")->agent_t_s, 102.0, 1e-9);
+}
+
+TEST(ViewModelLog, RepeatsFoldAndOverrunsFoldThoughTheirCountChanges) {
+  ViewModel vm(ViewModelConfig{});
+  trust::stream(vm, {90.0}, 90.0);
+  for (int i = 0; i < 12; ++i) vm.on_local_event(1.0 + i, Severity::kWarning, "same thing");
+  AgentStatus st;
+  st.compass_healthy = true;
+  for (std::uint64_t n = 0; n < 5; ++n) {
+    st.overruns = 3 * n;
+    vm.on_status("usv1", st, 20.0 + static_cast<double>(n));
+  }
+  const Screen s = vm.screen(30.0);
+  const Event* same = find_event(s, "same thing");
+  ASSERT_NE(same, nullptr);
+  EXPECT_EQ(same->repeats, 12U);
+  EXPECT_DOUBLE_EQ(same->t_s, 12.0);  // the newest
+  const Event* overruns = find_event(s, "control loop overruns");
+  ASSERT_NE(overruns, nullptr);
+  EXPECT_EQ(overruns->repeats, 4U);
+  EXPECT_EQ(overruns->text, "control loop overruns: 12");
+}
+
+TEST(ViewModelLog, FilterSelectionAndDetailViewReadTheFullText) {
+  ViewModel vm(ViewModelConfig{});
+  trust::stream(vm, {90.0}, 90.0);
+  const std::string long_text =
+      "agent rejected START_EXPERIMENT: experiment: relay_rudder must be in (0, 35 deg] (the "
+      "rudder limit), got 50 deg";
+  vm.on_local_event(1.0, Severity::kWarning, long_text);
+  vm.on_local_event(2.0, Severity::kNormal, "an info line");
+  vm.on_local_event(3.0, Severity::kAlarm, "an alarm line");
+  Screen s = vm.screen(3.0);
+  const std::size_t all = s.events.size();
+  EXPECT_FALSE(s.event_selected.has_value());
+
+  // Up twice selects the long line; Enter shows all of it.
+  vm.on_key(kKeyUp, 3.0);
+  vm.on_key(kKeyUp, 3.0);
+  vm.on_key(kKeyUp, 3.0);
+  s = vm.screen(3.0);
+  ASSERT_TRUE(s.event_selected.has_value());
+  EXPECT_EQ(s.events[*s.event_selected].text, long_text);
+  vm.on_key(kKeyEnter, 3.0);
+  s = vm.screen(3.0);
+  EXPECT_EQ(s.overlay, Overlay::kEventDetail);
+  ASSERT_FALSE(s.overlay_lines.empty());
+  EXPECT_EQ(s.overlay_lines[0], long_text);
+  EXPECT_EQ(s.overlay_severities[0], Severity::kWarning);
+  vm.on_key(kKeyDown, 3.0);  // the next line, in the same view
+  EXPECT_EQ(vm.screen(3.0).overlay_lines[0], "an info line");
+  vm.on_key(kKeyEscape, 3.0);
+  EXPECT_EQ(vm.screen(3.0).overlay, Overlay::kNone);
+
+  // New events do not move the selection; End follows the newest again.
+  vm.on_local_event(4.0, Severity::kNormal, "newer");
+  s = vm.screen(4.0);
+  ASSERT_TRUE(s.event_selected.has_value());
+  EXPECT_EQ(s.events[*s.event_selected].text, "an info line");
+  vm.on_key(kKeyEnd, 4.0);
+  EXPECT_FALSE(vm.screen(4.0).event_selected.has_value());
+
+  // 'l': warnings and alarms, then alarms only, then all.
+  vm.on_key('l', 4.0);
+  s = vm.screen(4.0);
+  EXPECT_EQ(s.event_filter, EventFilter::kWarnings);
+  ASSERT_EQ(s.events.size(), 2U);
+  EXPECT_EQ(s.events_hidden, all + 1 - 2);
+  vm.on_key('l', 4.0);
+  s = vm.screen(4.0);
+  EXPECT_EQ(s.event_filter, EventFilter::kAlarms);
+  ASSERT_EQ(s.events.size(), 1U);
+  EXPECT_EQ(s.events[0].text, "an alarm line");
+  vm.on_key('l', 4.0);
+  EXPECT_EQ(vm.screen(4.0).events.size(), all + 1);
+}
+
+TEST(ViewModelKeysNow, ActionsTheAgentWouldRefuseAreUnavailable) {
+  ViewModel vm(ViewModelConfig{});
+  trust::stream(vm, {90.0}, 90.0, Mode::kSelfOscillation);
+  vm.on_proposal("usv1", make_proposal(3), 0.1);
+  const Screen s = vm.screen(0.2);
+  auto hint = [&](const std::string& key) {
+    for (const KeyHint& k : s.keys) {
+      if (k.key == key) return k;
+    }
+    return KeyHint{};
+  };
+  EXPECT_TRUE(hint("x").available);   // the experiment can be aborted
+  EXPECT_FALSE(hint("e").available);  // one runs already
+  EXPECT_FALSE(hint("a").available);  // the agent refuses approvals during an experiment
+  EXPECT_FALSE(hint("s").available);
+  EXPECT_EQ(s.footer.find("a approve"), std::string::npos);
+  EXPECT_NE(s.footer.find("x ABORT"), std::string::npos);
+  // Pressing one says why and opens nothing.
+  EXPECT_TRUE(vm.on_key('a', 0.3).empty());
+  EXPECT_EQ(vm.screen(0.3).overlay, Overlay::kNone);
+  EXPECT_TRUE(has_event(vm.screen(0.3), "approve: not while an experiment runs: nothing sent"));
+}
+
+TEST(ViewModelKeysNow, QuitAsksWhileAProposalWaits) {
+  ViewModel vm(ViewModelConfig{});
+  trust::stream(vm, {90.0}, 90.0);
+  vm.on_proposal("usv1", make_proposal(3), 0.1);
+  vm.on_key('q', 0.2);
+  EXPECT_FALSE(vm.quit_requested());
+  const Screen s = vm.screen(0.2);
+  EXPECT_EQ(s.overlay, Overlay::kConfirmQuit);
+  EXPECT_NE(s.prompt.find("proposal 3 waits for a decision"), std::string::npos) << s.prompt;
+  vm.on_key('n', 0.2);
+  EXPECT_FALSE(vm.quit_requested());
+  vm.on_key('q', 0.3);
+  vm.on_key('y', 0.3);
+  EXPECT_TRUE(vm.quit_requested());
+}
+
+TEST(ViewModelKeysNow, HelpHasTheGlossaryAndReplayHasItsOwnKeys) {
+  ViewModel live(ViewModelConfig{});
+  live.on_key('?', 0.0);
+  Screen s = live.screen(0.0);
+  auto has_line = [&](const std::string& text) {
+    return std::any_of(s.overlay_lines.begin(), s.overlay_lines.end(),
+                       [&](const std::string& l) { return l.find(text) != std::string::npos; });
+  };
+  EXPECT_TRUE(has_line("X_m    oscillation amplitude"));
+  EXPECT_TRUE(has_line("w      oscillation frequency"));
+  EXPECT_TRUE(has_line("tau*   bias torque"));
+  EXPECT_TRUE(has_line("x      ABORT"));
+  // Help scrolls.
+  live.on_key(kKeyDown, 0.0);
+  live.on_key(kKeyDown, 0.0);
+  EXPECT_EQ(live.screen(0.0).overlay_scroll, 2U);
+
+  ViewModelConfig config;
+  config.replay = true;
+  ViewModel replay(config);
+  replay.on_key('?', 0.0);
+  s = replay.screen(0.0);
+  EXPECT_TRUE(has_line("space  pause / play"));
+  EXPECT_FALSE(has_line("x      ABORT"));
+  EXPECT_TRUE(has_line("X_m    oscillation amplitude"));
+}
+
+TEST(ViewModelReplay, RecordedCommandsAndEveryStationsAcksAreEvents) {
+  ViewModelConfig config;
+  config.replay = true;
+  ViewModel vm(config);
+  trust::stream(vm, {90.0}, 90.0);
+  CommandOut c;
+  c.command_id = 4;
+  c.kind = CommandKind::kSetHeading;
+  c.heading_rad = 45.0 * kDeg;
+  vm.on_recorded_command("usv1", "ground-deck-12", c, 1.0);
+  vm.on_ack("usv1", {4, "ground-deck-12", 99, CommandKind::kSetHeading, AckResult::kRejected,
+                     "mode is IDLE"},
+            1.1);
+  const Screen s = vm.screen(1.2);
+  const Event* sent = find_event(s, "ground-deck-12 sent SET_HEADING 45.0 deg (#4)");
+  ASSERT_NE(sent, nullptr);
+  const Event* ack = find_event(s, "agent rejected SET_HEADING of ground-deck-12 (#4): mode is IDLE");
+  ASSERT_NE(ack, nullptr);
+  EXPECT_EQ(ack->severity, Severity::kWarning);
+}
+
+TEST_F(ViewModelTest, GainRowsCarryTheirUnits) {
+  const Screen s = vm_.screen(0.1);
+  ASSERT_EQ(s.gains.size(), 6U);
+  EXPECT_EQ(s.gains[0].unit, "V rad/(rad s)");
+  EXPECT_EQ(s.gains[1].unit, "V rad/rad");
+  EXPECT_EQ(s.gains[4].unit, "deg/s");
+  EXPECT_EQ(s.gains[5].unit, "V rad");
 }
 
 }  // namespace

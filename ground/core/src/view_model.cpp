@@ -691,7 +691,50 @@ void ViewModel::on_active_gains(const std::string& vehicle, const ActiveGains& g
   v.have_active_gains = true;
 }
 
+void ViewModel::on_recorded_command(const std::string& vehicle, const std::string& sender,
+                                    const CommandOut& c, double now_s) {
+  std::string detail;
+  switch (c.kind) {
+    case CommandKind::kSetHeading:
+      detail = " " + fixed(rad_to_deg(c.heading_rad), 1) + " deg";
+      break;
+    case CommandKind::kManualRudder:
+      detail = " " + fixed(rad_to_deg(c.rudder_rad), 1) + " deg";
+      break;
+    case CommandKind::kApprove:
+    case CommandKind::kReject:
+    case CommandKind::kChooseModel:
+      detail = " " + std::to_string(c.proposal_id);
+      break;
+    case CommandKind::kSetEstimator:
+      detail = std::string(" ") + to_string(c.estimator);
+      break;
+    default:
+      break;
+  }
+  add_event(now_s, Severity::kNormal,
+            prefix(vehicle) + sender + " sent " + to_string(c.kind) + detail + " (#" +
+                std::to_string(c.command_id) + ")");
+}
+
 void ViewModel::on_ack(const std::string& vehicle, const Ack& a, double now_s) {
+  if (config_.replay) {
+    // Every station's answers: the recording is read after the fact.
+    const bool accepted = a.result == AckResult::kAccepted;
+    std::string text = prefix(vehicle) + "agent " +
+                       (accepted                          ? "accepted "
+                        : a.result == AckResult::kExpired ? "refused as expired "
+                                                          : "rejected ") +
+                       to_string(a.kind) + " of " + a.sender + " (#" +
+                       std::to_string(a.command_id) + ")";
+    if (!a.reason.empty()) text += ": " + a.reason;
+    add_event(now_s,
+              accepted ? Severity::kGood
+              : a.kind == CommandKind::kAbort ? Severity::kAlarm
+                                              : Severity::kWarning,
+              std::move(text));
+    return;
+  }
   if (a.sender != config_.sender || a.session != config_.session) return;
   auto it = sent_.find(a.command_id);
   if (it == sent_.end()) return;  // an answer already shown

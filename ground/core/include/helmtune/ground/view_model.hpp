@@ -475,6 +475,10 @@ class ViewModel {
   void on_ack(const std::string& vehicle, const Ack& a, double now_s);
   void on_status(const std::string& vehicle, const AgentStatus& s, double now_s);
   void on_agent_event(const std::string& vehicle, const AgentEvent& e, double now_s);
+  // Replay: a command as recorded (by this or another station); with its acks, which a
+  // replay shows whoever sent them, it goes into the event log.
+  void on_recorded_command(const std::string& vehicle, const std::string& sender,
+                           const CommandOut& c, double now_s);
   // An event of the front end (recorder, replay): it joins the one event log.
   void on_local_event(double now_s, Severity severity, std::string text);
 
