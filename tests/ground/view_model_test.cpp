@@ -2134,5 +2134,26 @@ TEST_F(ViewModelTest, GainRowsCarryTheirUnits) {
   EXPECT_EQ(s.gains[5].unit, "V rad");
 }
 
+TEST(ViewModelAlarms, AnAgentThatLeftIsStoppedNotJustLateAndComesBack) {
+  ViewModel vm(ViewModelConfig{});
+  vm.on_telemetry_writers(1, 0.0);
+  trust::stream(vm, {90.0}, 90.0);
+  vm.on_telemetry_writers(0, 0.5);  // a clean exit: at once, before the link timeout
+  Screen s = vm.screen(0.6);
+  ASSERT_EQ(s.alarms.size(), 1U);
+  EXPECT_EQ(s.alarms[0].name, "AGENT STOPPED");
+  EXPECT_TRUE(s.stale);
+  EXPECT_EQ(s.stale_reason, "AGENT STOPPED");
+  EXPECT_TRUE(has_event(s, "agent stopped: its telemetry writer left"));
+  s = vm.screen(5.0);  // still that, not LINK LOST
+  ASSERT_EQ(s.alarms.size(), 1U);
+  EXPECT_EQ(s.alarms[0].name, "AGENT STOPPED");
+  vm.on_telemetry_writers(1, 6.0);
+  trust::stream(vm, {91.0}, 90.0, Mode::kHeadingHold, 6.1, 2);
+  s = vm.screen(6.2);
+  EXPECT_TRUE(s.alarms.empty());
+  EXPECT_FALSE(s.stale);
+}
+
 }  // namespace
 }  // namespace helmtune::ground

@@ -576,6 +576,7 @@ void ViewModel::on_telemetry(const std::string& vehicle, const Telemetry& t, dou
   v.telemetry = t;
   v.telemetry_s = now_s;
   v.have_telemetry = true;
+  v.agent_gone = false;
 }
 
 void ViewModel::on_identification(const std::string& vehicle, const Identification& s,
@@ -837,6 +838,17 @@ void ViewModel::add_event(double now_s, Severity severity, std::string text,
     ++events_dropped_;
   }
   if (selected_event_ && *selected_event_ < events_dropped_) selected_event_ = events_dropped_;
+}
+
+void ViewModel::on_telemetry_writers(int count, double now_s) {
+  if (count == 0 && telemetry_writers_ > 0) {
+    for (auto& [id, v] : vehicles_) {
+      if (!v.have_telemetry || v.agent_gone) continue;
+      v.agent_gone = true;
+      add_event(now_s, Severity::kAlarm, prefix(id) + "agent stopped: its telemetry writer left");
+    }
+  }
+  telemetry_writers_ = count;
 }
 
 void ViewModel::on_local_event(double now_s, Severity severity, std::string text) {
@@ -1729,7 +1741,9 @@ std::vector<Alarm> ViewModel::alarms(const VehicleState* v, double now_s) const 
   std::vector<Alarm> out;
   if (v == nullptr || !v->have_telemetry) return out;
   const LinkState link = link_state(*v, now_s);
-  if (link == LinkState::kLost) {
+  if (v->agent_gone) {
+    out.push_back({"AGENT STOPPED", fixed(now_s - v->telemetry_s, 0) + " s", Severity::kAlarm});
+  } else if (link == LinkState::kLost) {
     out.push_back({"LINK LOST", fixed(now_s - v->telemetry_s, 0) + " s", Severity::kAlarm});
   }
   const Telemetry& t = v->telemetry;
@@ -1879,10 +1893,10 @@ Screen ViewModel::screen(double now_s) const {
   raised_alarms_ = std::move(names);
   s.alarms_raised = alarms_raised_;
   if (v != nullptr) {
-    if (v->have_telemetry && s.link == LinkState::kLost) {
+    if (v->have_telemetry && (v->agent_gone || s.link == LinkState::kLost)) {
       s.stale = true;
       s.values_age_s = now_s - v->telemetry_s;
-      s.stale_reason = "LINK LOST";
+      s.stale_reason = v->agent_gone ? "AGENT STOPPED" : "LINK LOST";
     }
     if (const std::optional<double> t = agent_time(*v, now_s)) {
       const double speed = v->status ? v->status->speed_factor : 1.0;

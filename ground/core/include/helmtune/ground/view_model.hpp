@@ -479,6 +479,10 @@ class ViewModel {
   // replay shows whoever sent them, it goes into the event log.
   void on_recorded_command(const std::string& vehicle, const std::string& sender,
                            const CommandOut& c, double now_s);
+  // How many telemetry writers the station's reader has matched. Falling to 0 from more
+  // means every agent has left (a clean exit unmatches at once): their values are stale and
+  // AGENT STOPPED is an alarm until telemetry comes again.
+  void on_telemetry_writers(int count, double now_s);
   // An event of the front end (recorder, replay): it joins the one event log.
   void on_local_event(double now_s, Severity severity, std::string text);
 
@@ -514,6 +518,7 @@ class ViewModel {
     std::deque<AgentEvent> agent_events;
     std::optional<AgentEvent> alert;           // newest warning or error
     double status_s = 0.0;                     // local time of the last status
+    bool agent_gone = false;                   // its telemetry writer left (on_telemetry_writers)
     double unwrapped_heading_deg = 0.0;        // the heading chart's continuous heading
   };
   struct SentCommand {
@@ -605,6 +610,7 @@ class ViewModel {
   std::optional<std::uint64_t> pending_id_;
   double pending_since_s_ = 0.0;
   std::optional<double> last_heartbeat_s_;
+  int telemetry_writers_ = 0;
 };
 
 }  // namespace helmtune::ground
