@@ -1214,6 +1214,9 @@ std::string ViewModel::unavailable(int key, double now_s) const {
     case 'e':
       if (mode == Mode::kSelfOscillation) return "experiment: one is already running";
       if (mode == Mode::kFailsafe) return "experiment: in FAILSAFE, hold a heading first";
+      if (v->status && !v->status->compass_healthy) {
+        return "experiment: no fresh compass heading";
+      }
       break;
     case 'x':
       if (mode != Mode::kSelfOscillation && mode != Mode::kManual && !validating) {
