@@ -1,12 +1,13 @@
 # The ground station's replay: the controller and the file loading as unit tests, and
-# helmtune-ground --replay / --record end to end in a detached tmux session; the DDS adapter.
+# helmtune-ground --replay / --record end to end in a detached tmux session; the DDS adapter
+# and the key mapping.
+set(CURSES_NEED_WIDE TRUE)
+find_package(Curses REQUIRED)
 helmtune_add_tests(helmtune_ground_replay_tests
-                   SOURCES replay_test.cpp dds_adapter_test.cpp
-                           ${PROJECT_SOURCE_DIR}/ground/app/replay.cpp
-                           ${PROJECT_SOURCE_DIR}/ground/app/dds_adapter.cpp
-                   LIBS helmtune_ground_core helmtune_recording helmtune_transport
-                        helmtune_test_support)
-target_include_directories(helmtune_ground_replay_tests PRIVATE ${PROJECT_SOURCE_DIR}/ground/app)
+                   SOURCES replay_test.cpp dds_adapter_test.cpp terminal_test.cpp
+                   LIBS helmtune_ground_app helmtune_test_support)
+# terminal_test.cpp names the ncurses key codes.
+target_include_directories(helmtune_ground_replay_tests PRIVATE ${CURSES_INCLUDE_DIRS})
 target_compile_definitions(helmtune_ground_replay_tests PRIVATE
                            HELMTUNE_GROUND="$<TARGET_FILE:helmtune-ground>"
                            HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"

@@ -1,0 +1,161 @@
+#include "station.hpp"
+
+#include <optional>
+#include <utility>
+
+#include "dds_adapter.hpp"
+#include "front_end.hpp"
+#include "screen_draw.hpp"
+#include "terminal.hpp"
+
+namespace helmtune::ground {
+namespace {
+
+ViewModelConfig with_recording(ViewModelConfig config, bool recording) {
+  config.recording = recording;
+  return config;
+}
+
+transport::NodeOptions make_node(const StationOptions& options) {
+  transport::NodeOptions node;
+  node.domain_id = options.domain_id;
+  node.name = "helmtune-ground";
+  return node;
+}
+
+}  // namespace
+
+Station::Station(const StationOptions& options, ViewModelConfig config,
+                 std::unique_ptr<recording::Recorder> recorder)
+    : sender_(config.sender),
+      session_(config.session),
+      preselect_(options.vehicle),
+      window_s_(config.chart_window_s),
+      node_(make_node(options)),
+      telemetry_(node_),
+      identification_(node_),
+      proposals_(node_),
+      gains_(node_),
+      acks_(node_),
+      status_(node_),
+      events_r_(node_),
+      commands_(node_),
+      heartbeats_(node_),
+      recorder_(std::move(recorder)),
+      vm_(with_recording(std::move(config), recorder_ != nullptr)) {}
+
+template <typename T>
+void Station::record(const T& m) {
+  if (recorder_) recorder_->record(m, unix_ns());
+}
+
+void Station::write(const msg::Command& command) {
+  commands_.write(command);
+  record(command);
+}
+
+int Station::run() {
+  Terminal terminal;
+  auto next_frame = Clock::now();
+  while (!stop_requested() && !vm_.quit_requested()) {
+    const double now = mono_s();
+    drain(now);
+    read_keys(terminal, now);
+    if (std::optional<HeartbeatOut> beat = vm_.heartbeat(now)) {
+      const msg::Heartbeat m = to_msg(*beat, sender_, session_, mono_ns());
+      heartbeats_.write(m);
+      record(m);
+    }
+    resend(now);
+    Screen s = vm_.screen(now);
+    check_recorder(now, s);
+    merge_events(s, events_);
+    DrawContext ctx;
+    ctx.color = terminal.color();
+    ctx.now_s = now;
+    ctx.chart_window_s = window_s_;
+    ctx.wall_minus_mono_s = wall_minus_mono_s();
+    ctx.clock = clock_text();
+    draw_screen(s, ctx);
+    wait_for_next_frame(next_frame);
+  }
+  if (recorder_) recorder_->close();
+  return 0;
+}
+
+// REC follows the recorder; why it stopped becomes an event, once.
+void Station::check_recorder(double now, Screen& s) {
+  if (!recorder_) return;
+  const recording::RecorderStatus status = recorder_->status();
+  s.recording = status.recording;
+  if (!status.warning.empty() && status.warning != recorder_warning_) {
+    events_.push_back({now, Severity::kAlarm, status.warning});
+  }
+  recorder_warning_ = status.warning;
+}
+
+// Until the preselected vehicle has been seen, other vehicles are held back so that it
+// becomes the view-model's first, current vehicle.
+bool Station::admit(const std::string& vehicle) {
+  if (preselect_seen_ || preselect_.empty()) return true;
+  if (vehicle != preselect_) return false;
+  preselect_seen_ = true;
+  return true;
+}
+
+// Everything received is recorded, also what the screen does not show.
+void Station::drain(double now) {
+  for (const auto& m : telemetry_.take_all()) {
+    record(m);
+    if (admit(m.vehicle_id())) vm_.on_telemetry(m.vehicle_id(), from_msg(m), now);
+  }
+  for (const auto& m : identification_.take_all()) {
+    record(m);
+    if (admit(m.vehicle_id())) vm_.on_identification(m.vehicle_id(), from_msg(m), now);
+  }
+  for (const auto& m : proposals_.take_all()) {
+    record(m);
+    if (admit(m.vehicle_id())) vm_.on_proposal(m.vehicle_id(), from_msg(m), now);
+  }
+  for (const auto& m : gains_.take_all()) {
+    record(m);
+    if (admit(m.vehicle_id())) vm_.on_active_gains(m.vehicle_id(), from_msg(m), now);
+  }
+  for (const auto& m : status_.take_all()) {
+    record(m);
+    if (admit(m.vehicle_id())) vm_.on_status(m.vehicle_id(), from_msg(m), now);
+  }
+  for (const auto& m : events_r_.take_all()) {
+    record(m);
+    if (admit(m.vehicle_id())) vm_.on_agent_event(m.vehicle_id(), from_msg(m), now);
+  }
+  for (const auto& m : acks_.take_all()) {
+    record(m);
+    // Answers to other stations, or to this station's previous run.
+    if (m.sender() != sender_ || m.session() != session_) continue;
+    // A resent command is acknowledged again: the view-model hears of it once.
+    if (!resender_.on_ack(m.command_id())) continue;
+    vm_.on_ack(m.vehicle_id(), from_msg(m), now);
+  }
+}
+
+void Station::read_keys(const Terminal& terminal, double now) {
+  for (std::optional<int> ch = terminal.read_key(); ch; ch = terminal.read_key()) {
+    const std::optional<int> key = map_key(*ch);
+    if (!key) continue;  // KEY_RESIZE included: the next frame is drawn at the new size
+    for (const CommandOut& c : vm_.on_key(*key, now)) send(c, now);
+  }
+}
+
+void Station::send(const CommandOut& c, double now) {
+  msg::Command command = to_msg(c, sender_, session_, mono_ns());
+  write(command);
+  resender_.on_sent(c.command_id, std::move(command), now);
+}
+
+// The same command_id and stamp: the agent executes a resent command once.
+void Station::resend(double now) {
+  for (const msg::Command& command : resender_.due(now)) write(command);
+}
+
+}  // namespace helmtune::ground

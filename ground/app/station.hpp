@@ -1,0 +1,69 @@
+// The live station: every frame, drain the DDS readers into the view-model, feed it the
+// pending keys, send its commands (resending unacknowledged ones) and heartbeats, and draw
+// its screen. With a recorder, everything received and sent is recorded.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "helmtune.h"  // generated from idl/helmtune.idl
+#include "helmtune/ground/command_resender.hpp"
+#include "helmtune/ground/view_model.hpp"
+#include "helmtune/recording/recorder.hpp"
+#include "helmtune/transport/transport.hpp"
+
+namespace helmtune::ground {
+
+class Terminal;
+
+struct StationOptions {
+  int domain_id = 0;
+  std::string vehicle;  // shown first; empty: the first seen
+};
+
+class Station {
+ public:
+  // `recorder` may be null (no recording). Throws when the DDS participant cannot be created.
+  Station(const StationOptions& options, ViewModelConfig config,
+          std::unique_ptr<recording::Recorder> recorder);
+
+  // Runs the terminal loop until quit or SIGINT/SIGTERM (stop_on_signals()); closes the
+  // recorder. Returns the exit code.
+  int run();
+
+ private:
+  template <typename T>
+  void record(const T& m);
+  void write(const msg::Command& command);
+  void check_recorder(double now, Screen& s);
+  bool admit(const std::string& vehicle);
+  void drain(double now);
+  void read_keys(const Terminal& terminal, double now);
+  void send(const CommandOut& c, double now);
+  void resend(double now);
+
+  std::string sender_;
+  std::uint64_t session_;
+  std::string preselect_;
+  bool preselect_seen_ = false;
+  double window_s_;
+  transport::Node node_;
+  transport::Reader<msg::Telemetry> telemetry_;
+  transport::Reader<msg::IdentificationStatus> identification_;
+  transport::Reader<msg::GainsProposal> proposals_;
+  transport::Reader<msg::ActiveGains> gains_;
+  transport::Reader<msg::CommandAck> acks_;
+  transport::Reader<msg::AgentStatus> status_;
+  transport::Reader<msg::AgentEvent> events_r_;
+  transport::Writer<msg::Command> commands_;
+  transport::Writer<msg::Heartbeat> heartbeats_;
+  std::unique_ptr<recording::Recorder> recorder_;
+  std::string recorder_warning_;
+  ViewModel vm_;
+  std::vector<Event> events_;
+  CommandResender<msg::Command> resender_;
+};
+
+}  // namespace helmtune::ground
