@@ -157,6 +157,7 @@ void Station::send(const CommandOut& c, double now) {
 // The same command_id and stamp: the agent executes a resent command once.
 void Station::resend(double now) {
   for (const msg::Command& command : resender_.due(now)) write(command);
+  for (std::uint64_t id : resender_.take_given_up()) vm_.on_not_delivered(id, now);
 }
 
 }  // namespace helmtune::ground

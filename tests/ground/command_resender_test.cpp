@@ -66,6 +66,19 @@ TEST(CommandResender, GivesUpOnceMoreThanFiveSecondsHavePassed) {
   EXPECT_TRUE(resender.due(15.5).empty());  // forgotten, not resent again
 }
 
+TEST(CommandResender, GivenUpCommandsAreReportedOnceAndAckedOnesNever) {
+  CommandResender<std::string> resender;
+  resender.on_sent(4, "heading", 10.0);
+  resender.on_sent(5, "idle", 10.1);
+  resender.on_sent(6, "abort", 10.2);
+  EXPECT_TRUE(resender.on_ack(5));
+  (void)resender.due(12.0);
+  EXPECT_TRUE(resender.take_given_up().empty());
+  (void)resender.due(15.3);  // 4 and 6 first sent more than 5 s ago
+  EXPECT_EQ(resender.take_given_up(), (std::vector<std::uint64_t>{4, 6}));
+  EXPECT_TRUE(resender.take_given_up().empty());  // taken
+}
+
 TEST(CommandResender, NextResendIsAPeriodAfterTheLateOne) {
   CommandResender<std::string> resender;
   resender.on_sent(1, "a", 0.0);

@@ -2155,5 +2155,25 @@ TEST(ViewModelAlarms, AnAgentThatLeftIsStoppedNotJustLateAndComesBack) {
   EXPECT_FALSE(s.stale);
 }
 
+TEST_F(ViewModelTest, ACommandGivenUpIsNotDeliveredAndALostLinkWarnsFirst) {
+  const auto cmds = type(vm_, "iy");
+  ASSERT_EQ(cmds.size(), 1U);
+  vm_.on_not_delivered(cmds[0].command_id, 6.0);
+  Screen s = vm_.screen(6.0);
+  EXPECT_TRUE(s.pending.empty());
+  const Event* e = find_event(s, "IDLE not delivered: no answer from the agent");
+  ASSERT_NE(e, nullptr);
+  EXPECT_EQ(e->severity, Severity::kWarning);
+  // A late ack after that is not shown as an answer to a pending command.
+  vm_.on_ack("usv1", {cmds[0].command_id, "ground", 1, CommandKind::kIdle, AckResult::kAccepted, ""},
+             6.5);
+  EXPECT_FALSE(has_event(vm_.screen(6.5), "agent accepted IDLE"));
+  // The link is LOST (last telemetry at 0 s): a command key says so before anything is sent.
+  vm_.on_key('h', 7.0);
+  s = vm_.screen(7.0);
+  EXPECT_TRUE(has_event(s, "the link to usv1 is LOST (7 s)"));
+  EXPECT_EQ(s.overlay, Overlay::kHeadingForm);
+}
+
 }  // namespace
 }  // namespace helmtune::ground

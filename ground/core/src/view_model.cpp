@@ -840,6 +840,19 @@ void ViewModel::add_event(double now_s, Severity severity, std::string text,
   if (selected_event_ && *selected_event_ < events_dropped_) selected_event_ = events_dropped_;
 }
 
+void ViewModel::on_not_delivered(std::uint64_t command_id, double now_s) {
+  auto it = sent_.find(command_id);
+  if (it == sent_.end()) return;
+  const SentCommand sent = it->second;
+  sent_.erase(it);
+  if (pending_id_ == command_id) pending_id_.reset();
+  add_event(now_s, sent.kind == CommandKind::kAbort ? Severity::kAlarm : Severity::kWarning,
+            prefix(sent.vehicle) + to_string(sent.kind) +
+                (sent.detail.empty() ? "" : " " + sent.detail) +
+                " not delivered: no answer from the agent, no longer resent (the agent refuses "
+                "it as expired if it arrives now)");
+}
+
 void ViewModel::on_telemetry_writers(int count, double now_s) {
   if (count == 0 && telemetry_writers_ > 0) {
     for (auto& [id, v] : vehicles_) {
@@ -1099,6 +1112,12 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
   if (const std::string why = unavailable(key, now_s); !why.empty()) {
     add_event(now_s, Severity::kWarning, why + ": nothing sent");
     return {};
+  }
+  if (const VehicleState* lost = current_state();
+      lost != nullptr && link_state(*lost, now_s) == LinkState::kLost) {
+    add_event(now_s, Severity::kWarning,
+              "the link to " + current_ + " is LOST (" + fixed(now_s - lost->telemetry_s, 0) +
+                  " s): a command may not arrive, or arrive too late and be refused as expired");
   }
 
   const VehicleState* v = current_state();

@@ -70,6 +70,7 @@ class CommandResender {
     for (auto it = outstanding_.begin(); it != outstanding_.end();) {
       Entry& e = it->second;
       if (now_s - e.first_sent_s > config_.resend_for_s) {
+        given_up_.push_back(it->first);
         it = outstanding_.erase(it);
         continue;
       }
@@ -90,6 +91,10 @@ class CommandResender {
     return acked_.insert(command_id);
   }
 
+  // The commands given up without an acknowledgement since the last call, in the order due()
+  // gave them up: not delivered (the agent refuses them as expired from then on when
+  // resend_for_s is its command age limit).
+  std::vector<std::uint64_t> take_given_up() { return std::exchange(given_up_, {}); }
   bool outstanding(std::uint64_t command_id) const { return outstanding_.contains(command_id); }
   std::size_t outstanding_count() const { return outstanding_.size(); }
   const CommandResenderConfig& config() const { return config_; }
@@ -108,6 +113,7 @@ class CommandResender {
 
   CommandResenderConfig config_;
   std::map<std::uint64_t, Entry> outstanding_;
+  std::vector<std::uint64_t> given_up_;
   AcknowledgedIds acked_;
 };
 

@@ -479,6 +479,8 @@ class ViewModel {
   // replay shows whoever sent them, it goes into the event log.
   void on_recorded_command(const std::string& vehicle, const std::string& sender,
                            const CommandOut& c, double now_s);
+  // The station gave up resending this command without an answer: not delivered.
+  void on_not_delivered(std::uint64_t command_id, double now_s);
   // How many telemetry writers the station's reader has matched. Falling to 0 from more
   // means every agent has left (a clean exit unmatches at once): their values are stale and
   // AGENT STOPPED is an alarm until telemetry comes again.
