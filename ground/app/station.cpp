@@ -61,8 +61,8 @@ int Station::run() {
     const double now = mono_s();
     drain(now);
     read_keys(terminal, now);
-    if (std::optional<HeartbeatOut> beat = vm_.heartbeat(now)) {
-      const msg::Heartbeat m = to_msg(*beat, sender_, session_, mono_ns());
+    for (const HeartbeatOut& beat : vm_.heartbeats(now)) {
+      const msg::Heartbeat m = to_msg(beat, sender_, session_, mono_ns());
       heartbeats_.write(m);
       record(m);
     }

@@ -495,10 +495,10 @@ TEST_F(ViewModelTest, AbortIsImmediateAndIdleAsksFirstOutOfIdle) {
 
 TEST_F(ViewModelTest, CommandIdsCountFromOneAndHeartbeatsTakeNone) {
   const auto a = type(vm_, "iy");
-  const auto hb = vm_.heartbeat(1.0);
+  const auto hb = vm_.heartbeats(1.0);
   const auto b = type(vm_, "iy");
   ASSERT_EQ(a.size(), 1U);
-  ASSERT_TRUE(hb.has_value());
+  ASSERT_EQ(hb.size(), 1U);
   ASSERT_EQ(b.size(), 1U);
   EXPECT_EQ(a[0].command_id, 1U);
   EXPECT_EQ(b[0].command_id, 2U);
@@ -1203,9 +1203,11 @@ TEST_F(ViewModelTest, VehiclePickerSwitches) {
   const auto cmds = vm_.on_key('i', 1.1);  // usv2 is IDLE: sent at once
   ASSERT_EQ(cmds.size(), 1U);
   EXPECT_EQ(cmds[0].vehicle_id, "usv2");
-  const auto hb = vm_.heartbeat(1.1);
-  ASSERT_TRUE(hb.has_value());
-  EXPECT_EQ(hb->vehicle_id, "usv2");
+  // Both vehicles keep their heartbeat, the one shown first.
+  const auto hb = vm_.heartbeats(1.1);
+  ASSERT_EQ(hb.size(), 2U);
+  EXPECT_EQ(hb[0].vehicle_id, "usv2");
+  EXPECT_EQ(hb[1].vehicle_id, "usv1");
 }
 
 TEST_F(ViewModelTest, VehiclePickerEscapeKeepsCurrent) {
@@ -1234,16 +1236,16 @@ TEST_F(ViewModelTest, ModeChangeEvents) {
 }
 
 TEST_F(ViewModelTest, LinkLossAndRecoveryEvents) {
-  vm_.heartbeat(2.0);
+  vm_.heartbeats(2.0);
   EXPECT_FALSE(has_event(vm_.screen(2.0), "link lost"));
-  vm_.heartbeat(3.5);
+  vm_.heartbeats(3.5);
   Screen s = vm_.screen(3.5);
   const Event* e = find_event(s, "link lost");
   ASSERT_NE(e, nullptr);
   EXPECT_EQ(e->severity, Severity::kAlarm);
   EXPECT_EQ(e->text, "link lost: no telemetry for 3.5 s");
   const std::size_t events = s.events.size();
-  vm_.heartbeat(4.0);  // reported once
+  vm_.heartbeats(4.0);  // reported once
   EXPECT_EQ(vm_.screen(4.0).events.size(), events);
 
   vm_.on_telemetry("usv1", make_telemetry(90.0, 90.0, 2), 10.0);
@@ -1816,8 +1818,8 @@ TEST(ViewModelReplay, CommandsDisabled) {
   ASSERT_NE(e, nullptr);
   EXPECT_EQ(e->text, "replay: commands are disabled");
   EXPECT_NE(s.footer.find("REPLAY"), std::string::npos);
-  EXPECT_FALSE(vm.heartbeat(1.0).has_value());
-  EXPECT_FALSE(vm.heartbeat(5.0).has_value());
+  EXPECT_TRUE(vm.heartbeats(1.0).empty());
+  EXPECT_TRUE(vm.heartbeats(5.0).empty());
 
   vm.on_key('?', 1.0);
   EXPECT_EQ(vm.screen(1.0).overlay, Overlay::kHelp);
@@ -1828,13 +1830,15 @@ TEST(ViewModelReplay, CommandsDisabled) {
 
 TEST(ViewModelHeartbeat, AtMostOncePerSecond) {
   ViewModel vm(ViewModelConfig{});
-  EXPECT_FALSE(vm.heartbeat(0.0).has_value());  // no vehicle yet
+  EXPECT_TRUE(vm.heartbeats(0.0).empty());  // no vehicle yet
   vm.on_telemetry("usv1", make_telemetry(0.0, 0.0, 1), 0.0);
   std::vector<double> sent;
   for (int i = 0; i <= 50; ++i) {
     const double t = 0.1 + 0.05 * i;
-    if (auto hb = vm.heartbeat(t)) {
-      EXPECT_EQ(hb->vehicle_id, "usv1");
+    const auto hb = vm.heartbeats(t);
+    if (!hb.empty()) {
+      ASSERT_EQ(hb.size(), 1U);
+      EXPECT_EQ(hb[0].vehicle_id, "usv1");
       sent.push_back(t);
     }
   }

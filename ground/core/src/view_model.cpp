@@ -499,7 +499,7 @@ LinkState ViewModel::link_state(const VehicleState& v, double now_s) const {
   return LinkState::kOk;
 }
 
-// Loss is reported where time passes for the station: heartbeat(), called every frame.
+// Loss is reported where time passes for the station: heartbeats(), called every frame.
 // Recovery is reported by the telemetry that ends it.
 void ViewModel::check_links(double now_s) {
   for (auto& [id, v] : vehicles_) {
@@ -1708,12 +1708,17 @@ std::vector<CommandOut> ViewModel::send(CommandOut command, std::string what, st
   return {command};
 }
 
-std::optional<HeartbeatOut> ViewModel::heartbeat(double now_s) {
+std::vector<HeartbeatOut> ViewModel::heartbeats(double now_s) {
   check_links(now_s);
-  if (config_.replay || current_.empty()) return std::nullopt;
-  if (last_heartbeat_s_ && now_s - *last_heartbeat_s_ < kHeartbeatPeriodS) return std::nullopt;
+  std::vector<HeartbeatOut> out;
+  if (config_.replay || current_.empty()) return out;
+  if (last_heartbeat_s_ && now_s - *last_heartbeat_s_ < kHeartbeatPeriodS) return out;
   last_heartbeat_s_ = now_s;
-  return HeartbeatOut{current_};
+  out.push_back(HeartbeatOut{current_});
+  for (const auto& entry : vehicles_) {
+    if (entry.first != current_) out.push_back(HeartbeatOut{entry.first});
+  }
+  return out;
 }
 
 // ---- Screen ------------------------------------------------------------------------------
@@ -1950,6 +1955,15 @@ Screen ViewModel::screen(double now_s) const {
     row.mode = vs.have_telemetry ? to_string(vs.telemetry.mode) : "NO DATA";
     row.selected = overlay_ == Overlay::kVehiclePicker && index == picker_index_;
     row.current = id == current_;
+    row.experiment = vs.have_telemetry && vs.telemetry.mode == Mode::kSelfOscillation;
+    if (vs.proposal && vs.proposal->state == ProposalState::kPending &&
+        vs.superseded != vs.proposal->proposal_id) {
+      row.proposal_waiting = vs.proposal->proposal_id;
+    }
+    row.severity = std::max({link_severity(row.link),
+                             vs.have_telemetry ? mode_severity(vs.telemetry.mode) : Severity::kNormal,
+                             row.proposal_waiting != 0 ? Severity::kWarning : Severity::kNormal});
+    if (vs.agent_gone) row.severity = Severity::kAlarm;
     s.vehicles.push_back(std::move(row));
     ++index;
   }

@@ -336,6 +336,9 @@ struct VehicleRow {
   std::string mode;
   bool selected = false;             // cursor
   bool current = false;              // the one the screen shows
+  bool experiment = false;           // SELF_OSCILLATION
+  std::uint32_t proposal_waiting = 0;  // id of a pending proposal; 0: none
+  Severity severity = Severity::kNormal;  // the row's worst: link, mode, a waiting proposal
 };
 
 struct Screen {
@@ -490,8 +493,9 @@ class ViewModel {
 
   // One key press; returns the commands to send now (none, or one). Never sends in replay.
   std::vector<CommandOut> on_key(int key, double now_s);
-  // A heartbeat for the current vehicle when one is due (every 1 s), else nothing.
-  std::optional<HeartbeatOut> heartbeat(double now_s);
+  // When due (every 1 s), a heartbeat for every vehicle seen, the current one first: looking
+  // at one vehicle never lets another's ground-link watchdog fire. Else nothing.
+  std::vector<HeartbeatOut> heartbeats(double now_s);
 
   Screen screen(double now_s) const;
   bool quit_requested() const { return quit_; }
