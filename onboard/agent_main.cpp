@@ -217,6 +217,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   std::optional<tp::Writer<helmtune::msg::CommandAck>> ack_w;
   std::optional<tp::Writer<helmtune::msg::AgentStatus>> status_w;
   std::optional<tp::Writer<helmtune::msg::AgentEvent>> event_w;
+  std::optional<tp::Writer<helmtune::msg::AgentLimits>> limits_w;
   // One queue per sender: a flooding sender loses its own commands, not another's.
   std::optional<tp::FairReader<helmtune::msg::Command>> command_r;
   std::optional<tp::FairReader<helmtune::msg::Heartbeat>> heartbeat_r;
@@ -322,6 +323,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     ack_w.emplace(*node);
     status_w.emplace(*node);
     event_w.emplace(*node);
+    limits_w.emplace(*node);
     command_r.emplace(*node);
     heartbeat_r.emplace(*node, tp::FairQueueLimits{1, 64});
 
@@ -346,6 +348,11 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       }
     }
     std::string last_record_warning;
+
+    // What the agent accepts, latched for late-joining stations: before the first telemetry,
+    // and again should it change.
+    ag::AgentLimits limits_published = sup->limits();
+    publish(limits_w, ag::to_msg(limits_published, vid, mono_ns()));
 
     log_line(0.0, std::string("helmtune-agent ") + kVersion + " vehicle " + vid + " domain " +
                       std::to_string(node->domain_id()) +
@@ -436,6 +443,10 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         rudder_error = e.what();
       }
       publish_step(out);
+      if (sup->limits() != limits_published) {
+        limits_published = sup->limits();
+        publish(limits_w, ag::to_msg(limits_published, vid, mono_ns()));
+      }
       // The supervisor asks for one job at a time, but a final identification can follow an
       // interim look still running: it waits for the worker.
       if (out.tuning_to_run && !tuner.submit(*out.tuning_to_run)) tuning_queued = out.tuning_to_run;

@@ -359,6 +359,34 @@ msg::ActiveGains to_msg(const ActiveGainsRecord& a, const std::string& vehicle_i
   return m;
 }
 
+msg::AgentLimits to_msg(const AgentLimits& l, const std::string& vehicle_id,
+                        std::int64_t stamp_ns) {
+  msg::AgentLimits m;
+  m.vehicle_id(vehicle_id);
+  m.stamp_ns(stamp_ns);
+  m.rudder_max_rad(l.rudder_max_rad);
+  m.safety_band_rad(l.safety_band_rad);
+  m.relay_default_rad(l.relay_default_rad);
+  m.relay_min_rad(l.relay_min_rad);
+  m.relay_max_rad(l.relay_max_rad);
+  m.hysteresis_default_rad(l.hysteresis_default_rad);
+  m.hysteresis_min_rad(l.hysteresis_min_rad);
+  m.hysteresis_max_rad(l.hysteresis_max_rad);
+  m.half_periods_default(static_cast<std::uint32_t>(l.half_periods_default));
+  m.half_periods_min(static_cast<std::uint32_t>(l.half_periods_min));
+  m.half_periods_max(static_cast<std::uint32_t>(l.half_periods_max));
+  m.time_limit_default_s(l.time_limit_default_s);
+  m.time_limit_min_s(l.time_limit_min_s);
+  m.time_limit_max_s(l.time_limit_max_s);
+  m.validation_step_rad(l.validation_step_rad);
+  m.ground_link_timeout_s(l.ground_link_timeout_s);
+  m.manual_link_loss(to_string(l.manual_link_loss));
+  m.heading_hold_link_loss(to_string(l.heading_hold_link_loss));
+  m.control_rate_hz(l.control_rate_hz);
+  m.compass_stale_s(l.compass_stale_s);
+  return m;
+}
+
 bool experiment_ended(const Autopilot& ap) {
   const MonitorPhase phase = ap.experiment_progress().phase;
   return ap.experiment_id() > 0 &&

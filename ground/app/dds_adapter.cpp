@@ -370,6 +370,31 @@ AgentStatus from_msg(const msg::AgentStatus& m) {
   return s;
 }
 
+AgentLimits from_msg(const msg::AgentLimits& m) {
+  AgentLimits l;
+  l.rudder_max_rad = m.rudder_max_rad();
+  l.safety_band_rad = m.safety_band_rad();
+  l.relay_default_rad = m.relay_default_rad();
+  l.relay_min_rad = m.relay_min_rad();
+  l.relay_max_rad = m.relay_max_rad();
+  l.hysteresis_default_rad = m.hysteresis_default_rad();
+  l.hysteresis_min_rad = m.hysteresis_min_rad();
+  l.hysteresis_max_rad = m.hysteresis_max_rad();
+  l.half_periods_default = m.half_periods_default();
+  l.half_periods_min = m.half_periods_min();
+  l.half_periods_max = m.half_periods_max();
+  l.time_limit_default_s = m.time_limit_default_s();
+  l.time_limit_min_s = m.time_limit_min_s();
+  l.time_limit_max_s = m.time_limit_max_s();
+  l.validation_step_rad = m.validation_step_rad();
+  l.ground_link_timeout_s = m.ground_link_timeout_s();
+  l.manual_link_loss = m.manual_link_loss();
+  l.heading_hold_link_loss = m.heading_hold_link_loss();
+  l.control_rate_hz = m.control_rate_hz();
+  l.compass_stale_s = m.compass_stale_s();
+  return l;
+}
+
 AgentEvent from_msg(const msg::AgentEvent& m) {
   AgentEvent e;
   e.loop_time_s = m.loop_time_s();

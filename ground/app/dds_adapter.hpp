@@ -36,6 +36,7 @@ ActiveGains from_msg(const msg::ActiveGains& m);
 Ack from_msg(const msg::CommandAck& m);
 AgentStatus from_msg(const msg::AgentStatus& m);
 AgentEvent from_msg(const msg::AgentEvent& m);
+AgentLimits from_msg(const msg::AgentLimits& m);
 
 // The command on the wire; parameters the view-model does not set (spread threshold, safety
 // band) are 0, the agent's configured default. stamp_ns: CLOCK_MONOTONIC when first sent.

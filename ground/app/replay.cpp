@@ -40,6 +40,7 @@ bool decode(std::string_view topic_name, const mcap::Message& raw, ReplayMessage
   if (topic_name == topic::kCommand) return decode<msg::Command>(raw, out);
   if (topic_name == topic::kHeartbeat) return decode<msg::Heartbeat>(raw, out);
   if (topic_name == topic::kEvent) return decode<msg::AgentEvent>(raw, out);
+  if (topic_name == topic::kAgentLimits) return decode<msg::AgentLimits>(raw, out);
   return false;
 }
 
@@ -55,6 +56,7 @@ struct Feeder {
   void operator()(const Ack& a) const { vm.on_ack(vehicle, a, now_s); }
   void operator()(const AgentStatus& s) const { vm.on_status(vehicle, s, now_s); }
   void operator()(const AgentEvent& e) const { vm.on_agent_event(vehicle, e, now_s); }
+  void operator()(const AgentLimits& l) const { vm.on_limits(vehicle, l, now_s); }
 };
 
 }  // namespace

@@ -21,7 +21,7 @@ struct ReplayMessage {
   std::uint64_t log_time_ns = 0;
   std::string vehicle;
   std::variant<std::monostate, Telemetry, Identification, Proposal, ActiveGains, Ack,
-               AgentStatus, AgentEvent>
+               AgentStatus, AgentEvent, AgentLimits>
       payload;
 };
 

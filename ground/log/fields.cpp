@@ -394,6 +394,31 @@ void fields(const msg::ExperimentData& m, Row& r) {
   r.add("steps", static_cast<std::uint64_t>(m.step_time_s().size()));
 }
 
+void fields(const msg::AgentLimits& m, Row& r) {
+  r.add("vehicle_id", m.vehicle_id());
+  r.add("stamp_ns", m.stamp_ns());
+  r.add("rudder_max_rad", m.rudder_max_rad());
+  r.add("safety_band_rad", m.safety_band_rad());
+  r.add("relay_default_rad", m.relay_default_rad());
+  r.add("relay_min_rad", m.relay_min_rad());
+  r.add("relay_max_rad", m.relay_max_rad());
+  r.add("hysteresis_default_rad", m.hysteresis_default_rad());
+  r.add("hysteresis_min_rad", m.hysteresis_min_rad());
+  r.add("hysteresis_max_rad", m.hysteresis_max_rad());
+  r.add("half_periods_default", m.half_periods_default());
+  r.add("half_periods_min", m.half_periods_min());
+  r.add("half_periods_max", m.half_periods_max());
+  r.add("time_limit_default_s", m.time_limit_default_s());
+  r.add("time_limit_min_s", m.time_limit_min_s());
+  r.add("time_limit_max_s", m.time_limit_max_s());
+  r.add("validation_step_rad", m.validation_step_rad());
+  r.add("ground_link_timeout_s", m.ground_link_timeout_s());
+  r.add("manual_link_loss", m.manual_link_loss());
+  r.add("heading_hold_link_loss", m.heading_hold_link_loss());
+  r.add("control_rate_hz", m.control_rate_hz());
+  r.add("compass_stale_s", m.compass_stale_s());
+}
+
 std::string_view topic_of(transport::MessageType type) {
   return with_type(type, []<typename T>() { return transport::MessageTraits<T>::kTopic; });
 }

@@ -52,6 +52,7 @@ void fields(const msg::AgentEvent& m, Row& r);
 // The scalars and the number of compass samples and control steps; the samples themselves
 // are exported per experiment (experiment.hpp).
 void fields(const msg::ExperimentData& m, Row& r);
+void fields(const msg::AgentLimits& m, Row& r);
 
 // Calls f.template operator()<T>() with the message class of `type`.
 template <typename F>
@@ -75,6 +76,8 @@ decltype(auto) with_type(transport::MessageType type, F&& f) {
       return f.template operator()<msg::Heartbeat>();
     case transport::MessageType::kExperimentData:
       return f.template operator()<msg::ExperimentData>();
+    case transport::MessageType::kAgentLimits:
+      return f.template operator()<msg::AgentLimits>();
     case transport::MessageType::kAgentEvent:
       break;
   }
@@ -88,6 +91,7 @@ inline constexpr transport::MessageType kAllTypes[] = {
     transport::MessageType::kCommand,       transport::MessageType::kCommandAck,
     transport::MessageType::kAgentStatus,   transport::MessageType::kHeartbeat,
     transport::MessageType::kAgentEvent,    transport::MessageType::kExperimentData,
+    transport::MessageType::kAgentLimits,
 };
 
 std::string_view topic_of(transport::MessageType type);

@@ -50,7 +50,8 @@ class Writers {
              std::unique_ptr<transport::Writer<msg::CommandAck>>,
              std::unique_ptr<transport::Writer<msg::AgentStatus>>,
              std::unique_ptr<transport::Writer<msg::Heartbeat>>,
-             std::unique_ptr<transport::Writer<msg::AgentEvent>>>
+             std::unique_ptr<transport::Writer<msg::AgentEvent>>,
+             std::unique_ptr<transport::Writer<msg::AgentLimits>>>
       writers_;
 };
 

@@ -27,14 +27,14 @@ void configure(CLI::App& app, Options& options) {
   app.description(
       "Command-line client of helmtune-agent: sends one command and waits for its "
       "acknowledgment, or shows what the agent publishes.\n"
-      "Exit codes: 0 accepted (or watch/status/heartbeat done), 1 rejected, 2 no answer within "
-      "the timeout, 3 expired (the agent found the command older than its age limit and did "
-      "not execute it), 64 usage error, 70 DDS could not be set up.");
+      "Exit codes: 0 accepted (or watch/status/limits/heartbeat done), 1 rejected, 2 no answer "
+      "within the timeout, 3 expired (the agent found the command older than its age limit "
+      "and did not execute it), 64 usage error, 70 DDS could not be set up.");
   app.require_subcommand(1);
   app.fallthrough();  // global options may follow the subcommand
 
   app.add_option("--vehicle", options.vehicle,
-                 "Target vehicle_id ('*': every vehicle, watch/status)")
+                 "Target vehicle_id ('*': every vehicle, watch/status/limits)")
       ->capture_default_str();
   app.add_option("--domain", options.domain, "DDS domain id (default: HELMTUNE_DOMAIN_ID, else 0)")
       ->check(CLI::Range(0, 232));
@@ -161,6 +161,12 @@ void configure(CLI::App& app, Options& options) {
       app.add_subcommand("status", "Print the agent's status, active gains and latest proposal");
   status->add_flag("--json", options.json, "One JSON object per line");
   status->callback([&options] { options.action = Action::kStatus; });
+
+  CLI::App* limits = app.add_subcommand(
+      "limits", "Print what the agent accepts: experiment defaults and ranges, rudder limit, "
+                "link-loss rules");
+  limits->add_flag("--json", options.json, "One JSON object per line");
+  limits->callback([&options] { options.action = Action::kLimits; });
 }
 
 msg::Command command_for(const Options& options, const CommandHeader& header) {

@@ -13,7 +13,7 @@
 
 namespace helmtune::ctl {
 
-enum class Action { kCommand, kHeartbeat, kWatch, kStatus };
+enum class Action { kCommand, kHeartbeat, kWatch, kStatus, kLimits };
 
 struct Options {
   // Global.
@@ -38,7 +38,7 @@ struct Options {
   std::string model_method;
   ExperimentParams experiment;
 
-  // watch / status.
+  // watch / status / limits.
   std::string topics = "telemetry,identification,proposal,gains,status,acks,events";
   std::vector<Topic> topic_list;  // parsed from `topics`
   std::optional<std::uint64_t> count;

@@ -649,6 +649,34 @@ std::string format_line(const msg::AgentStatus& m) {
   return line.str();
 }
 
+std::string format_line(const msg::AgentLimits& m) {
+  auto range = [](const char* open, const std::string& lo, const std::string& hi,
+                  const char* close) { return open + lo + "," + hi + close; };
+  Line line("limits");
+  line.add("vehicle", m.vehicle_id())
+      .add("t", seconds(m.stamp_ns()))
+      .add("rudder_max_deg", deg(m.rudder_max_rad()))
+      .add("safety_band_deg", deg(m.safety_band_rad()))
+      .add("relay_deg", deg(m.relay_default_rad()))
+      .add("relay_range_deg", range("(", deg(m.relay_min_rad()), deg(m.relay_max_rad()), "]"))
+      .add("hysteresis_deg", deg(m.hysteresis_default_rad()))
+      .add("hysteresis_range_deg",
+           range("[", deg(m.hysteresis_min_rad()), deg(m.hysteresis_max_rad()), ")"))
+      .add("half_periods", std::to_string(m.half_periods_default()))
+      .add("half_periods_range", range("[", std::to_string(m.half_periods_min()),
+                                       std::to_string(m.half_periods_max()), "]"))
+      .add("time_limit_s", fixed(m.time_limit_default_s(), 1))
+      .add("time_limit_range_s",
+           range("[", fixed(m.time_limit_min_s(), 1), fixed(m.time_limit_max_s(), 1), "]"))
+      .add("validation_step_deg", deg(m.validation_step_rad()))
+      .add("link_timeout_s", fixed(m.ground_link_timeout_s(), 1))
+      .add("manual_link_loss", quote_value(m.manual_link_loss()))
+      .add("heading_hold_link_loss", quote_value(m.heading_hold_link_loss()))
+      .add("rate_hz", general(m.control_rate_hz()))
+      .add("compass_stale_s", fixed(m.compass_stale_s(), 2));
+  return line.str();
+}
+
 std::string format_line(const msg::CommandAck& m) {
   Line line("ack");
   line.add("vehicle", m.vehicle_id())
@@ -828,6 +856,33 @@ std::string format_json(const msg::ActiveGains& m) {
               {"source_proposal_id", m.source_proposal_id()},
               {"since_ns", m.since_ns()},
               {"validation", validation_json(m.validation())}}
+      .dump();
+}
+
+std::string format_json(const msg::AgentLimits& m) {
+  return json{{"topic", "limits"},
+              {"vehicle_id", m.vehicle_id()},
+              {"stamp_ns", m.stamp_ns()},
+              {"rudder_max_rad", m.rudder_max_rad()},
+              {"safety_band_rad", m.safety_band_rad()},
+              {"relay_default_rad", m.relay_default_rad()},
+              {"relay_min_rad", m.relay_min_rad()},
+              {"relay_max_rad", m.relay_max_rad()},
+              {"hysteresis_default_rad", m.hysteresis_default_rad()},
+              {"hysteresis_min_rad", m.hysteresis_min_rad()},
+              {"hysteresis_max_rad", m.hysteresis_max_rad()},
+              {"half_periods_default", m.half_periods_default()},
+              {"half_periods_min", m.half_periods_min()},
+              {"half_periods_max", m.half_periods_max()},
+              {"time_limit_default_s", m.time_limit_default_s()},
+              {"time_limit_min_s", m.time_limit_min_s()},
+              {"time_limit_max_s", m.time_limit_max_s()},
+              {"validation_step_rad", m.validation_step_rad()},
+              {"ground_link_timeout_s", m.ground_link_timeout_s()},
+              {"manual_link_loss", m.manual_link_loss()},
+              {"heading_hold_link_loss", m.heading_hold_link_loss()},
+              {"control_rate_hz", m.control_rate_hz()},
+              {"compass_stale_s", m.compass_stale_s()}}
       .dump();
 }
 

@@ -108,6 +108,9 @@ std::string format_line(const msg::ActiveGains& m);
 std::string format_line(const msg::AgentStatus& m);
 std::string format_line(const msg::CommandAck& m);
 std::string format_line(const msg::AgentEvent& m);
+// Defaults and ranges as the agent checks them, "(" / ")" for an exclusive bound:
+// "limits vehicle=charlie ... relay_deg=25.00 relay_range_deg=(0.00,35.00] ...".
+std::string format_line(const msg::AgentLimits& m);
 
 // The proposal as a table for a person: the three model estimates side by side with the
 // refined 95 % intervals, the gains designed from each, the fit quality and the predicted
@@ -123,6 +126,7 @@ std::string format_json(const msg::ActiveGains& m);
 std::string format_json(const msg::AgentStatus& m);
 std::string format_json(const msg::CommandAck& m);
 std::string format_json(const msg::AgentEvent& m);
+std::string format_json(const msg::AgentLimits& m);
 
 // "ctl-<hostname>-<pid>".
 std::string default_sender();

@@ -311,6 +311,36 @@ int run_status(const Options& options, int domain) {
   return 0;
 }
 
+// The latched limits of the vehicle (or of every vehicle heard within the timeout for '*').
+int run_limits(const Options& options, int domain) {
+  transport::Node node(node_options(options, domain));
+  transport::Reader<msg::AgentLimits> reader(node);
+  std::map<std::string, msg::AgentLimits> limits;
+  const bool every_vehicle = options.vehicle == "*";
+  const Clock::time_point deadline = deadline_after(options.timeout_s);
+  std::optional<Clock::time_point> grace_end;
+  while (!g_stop.load() && Clock::now() < deadline) {
+    bool any = false;
+    for (const msg::AgentLimits& m : reader.take_all()) {
+      any = true;
+      if (vehicle_matches(options.vehicle, m.vehicle_id())) limits[m.vehicle_id()] = m;
+    }
+    if (!limits.empty()) {
+      if (!every_vehicle) break;
+      if (!grace_end) grace_end = Clock::now() + kProposalGrace;
+      if (Clock::now() >= *grace_end) break;
+    }
+    if (!any) std::this_thread::sleep_for(kPollPeriod);
+  }
+  if (limits.empty()) {
+    std::cerr << "helmtune-ctl: timeout: no AgentLimits from " << where(options, domain)
+              << " within " << seconds_text(options.timeout_s) << "\n";
+    return kExitTimeout;
+  }
+  for (const auto& [vehicle, m] : limits) print(options.json ? format_json(m) : format_line(m));
+  return 0;
+}
+
 int run(const Options& options) {
   int domain = options.domain;
   if (domain < 0) {
@@ -340,6 +370,9 @@ int run(const Options& options) {
       case Action::kStatus:
         install_signal_handlers();
         return run_status(options, domain);
+      case Action::kLimits:
+        install_signal_handlers();
+        return run_limits(options, domain);
     }
   } catch (const std::exception& error) {
     std::cerr << "helmtune-ctl: " << error.what() << "\n";

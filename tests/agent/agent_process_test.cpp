@@ -208,7 +208,7 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   ASSERT_EQ(status, 0) << out;
   const nlohmann::json official = nlohmann::json::parse(out).at("indexed");
   EXPECT_EQ(official.at("used_summary"), true);
-  ASSERT_EQ(official.at("channels").size(), 10u);
+  ASSERT_EQ(official.at("channels").size(), 11u);
   for (const auto& c : official.at("channels")) {
     EXPECT_EQ(c.at("message_encoding"), "cdr");
     EXPECT_EQ(c.at("schema_name").get<std::string>().rfind("helmtune::msg::", 0), 0u);
@@ -491,3 +491,66 @@ TEST_F(AgentFixture, CommandOlderThanTheAgeLimitIsExpired) {
 }
 
 }  // namespace
+
+// The limits are latched: a station that joins after the agent published them (at start,
+// before its first telemetry) still receives them. The agent refuses a time limit below
+// their minimum naming it, helmtune-ctl limits prints them, and the black box holds them.
+TEST_F(AgentFixture, LimitsReachALateStationAndAreRecorded) {
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(client.wait_for(client.telemetry_r, [](auto&) { return true; }, 10s).has_value());
+
+  const tp::Node late(test_domain(), "late-station");
+  tp::Reader<msg::AgentLimits> limits_r(late);
+  const auto limits = client.wait_for(limits_r, [](auto&) { return true; }, 10s);
+  ASSERT_TRUE(limits.has_value()) << agent_log();
+  EXPECT_NEAR(limits->rudder_max_rad(), rad(35.0), 1e-12);
+  EXPECT_NEAR(limits->safety_band_rad(), rad(60.0), 1e-12);
+  EXPECT_NEAR(limits->relay_default_rad(), rad(25.0), 1e-12);
+  EXPECT_NEAR(limits->hysteresis_min_rad(), rad(1.5), 1e-12);
+  EXPECT_EQ(limits->half_periods_default(), 5u);
+  EXPECT_DOUBLE_EQ(limits->time_limit_min_s(), 30.0);
+  EXPECT_DOUBLE_EQ(limits->time_limit_max_s(), 3600.0);
+  EXPECT_DOUBLE_EQ(limits->ground_link_timeout_s(), 2.0);  // the fixture's
+  EXPECT_EQ(limits->manual_link_loss(), "heading_hold");
+  EXPECT_EQ(limits->heading_hold_link_loss(), "continue");
+
+  ASSERT_TRUE(accepted(client.heading(0.0)));
+  msg::Command start;
+  start.kind(msg::CMD_START_EXPERIMENT);
+  start.time_limit_s(0.001);
+  const auto refused = client.send(start);
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_EQ(refused->result(), msg::RESULT_REJECTED);
+  EXPECT_EQ(refused->reason(),
+            "value out of range: time_limit_s must be in [30, 3600] s, got 0.001");
+
+  const std::string where =
+      "--domain " + std::to_string(test_domain()) + " --vehicle " + vehicle_ + " ";
+  const auto [json_status, json_text] = run_ctl(where + "limits --json");
+  ASSERT_EQ(json_status, 0) << json_text;
+  const nlohmann::json j = nlohmann::json::parse(json_text);
+  EXPECT_EQ(j["topic"], "limits");
+  EXPECT_EQ(j["vehicle_id"], vehicle_);
+  EXPECT_DOUBLE_EQ(j["time_limit_min_s"].get<double>(), 30.0);
+  EXPECT_NEAR(j["hysteresis_min_rad"].get<double>(), rad(1.5), 1e-12);
+  const auto [line_status, line] = run_ctl(where + "limits");
+  ASSERT_EQ(line_status, 0) << line;
+  EXPECT_NE(line.find(" relay_deg=25.00 relay_range_deg=(0.00,35.00] hysteresis_deg=10.00 "
+                      "hysteresis_range_deg=[1.50,60.00) half_periods=5 half_periods_range=[2,50] "
+                      "time_limit_s=300.0 time_limit_range_s=[30.0,3600.0] "),
+            std::string::npos)
+      << line;
+
+  ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+  const auto recorded_limits = recorded<msg::AgentLimits>(dir_ / "logs", "helmtune/limits");
+  ASSERT_EQ(recorded_limits.size(), 1u);
+  EXPECT_EQ(recorded_limits[0].vehicle_id(), vehicle_);
+  EXPECT_DOUBLE_EQ(recorded_limits[0].time_limit_min_s(), 30.0);
+  EXPECT_NEAR(recorded_limits[0].hysteresis_min_rad(), rad(1.5), 1e-12);
+  // Before the first telemetry in the black box too.
+  const auto telemetry = recorded<msg::Telemetry>(dir_ / "logs", "helmtune/telemetry");
+  ASSERT_FALSE(telemetry.empty());
+  EXPECT_LE(recorded_limits[0].stamp_ns(), telemetry.front().stamp_ns());
+}

@@ -309,6 +309,11 @@ TEST(CtlCommandLine, WatchAndStatusOptions) {
   const Parsed status = parse("status --json");
   EXPECT_EQ(status.options.action, Action::kStatus);
   EXPECT_TRUE(status.options.json);
+
+  const Parsed limits = parse("limits");
+  EXPECT_EQ(limits.options.action, Action::kLimits);
+  EXPECT_FALSE(limits.options.json);
+  EXPECT_TRUE(parse("limits --json").options.json);
 }
 
 TEST(CtlCommandLine, UsageErrors) {
@@ -592,10 +597,69 @@ RunResult run_ctl(const std::vector<std::string>& args) {
   return ts::run_program(all);
 }
 
+// Charlie's limits (config/charlie.json) as the agent publishes them.
+msg::AgentLimits make_limits(const std::string& vehicle) {
+  const double rad = kPi / 180.0;
+  msg::AgentLimits l;
+  l.vehicle_id(vehicle);
+  l.stamp_ns(2'500'000'000);
+  l.rudder_max_rad(35.0 * rad);
+  l.safety_band_rad(60.0 * rad);
+  l.relay_default_rad(25.0 * rad);
+  l.relay_min_rad(0.0);
+  l.relay_max_rad(35.0 * rad);
+  l.hysteresis_default_rad(10.0 * rad);
+  l.hysteresis_min_rad(1.5 * rad);
+  l.hysteresis_max_rad(60.0 * rad);
+  l.half_periods_default(5);
+  l.half_periods_min(2);
+  l.half_periods_max(50);
+  l.time_limit_default_s(300.0);
+  l.time_limit_min_s(30.0);
+  l.time_limit_max_s(3600.0);
+  l.validation_step_rad(30.0 * rad);
+  l.ground_link_timeout_s(10.0);
+  l.manual_link_loss("heading_hold");
+  l.heading_hold_link_loss("continue");
+  l.control_rate_hz(8.0);
+  l.compass_stale_s(2.0);
+  return l;
+}
+
+TEST(CtlFormat, LimitsLineAndJson) {
+  const msg::AgentLimits l = make_limits("charlie");
+  EXPECT_EQ(format_line(l),
+            "limits vehicle=charlie t=2.500 rudder_max_deg=35.00 safety_band_deg=60.00 "
+            "relay_deg=25.00 relay_range_deg=(0.00,35.00] hysteresis_deg=10.00 "
+            "hysteresis_range_deg=[1.50,60.00) half_periods=5 half_periods_range=[2,50] "
+            "time_limit_s=300.0 time_limit_range_s=[30.0,3600.0] validation_step_deg=30.00 "
+            "link_timeout_s=10.0 manual_link_loss=\"heading_hold\" "
+            "heading_hold_link_loss=\"continue\" rate_hz=8 compass_stale_s=2.00");
+  const nlohmann::json j = nlohmann::json::parse(format_json(l));
+  EXPECT_EQ(j["topic"], "limits");
+  EXPECT_EQ(j["vehicle_id"], "charlie");
+  EXPECT_EQ(j["stamp_ns"], 2'500'000'000);
+  EXPECT_DOUBLE_EQ(j["rudder_max_rad"].get<double>(), 35.0 * kPi / 180.0);
+  EXPECT_DOUBLE_EQ(j["hysteresis_min_rad"].get<double>(), 1.5 * kPi / 180.0);
+  EXPECT_DOUBLE_EQ(j["hysteresis_max_rad"].get<double>(), 60.0 * kPi / 180.0);
+  EXPECT_EQ(j["half_periods_default"], 5);
+  EXPECT_EQ(j["half_periods_min"], 2);
+  EXPECT_EQ(j["half_periods_max"], 50);
+  EXPECT_DOUBLE_EQ(j["time_limit_default_s"].get<double>(), 300.0);
+  EXPECT_DOUBLE_EQ(j["time_limit_min_s"].get<double>(), 30.0);
+  EXPECT_DOUBLE_EQ(j["time_limit_max_s"].get<double>(), 3600.0);
+  EXPECT_DOUBLE_EQ(j["ground_link_timeout_s"].get<double>(), 10.0);
+  EXPECT_EQ(j["manual_link_loss"], "heading_hold");
+  EXPECT_EQ(j["heading_hold_link_loss"], "continue");
+  EXPECT_DOUBLE_EQ(j["control_rate_hz"].get<double>(), 8.0);
+  EXPECT_DOUBLE_EQ(j["compass_stale_s"].get<double>(), 2.0);
+  EXPECT_EQ(j.size(), 23U);  // the topic and every IDL field
+}
+
 // Answers commands for `vehicle` as helmtune-agent would: SET_HEADING is accepted below
 // 360 deg and rejected from 360 deg on; every other command is accepted. Also publishes
 // telemetry and AgentStatus for `vehicle` and for "other" at 20 Hz, and latched ActiveGains
-// for `vehicle`.
+// and AgentLimits for `vehicle`.
 class FakeAgent {
  public:
   explicit FakeAgent(std::string vehicle)
@@ -607,6 +671,7 @@ class FakeAgent {
         telemetry_(node_),
         status_(node_),
         gains_(node_),
+        limits_(node_),
         thread_([this] { loop(); }) {}
   ~FakeAgent() {
     stop_ = true;
@@ -639,6 +704,7 @@ class FakeAgent {
     gains.source_proposal_id(7);
     gains.gains().k_p(1.25);
     gains_.write(gains);
+    limits_.write(make_limits(vehicle_));
     while (!stop_) {
       if (std::chrono::steady_clock::now() >= next_telemetry) {
         for (const char* vehicle : {vehicle_.c_str(), "other"}) {
@@ -704,6 +770,7 @@ class FakeAgent {
   transport::Writer<msg::Telemetry> telemetry_;
   transport::Writer<msg::AgentStatus> status_;
   transport::Writer<msg::ActiveGains> gains_;
+  transport::Writer<msg::AgentLimits> limits_;
   std::mutex mutex_;
   std::vector<msg::Command> received_;
   std::vector<msg::Heartbeat> heartbeats_received_;
@@ -845,6 +912,34 @@ TEST(CtlProcess, StatusShowsStatusAndLatchedGains) {
   EXPECT_EQ(run.out.find("other"), std::string::npos) << run.out;
   EXPECT_NE(run.err.find("no GainsProposal"), std::string::npos) << run.err;
   EXPECT_LT(run.seconds, 4.0);
+}
+
+TEST(CtlProcess, LimitsPrintsTheLatchedLimitsOfTheVehicle) {
+  FakeAgent agent("testboat");
+  const std::vector<std::string> where = {"--domain", std::to_string(test_domain()), "--vehicle",
+                                          "testboat", "--timeout", "5"};
+  std::vector<std::string> args = {"limits"};
+  args.insert(args.end(), where.begin(), where.end());
+  const RunResult line = run_ctl(args);
+  EXPECT_EQ(line.status, 0) << line.err;
+  EXPECT_EQ(line.out, format_line(make_limits("testboat")) + "\n") << line.err;
+
+  args.push_back("--json");
+  const RunResult json_run = run_ctl(args);
+  EXPECT_EQ(json_run.status, 0) << json_run.err;
+  const nlohmann::json j = nlohmann::json::parse(json_run.out);
+  EXPECT_EQ(j["vehicle_id"], "testboat");
+  EXPECT_DOUBLE_EQ(j["time_limit_min_s"].get<double>(), 30.0);
+  EXPECT_LT(json_run.seconds, 4.0);
+}
+
+TEST(CtlProcess, LimitsOfAnUnknownVehicleTimeOut) {
+  FakeAgent agent("testboat");
+  const RunResult run = run_ctl({"limits", "--domain", std::to_string(test_domain()), "--vehicle",
+                                 "nobody", "--timeout", "1"});
+  EXPECT_EQ(run.status, 2) << run.out << run.err;
+  EXPECT_EQ(run.out, "");
+  EXPECT_NE(run.err.find("timeout: no AgentLimits from "), std::string::npos) << run.err;
 }
 
 }  // namespace

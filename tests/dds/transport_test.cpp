@@ -452,6 +452,7 @@ TEST(TransportTopics, EachTypeHasItsTopicAndPreset) {
   EXPECT_EQ(MessageTraits<msg::AgentStatus>::kTopic, "helmtune/agent_status");
   EXPECT_EQ(MessageTraits<msg::Heartbeat>::kTopic, "helmtune/heartbeat");
   EXPECT_EQ(MessageTraits<msg::AgentEvent>::kTopic, "helmtune/event");
+  EXPECT_EQ(MessageTraits<msg::AgentLimits>::kTopic, "helmtune/limits");
 
   EXPECT_EQ(MessageTraits<msg::Telemetry>::kQos, Qos::Telemetry);
   EXPECT_EQ(MessageTraits<msg::IdentificationStatus>::kQos, Qos::Identification);
@@ -462,6 +463,8 @@ TEST(TransportTopics, EachTypeHasItsTopicAndPreset) {
   EXPECT_EQ(MessageTraits<msg::AgentStatus>::kQos, Qos::Status);
   EXPECT_EQ(MessageTraits<msg::Heartbeat>::kQos, Qos::Heartbeat);
   EXPECT_EQ(MessageTraits<msg::AgentEvent>::kQos, Qos::Event);
+  EXPECT_EQ(MessageTraits<msg::AgentLimits>::kQos, Qos::Latched);
+  EXPECT_EQ(type_name(MessageType::kAgentLimits), "helmtune::msg::AgentLimits");
   EXPECT_EQ(type_name(MessageType::kHeartbeat), "helmtune::msg::Heartbeat");
   EXPECT_EQ(type_name(MessageType::kAgentEvent), "helmtune::msg::AgentEvent");
 
@@ -858,6 +861,30 @@ TEST(TransportLatched, LateJoiningReaderGetsTheLastProposal) {
   ASSERT_EQ(update.size(), 1U);
   EXPECT_EQ(update[0].proposal_id(), 2U);
   EXPECT_EQ(update[0].state(), msg::PROPOSAL_APPROVED);
+}
+
+// What the agent accepts reaches a station that starts after the agent published it.
+TEST(TransportLatched, LateJoiningReaderGetsTheAgentLimits) {
+  Node agent(local_node("agent"));
+  const std::string name = test_topic(topic::kAgentLimits);
+  Writer<msg::AgentLimits> writer(agent, name, MessageTraits<msg::AgentLimits>::kQos);
+  msg::AgentLimits l;
+  l.vehicle_id("alpha");
+  l.stamp_ns(42);
+  l.hysteresis_min_rad(0.0261799);
+  l.time_limit_min_s(30.0);
+  l.half_periods_max(50);
+  l.manual_link_loss("heading_hold");
+  ASSERT_TRUE(writer.write(l));
+
+  Node station(local_node("station"));
+  Reader<msg::AgentLimits> reader(station, name, MessageTraits<msg::AgentLimits>::kQos);
+  const std::vector<msg::AgentLimits> received = collect(reader, 1, kDataTimeout);
+  ASSERT_EQ(received.size(), 1U);
+  EXPECT_EQ(received[0], l);
+  EXPECT_DOUBLE_EQ(received[0].time_limit_min_s(), 30.0);
+  EXPECT_EQ(received[0].half_periods_max(), 50U);
+  EXPECT_EQ(received[0].manual_link_loss(), "heading_hold");
 }
 
 TEST(TransportLatched, VolatileReaderDoesNotGetHistory) {

@@ -1170,6 +1170,41 @@ TEST_F(ViewModelTest, VehiclePickerSwitches) {
   EXPECT_EQ(hb->vehicle_id, "usv2");
 }
 
+// Each vehicle's latched limits are its own; the screen shows the current vehicle's.
+TEST_F(ViewModelTest, LimitsShowForTheCurrentVehicleOnly) {
+  EXPECT_FALSE(vm_.screen(1.0).limits.has_value());
+  vm_.on_telemetry("usv2", make_telemetry(200.0, 200.0, 1, Mode::kIdle), 0.5);
+  AgentLimits other;
+  other.time_limit_min_s = 45.0;
+  other.rudder_max_rad = 0.5;
+  vm_.on_limits("usv2", other, 0.6);
+  EXPECT_FALSE(vm_.screen(1.0).limits.has_value());
+
+  AgentLimits mine;
+  mine.rudder_max_rad = 35.0 * std::numbers::pi / 180.0;
+  mine.hysteresis_min_rad = 1.5 * std::numbers::pi / 180.0;
+  mine.half_periods_max = 50;
+  mine.time_limit_min_s = 30.0;
+  mine.manual_link_loss = "heading_hold";
+  vm_.on_limits("usv1", mine, 0.7);
+  Screen s = vm_.screen(1.0);
+  ASSERT_TRUE(s.limits.has_value());
+  EXPECT_DOUBLE_EQ(s.limits->rudder_max_rad, 35.0 * std::numbers::pi / 180.0);
+  EXPECT_DOUBLE_EQ(s.limits->hysteresis_min_rad, 1.5 * std::numbers::pi / 180.0);
+  EXPECT_EQ(s.limits->half_periods_max, 50U);
+  EXPECT_DOUBLE_EQ(s.limits->time_limit_min_s, 30.0);
+  EXPECT_EQ(s.limits->manual_link_loss, "heading_hold");
+
+  vm_.on_key('v', 1.0);
+  vm_.on_key(kKeyDown, 1.0);
+  vm_.on_key(kKeyEnter, 1.0);
+  ASSERT_EQ(vm_.current_vehicle(), "usv2");
+  s = vm_.screen(1.0);
+  ASSERT_TRUE(s.limits.has_value());
+  EXPECT_DOUBLE_EQ(s.limits->time_limit_min_s, 45.0);
+  EXPECT_DOUBLE_EQ(s.limits->rudder_max_rad, 0.5);
+}
+
 TEST_F(ViewModelTest, VehiclePickerEscapeKeepsCurrent) {
   vm_.on_telemetry("usv2", make_telemetry(200.0, 200.0, 1), 0.5);
   vm_.on_key('v', 1.0);

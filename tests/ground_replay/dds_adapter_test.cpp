@@ -132,5 +132,51 @@ TEST(GroundAdapter, ChooseModelCommandCarriesTheMethodAndProposal) {
   EXPECT_EQ(m.session(), 99U);
 }
 
+TEST(GroundAdapter, LimitsCarryEveryField) {
+  msg::AgentLimits m;
+  m.vehicle_id("charlie");
+  m.rudder_max_rad(0.61);
+  m.safety_band_rad(1.05);
+  m.relay_default_rad(0.44);
+  m.relay_min_rad(0.0);
+  m.relay_max_rad(0.61);
+  m.hysteresis_default_rad(0.17);
+  m.hysteresis_min_rad(0.026);
+  m.hysteresis_max_rad(1.05);
+  m.half_periods_default(5);
+  m.half_periods_min(2);
+  m.half_periods_max(50);
+  m.time_limit_default_s(300.0);
+  m.time_limit_min_s(30.0);
+  m.time_limit_max_s(3600.0);
+  m.validation_step_rad(0.52);
+  m.ground_link_timeout_s(10.0);
+  m.manual_link_loss("heading_hold");
+  m.heading_hold_link_loss("continue");
+  m.control_rate_hz(8.0);
+  m.compass_stale_s(2.0);
+  const AgentLimits l = from_msg(m);
+  EXPECT_EQ(l.rudder_max_rad, 0.61);
+  EXPECT_EQ(l.safety_band_rad, 1.05);
+  EXPECT_EQ(l.relay_default_rad, 0.44);
+  EXPECT_EQ(l.relay_min_rad, 0.0);
+  EXPECT_EQ(l.relay_max_rad, 0.61);
+  EXPECT_EQ(l.hysteresis_default_rad, 0.17);
+  EXPECT_EQ(l.hysteresis_min_rad, 0.026);
+  EXPECT_EQ(l.hysteresis_max_rad, 1.05);
+  EXPECT_EQ(l.half_periods_default, 5U);
+  EXPECT_EQ(l.half_periods_min, 2U);
+  EXPECT_EQ(l.half_periods_max, 50U);
+  EXPECT_EQ(l.time_limit_default_s, 300.0);
+  EXPECT_EQ(l.time_limit_min_s, 30.0);
+  EXPECT_EQ(l.time_limit_max_s, 3600.0);
+  EXPECT_EQ(l.validation_step_rad, 0.52);
+  EXPECT_EQ(l.ground_link_timeout_s, 10.0);
+  EXPECT_EQ(l.manual_link_loss, "heading_hold");
+  EXPECT_EQ(l.heading_hold_link_loss, "continue");
+  EXPECT_EQ(l.control_rate_hz, 8.0);
+  EXPECT_EQ(l.compass_stale_s, 2.0);
+}
+
 }  // namespace
 }  // namespace helmtune::ground

@@ -326,6 +326,45 @@ TEST_F(ReplayFiles, LoadsEveryMessageInLogTimeOrder) {
   EXPECT_EQ(s.link, hg::LinkState::kOk);
 }
 
+// The agent's latched limits, as recorded, reach the replayed screen.
+TEST_F(ReplayFiles, RecordedLimitsReachTheScreen) {
+  {
+    helmtune::recording::RecorderOptions ro;
+    ro.directory = dir_ / "limits";
+    ro.vehicle_id = "rv2";
+    ro.min_free_bytes = 0;
+    helmtune::recording::Recorder recorder(ro);
+    msg::AgentLimits l;
+    l.vehicle_id("rv2");
+    l.rudder_max_rad(0.61);
+    l.hysteresis_min_rad(0.026);
+    l.time_limit_min_s(30.0);
+    l.half_periods_max(50);
+    l.heading_hold_link_loss("continue");
+    recorder.record(l, at(0.0));
+    msg::Telemetry m;
+    m.vehicle_id("rv2");
+    m.mode(msg::MODE_IDLE);
+    recorder.record(m, at(0.5));
+    recorder.close();
+  }
+  const hg::ReplayFile replay = hg::load_replay(only_file(dir_ / "limits"));
+  EXPECT_TRUE(replay.warnings.empty());
+  ASSERT_EQ(replay.messages.size(), 2u);
+  ASSERT_TRUE(std::holds_alternative<hg::AgentLimits>(replay.messages[0].payload));
+  hg::ViewModelConfig config;
+  config.replay = true;
+  hg::ViewModel vm(config);
+  for (const hg::ReplayMessage& m : replay.messages) hg::feed(vm, m);
+  const hg::Screen s = vm.screen(0.5);
+  ASSERT_TRUE(s.limits.has_value());
+  EXPECT_DOUBLE_EQ(s.limits->rudder_max_rad, 0.61);
+  EXPECT_DOUBLE_EQ(s.limits->hysteresis_min_rad, 0.026);
+  EXPECT_DOUBLE_EQ(s.limits->time_limit_min_s, 30.0);
+  EXPECT_EQ(s.limits->half_periods_max, 50u);
+  EXPECT_EQ(s.limits->heading_hold_link_loss, "continue");
+}
+
 TEST_F(ReplayFiles, NotMcapThrowsNamingThePath) {
   const fs::path bad = dir_ / "bad.mcap";
   std::FILE* f = std::fopen(bad.c_str(), "w");

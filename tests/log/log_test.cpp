@@ -149,6 +149,14 @@ fs::path make_recording(const fs::path& dir) {
   e.source("commands");
   e.text("3 commands dropped");
   rec.record(e, at(2.0));
+  msg::AgentLimits l;
+  l.vehicle_id(vehicle());
+  l.rudder_max_rad(35.0 * kDeg);
+  l.hysteresis_min_rad(1.5 * kDeg);
+  l.half_periods_max(50);
+  l.time_limit_min_s(30.0);
+  l.manual_link_loss("heading_hold");
+  rec.record(l, at(0.002));
   rec.close();
   return rec.status().files.at(0);
 }
@@ -226,8 +234,8 @@ TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
   EXPECT_EQ(info.start_ns, kT0);
   EXPECT_NEAR(info.duration_s, 199.875, 1e-6);
   EXPECT_EQ(info.file_bytes, fs::file_size(*file_));
-  EXPECT_EQ(info.messages, 1600u + 200u + 6u + 2u + 2u + 3u + 3u + 1u + 1u);
-  EXPECT_EQ(info.topics.size(), 10u);
+  EXPECT_EQ(info.messages, 1600u + 200u + 6u + 2u + 2u + 3u + 3u + 1u + 1u + 1u);
+  EXPECT_EQ(info.topics.size(), 11u);
   EXPECT_EQ(topic(info, "helmtune/telemetry").count, kTelemetryCount);
   EXPECT_NEAR(topic(info, "helmtune/telemetry").rate_hz, 8.0, 0.08);
   EXPECT_EQ(topic(info, "helmtune/agent_status").count, 200u);
@@ -239,6 +247,8 @@ TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
   EXPECT_EQ(topic(info, "helmtune/command_ack").count, 3u);
   EXPECT_EQ(topic(info, "helmtune/heartbeat").count, 1u);
   EXPECT_EQ(topic(info, "helmtune/event").count, 1u);
+  EXPECT_EQ(topic(info, "helmtune/limits").count, 1u);
+  EXPECT_EQ(topic(info, "helmtune/limits").schema, "helmtune::msg::AgentLimits");
   ASSERT_EQ(info.experiments.size(), 1u);
   const ExperimentInfo& e = info.experiments[0];
   EXPECT_EQ(e.experiment_id, 1u);
@@ -293,13 +303,13 @@ TEST_F(LogTest, TruncatedRecordingStillGivesInfoWithAWarning) {
 TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   const fs::path out = dir_->path() / "csv" / "nested";
   const ExportResult result = export_csv(*file_, out);
-  EXPECT_EQ(result.files.size(), 10u);
-  EXPECT_EQ(result.rows, 1818u);
+  EXPECT_EQ(result.files.size(), 11u);
+  EXPECT_EQ(result.rows, 1819u);
   EXPECT_TRUE(result.warnings.empty());
   for (const char* name :
        {"telemetry.csv", "identification.csv", "proposal.csv", "active_gains.csv", "command.csv",
         "command_ack.csv", "agent_status.csv", "heartbeat.csv", "event.csv",
-        "experiment_data.csv"}) {
+        "experiment_data.csv", "limits.csv"}) {
     EXPECT_TRUE(fs::exists(out / name)) << name;
   }
   const std::vector<std::string> lines = read_lines(out / "telemetry.csv");
@@ -360,6 +370,28 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
       << event[0];
   EXPECT_EQ(split_csv_line(event[1])[4], "EVENT_WARNING");
   EXPECT_EQ(split_csv_line(event[1])[6], "3 commands dropped");
+
+  const std::vector<std::string> limits = read_lines(out / "limits.csv");
+  ASSERT_EQ(limits.size(), 2u);
+  const std::vector<std::string> limits_expected = {
+      "log_time_ns",         "vehicle_id",           "stamp_ns",
+      "rudder_max_rad",      "safety_band_rad",      "relay_default_rad",
+      "relay_min_rad",       "relay_max_rad",        "hysteresis_default_rad",
+      "hysteresis_min_rad",  "hysteresis_max_rad",   "half_periods_default",
+      "half_periods_min",    "half_periods_max",     "time_limit_default_s",
+      "time_limit_min_s",    "time_limit_max_s",     "validation_step_rad",
+      "ground_link_timeout_s", "manual_link_loss",   "heading_hold_link_loss",
+      "control_rate_hz",     "compass_stale_s"};
+  EXPECT_EQ(split_csv_line(limits[0]), limits_expected);
+  const std::vector<std::string> l = split_csv_line(limits[1]);
+  ASSERT_EQ(l.size(), limits_expected.size());
+  EXPECT_EQ(std::stoull(l[0]), kT0 + 2'000'000);
+  EXPECT_EQ(l[1], vehicle());
+  EXPECT_DOUBLE_EQ(std::stod(l[3]), 35.0 * kDeg);
+  EXPECT_DOUBLE_EQ(std::stod(l[9]), 1.5 * kDeg);
+  EXPECT_EQ(l[13], "50");
+  EXPECT_DOUBLE_EQ(std::stod(l[15]), 30.0);
+  EXPECT_EQ(l[19], "heading_hold");
 }
 
 TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {

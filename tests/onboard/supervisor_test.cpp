@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "helmtune/agent/supervisor.hpp"
@@ -226,6 +227,49 @@ TEST(Supervisor, EveryRejectionHasAReasonAndChangesNothing) {
   exp.spread_threshold = 1.5;
   expect_rejected(h.send(exp), "spread_threshold");
   EXPECT_EQ(h.sup.autopilot().experiment_id(), 0u);
+}
+
+// START_EXPERIMENT is checked against the limits the agent publishes: a time limit below
+// time_limit_min_s (0.001 s used to be accepted) and a hysteresis below hysteresis_min_rad
+// are refused naming the field; the bounds themselves are accepted.
+TEST(Supervisor, StartExperimentIsCheckedAgainstThePublishedLimits) {
+  Harness h;
+  ASSERT_TRUE(h.heading(45.0).accepted());
+  h.run(20.0);
+  const AgentLimits& l = h.sup.limits();
+  ASSERT_DOUBLE_EQ(l.time_limit_min_s, 30.0);
+  CommandRequest exp;
+  exp.kind = CommandKind::kStartExperiment;
+  for (const double limit_s : {0.001, std::nextafter(l.time_limit_min_s, 0.0), 3600.5}) {
+    exp.time_limit_s = limit_s;
+    const CommandReply r = h.send(exp);
+    EXPECT_FALSE(r.accepted()) << limit_s;
+    EXPECT_EQ(r.reason.rfind("value out of range: time_limit_s must be in [30, 3600] s, got ", 0),
+              0u)
+        << r.reason;
+  }
+  exp.time_limit_s = 0.001;
+  EXPECT_EQ(h.send(exp).reason,
+            "value out of range: time_limit_s must be in [30, 3600] s, got 0.001");
+  exp.time_limit_s = 0.0;
+  exp.half_periods_required = static_cast<std::uint32_t>(l.half_periods_max) + 1;
+  EXPECT_EQ(h.send(exp).reason,
+            "value out of range: half_periods_required must be in [2, 50], got 51");
+  exp.half_periods_required = 0;
+  exp.hysteresis_rad = 0.999 * l.hysteresis_min_rad;
+  const CommandReply noisy = h.send(exp);
+  EXPECT_FALSE(noisy.accepted());
+  EXPECT_NE(noisy.reason.find("below 3 x the compass noise"), std::string::npos) << noisy.reason;
+  EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
+  EXPECT_EQ(h.sup.autopilot().experiment_id(), 0u);
+
+  exp.hysteresis_rad = l.hysteresis_min_rad;
+  exp.time_limit_s = l.time_limit_min_s;
+  const CommandReply started = h.send(exp);
+  ASSERT_TRUE(started.accepted()) << started.reason;
+  EXPECT_EQ(h.sup.autopilot().mode(), Mode::kSelfOscillation);
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().experiment_params().monitor.time_limit_s, 30.0);
+  EXPECT_DOUBLE_EQ(h.sup.autopilot().experiment_params().hysteresis_rad, l.hysteresis_min_rad);
 }
 
 TEST(Supervisor, ProposalWaitsForApprovalOfThatExactId) {

@@ -55,10 +55,16 @@ TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
   c.command_id(5);
   c.kind(msg::CMD_START_EXPERIMENT);
   rec.record(c, kT0 + 1'000'000'000);
+  msg::AgentLimits limits;
+  limits.vehicle_id("charlie");
+  limits.hysteresis_min_rad(0.0261799);
+  limits.time_limit_min_s(30.0);
+  limits.manual_link_loss("heading_hold");
+  rec.record(limits, kT0 + 1'500'000'000);
   rec.close();
   const RecorderStatus st = rec.status();
   ASSERT_EQ(st.files.size(), 1u);
-  EXPECT_EQ(st.messages, 101u);
+  EXPECT_EQ(st.messages, 102u);
   EXPECT_EQ(st.dropped, 0u);
   EXPECT_TRUE(std::regex_match(st.files[0].filename().string(),
                                std::regex(R"(charlie_agent_\d{8}T\d{6}Z\.mcap)")))
@@ -76,18 +82,21 @@ TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
     EXPECT_EQ(schema.encoding, "omgidl");
     EXPECT_EQ(schema.data, idl_text());
   }
-  ASSERT_EQ(channel_of.size(), 10u);
+  ASSERT_EQ(channel_of.size(), 11u);
   EXPECT_EQ(reader.schemas().at(reader.channels().at(channel_of["helmtune/telemetry"]).schema_id).name,
             "helmtune::msg::Telemetry");
+  const std::uint16_t limits_channel = channel_of["helmtune/limits"];
+  EXPECT_EQ(reader.schemas().at(reader.channels().at(limits_channel).schema_id).name,
+            "helmtune::msg::AgentLimits");
   ASSERT_EQ(reader.metadata().size(), 1u);
   EXPECT_EQ(reader.metadata()[0].name, "helmtune");
   EXPECT_EQ(reader.metadata()[0].metadata.at("agent_version"), "0.1.0");
-  EXPECT_EQ(reader.statistics().message_count, 101u);
+  EXPECT_EQ(reader.statistics().message_count, 102u);
   EXPECT_EQ(reader.statistics().channel_message_counts.at(channel_of["helmtune/telemetry"]), 100u);
   EXPECT_EQ(reader.statistics().message_start_time, kT0);
 
   std::uint32_t expected_seq = 0;
-  int commands = 0;
+  int commands = 0, limits_read = 0;
   for (const mcap::Message& m : reader.read_messages()) {
     if (m.channel_id == channel_of["helmtune/telemetry"]) {
       msg::Telemetry t;
@@ -96,6 +105,14 @@ TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
       EXPECT_EQ(m.log_time, kT0 + expected_seq * 125'000'000ull);
       EXPECT_EQ(m.sequence, expected_seq);
       ++expected_seq;
+    } else if (m.channel_id == channel_of["helmtune/limits"]) {
+      msg::AgentLimits back;
+      ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), back));
+      EXPECT_EQ(back, limits);
+      EXPECT_DOUBLE_EQ(back.time_limit_min_s(), 30.0);
+      EXPECT_EQ(back.manual_link_loss(), "heading_hold");
+      EXPECT_EQ(m.log_time, kT0 + 1'500'000'000);
+      ++limits_read;
     } else {
       msg::Command back;
       ASSERT_EQ(m.channel_id, channel_of["helmtune/command"]);
@@ -106,6 +123,7 @@ TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
   }
   EXPECT_EQ(expected_seq, 100u);
   EXPECT_EQ(commands, 1);
+  EXPECT_EQ(limits_read, 1);
 }
 
 // The largest experiment record the IDL allows (16,384 steps, 8,192 compass samples, about
@@ -178,7 +196,7 @@ TEST_F(RecorderTest, RotatesBySizeAndDurationEveryFileComplete) {
     mcap::Reader r;
     r.open(f);
     EXPECT_TRUE(r.used_summary()) << f;
-    EXPECT_EQ(r.channels().size(), 10u);
+    EXPECT_EQ(r.channels().size(), 11u);
     // Rotation happens at the first message past the size: at most one chunk beyond it, plus
     // the summary (which repeats the schemas).
     EXPECT_LT(fs::file_size(f), o.rotate_bytes + o.chunk_bytes + empty_size) << f;

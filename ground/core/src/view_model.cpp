@@ -686,6 +686,10 @@ void ViewModel::on_status(const std::string& vehicle, const AgentStatus& s, doub
   v.status = s;
 }
 
+void ViewModel::on_limits(const std::string& vehicle, const AgentLimits& l, double now_s) {
+  vehicle_state(vehicle, now_s).limits = l;
+}
+
 // ---- Events ------------------------------------------------------------------------------
 
 void ViewModel::add_event(double now_s, Severity severity, std::string text) {
@@ -1440,6 +1444,7 @@ Screen ViewModel::screen(double now_s) const {
         break;
     }
     s.status = v->status;
+    s.limits = v->limits;
     if (v->status) {
       for (const std::string& d : v->status->devices) s.devices += (s.devices.empty() ? "" : " | ") + d;
     }

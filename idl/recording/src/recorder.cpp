@@ -23,7 +23,7 @@ constexpr TypeInfo kTypes[] = {
     info<msg::Telemetry>(),   info<msg::IdentificationStatus>(), info<msg::GainsProposal>(),
     info<msg::ActiveGains>(), info<msg::Command>(),              info<msg::CommandAck>(),
     info<msg::AgentStatus>(), info<msg::Heartbeat>(),              info<msg::AgentEvent>(),
-    info<msg::ExperimentData>(),
+    info<msg::ExperimentData>(), info<msg::AgentLimits>(),
 };
 
 constexpr std::uint64_t kSpaceCheckEveryNs = 1'000'000'000;

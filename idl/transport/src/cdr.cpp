@@ -55,6 +55,10 @@ template <>
 struct PubSubOf<msg::ExperimentData> {
   using Type = msg::ExperimentDataPubSubType;
 };
+template <>
+struct PubSubOf<msg::AgentLimits> {
+  using Type = msg::AgentLimitsPubSubType;
+};
 
 }  // namespace
 
@@ -100,6 +104,7 @@ HELMTUNE_CDR_INSTANTIATE(msg::AgentStatus)
 HELMTUNE_CDR_INSTANTIATE(msg::Heartbeat)
 HELMTUNE_CDR_INSTANTIATE(msg::AgentEvent)
 HELMTUNE_CDR_INSTANTIATE(msg::ExperimentData)
+HELMTUNE_CDR_INSTANTIATE(msg::AgentLimits)
 #undef HELMTUNE_CDR_INSTANTIATE
 
 }  // namespace helmtune::transport

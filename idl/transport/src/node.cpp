@@ -94,6 +94,8 @@ std::string_view type_name(MessageType type) {
       return "helmtune::msg::AgentEvent";
     case MessageType::kExperimentData:
       return "helmtune::msg::ExperimentData";
+    case MessageType::kAgentLimits:
+      return "helmtune::msg::AgentLimits";
   }
   return "?";
 }
@@ -204,6 +206,9 @@ dds::TypeSupport NodeImpl::register_type_locked(MessageType type) {
       break;
     case MessageType::kExperimentData:
       support.reset(new msg::ExperimentDataPubSubType());
+      break;
+    case MessageType::kAgentLimits:
+      support.reset(new msg::AgentLimitsPubSubType());
       break;
   }
   if (!support || support.register_type(participant_) != ReturnCode_t::RETCODE_OK) {

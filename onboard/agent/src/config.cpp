@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "helmtune/agent/limits.hpp"
 #include "helmtune/angles.hpp"
 
 namespace helmtune::agent {
@@ -687,7 +688,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
       "hysteresis_deg", open(0.0, safety_band_deg, "experiment.safety_band_deg")));
   monitor.required = static_cast<int>(experiment.integer("consistent_measurements", 2, 50));
   monitor.max_relative_spread = experiment.number("max_relative_spread", open(0.0, 1.0));
-  monitor.time_limit_s = experiment.number("time_limit_s", open_closed(0.0, 3600.0));
+  monitor.time_limit_s =
+      experiment.number("time_limit_s", closed(kTimeLimitMinS, kTimeLimitMaxS));
   c.identification.end_rule = experiment.choice_or<EndRule>(
       "end_rule", c.identification.end_rule,
       {{"intervals", EndRule::kIntervals}, {"consistency", EndRule::kConsistency}});

@@ -59,6 +59,7 @@ const char* to_string(ValidationState state) {
 
 Supervisor::Supervisor(const AgentConfig& config, const std::optional<StoredGains>& restored)
     : config_(config),
+      limits_(agent_limits(config)),
       autopilot_(with_restored(config.autopilot, restored)),
       gate_(gate_config(config)) {
   if (restored) {
@@ -141,11 +142,11 @@ std::string Supervisor::execute(const CommandRequest& c, StepOutput& out) {
             pick(c.safety_band_rad, p.monitor.safety_band_rad, "safety_band_rad")}) {
         if (!err.empty()) return err;
       }
+      if (std::string err = check_time_limit(limits_, c.time_limit_s); !err.empty()) return err;
+      if (std::string err = check_half_periods(limits_, c.half_periods_required); !err.empty()) {
+        return err;
+      }
       if (c.half_periods_required > 0) {
-        if (c.half_periods_required > 50) {
-          return "value out of range: half_periods_required must be in [2, 50], got " +
-                 std::to_string(c.half_periods_required);
-        }
         p.monitor.required = static_cast<int>(c.half_periods_required);
       }
       const double band = config_.vehicle.speed_band_mps;

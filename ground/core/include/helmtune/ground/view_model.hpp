@@ -166,6 +166,24 @@ struct AgentStatus {
   std::vector<std::string> devices;
 };
 
+// What the agent accepts (helmtune/limits, latched): the defaults a 0 in START_EXPERIMENT
+// stands for and the ranges the agent checks. Bounds are inclusive except relay_min_rad and
+// hysteresis_max_rad, which a value must exceed and stay below.
+struct AgentLimits {
+  double rudder_max_rad = 0.0;       // also the manual rudder's limit
+  double safety_band_rad = 0.0;
+  double relay_default_rad = 0.0, relay_min_rad = 0.0, relay_max_rad = 0.0;
+  double hysteresis_default_rad = 0.0, hysteresis_min_rad = 0.0, hysteresis_max_rad = 0.0;
+  std::uint32_t half_periods_default = 0, half_periods_min = 0, half_periods_max = 0;
+  double time_limit_default_s = 0.0, time_limit_min_s = 0.0, time_limit_max_s = 0.0;
+  double validation_step_rad = 0.0;  // VALIDATE_STEP's step when none is given
+  double ground_link_timeout_s = 0.0;
+  std::string manual_link_loss;      // "continue", "heading_hold", "idle"
+  std::string heading_hold_link_loss;
+  double control_rate_hz = 0.0;
+  double compass_stale_s = 0.0;
+};
+
 // What the agent logged for operators (helmtune/event).
 struct AgentEvent {
   double loop_time_s = 0.0;
@@ -355,6 +373,8 @@ struct Screen {
 
   // Agent health (1 Hz), when received
   std::optional<AgentStatus> status;
+  // What the current vehicle's agent accepts, once received
+  std::optional<AgentLimits> limits;
   // The current vehicle's last agent events (oldest first), and the newest warning or error
   // among them (or the agent's standing warning), shown prominently.
   std::vector<AgentEvent> agent_events;
@@ -416,6 +436,7 @@ class ViewModel {
   // Acks of other stations and sessions are ignored.
   void on_ack(const std::string& vehicle, const Ack& a, double now_s);
   void on_status(const std::string& vehicle, const AgentStatus& s, double now_s);
+  void on_limits(const std::string& vehicle, const AgentLimits& l, double now_s);
   void on_agent_event(const std::string& vehicle, const AgentEvent& e, double now_s);
 
   // One key press; returns the commands to send now (none, or one). Never sends in replay.
@@ -447,6 +468,7 @@ class ViewModel {
     bool have_active_gains = false;
     ActiveGains active_gains;
     std::optional<AgentStatus> status;
+    std::optional<AgentLimits> limits;
     std::deque<AgentEvent> agent_events;
     std::optional<AgentEvent> alert;           // newest warning or error
   };

@@ -20,6 +20,7 @@ inline constexpr std::string_view kAgentStatus = "helmtune/agent_status";
 inline constexpr std::string_view kHeartbeat = "helmtune/heartbeat";
 inline constexpr std::string_view kEvent = "helmtune/event";
 inline constexpr std::string_view kExperimentData = "helmtune/experiment_data";
+inline constexpr std::string_view kAgentLimits = "helmtune/limits";
 }  // namespace topic
 
 // The message types the transport knows how to register with DDS.
@@ -34,6 +35,7 @@ enum class MessageType {
   kHeartbeat,
   kAgentEvent,
   kExperimentData,
+  kAgentLimits,
 };
 
 // MessageTraits<T>: the type's id, its topic and its QoS preset (the defaults of Writer<T>
@@ -109,6 +111,13 @@ struct MessageTraits<msg::ExperimentData> {
   static constexpr MessageType kType = MessageType::kExperimentData;
   static constexpr std::string_view kTopic = topic::kExperimentData;
   static constexpr Qos kQos = Qos::Bulk;
+};
+
+template <>
+struct MessageTraits<msg::AgentLimits> {
+  static constexpr MessageType kType = MessageType::kAgentLimits;
+  static constexpr std::string_view kTopic = topic::kAgentLimits;
+  static constexpr Qos kQos = Qos::Latched;
 };
 
 template <typename T>

@@ -16,6 +16,7 @@
 #include "helmtune/agent/command_gate.hpp"
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
+#include "helmtune/agent/limits.hpp"
 #include "helmtune/autopilot.hpp"
 #include "helmtune/validation.hpp"
 
@@ -140,6 +141,8 @@ class Supervisor {
   StepOutput stop(const std::string& why, const std::optional<SaveOutcome>& save);
 
   const Autopilot& autopilot() const { return autopilot_; }
+  // What the commands are checked against (published on helmtune/limits).
+  const AgentLimits& limits() const { return limits_; }
   const std::optional<ProposalRecord>& proposal() const { return proposal_; }
   // The autopilot's gains, with the proposal they came from.
   ActiveGainsRecord active_gains() const {
@@ -193,6 +196,7 @@ class Supervisor {
              std::string text);
 
   AgentConfig config_;
+  AgentLimits limits_;
   Autopilot autopilot_;
   std::optional<ProposalRecord> proposal_;
   std::uint32_t active_source_id_ = 0;  // 0: from the configuration
