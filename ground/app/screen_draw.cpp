@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -21,6 +22,10 @@ namespace {
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wold-style-cast"
 attr_t pair_attr(short pair) { return static_cast<attr_t>(COLOR_PAIR(pair)); }
+// attr_set() takes the pair apart from the attributes: keep the pair bits of `attr`.
+void set_attr(attr_t attr) {
+  attr_set(attr & ~A_COLOR, static_cast<short>(PAIR_NUMBER(attr)), nullptr);
+}
 chtype hline_char() { return ACS_HLINE; }
 chtype vline_char() { return ACS_VLINE; }
 chtype corner_ul() { return ACS_ULCORNER; }
@@ -32,6 +37,19 @@ chtype corner_lr() { return ACS_LRCORNER; }
 enum Pair : short { kPairGood = 1, kPairWarning, kPairAlarm, kPairHeading, kPairReference };
 
 bool g_color = false;
+// Set while panels of old values are drawn: everything dimmed, nothing bold.
+bool g_dim = false;
+
+class DimScope {
+ public:
+  explicit DimScope(bool dim) : saved_(g_dim) { g_dim = dim; }
+  ~DimScope() { g_dim = saved_; }
+  DimScope(const DimScope&) = delete;
+  DimScope& operator=(const DimScope&) = delete;
+
+ private:
+  bool saved_;
+};
 
 attr_t severity_attr(Severity s) {
   if (g_color) {
@@ -74,6 +92,11 @@ const char* severity_marker(Severity s) {
   return "  ";
 }
 
+// "! " in front only of a warning, so that the rest stays aligned and short.
+std::string marked(Severity s, const std::string& text) {
+  return s == Severity::kWarning || s == Severity::kAlarm ? severity_marker(s) + text : text;
+}
+
 attr_t series_attr(short pair) { return g_color ? pair_attr(pair) : A_NORMAL; }
 
 // ---- text -----------------------------------------------------------------------------------
@@ -92,17 +115,12 @@ std::string number(double v) { return fmt("%.5g", v); }
 
 std::string percent(double fraction) { return fmt("%.1f%%", fraction * 100.0); }
 
-// Signed angle in (-180, 180].
-double wrap180(double deg) {
-  double v = std::fmod(deg + 180.0, 360.0);
-  if (v < 0.0) v += 360.0;
-  return v - 180.0;
-}
+double rad_to_deg(double rad) { return rad * 180.0 / 3.14159265358979323846; }
 
 double wrap360(double deg) {
   double v = std::fmod(deg, 360.0);
   if (v < 0.0) v += 360.0;
-  return v >= 359.95 ? 0.0 : v;
+  return v >= 359.95 || v == 0.0 ? 0.0 : v;  // never "-0.0"
 }
 
 int rows() { return getmaxy(stdscr); }
@@ -117,9 +135,10 @@ int put(int y, int x, int width, std::string_view text, attr_t attr = A_NORMAL) 
   if (y < 0 || y >= rows() || x < 0 || x >= cols()) return x;
   const int n = std::min({width, cols() - x, static_cast<int>(text.size())});
   if (n <= 0) return x;
-  attr_set(attr, 0, nullptr);
+  if (g_dim) attr = (attr & ~(A_BOLD | A_STANDOUT | A_UNDERLINE)) | A_DIM;
+  set_attr(attr);
   mvaddnstr(y, x, text.data(), n);
-  attr_set(A_NORMAL, 0, nullptr);
+  set_attr(A_NORMAL);
   return x + n;
 }
 
@@ -183,7 +202,8 @@ std::string rudder_bar(double value, double max, int n) {
   if (n < 3) return {};
   std::string bar(static_cast<std::size_t>(n), '-');
   const int zero = cell(0.0, -max, max, n), at = cell(value, -max, max, n);
-  for (int i = std::min(zero, at); i <= std::max(zero, at); ++i) bar[static_cast<std::size_t>(i)] = '=';
+  for (int i = std::min(zero, at); i <= std::max(zero, at); ++i)
+    bar[static_cast<std::size_t>(i)] = '=';
   bar[static_cast<std::size_t>(zero)] = '|';
   bar[static_cast<std::size_t>(at)] = '#';
   return "[" + bar + "]";
@@ -220,72 +240,171 @@ struct Series {
   attr_t attr = A_NORMAL;
 };
 
+// A horizontal line across the chart: a limit, zero.
+struct Level {
+  double value = 0.0;
+  char glyph = '.';
+  attr_t attr = A_DIM;
+};
+
+// A value axis label, on the row of its value.
+struct Tick {
+  double value = 0.0;
+  std::string label;
+};
+
+struct Chart {
+  double t0 = 0.0, t1 = 0.0, lo = 0.0, hi = 1.0;
+  std::vector<Series> series;  // in drawing order: the last on top
+  std::vector<Level> levels;
+  std::vector<Tick> ticks;
+  bool time_axis = false;  // a row "-180 s ... -90 s ... now" under the plot
+};
+
+constexpr int kLabelWidth = 7;
+
+// Time labels under the plot columns [px, px + pw): the window's start, halves (quarters
+// when wide) and "now" at the right edge.
+void time_axis(int y, int px, int pw, double window_s) {
+  if (pw < 16) return;
+  const int parts = pw >= 60 ? 4 : 2;
+  for (int i = 0; i <= parts; ++i) {
+    const double f = static_cast<double>(i) / parts;
+    const std::string label = i == parts ? "now" : fmt("%.0f s", -window_s * (1.0 - f));
+    const int at = px + static_cast<int>(std::lround(f * (pw - 1)));
+    const int n = static_cast<int>(label.size());
+    const int x = i == 0 ? at : (i == parts ? at - n + 1 : at - n / 2);
+    put(y, x, n, label);
+  }
+}
+
 // A strip chart over [t0, t1] and [lo, hi]: a label column on the left, then per column the
 // range of each series in that column (the envelope when samples are denser than columns).
-void strip_chart(Rect r, const std::vector<Series>& series, double t0, double t1, double lo,
-                 double hi, std::string (*label)(double), const double* zero_line) {
-  constexpr int kLabelWidth = 7;
-  if (r.h < 2 || r.w < kLabelWidth + 8) return;
+void strip_chart(Rect r, const Chart& c) {
+  const int axis = c.time_axis ? 1 : 0;
+  const int h = r.h - axis;
+  if (h < 2 || r.w < kLabelWidth + 8) return;
   const int px = r.x + kLabelWidth, pw = r.w - kLabelWidth;
-  put(r.y, r.x, kLabelWidth - 1, label(hi));
-  put(r.y + r.h - 1, r.x, kLabelWidth - 1, label(lo));
-  if (r.h >= 5) put(r.y + (r.h - 1) / 2, r.x, kLabelWidth - 1, label((lo + hi) / 2.0));
-  for (int y = r.y; y < r.y + r.h; ++y) put(y, px - 1, 1, ":");
-  auto row_of = [&](double v) { return r.y + (r.h - 1) - cell(v, lo, hi, r.h); };
-  if (zero_line != nullptr && *zero_line > lo && *zero_line < hi) {
-    put(row_of(*zero_line), px, pw, std::string(static_cast<std::size_t>(pw), '.'));
+  auto row_of = [&](double v) { return r.y + (h - 1) - cell(v, c.lo, c.hi, h); };
+  for (int y = r.y; y < r.y + h; ++y) put(y, px - 1, 1, ":");
+  std::vector<bool> labelled(static_cast<std::size_t>(h), false);
+  for (const Tick& t : c.ticks) {
+    if (t.value < c.lo || t.value > c.hi) continue;
+    const int y = row_of(t.value);
+    const auto i = static_cast<std::size_t>(y - r.y);
+    if (labelled[i]) continue;
+    labelled[i] = true;
+    put(y, r.x, kLabelWidth - 1, fmt("%*s ", kLabelWidth - 2, t.label.c_str()));
   }
-  for (const Series& s : series) {
+  for (const Level& l : c.levels) {
+    if (l.value < c.lo || l.value > c.hi) continue;
+    put(row_of(l.value), px, pw, std::string(static_cast<std::size_t>(pw), l.glyph), l.attr);
+  }
+  for (const Series& s : c.series) {
     std::vector<double> low(static_cast<std::size_t>(pw), HUGE_VAL);
     std::vector<double> high(static_cast<std::size_t>(pw), -HUGE_VAL);
     for (const auto& [t, v] : s.points) {
-      if (t < t0 || t > t1) continue;
-      const auto c = static_cast<std::size_t>(cell(t, t0, t1, pw));
-      low[c] = std::min(low[c], v);
-      high[c] = std::max(high[c], v);
+      if (t < c.t0 || t > c.t1 || !std::isfinite(v)) continue;
+      const auto i = static_cast<std::size_t>(cell(t, c.t0, c.t1, pw));
+      low[i] = std::min(low[i], v);
+      high[i] = std::max(high[i], v);
     }
     const char glyph[2] = {s.glyph, '\0'};
-    for (int c = 0; c < pw; ++c) {
-      const auto i = static_cast<std::size_t>(c);
+    for (int col = 0; col < pw; ++col) {
+      const auto i = static_cast<std::size_t>(col);
       if (low[i] > high[i]) continue;
-      for (int y = row_of(high[i]); y <= row_of(low[i]); ++y) put(y, px + c, 1, glyph, s.attr);
+      for (int y = row_of(high[i]); y <= row_of(low[i]); ++y) put(y, px + col, 1, glyph, s.attr);
     }
   }
+  if (axis > 0) time_axis(r.y + h, px, pw, c.t1 - c.t0);
 }
 
 std::string heading_label(double v) { return fmt("%5.1f", wrap360(v)); }
 std::string rudder_label(double v) { return fmt("%+4.0f", v); }
 
+struct HeadingAxis {
+  double lo = 0.0, hi = 0.0, step = 0.0;
+};
+
+// The heading axis for values in [lo, hi] (continuous degrees): at least 10 deg with a
+// margin, ticks on the smallest round step (1, 2, 5, 10, 20, 45, 90 deg) of which at most one
+// per three rows falls inside, two at least.
+HeadingAxis heading_axis(double lo, double hi, int rows) {
+  constexpr double kMinSpanDeg = 10.0;
+  if (hi - lo < kMinSpanDeg) {
+    const double mid = (lo + hi) / 2.0;
+    lo = mid - kMinSpanDeg / 2.0;
+    hi = mid + kMinSpanDeg / 2.0;
+  }
+  const double margin = std::max(0.5, 0.05 * (hi - lo));
+  lo -= margin;
+  hi += margin;
+  const double max_ticks = std::max(2, rows / 3);
+  constexpr double kStepsDeg[] = {1.0, 2.0, 5.0, 10.0, 20.0, 45.0, 90.0, 180.0};
+  double step = 360.0;
+  for (double candidate : kStepsDeg) {
+    if (std::floor(hi / candidate) - std::ceil(lo / candidate) + 1.0 <= max_ticks) {
+      step = candidate;
+      break;
+    }
+  }
+  return {lo, hi, step};
+}
+
 void heading_chart(Rect r, const Screen& s, const DrawContext& ctx) {
-  if (s.heading_chart.empty()) return;
-  // Around the newest reference so that a chart crossing north stays continuous.
-  const double centre = s.heading_chart.back().b;
-  Series heading{{}, '*', series_attr(kPairHeading) | A_BOLD};
+  if (s.heading_chart.empty() || r.h < 2) return;
+  Chart c;
+  c.t0 = ctx.now_s - ctx.chart_window_s;
+  c.t1 = ctx.now_s;
+  c.time_axis = r.h >= 4;
+  Series band_high{{}, '.', series_attr(kPairReference) | A_DIM};
+  Series band_low = band_high;
   Series reference{{}, '-', series_attr(kPairReference)};
+  Series heading{{}, '*', series_attr(kPairHeading) | A_BOLD};
   double lo = HUGE_VAL, hi = -HUGE_VAL;
-  const double t0 = ctx.now_s - ctx.chart_window_s;
   for (const ChartPoint& p : s.heading_chart) {
-    const double a = centre + wrap180(p.a - centre), b = centre + wrap180(p.b - centre);
-    heading.points.emplace_back(p.t_s, a);
-    reference.points.emplace_back(p.t_s, b);
-    if (p.t_s < t0) continue;
-    lo = std::min({lo, a, b});
-    hi = std::max({hi, a, b});
+    if (!std::isfinite(p.a) || !std::isfinite(p.b)) continue;
+    const double band = std::isfinite(p.band) ? std::max(0.0, p.band) : 0.0;
+    heading.points.emplace_back(p.t_s, p.a);
+    reference.points.emplace_back(p.t_s, p.b);
+    if (band > 0.0) {
+      band_high.points.emplace_back(p.t_s, p.b + band);
+      band_low.points.emplace_back(p.t_s, p.b - band);
+    }
+    if (p.t_s < c.t0 || p.t_s > c.t1) continue;
+    lo = std::min({lo, p.a, p.b - band});
+    hi = std::max({hi, p.a, p.b + band});
   }
   if (lo > hi) return;
-  const double pad = std::max(5.0 - (hi - lo) / 2.0, (hi - lo) * 0.05);
-  strip_chart(r, {reference, heading}, t0, ctx.now_s, lo - pad, hi + pad, heading_label,
-              nullptr);
+  const HeadingAxis axis = heading_axis(lo, hi, r.h - (c.time_axis ? 1 : 0));
+  c.lo = axis.lo;
+  c.hi = axis.hi;
+  for (double v = std::ceil(axis.lo / axis.step) * axis.step; v <= axis.hi; v += axis.step) {
+    c.ticks.push_back({v, heading_label(v)});
+  }
+  c.series = {band_high, band_low, reference, heading};
+  strip_chart(r, c);
 }
 
 double rudder_scale(const Screen& s) { return s.rudder_max_deg > 0.0 ? s.rudder_max_deg : 35.0; }
 
+// The commanded rudder between its limits (lines at +-max), a zero line, the time axis when
+// there is room.
 void rudder_chart(Rect r, const Screen& s, const DrawContext& ctx) {
+  const double max = rudder_scale(s);
+  Chart c;
+  c.t0 = ctx.now_s - ctx.chart_window_s;
+  c.t1 = ctx.now_s;
+  c.time_axis = r.h >= 5;
+  const double room = r.h - (c.time_axis ? 1 : 0) >= 5 ? 1.15 : 1.0;
+  c.lo = -max * room;
+  c.hi = max * room;
+  c.levels = {{max, '=', A_DIM}, {-max, '=', A_DIM}, {0.0, '.', A_DIM}};
+  c.ticks = {{max, rudder_label(max)}, {0.0, rudder_label(0.0)}, {-max, rudder_label(-max)}};
   Series rudder{{}, '#', series_attr(kPairHeading)};
   for (const ChartPoint& p : s.rudder_chart) rudder.points.emplace_back(p.t_s, p.a);
-  const double max = rudder_scale(s), zero = 0.0;
-  strip_chart(r, {rudder}, ctx.now_s - ctx.chart_window_s, ctx.now_s, -max, max, rudder_label,
-              &zero);
+  c.series = {rudder};
+  strip_chart(r, c);
 }
 
 // ---- panels -----------------------------------------------------------------------------------
@@ -304,35 +423,115 @@ const char* link_text(LinkState l) {
   return "LINK ?";
 }
 
-void header(const Screen& s, const DrawContext& ctx) {
+std::string agent_clock(const Screen& s) {
+  if (!s.show_agent_time) return {};
+  return fmt("t %.1f s x%g", s.agent_time_s, s.speed_factor);
+}
+
+struct HeaderItem {
+  std::string text;
+  attr_t attr = A_NORMAL;
+  int priority = 0;    // the highest go first when the row is short; 0 stays
+  bool right = false;  // in the right-aligned group
+};
+
+int items_width(const std::vector<HeaderItem>& items) {
+  int w = 0;
+  for (const HeaderItem& i : items) w += static_cast<int>(i.text.size()) + 2;
+  return w;
+}
+
+// Drops the least important items (the last of them first) until `items` fit in `width`;
+// false when only the must-stay items are left and they still do not fit.
+bool fit_items(std::vector<HeaderItem>& items, int width) {
+  while (items_width(items) > width) {
+    auto drop = items.end();
+    for (auto it = items.begin(); it != items.end(); ++it) {
+      if (it->priority > 0 && (drop == items.end() || it->priority >= drop->priority)) drop = it;
+    }
+    if (drop == items.end()) return false;
+    items.erase(drop);
+  }
+  return true;
+}
+
+void draw_items(int y, int x, int right, const std::vector<HeaderItem>& items) {
+  Line line(y, x, right);
+  for (const HeaderItem& i : items) line.add(i.text, i.attr).gap(2);
+}
+
+// The standing alarms in their one style, then the waiting proposal as a warning.
+std::vector<HeaderItem> alarm_items(const Screen& s) {
+  std::vector<HeaderItem> out;
+  for (const Alarm& a : s.alarms) {
+    const Severity sev = a.severity == Severity::kWarning ? Severity::kWarning : Severity::kAlarm;
+    std::string text = std::string(" ") + (sev == Severity::kAlarm ? "!! " : "! ") + a.name;
+    if (!a.detail.empty()) text += " " + a.detail;
+    out.push_back({text + " ", severity_attr(sev) | A_REVERSE | A_BOLD});
+  }
+  if (!s.proposal_flag.empty()) {
+    out.push_back({"! " + s.proposal_flag, severity_attr(Severity::kWarning) | A_BOLD});
+  }
+  return out;
+}
+
+// Row 0: vehicle, mode, the alarms, the link; the agent's clock, REPLAY, REC and the clock at
+// the right. When the alarms do not fit beside the rest they get row 1. Returns the rows used.
+int header(const Screen& s, const DrawContext& ctx) {
   const int w = cols();
-  Line line(0, 0, w);
-  if (w >= 100) line.add("helmtune ", A_BOLD);
-  line.add(s.vehicle_id.empty() ? "(no vehicle)" : s.vehicle_id, A_BOLD).gap(2);
+  std::vector<HeaderItem> left;
+  left.push_back({"helmtune", A_BOLD, 5});
+  left.push_back({s.vehicle_id.empty() ? "(no vehicle)" : s.vehicle_id, A_BOLD, 3});
   const Severity ms = s.mode_severity;
   std::string mode = " " + s.mode + " ";
   if (ms == Severity::kAlarm) mode = "!!" + mode + "!!";
   if (ms == Severity::kWarning) mode = "!" + mode + "!";
-  line.add(mode, severity_attr(ms) | A_REVERSE | A_BOLD).gap(2);
-  const Severity ls = s.link_severity;
-  line.add(std::string(ls == Severity::kAlarm ? "!!" : "") + link_text(s.link), severity_attr(ls));
-  if (s.link != LinkState::kNoData) {
-    line.add(fmt(" %.1fs loss %.0f%%", s.link_age_s, s.loss_percent),
-             s.loss_percent >= 10.0 ? severity_attr(Severity::kWarning) : A_NORMAL);
+  left.push_back({mode, severity_attr(ms) | A_REVERSE | A_BOLD, 0});
+  const std::vector<HeaderItem> alarms = alarm_items(s);
+  const std::size_t alarms_at = left.size();
+  left.insert(left.end(), alarms.begin(), alarms.end());
+  // LINK LOST is an alarm above; the other states show here.
+  bool lost_alarm = false;
+  for (const Alarm& a : s.alarms) lost_alarm = lost_alarm || a.name == link_text(LinkState::kLost);
+  if (!lost_alarm) {
+    const Severity ls = s.link_severity;
+    left.push_back({marked(ls, link_text(s.link)), severity_attr(ls), 1});
   }
-  std::string right;
-  if (s.replay) right += "REPLAY ";
-  if (s.recording) right += "REC ";
-  right += ctx.clock;
-  const int rx = std::max(line.x() + 1, w - static_cast<int>(right.size()));
-  Line tail(0, rx, w);
-  if (s.replay) tail.add("REPLAY", A_REVERSE | A_BOLD).gap();
-  if (s.recording) tail.add("REC", severity_attr(Severity::kAlarm)).gap();
-  tail.add(ctx.clock);
+  if (s.link != LinkState::kNoData) {
+    left.push_back({fmt("%.1fs loss %.0f%%", s.link_age_s, s.loss_percent),
+                    s.loss_percent >= 10.0 ? severity_attr(Severity::kWarning) : A_NORMAL, 4});
+  }
+  std::vector<HeaderItem> right;
+  if (s.show_agent_time) right.push_back({agent_clock(s), A_BOLD, 2, true});
+  if (s.replay) right.push_back({"REPLAY", A_REVERSE | A_BOLD, 0, true});
+  if (s.recording) right.push_back({"REC", severity_attr(Severity::kAlarm), 1, true});
+  right.push_back({ctx.clock, A_NORMAL, 2, true});
+
+  std::vector<HeaderItem> row0 = left;
+  row0.insert(row0.end(), right.begin(), right.end());
+  std::vector<HeaderItem> row1;
+  if (!fit_items(row0, w + 2)) {
+    // Two rows: the alarms below, everything else stays on row 0.
+    row0 = left;
+    row0.erase(row0.begin() + static_cast<std::ptrdiff_t>(alarms_at),
+               row0.begin() + static_cast<std::ptrdiff_t>(alarms_at + alarms.size()));
+    row0.insert(row0.end(), right.begin(), right.end());
+    fit_items(row0, w + 2);
+    row1 = alarms;
+  }
+  // Split row 0 back into its left and right parts.
+  std::vector<HeaderItem> row0_left, row0_right;
+  for (const HeaderItem& i : row0) (i.right ? row0_right : row0_left).push_back(i);
+  draw_items(0, 0, w, row0_left);
+  const int right_w = std::max(0, items_width(row0_right) - 2);
+  draw_items(0, std::max(0, w - right_w), w, row0_right);
+  if (row1.empty()) return 1;
+  draw_items(1, 0, w, row1);
+  return 2;
 }
 
 std::string heading_numbers(const Screen& s) {
-  return fmt("%5.1f  ref %5.1f  err %+6.1f  r %+5.1f/s", wrap360(s.heading_deg),
+  return fmt("%5.1f ref %5.1f err %+5.1f r %+5.1f deg/s", wrap360(s.heading_deg),
              wrap360(s.reference_deg), s.error_deg, s.yaw_rate_dps);
 }
 
@@ -342,18 +541,34 @@ Severity compass_severity(const Screen& s) {
                                 : (s.compass_age_s >= 1.0 ? Severity::kWarning : Severity::kNormal);
 }
 
+void compass_text(Line& line, const Screen& s) {
+  const Severity cs = compass_severity(s);
+  line.add(marked(cs, fmt("cmp %.1f s", s.compass_age_s)), severity_attr(cs));
+}
+
+// "values 12 s old (LINK LOST)": never dimmed, it says why the rest is.
+void stale_text(Line& line, const Screen& s) {
+  if (!s.stale) return;
+  const DimScope live(false);
+  std::string text = fmt("values %.0f s old", s.values_age_s);
+  if (!s.stale_reason.empty()) text += " (" + s.stale_reason + ")";
+  line.add("!! " + text, severity_attr(Severity::kAlarm));
+}
+
 void heading_panel(Rect r, const Screen& s, const DrawContext& ctx) {
   if (r.h <= 0) return;
   if (!s.have_telemetry) {
     put(r.y, r.x, r.w, "waiting for telemetry", severity_attr(Severity::kWarning));
     return;
   }
-  Line line(r.y, r.x, r.x + r.w);
-  line.add("hdg ").add(heading_numbers(s), A_BOLD).gap(2).add(s.estimator).gap(2);
-  const Severity cs = compass_severity(s);
-  line.add(fmt("%scmp %.1fs", cs == Severity::kNormal ? "" : "!", s.compass_age_s),
-           severity_attr(cs));
-  heading_chart({r.y + 1, r.x, r.h - 1, r.w}, s, ctx);
+  Line(r.y, r.x, r.x + r.w).add("hdg ").add(heading_numbers(s), A_BOLD);
+  if (r.h < 2) return;
+  Line second(r.y + 1, r.x, r.x + r.w);
+  second.add("est ").add(s.estimator, A_BOLD).gap(2);
+  compass_text(second, s);
+  second.gap(2);
+  stale_text(second, s);
+  heading_chart({r.y + 2, r.x, r.h - 2, r.w}, s, ctx);
 }
 
 void rudder_line(int y, int x, int w, const Screen& s) {
@@ -371,6 +586,14 @@ void rudder_panel(Rect r, const Screen& s, const DrawContext& ctx) {
   if (r.h >= 3) rudder_chart({r.y + 1, r.x, r.h - 1, r.w}, s, ctx);
 }
 
+// The rudder the relay commands, signed: HIGH +, LOW -; "-" while it is off.
+std::string relay_output(const Screen& s) {
+  const double amplitude = std::fabs(s.relay_output_deg);
+  if (s.relay_state == "HIGH") return fmt("out %+5.1f", amplitude);
+  if (s.relay_state == "LOW") return fmt("out %+5.1f", -amplitude);
+  return "out     -";
+}
+
 void relay_line(int y, int x, int w, const Screen& s, bool labels) {
   Line line(y, x, x + w);
   const bool on = s.relay_state != "OFF" && !s.relay_state.empty();
@@ -378,30 +601,33 @@ void relay_line(int y, int x, int w, const Screen& s, bool labels) {
   line.add(s.relay_state.empty() ? "-" : s.relay_state,
            on ? severity_attr(Severity::kWarning) : A_NORMAL)
       .gap();
-  line.add(fmt("out %+5.1f in %+5.1f", s.relay_output_deg, s.relay_input_deg)).gap();
+  line.add(relay_output(s) + fmt(" in %+5.1f", s.relay_input_deg)).gap();
   const std::string band = fmt(" x_a %.1f", s.relay_hysteresis_deg);
   const int bar = x + w - line.x() - static_cast<int>(band.size()) - 2;
-  line.add(relay_bar(s.relay_input_deg, s.relay_hysteresis_deg, std::min(bar, 41)))
-      .add(band);
+  line.add(relay_bar(s.relay_input_deg, s.relay_hysteresis_deg, std::min(bar, 41))).add(band);
 }
 
 Severity spread_severity(double spread, double threshold) {
-  if (threshold < 0.0) return Severity::kNormal;
+  if (threshold < 0.0 || spread < 0.0) return Severity::kNormal;
   return spread <= threshold ? Severity::kGood : Severity::kWarning;
 }
 
+// "-" until the first half-period is measured or while the spread is not known yet.
 void spreads_line(Line& line, const Screen& s) {
   const Identification& id = s.identification;
-  const bool known = id.spread_threshold >= 0.0;
+  const bool measured = id.collected > 0;
   auto one = [&](const char* name, double v) {
-    line.add(name).add(known ? percent(v) : "--", severity_attr(spread_severity(v, id.spread_threshold)))
+    const bool known = measured && v >= 0.0;
+    line.add(name)
+        .add(known ? percent(v) : "-",
+             known ? severity_attr(spread_severity(v, id.spread_threshold)) : A_NORMAL)
         .gap();
   };
   line.add("spread ");
   one("X ", id.spread_amplitude);
   one("T ", id.spread_period);
   one("x_a ", id.spread_hysteresis);
-  line.add(known ? "<= " + percent(id.spread_threshold) : "threshold --");
+  line.add(id.spread_threshold >= 0.0 ? "<= " + percent(id.spread_threshold) : "threshold -");
 }
 
 void ident_lines(Rect r, const Screen& s, bool labels) {
@@ -411,6 +637,7 @@ void ident_lines(Rect r, const Screen& s, bool labels) {
     return;
   }
   const Identification& id = s.identification;
+  const bool measured = id.collected > 0;
   int y = r.y;
   {
     Line line(y++, r.x, r.x + r.w);
@@ -418,8 +645,8 @@ void ident_lines(Rect r, const Screen& s, bool labels) {
     line.add(fmt("exp %u ", id.experiment_id))
         .add(s.phase, severity_attr(s.phase_severity) | A_BOLD)
         .gap();
-    const std::string tail = fmt(" %u/%u  t %.0f/%.0f s", id.collected, id.required,
-                                 id.elapsed_s, id.time_limit_s);
+    const std::string tail =
+        fmt(" %u/%u  t %.0f/%.0f s", id.collected, id.required, id.elapsed_s, id.time_limit_s);
     const int bar = std::min(20, r.x + r.w - line.x() - static_cast<int>(tail.size()) - 2);
     line.add(progress_bar(s.progress, bar)).add(tail);
   }
@@ -431,14 +658,22 @@ void ident_lines(Rect r, const Screen& s, bool labels) {
   if (y < r.y + r.h) {
     Line line(y++, r.x, r.x + r.w);
     if (labels) line.gap(6);
-    line.add(fmt("X_m %.2f  T %.2f s  x_a* %.2f  off %+.2f  bias %.4g",
-                 id.amplitude_rad * 180.0 / 3.14159265358979323846, id.period_s,
-                 id.hysteresis_measured_rad * 180.0 / 3.14159265358979323846,
-                 id.offset_rad * 180.0 / 3.14159265358979323846, id.bias_torque));
+    // The bias goes on the next line when there is one.
+    const bool bias_here = r.h < 5;
+    if (measured) {
+      line.add(fmt("X_m %.2f deg  T %.2f s  x_a* %.2f deg  off %+.2f deg",
+                   rad_to_deg(id.amplitude_rad), id.period_s,
+                   rad_to_deg(id.hysteresis_measured_rad), rad_to_deg(id.offset_rad)));
+      if (bias_here) line.add(fmt("  bias %.4g", id.bias_torque));
+    } else {
+      line.add(std::string("X_m -  T -  x_a* -  off -") + (bias_here ? "  bias -" : ""));
+    }
   }
   if (y < r.y + r.h && r.h >= 5) {
-    put(y++, r.x + (labels ? 6 : 0), r.w, fmt("t_high %.2f s  t_low %.2f s  (angles deg)",
-                                             id.time_high_s, id.time_low_s));
+    put(y++, r.x + (labels ? 6 : 0), r.w,
+        measured ? fmt("t_high %.2f s  t_low %.2f s  bias %.4g V rad", id.time_high_s,
+                       id.time_low_s, id.bias_torque)
+                 : "t_high -  t_low -  bias -  (no half-period measured yet)");
   }
   if (y < r.y + r.h && !id.reason.empty()) {
     const Severity sev = id.phase == Phase::kFailed || id.phase == Phase::kAborted
@@ -451,8 +686,7 @@ void ident_lines(Rect r, const Screen& s, bool labels) {
 }
 
 std::string active_source(const Screen& s) {
-  return s.active_source_proposal_id == 0 ? "config"
-                                          : fmt("#%u", s.active_source_proposal_id);
+  return s.active_source_proposal_id == 0 ? "config" : fmt("#%u", s.active_source_proposal_id);
 }
 
 void proposal_summary(Line& line, const Screen& s) {
@@ -464,8 +698,36 @@ void proposal_summary(Line& line, const Screen& s) {
       .add(s.proposal_status, severity_attr(s.proposal_severity) | A_BOLD);
 }
 
+// The gain in force, "-" before the agent has said which gains it uses.
+std::string active_text(const Screen& s, const GainRow& row) {
+  return s.have_active_gains ? number(row.active) : "-";
+}
+
+// `text` with the row's unit appended when it fits in `width`.
+std::string with_unit(std::string text, const GainRow& row, int width) {
+  if (!row.unit.empty() && static_cast<int>(text.size() + 1 + row.unit.size()) <= width) {
+    text += " " + row.unit;
+  }
+  return text;
+}
+
 std::string change_text(const GainRow& row) {
   return row.change_percent ? fmt("%+.1f%%", *row.change_percent) : "";
+}
+
+// A compact gains row: " K_I     18.225 >   26.041 +42.9%".
+std::string compact_row(const Screen& s, const GainRow& row) {
+  std::string text = fmt(" %-9s %9s", row.name.c_str(), active_text(s, row).c_str());
+  if (row.proposed)
+    text += fmt(" >%9s %s", number(*row.proposed).c_str(), change_text(row).c_str());
+  return text;
+}
+
+// The units go into a compact column only when every row's fits in `width`: all or none.
+bool compact_units_fit(const Screen& s, int width) {
+  return std::all_of(s.gains.begin(), s.gains.end(), [&](const GainRow& row) {
+    return static_cast<int>(compact_row(s, row).size() + 1 + row.unit.size()) <= width;
+  });
 }
 
 // ---- the proposal's models ------------------------------------------------------------------
@@ -617,11 +879,6 @@ std::string step_text(const StepView& v, int width) {
       width);
 }
 
-// "! " in front only of a warning, so that the rest stays aligned and short.
-std::string marked(Severity s, const std::string& text) {
-  return s == Severity::kWarning || s == Severity::kAlarm ? severity_marker(s) + text : text;
-}
-
 void fit_and_steps(std::vector<PanelLine>& out, const ModelPanel& m, int width, bool fit_warning) {
   const int mark = m.fit.severity == Severity::kWarning ? 2 : 0;
   out.push_back(
@@ -645,8 +902,7 @@ std::vector<PanelLine> gains_lines(const Screen& s, int width) {
   std::vector<PanelLine> lines;
   {
     PanelLine title{
-        kMust,
-        {{"active from "}, {s.have_active_gains ? active_source(s) : "--", A_BOLD}, {"   "}}};
+        kMust, {{"active from "}, {s.have_active_gains ? active_source(s) : "-", A_BOLD}, {"   "}}};
     if (!s.proposal) {
       title.segments.push_back({"no proposal"});
     } else {
@@ -659,11 +915,15 @@ std::vector<PanelLine> gains_lines(const Screen& s, int width) {
     }
     lines.push_back(std::move(title));
   }
+  // Live keys only: not in replay, not while the agent would refuse a decision.
+  if (s.proposal && s.proposal_decidable && !s.replay) {
+    lines.push_back({kMid, {{"'a' approve  'r' reject  'c' other model", A_DIM}}});
+  }
   if (!s.validation.empty()) {
-    const int mark = s.validation_severity == Severity::kWarning ||
-                             s.validation_severity == Severity::kAlarm
-                         ? 2
-                         : 0;
+    const int mark =
+        s.validation_severity == Severity::kWarning || s.validation_severity == Severity::kAlarm
+            ? 2
+            : 0;
     lines.push_back({kMust,
                      {{marked(s.validation_severity, s.validation),
                        severity_attr(s.validation_severity) | A_BOLD}}});
@@ -683,14 +943,16 @@ std::vector<PanelLine> gains_lines(const Screen& s, int width) {
     warning_lines(lines, m, width, 3);
   }
   lines.push_back(
-      {kLow, {{fmt("%-10s %10s %10s %8s", "gain", "active", "proposed", "change"), A_BOLD}}});
+      {kLow,
+       {{fmt("%-10s %10s %10s %8s %s", "gain", "active", "proposed", "change", "unit"), A_BOLD}}});
   for (const GainRow& row : s.gains) {
     const bool changed = row.change_percent && std::fabs(*row.change_percent) >= 0.05;
-    lines.push_back({kHigh,
-                     {{fmt("%-10s %10s ", row.name.c_str(), number(row.active).c_str())},
-                      {fmt("%10s %8s", row.proposed ? number(*row.proposed).c_str() : "-",
-                           change_text(row).c_str()),
-                       changed ? A_BOLD : A_NORMAL}}});
+    const std::string head = fmt("%-10s %10s ", row.name.c_str(), active_text(s, row).c_str());
+    const std::string proposed = fmt("%10s %8s", row.proposed ? number(*row.proposed).c_str() : "-",
+                                     change_text(row).c_str());
+    const std::string unit =
+        with_unit("", row, width - static_cast<int>(head.size() + proposed.size()));
+    lines.push_back({kHigh, {{head}, {proposed, changed ? A_BOLD : A_NORMAL}, {unit, A_DIM}}});
   }
   if (s.model) {
     const ModelPanel& m = *s.model;
@@ -724,7 +986,7 @@ int gains_compact(int y, int bottom, const Screen& s) {
   if (y >= bottom) return y;
   {
     Line line(y++, 0, w);
-    line.add("GAINS ", A_BOLD).add("act ").add(s.have_active_gains ? active_source(s) : "--").gap(2);
+    line.add("GAINS ", A_BOLD).add("act ").add(s.have_active_gains ? active_source(s) : "-").gap(2);
     proposal_summary(line, s);
     if (s.model) line.add("  from ").add(s.model->method, A_BOLD);
   }
@@ -734,15 +996,15 @@ int gains_compact(int y, int bottom, const Screen& s) {
              severity_attr(s.validation_severity) | A_BOLD);
   }
   const int half = w / 2;
+  const bool units = compact_units_fit(s, half - 1);
   if (!s.model) {
     for (std::size_t i = 0; i < s.gains.size() && y < bottom; i += 2) {
       for (std::size_t j = i; j < std::min(i + 2, s.gains.size()); ++j) {
         const GainRow& row = s.gains[j];
         const int x = (j == i) ? 0 : half;
-        std::string text = fmt(" %-9s %9s", row.name.c_str(), number(row.active).c_str());
-        if (row.proposed)
-          text += fmt(" >%9s %s", number(*row.proposed).c_str(), change_text(row).c_str());
-        put(y, x, half - 1, text, row.proposed ? A_BOLD : A_NORMAL);
+        const std::string text = compact_row(s, row);
+        put(y, x, half - 1, units ? with_unit(text, row, half - 1) : text,
+            row.proposed ? A_BOLD : A_NORMAL);
       }
       ++y;
     }
@@ -757,10 +1019,10 @@ int gains_compact(int y, int bottom, const Screen& s) {
   std::vector<PanelLine> left{
       {kLow, {{fmt(" %-9s %9s  %9s %s", "gain", "active", "proposed", "chg"), A_BOLD}}}};
   for (const GainRow& row : s.gains) {
-    std::string text = fmt(" %-9s %9s", row.name.c_str(), number(row.active).c_str());
-    if (row.proposed)
-      text += fmt(" >%9s %s", number(*row.proposed).c_str(), change_text(row).c_str());
-    left.push_back({kHigh, {{text, row.proposed ? A_BOLD : A_NORMAL}}});
+    const std::string text = compact_row(s, row);
+    left.push_back(
+        {kHigh,
+         {{units ? with_unit(text, row, half - 1) : text, row.proposed ? A_BOLD : A_NORMAL}}});
   }
   const int right_w = w - half;
   std::vector<PanelLine> right;
@@ -781,15 +1043,87 @@ std::string event_time(double t_s, const DrawContext& ctx) {
   return buffer;
 }
 
+// The proposal's key hint in its event, dropped where those keys would do nothing.
+std::string event_text(const Screen& s, const Event& e) {
+  std::string text = e.text;
+  if (s.replay || !s.proposal_decidable) {
+    const std::size_t hint = text.find(": 'a' approve");
+    if (hint != std::string::npos) text.erase(hint);
+  }
+  std::replace(text.begin(), text.end(), '\n', ' ');
+  return text;
+}
+
+// One line of the log: "12:34:56 t 123.4 !! text x 12"; the text shortened with ">" when
+// the line is longer than `width`.
+struct EventLine {
+  std::string time, body, tail;
+  bool cut = false;
+};
+
+EventLine event_line(const Screen& s, const Event& e, const DrawContext& ctx, int width) {
+  EventLine l;
+  l.time = event_time(e.t_s, ctx);
+  if (s.show_agent_time && e.agent_t_s) l.time += fmt(" t %.1f", *e.agent_t_s);
+  l.body = std::string(severity_marker(e.severity)) + " " + event_text(s, e);
+  if (e.repeats > 1) l.tail = fmt(" x %u", e.repeats);
+  const int room = width - static_cast<int>(l.time.size() + 1 + l.tail.size());
+  if (static_cast<int>(l.body.size()) > room) {
+    l.body.resize(static_cast<std::size_t>(std::max(0, room - 1)));
+    l.cut = true;
+  }
+  return l;
+}
+
+// The events shown in `rows` lines: the newest, or a window holding the selected one (at its
+// top once the selection has left the newest page).
+std::pair<std::size_t, std::size_t> event_window(const Screen& s, std::size_t rows) {
+  const std::size_t n = s.events.size(), count = std::min(n, rows);
+  std::size_t first = n - count;
+  if (s.event_selected && *s.event_selected < first) first = *s.event_selected;
+  return {first, count};
+}
+
+bool events_cut(const Screen& s, const DrawContext& ctx, int rows, int width) {
+  if (rows <= 0) return false;
+  const auto [first, count] = event_window(s, static_cast<std::size_t>(rows));
+  for (std::size_t i = first; i < first + count; ++i) {
+    if (event_line(s, s.events[i], ctx, width).cut) return true;
+  }
+  return false;
+}
+
+// "EVENTS [warnings; 14 hidden] (scrolled)  Enter: full text".
+std::string events_title(const Screen& s, bool cut) {
+  std::string title = "EVENTS";
+  if (s.event_filter != EventFilter::kAll) {
+    title += fmt(" [%s; %zu hidden]", to_string(s.event_filter), s.events_hidden);
+  }
+  if (s.event_selected) title += " (scrolled)";
+  if (cut) title += "  Enter: full text";
+  return title;
+}
+
 void events_panel(Rect r, const Screen& s, const DrawContext& ctx) {
-  if (r.h <= 0) return;
-  const auto shown = std::min(s.events.size(), static_cast<std::size_t>(r.h));
+  if (r.h <= 0 || r.w <= 0) return;
+  if (s.events.empty()) {
+    put(r.y, r.x, r.w,
+        s.event_filter == EventFilter::kAll ? "no events yet" : "no events pass the filter", A_DIM);
+    return;
+  }
+  const auto [first, count] = event_window(s, static_cast<std::size_t>(r.h));
   int y = r.y;
-  for (std::size_t i = s.events.size() - shown; i < s.events.size(); ++i) {
+  for (std::size_t i = first; i < first + count; ++i) {
     const Event& e = s.events[i];
+    const EventLine l = event_line(s, e, ctx, r.w);
+    const bool selected = s.event_selected == i;
+    const attr_t extra = selected ? A_REVERSE : A_NORMAL;
+    if (selected) put(y, r.x, r.w, std::string(static_cast<std::size_t>(r.w), ' '), A_REVERSE);
     Line line(y++, r.x, r.x + r.w);
-    line.add(event_time(e.t_s, ctx), A_DIM).gap();
-    line.add(std::string(severity_marker(e.severity)) + " " + e.text, severity_attr(e.severity));
+    line.add(l.time, (selected ? A_NORMAL : A_DIM) | extra).add(" ", extra);
+    line.add(l.body, severity_attr(e.severity) | extra);
+    if (l.cut) line.add(">", A_BOLD | extra);
+    line.add(l.tail, A_BOLD | extra);
   }
 }
 
@@ -818,6 +1152,39 @@ std::string fit_footer(const std::string& legend, int width) {
   return legend;
 }
 
+// The main screen's keys in the footer bar; the ones the agent would refuse now are dimmed
+// and out of the bar. To fit: single gaps, then the refused keys without their labels, then
+// the other labels shortened alike.
+void key_footer(int y, int w, const std::vector<KeyHint>& keys) {
+  std::size_t keep = 0, gap = 2;
+  for (const KeyHint& k : keys) keep = std::max(keep, k.label.size());
+  bool refused_labels = true;
+  auto label_of = [&](const KeyHint& k) {
+    return k.available || refused_labels ? k.label.substr(0, keep) : std::string();
+  };
+  auto width = [&] {
+    std::size_t n = 0;
+    for (const KeyHint& k : keys) {
+      const std::size_t label = label_of(k).size();
+      n += k.key.size() + (label > 0 ? 1 + label : 0) + gap;
+    }
+    return static_cast<int>(n) - static_cast<int>(gap);
+  };
+  if (width() > w) gap = 1;
+  if (width() > w) refused_labels = false;
+  while (keep > 1 && width() > w) --keep;
+  put(y, 0, w, std::string(static_cast<std::size_t>(std::max(w, 0)), ' '), A_REVERSE);
+  Line line(y, 0, w);
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const KeyHint& k = keys[i];
+    const attr_t attr = k.available ? A_REVERSE : A_DIM;
+    if (i > 0) line.add(std::string(gap, ' '), A_REVERSE);
+    line.add(k.key, attr | (k.available ? A_BOLD : A_NORMAL));
+    const std::string label = label_of(k);
+    if (!label.empty()) line.add(" " + label, attr);
+  }
+}
+
 void status_and_footer(const Screen& s) {
   const int w = cols(), h = rows();
   if (!s.pending.empty()) {
@@ -830,6 +1197,10 @@ void status_and_footer(const Screen& s) {
   } else if (!s.devices.empty()) {
     put(h - 2, 0, w, "devices: " + s.devices);
   }
+  if (s.overlay == Overlay::kNone && !s.replay && !s.keys.empty()) {
+    key_footer(h - 1, w, s.keys);
+    return;
+  }
   std::string footer = fit_footer(s.footer, w);
   footer.resize(static_cast<std::size_t>(std::max(w, 0)), ' ');
   put(h - 1, 0, w, footer, A_REVERSE);
@@ -837,65 +1208,87 @@ void status_and_footer(const Screen& s) {
 
 // ---- layouts ----------------------------------------------------------------------------------
 
-void wide_layout(const Screen& s, const DrawContext& ctx) {
-  const int w = cols(), body = rows() - 3;  // header, status, footer
+bool relay_band_shown(const Screen& s) {
+  return std::any_of(s.heading_chart.begin(), s.heading_chart.end(),
+                     [](const ChartPoint& p) { return p.band > 0.0; });
+}
+
+// Below the header (`top` rows).
+void wide_layout(const Screen& s, const DrawContext& ctx, int top) {
+  const int w = cols(), body = rows() - top - 2;  // status and footer below
   const int left_w = w / 2, right_w = w - left_w;
   // Left: heading (the rest), rudder, relay. Right: identification, gains, events (the rest).
   const int relay_h = 3, rudder_h = std::clamp(body / 4, 3, 8);
   const int heading_h = body - relay_h - rudder_h;
-  int y = 1;
-  heading_panel(inset(frame({y, 0, heading_h, left_w}, "HEADING  * heading  - reference")), s,
-                ctx);
+  const std::string heading_title = std::string("HEADING  * heading  - reference") +
+                                    (relay_band_shown(s) ? "  . relay band" : "");
+  int y = top;
+  const Rect heading = inset(frame({y, 0, heading_h, left_w}, heading_title));
   y += heading_h;
-  rudder_panel(inset(frame({y, 0, rudder_h, left_w}, "RUDDER")), s, ctx);
+  const Rect rudder = inset(frame({y, 0, rudder_h, left_w}, "RUDDER"));
   y += rudder_h;
   const Rect relay = frame({y, 0, relay_h, left_w}, "RELAY");
-  if (s.have_telemetry && relay.h > 0) relay_line(relay.y, relay.x + 1, relay.w - 2, s, false);
   // Gains as tall as their lines (frame included), leaving the events at least 3.
   const int ident_h = 8;
   const int gains_wanted = static_cast<int>(gains_lines(s, right_w - 4).size()) + 2;
   const int gains_h = std::max(0, std::min(gains_wanted, body - ident_h - 3));
-  ident_lines(inset(frame({1, left_w, ident_h, right_w}, "IDENTIFICATION")), s, false);
-  gains_panel(inset(frame({1 + ident_h, left_w, gains_h, right_w}, "GAINS")), s);
-  events_panel(inset(frame({1 + ident_h + gains_h, left_w, body - ident_h - gains_h, right_w},
-                           "EVENTS")),
-               s, ctx);
+  const Rect ident = inset(frame({top, left_w, ident_h, right_w}, "IDENTIFICATION"));
+  const Rect gains = inset(frame({top + ident_h, left_w, gains_h, right_w}, "GAINS"));
+  const int events_h = body - ident_h - gains_h;
+  const bool cut = events_cut(s, ctx, events_h - 2, right_w - 4);
+  events_panel(
+      inset(frame({top + ident_h + gains_h, left_w, events_h, right_w}, events_title(s, cut))), s,
+      ctx);
+  const DimScope old(s.stale);
+  heading_panel(heading, s, ctx);
+  rudder_panel(rudder, s, ctx);
+  if (s.have_telemetry && relay.h > 0) relay_line(relay.y, relay.x + 1, relay.w - 2, s, false);
+  ident_lines(ident, s, false);
+  gains_panel(gains, s);
 }
 
-void compact_layout(const Screen& s, const DrawContext& ctx) {
+void compact_layout(const Screen& s, const DrawContext& ctx, int top) {
   const int w = cols(), bottom = rows() - 2;  // status and footer below
-  int y = 1;
-  // Fixed lines: heading 1, rudder 1, relay 1, identification 3, gains up to 5; the chart
-  // and the events share what is left.
-  const int fixed = 1 + 1 + 1 + 3 + gains_compact_lines(s, w);
+  int y = top;
+  // Fixed lines: heading 1 (2 with old values), rudder 1, relay 1, identification 3, gains up
+  // to 5; the chart and the events (with their title) share what is left.
+  const int stale_lines = s.stale && s.have_telemetry ? 1 : 0;
+  const int fixed = 1 + stale_lines + 1 + 1 + 3 + gains_compact_lines(s, w);
   const int spare = std::max(0, bottom - y - fixed);
   const int chart_h = spare >= 6 ? spare / 2 : 0;
-  if (!s.have_telemetry) {
-    put(y++, 0, w, "HDG   waiting for telemetry", severity_attr(Severity::kWarning));
-  } else {
-    Line line(y++, 0, w);
-    line.add("HDG   ", A_BOLD).add(heading_numbers(s), A_BOLD).gap().add(s.estimator).gap();
-    const Severity cs = compass_severity(s);
-    line.add(fmt("%scmp %.1fs", cs == Severity::kNormal ? "" : "!", s.compass_age_s),
-             severity_attr(cs));
+  {
+    const DimScope old(s.stale);
+    if (!s.have_telemetry) {
+      put(y++, 0, w, "HDG   waiting for telemetry", severity_attr(Severity::kWarning));
+    } else {
+      Line line(y++, 0, w);
+      line.add("HDG   ", A_BOLD).add(heading_numbers(s), A_BOLD).gap().add(s.estimator).gap();
+      compass_text(line, s);
+    }
+    if (stale_lines > 0) {
+      Line line(y++, 0, w);
+      line.gap(6);
+      stale_text(line, s);
+    }
+    if (chart_h > 0) {
+      heading_chart({y, 0, chart_h, w}, s, ctx);
+      y += chart_h;
+    }
+    if (y < bottom && s.have_telemetry) {
+      put(y, 0, 6, "RUD   ", A_BOLD);
+      rudder_line(y, 6, w - 6, s);
+    }
+    ++y;
+    if (y < bottom && s.have_telemetry) relay_line(y, 0, w, s, true);
+    ++y;
+    ident_lines({y, 0, std::min(3, bottom - y), w}, s, true);
+    y += 3;
+    y = gains_compact(y, bottom, s);
   }
-  if (chart_h > 0) {
-    heading_chart({y, 0, chart_h, w}, s, ctx);
-    y += chart_h;
-  }
-  if (y < bottom && s.have_telemetry) {
-    put(y, 0, 6, "RUD   ", A_BOLD);
-    rudder_line(y, 6, w - 6, s);
-  }
-  ++y;
-  if (y < bottom && s.have_telemetry) relay_line(y, 0, w, s, true);
-  ++y;
-  ident_lines({y, 0, std::min(3, bottom - y), w}, s, true);
-  y += 3;
-  y = gains_compact(y, bottom, s);
   if (y < bottom) {
+    const bool cut = events_cut(s, ctx, bottom - y - 1, w);
     put(y, 0, w, std::string(static_cast<std::size_t>(w), '-'));
-    put(y, 2, 8, " EVENTS ", A_BOLD);
+    put(y, 2, w - 4, " " + events_title(s, cut) + " ", A_BOLD);
     ++y;
   }
   events_panel({y, 0, bottom - y, w}, s, ctx);
@@ -944,13 +1337,19 @@ std::vector<BoxLine> model_choice_rows(const ModelPanel& m, std::size_t cursor, 
   return out;
 }
 
+struct BoxContent {
+  std::vector<BoxLine> head;  // the prompt: always shown
+  std::vector<BoxLine> body;  // help: from overlay_scroll on
+};
+
 // The view-model's prompt says what the keys do; the box adds the form fields and the rows.
-std::vector<BoxLine> overlay_content(const Screen& s) {
-  std::vector<BoxLine> out;
+BoxContent overlay_content(const Screen& s) {
+  BoxContent content;
   if (!s.prompt.empty()) {
-    out.push_back({s.prompt, A_BOLD});
-    out.push_back({""});
+    content.head.push_back({s.prompt, A_BOLD});
+    content.head.push_back({""});
   }
+  std::vector<BoxLine>& out = content.body;
   switch (s.overlay) {
     case Overlay::kNone:
     case Overlay::kHelp:
@@ -996,20 +1395,49 @@ std::vector<BoxLine> overlay_content(const Screen& s) {
       if (!s.overlay_lines.empty()) out.push_back({""});
       break;
   }
-  for (std::size_t i = 0; i < s.overlay_lines.size(); ++i) {
+  const std::size_t first = s.overlay == Overlay::kHelp ? s.overlay_scroll : 0;
+  for (std::size_t i = first; i < s.overlay_lines.size(); ++i) {
     const Severity sev =
         i < s.overlay_severities.size() ? s.overlay_severities[i] : Severity::kNormal;
     out.push_back({marked(sev, s.overlay_lines[i]), severity_attr(sev)});
   }
   while (!out.empty() && out.back().text.empty()) out.pop_back();
-  return out;
+  if (out.empty()) {
+    while (!content.head.empty() && content.head.back().text.empty()) content.head.pop_back();
+  }
+  return content;
 }
 
 // Lines longer than `width` broken at spaces (or hard when a word is longer).
+// Continuation lines keep the line's indent: its leading spaces, or the column of the text
+// after a key column ("x      abort ...").
+std::size_t hanging_indent(const std::string& text) {
+  std::size_t indent = text.find_first_not_of(' ');
+  if (indent == std::string::npos) return 0;
+  const std::size_t gap = text.find("  ", indent);
+  if (gap != std::string::npos && gap - indent <= 8) {
+    const std::size_t after = text.find_first_not_of(' ', gap);
+    if (after != std::string::npos) indent = after;
+  }
+  return indent;
+}
+
 std::vector<BoxLine> wrap(const std::vector<BoxLine>& lines, std::size_t width) {
   std::vector<BoxLine> out;
   for (const BoxLine& l : lines) {
-    for (std::string& part : wrap_text(l.text, width)) out.push_back({std::move(part), l.attr});
+    if (l.text.size() <= width) {
+      out.push_back(l);
+      continue;
+    }
+    std::size_t indent = hanging_indent(l.text);
+    if (indent * 2 > width) indent = 0;
+    const std::vector<std::string> first = wrap_text(l.text, width);
+    out.push_back({first.front(), l.attr});
+    std::string rest = l.text.substr(std::min(l.text.size(), first.front().size()));
+    rest.erase(0, std::min(rest.size(), rest.find_first_not_of(' ')));
+    for (std::string& part : wrap_text(rest, width - indent)) {
+      out.push_back({std::string(indent, ' ') + part, l.attr});
+    }
   }
   return out;
 }
@@ -1048,10 +1476,24 @@ const char* overlay_title(Overlay o) {
   return "";
 }
 
+// A centred box: the prompt, then the lines wrapped to the box, never cut at the side. When
+// they are more than the screen holds, "more above" / "more below" say so (help scrolls).
 void overlay(const Screen& s) {
   if (s.overlay == Overlay::kNone) return;
-  const std::vector<BoxLine> content =
-      wrap(overlay_content(s), static_cast<std::size_t>(std::max(10, cols() - 6)));
+  const auto wrap_w = static_cast<std::size_t>(std::max(10, cols() - 6));
+  const BoxContent parts = overlay_content(s);
+  std::vector<BoxLine> content = wrap(parts.head, wrap_w);
+  std::vector<BoxLine> body = wrap(parts.body, wrap_w);
+  const int inner = std::max(1, rows() - 4);
+  const bool above = s.overlay == Overlay::kHelp && s.overlay_scroll > 0;
+  if (above) content.push_back({"-- more above (Up) --", A_BOLD});
+  const int room = std::max(1, inner - static_cast<int>(content.size()));
+  if (static_cast<int>(body.size()) > room) {
+    body.resize(static_cast<std::size_t>(std::max(0, room - 1)));
+    body.push_back(
+        {s.overlay == Overlay::kHelp ? "-- more below (Down) --" : "-- more below --", A_BOLD});
+  }
+  content.insert(content.end(), body.begin(), body.end());
   int width = 24;
   for (const BoxLine& l : content) width = std::max(width, static_cast<int>(l.text.size()));
   const int w = std::min(width + 4, cols() - 2);
@@ -1081,23 +1523,35 @@ bool init_colors() {
   return true;
 }
 
+void ring_new_alarms(const Screen& s, const DrawContext& ctx) {
+  static std::uint64_t rung = 0;                       // alarms_raised when the bell last rang
+  if (s.alarms_raised < rung) rung = s.alarms_raised;  // a new view-model
+  if (s.alarms_raised == rung) return;
+  rung = s.alarms_raised;
+  if (!ctx.bell) return;
+  if (beep() == ERR) flash();
+}
+
 void draw_screen(const Screen& s, const DrawContext& ctx) {
   erase();
   if (rows() < 12 || cols() < 40) {
     put(0, 0, cols(), "helmtune-ground: terminal too small", A_BOLD);
-    put(1, 0, cols(), s.mode + " " + link_text(s.link));
+    std::string line = s.mode + " " + link_text(s.link);
+    for (const Alarm& a : s.alarms) line += "  !! " + a.name;
+    put(1, 0, cols(), line, severity_attr(s.alarms.empty() ? Severity::kNormal : Severity::kAlarm));
   } else {
-    header(s, ctx);
+    const int top = header(s, ctx);
     if (cols() >= 120 && rows() >= 30) {
-      wide_layout(s, ctx);
+      wide_layout(s, ctx, top);
     } else {
-      compact_layout(s, ctx);
+      compact_layout(s, ctx, top);
     }
     status_and_footer(s);
     overlay(s);
   }
   wnoutrefresh(stdscr);
   doupdate();
+  ring_new_alarms(s, ctx);
 }
 
 }  // namespace helmtune::ground

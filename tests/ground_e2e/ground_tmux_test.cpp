@@ -6,6 +6,8 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -80,6 +82,104 @@ std::optional<unsigned> pending_proposal(const std::string& screen) {
     return static_cast<unsigned>(std::stoul(m[1].str()));
   }
   return std::nullopt;
+}
+
+// The SGR parameters in force at byte `at` of a line captured with escapes (capture-pane -e):
+// every parameter since the last reset.
+std::vector<int> sgr_at(const std::string& line, std::size_t at) {
+  std::vector<int> params;
+  const std::regex sgr("\x1b\\[([0-9;]*)m");
+  for (auto it = std::sregex_iterator(line.begin(), line.end(), sgr); it != std::sregex_iterator();
+       ++it) {
+    if (static_cast<std::size_t>(it->position()) >= at) break;
+    const std::string list = (*it)[1].str();
+    if (list.empty()) params.clear();
+    std::istringstream in(list);
+    for (std::string p; std::getline(in, p, ';');) {
+      const int v = p.empty() ? 0 : std::stoi(p);
+      if (v == 0) {
+        params.clear();
+      } else {
+        params.push_back(v);
+      }
+    }
+  }
+  return params;
+}
+
+bool has(const std::vector<int>& params, int v) {
+  return std::find(params.begin(), params.end(), v) != params.end();
+}
+
+// A colour among SGR parameters: foreground or background 30-38, 40-48, 90-97, 100-107;
+// 39 and 49 are the terminal's default colours.
+bool has_colour(const std::vector<int>& params) {
+  return std::any_of(params.begin(), params.end(), [](int v) {
+    return (v >= 30 && v <= 38) || (v >= 40 && v <= 48) || (v >= 90 && v <= 97) ||
+           (v >= 100 && v <= 107);
+  });
+}
+
+// Any colour set anywhere in a captured line.
+bool any_colour(const std::string& line) {
+  const std::regex sgr("\x1b\\[([0-9;]*)m");
+  for (auto it = std::sregex_iterator(line.begin(), line.end(), sgr); it != std::sregex_iterator();
+       ++it) {
+    std::vector<int> params;
+    std::istringstream in((*it)[1].str());
+    for (std::string p; std::getline(in, p, ';');) params.push_back(p.empty() ? 0 : std::stoi(p));
+    if (has_colour(params)) return true;
+  }
+  return false;
+}
+
+// The rudder value of the rudder line: "-35 [---|==#--] +35  +10.0 deg".
+std::optional<double> rudder_value(const std::string& screen) {
+  std::smatch m;
+  if (std::regex_search(screen, m, std::regex(R"(\] \+\d+\s+([-+]\d+\.\d) deg)"))) {
+    return std::stod(m[1].str());
+  }
+  return std::nullopt;
+}
+
+// The heading line's figures: heading, reference, error [deg].
+std::optional<std::array<double, 3>> heading_figures(const std::string& screen) {
+  std::smatch m;
+  const std::regex figures(R"((\d+\.\d) ref\s+(\d+\.\d) err\s+([-+]\d+\.\d))");
+  if (!std::regex_search(screen, m, figures)) return std::nullopt;
+  return std::array<double, 3>{std::stod(m[1].str()), std::stod(m[2].str()), std::stod(m[3].str())};
+}
+
+// The heading chart's axis labels, top to bottom ("355.0 :").
+std::vector<double> heading_labels(const std::string& screen) {
+  std::vector<double> out;
+  const std::regex label(R"((?:^|[^\d.])(\d{1,3}\.\d) :)");
+  for (const std::string& line : lines_of(screen)) {
+    std::smatch m;
+    if (std::regex_search(line, m, label)) out.push_back(std::stod(m[1].str()));
+  }
+  return out;
+}
+
+double wrap180(double deg) {
+  double v = std::fmod(deg + 180.0, 360.0);
+  if (v < 0.0) v += 360.0;
+  return v - 180.0;
+}
+
+// The text inside the overlay box's side frames ("│ text │"), lines joined by one space.
+std::string box_text(const std::string& screen) {
+  const std::string side = "\xe2\x94\x82";  // U+2502
+  std::string out;
+  for (const std::string& line : lines_of(screen)) {
+    const std::size_t a = line.find(side), b = line.rfind(side);
+    if (a == std::string::npos || b == a) continue;
+    std::string inner = line.substr(a + side.size(), b - a - side.size());
+    const std::size_t first = inner.find_first_not_of(' '), last = inner.find_last_not_of(' ');
+    if (first == std::string::npos) continue;
+    out += (out.empty() ? "" : " ") + inner.substr(first, last - first + 1);
+  }
+  return out;
 }
 
 class GroundE2e : public ::testing::Test {
@@ -174,10 +274,26 @@ class GroundE2e : public ::testing::Test {
 
   void choose_the_corrected_model(int columns, int rows);
 
+  // The agent's configuration as written in SetUp, changed by `edit`.
+  void edit_config(const std::function<void(nlohmann::json&)>& edit) {
+    std::ifstream in(config_path_);
+    nlohmann::json config = nlohmann::json::parse(in);
+    edit(config);
+    std::ofstream(config_path_) << config.dump(2);
+  }
+
+  // The pane with its colours and attributes as SGR escapes.
+  std::string escaped_screen() {
+    return ts::run("tmux -L " + quote(socket_) + " -f /dev/null capture-pane -e -p -t gs " +
+                   "2>/dev/null")
+        .out;
+  }
+
   ts::ScratchDir scratch_{"helmtune-ground-e2e"};
   const fs::path dir_ = scratch_.path();
   const std::string vehicle_ = "gse2e" + std::to_string(getpid());
-  ts::TmuxSession tmux_{"helmtune-ground-e2e-" + std::to_string(getpid())};
+  const std::string socket_ = "helmtune-ground-e2e-" + std::to_string(getpid());
+  ts::TmuxSession tmux_{socket_};
   std::string config_path_;
   ts::ChildProcess agent_;
 };
@@ -301,17 +417,164 @@ TEST_F(GroundE2e, RejectionKeepsTheActiveGains) {
   EXPECT_NE(s->find("active from config"), std::string::npos);
 }
 
-// Also the monochrome path: NO_COLOR set.
+// Also the monochrome path: NO_COLOR set on a colour terminal. No colour code reaches the
+// screen; the alarm reads from its "!!" marker and reverse video.
 TEST_F(GroundE2e, KilledAgentShowsTheLinkLost) {
   start_agent();
-  start_ground("NO_COLOR=1");
+  start_ground("TERM=xterm-256color NO_COLOR=1");
   ASSERT_TRUE(tmux_.wait_for_text("LINK OK", 60s)) << "no telemetry on the screen";
   agent_.stop(SIGKILL);
   const auto killed = Clock::now();
   const auto s = tmux_.wait_for_text(
-      "LINK LOST", std::chrono::milliseconds(static_cast<int>((kLinkTimeoutS + 2.0) * 1000)));
+      "!! LINK LOST", std::chrono::milliseconds(static_cast<int>((kLinkTimeoutS + 2.0) * 1000)));
   ASSERT_TRUE(s) << "the link is not shown LOST within " << kLinkTimeoutS + 2.0 << " s";
   EXPECT_GE(std::chrono::duration<double>(Clock::now() - killed).count(), kLinkTimeoutS - 0.5);
+  const std::string escaped = escaped_screen();
+  const std::string header = lines_of(escaped).at(0);
+  const std::size_t at = header.find("!! LINK LOST");
+  ASSERT_NE(at, std::string::npos) << "the alarm is not in the header";
+  EXPECT_TRUE(has(sgr_at(header, at), 7)) << "the alarm is not in reverse video";
+  for (const std::string& line : lines_of(escaped)) {
+    EXPECT_FALSE(any_colour(line)) << "a colour with NO_COLOR: " << line;
+  }
+}
+
+// With colour: the alarm in red, reverse; the values, now old, dimmed and said to be old.
+TEST_F(GroundE2e, AlarmIsInColourAndOldValuesDimmed) {
+  start_agent();
+  start_ground("TERM=xterm-256color");
+  ASSERT_TRUE(tmux_.wait_for_text("LINK OK", 60s)) << "no telemetry on the screen";
+  agent_.stop(SIGKILL);
+  ASSERT_TRUE(tmux_.wait_for_all({"!! LINK LOST", "s old (LINK LOST)"}, 10s))
+      << "no LINK LOST alarm, or the values are not said to be old";
+  std::optional<std::string> header, numbers;
+  std::size_t alarm_at = 0, numbers_at = 0;
+  ASSERT_TRUE(tmux_.wait_for(
+      [&](const std::string&) {
+        for (const std::string& line : lines_of(escaped_screen())) {
+          if (!header && (alarm_at = line.find("LINK LOST")) != std::string::npos) header = line;
+          if (!numbers && (numbers_at = line.find(" ref ")) != std::string::npos) numbers = line;
+        }
+        return header && numbers;
+      },
+      5s));
+  const std::vector<int> alarm = sgr_at(*header, alarm_at);
+  EXPECT_TRUE(has(alarm, 31) || has(alarm, 91)) << "the alarm is not red: " << *header;
+  EXPECT_TRUE(has(alarm, 7)) << "the alarm is not in reverse video";
+  const std::vector<int> old = sgr_at(*numbers, numbers_at);
+  EXPECT_TRUE(has(old, 2)) << "old heading values not dimmed: " << *numbers;
+  EXPECT_FALSE(has(old, 1)) << "old heading values still bold: " << *numbers;
+}
+
+// The heading chart over north: from 350 to 10 deg the axis reads in order, one step apart
+// modulo 360, within 30 deg of each other; the time axis below it ends with "now".
+TEST_F(GroundE2e, HeadingChartReadsInOrderAcrossNorth) {
+  edit_config([](nlohmann::json& c) {
+    c["simulation"]["initial_heading_deg"] = 350.0;
+    c["simulation"]["truth"]["bias_torque_v_rad"] = 0.0;  // no drift while idle
+  });
+  start_agent();
+  start_ground();
+  ASSERT_TRUE(tmux_.wait_for_text("LINK OK", 60s)) << "no telemetry on the screen";
+  tmux_.keys("h");
+  ASSERT_TRUE(tmux_.wait_for_text("SET HEADING", 10s)) << "no heading form";
+  tmux_.type("10");
+  tmux_.keys("Enter");
+  const auto s = tmux_.wait_for(
+      [](const std::string& x) {
+        const auto f = heading_figures(x);
+        return f && (*f)[1] == 10.0 && std::abs((*f)[2]) < 1.0;
+      },
+      20s);
+  ASSERT_TRUE(s) << "the boat did not come to 10 deg";
+  const std::vector<double> labels = heading_labels(*s);
+  ASSERT_GE(labels.size(), 3u) << "too few heading labels";
+  const double step = wrap180(labels[1] - labels[0]);
+  EXPECT_LT(step, 0.0) << "labels do not fall from top to bottom";
+  bool west = false, east = false;
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    if (i > 0) {
+      EXPECT_NEAR(wrap180(labels[i] - labels[i - 1]), step, 1e-9) << "label " << i;
+    }
+    EXPECT_LE(std::abs(wrap180(labels[i] - labels[0])), 30.0) << "label " << labels[i];
+    west = west || labels[i] > 300.0;
+    east = east || labels[i] < 60.0;
+  }
+  EXPECT_TRUE(west && east) << "the axis does not span north";
+  EXPECT_TRUE(has_line_with(*s, {"-180 s", "-90 s", "now"})) << "no time axis";
+}
+
+// A refusal longer than the event panel: cut with ">" on the main screen, the title offers the
+// full text, which the detail view (Up, Enter) shows whole, wrapped.
+TEST_F(GroundE2e, LongRefusalIsReadInTheDetailView) {
+  start_agent();
+  start_ground({}, 80, 24);
+  ASSERT_TRUE(tmux_.wait_for_text("LINK OK", 60s)) << "no telemetry on the screen";
+  tmux_.keys("e");
+  ASSERT_TRUE(tmux_.wait_for_text("START EXPERIMENT", 10s)) << "no experiment form";
+  tmux_.keys("BSpace BSpace");
+  tmux_.type("50");
+  tmux_.keys("Enter");
+  const std::string reason = "relay_rudder must be in (0, 35.0 deg] (the rudder limit), got 50 deg";
+  const auto cut = tmux_.wait_for(
+      [](const std::string& x) {
+        for (const std::string& line : lines_of(x)) {
+          const std::size_t end = line.find_last_not_of(' ');
+          if (line.find("rejected") != std::string::npos &&
+              line.find("relay_rudder") != std::string::npos && end != std::string::npos &&
+              line[end] == '>') {
+            return true;
+          }
+        }
+        return false;
+      },
+      15s);
+  ASSERT_TRUE(cut) << "no refusal cut with '>' on the main screen";
+  EXPECT_NE(cut->find("Enter: full text"), std::string::npos);
+  EXPECT_EQ(cut->find(reason), std::string::npos) << "the line was not cut";
+  tmux_.keys("Up");
+  tmux_.keys("Enter");
+  // Newer events may have come after the refusal: older ones are Up in the detail view.
+  std::optional<std::string> detail;
+  for (int i = 0; i < 6 && !detail; ++i) {
+    detail = tmux_.wait_for(
+        [&](const std::string& x) {
+          return x.find("EVENT") != std::string::npos &&
+                 box_text(x).find(reason) != std::string::npos;
+        },
+        2s);
+    if (!detail) tmux_.keys("Up");
+  }
+  ASSERT_TRUE(detail) << "the full refusal is not in the detail view";
+}
+
+// ABORT in MANUAL: the agent holds the heading the boat has now and the rudder comes back.
+TEST_F(GroundE2e, AbortInManualHoldsTheHeading) {
+  start_agent();
+  start_ground();
+  ASSERT_TRUE(tmux_.wait_for_text("LINK OK", 60s)) << "no telemetry on the screen";
+  tmux_.keys("m");
+  ASSERT_TRUE(tmux_.wait_for_text("MANUAL RUDDER", 10s)) << "no manual rudder form";
+  tmux_.type("10");
+  tmux_.keys("Enter");
+  ASSERT_TRUE(tmux_.wait_for(
+      [](const std::string& x) {
+        const auto r = rudder_value(x);
+        return x.find(" MANUAL ") != std::string::npos && r && *r == 10.0;
+      },
+      15s))
+      << "the rudder did not go to +10 deg in MANUAL";
+  tmux_.keys("x");
+  const auto held = tmux_.wait_for(
+      [](const std::string& x) {
+        const auto r = rudder_value(x);
+        const auto f = heading_figures(x);
+        return x.find(" HEADING_HOLD ") != std::string::npos && r && std::abs(*r) <= 4.0 && f &&
+               std::abs((*f)[2]) < 5.0;
+      },
+      20s);
+  ASSERT_TRUE(held) << "no HEADING_HOLD with the rudder back near 0 after ABORT";
+  EXPECT_TRUE(has_line_with(*held, {"accepted ABORT"}));
 }
 
 }  // namespace
