@@ -384,6 +384,7 @@ msg::AgentLimits to_msg(const AgentLimits& l, const std::string& vehicle_id,
   m.heading_hold_link_loss(to_string(l.heading_hold_link_loss));
   m.control_rate_hz(l.control_rate_hz);
   m.compass_stale_s(l.compass_stale_s);
+  m.command_max_age_s(l.command_max_age_s);
   return m;
 }
 

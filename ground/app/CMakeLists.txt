@@ -5,18 +5,16 @@
 set(CURSES_NEED_WIDE TRUE)
 find_package(Curses REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(nlohmann_json 3.11 REQUIRED)
 
 # helmtune_ground_app: everything but the command line, compiled once for the program and
 # the tests. ncurses stays private: no header here includes it.
-add_library(helmtune_ground_app STATIC agent_config.cpp dds_adapter.cpp front_end.cpp
-                                       replay.cpp replayer.cpp screen_draw.cpp station.cpp
-                                       terminal.cpp)
+add_library(helmtune_ground_app STATIC dds_adapter.cpp front_end.cpp replay.cpp replayer.cpp
+                                       screen_draw.cpp station.cpp terminal.cpp)
 target_include_directories(helmtune_ground_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            PRIVATE ${CURSES_INCLUDE_DIRS})
 target_link_libraries(helmtune_ground_app PUBLIC helmtune_ground_core helmtune_transport
                       helmtune_recording
-                      PRIVATE ${CURSES_LIBRARIES} nlohmann_json::nlohmann_json helmtune_warnings)
+                      PRIVATE ${CURSES_LIBRARIES} helmtune_warnings)
 
 add_executable(helmtune-ground ground_main.cpp)
 target_link_libraries(helmtune-ground PRIVATE helmtune_ground_app CLI11::CLI11 helmtune_warnings)

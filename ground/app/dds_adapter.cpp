@@ -392,6 +392,7 @@ AgentLimits from_msg(const msg::AgentLimits& m) {
   l.heading_hold_link_loss = m.heading_hold_link_loss();
   l.control_rate_hz = m.control_rate_hz();
   l.compass_stale_s = m.compass_stale_s();
+  l.command_max_age_s = m.command_max_age_s();
   return l;
 }
 
@@ -412,6 +413,23 @@ msg::Heartbeat to_msg(const HeartbeatOut& h, const std::string& sender, std::uin
   m.session(session);
   m.stamp_ns(stamp_ns);
   return m;
+}
+
+CommandOut from_msg(const msg::Command& m) {
+  CommandOut c;
+  c.vehicle_id = m.vehicle_id();
+  c.command_id = m.command_id();
+  c.kind = from_msg(m.kind());
+  c.heading_rad = m.heading_rad();
+  c.rudder_rad = m.rudder_rad();
+  c.proposal_id = m.proposal_id();
+  c.estimator = from_msg(m.estimator());
+  c.model_method = from_msg(m.model_method());
+  c.relay_rudder_rad = m.relay_rudder_rad();
+  c.hysteresis_rad = m.hysteresis_rad();
+  c.half_periods_required = m.half_periods_required();
+  c.time_limit_s = m.time_limit_s();
+  return c;
 }
 
 msg::Command to_msg(const CommandOut& c, const std::string& sender, std::uint64_t session,

@@ -40,6 +40,8 @@ AgentLimits from_msg(const msg::AgentLimits& m);
 
 // The command on the wire; parameters the view-model does not set (spread threshold, safety
 // band) are 0, the agent's configured default. stamp_ns: CLOCK_MONOTONIC when first sent.
+// A recorded command, for the replay's event log (sender and session are the message's).
+CommandOut from_msg(const msg::Command& m);
 msg::Command to_msg(const CommandOut& c, const std::string& sender, std::uint64_t session,
                     std::int64_t stamp_ns);
 msg::Heartbeat to_msg(const HeartbeatOut& h, const std::string& sender, std::uint64_t session,

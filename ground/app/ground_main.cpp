@@ -15,7 +15,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include "agent_config.hpp"
 #include "front_end.hpp"
 #include "helmtune/ground/view_model.hpp"
 #include "helmtune/recording/recorder.hpp"
@@ -46,8 +45,8 @@ struct Options {
   int domain = -1;
   std::string vehicle;
   std::string sender;
-  std::string config_file;
   double link_timeout_s = 3.0;
+  bool bell = true;
   bool record = false;
   std::string record_dir = "logs";
   std::string replay_file;
@@ -62,8 +61,8 @@ int run(int argc, char** argv) {
   app.add_option("--vehicle", options.vehicle, "vehicle to show first (default: the first seen)");
   app.add_option("--sender", options.sender,
                  "the station's name in commands (default: ground-<hostname>-<pid>)");
-  app.add_option("--config", options.config_file,
-                 "agent configuration (JSON) to prefill the experiment form from");
+  app.add_flag("--bell,!--no-bell", options.bell,
+               "beep (or flash) on each new alarm: LINK LOST, FAILSAFE, ... (default: on)");
   app.add_option("--link-timeout", options.link_timeout_s,
                  "telemetry older than this shows the link as LOST [s]")
       ->check(CLI::PositiveNumber);
@@ -90,14 +89,6 @@ int run(int argc, char** argv) {
   // them for repeats of a previous run's with the same sender name.
   config.session = random_session();
   config.stale_after_s = std::min(config.stale_after_s, options.link_timeout_s / 2.0);
-  if (!options.config_file.empty()) {
-    try {
-      read_agent_config(options.config_file, config);
-    } catch (const std::exception& e) {
-      std::cerr << "helmtune-ground: " << e.what() << "\n";
-      return kExitUsage;
-    }
-  }
   if (!options.replay_file.empty()) {
     config.replay = true;
     stop_on_signals();
@@ -137,6 +128,7 @@ int run(int argc, char** argv) {
     StationOptions station_options;
     station_options.domain_id = options.domain;
     station_options.vehicle = options.vehicle;
+    station_options.bell = options.bell;
     Station station(station_options, std::move(config), std::move(recorder));
     return station.run();
   } catch (const std::exception& e) {

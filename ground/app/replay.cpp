@@ -24,7 +24,9 @@ bool decode(const mcap::Message& raw, ReplayMessage& out) {
   T m;
   if (!transport::from_cdr(raw.data.data(), raw.data.size(), m)) return false;
   out.vehicle = m.vehicle_id();
-  if constexpr (!std::is_same_v<T, msg::Command> && !std::is_same_v<T, msg::Heartbeat>) {
+  if constexpr (std::is_same_v<T, msg::Command>) {
+    out.payload = RecordedCommand{m.sender(), from_msg(m)};
+  } else if constexpr (!std::is_same_v<T, msg::Heartbeat>) {
     out.payload = from_msg(m);
   }
   return true;
@@ -48,7 +50,10 @@ struct Feeder {
   ViewModel& vm;
   const std::string& vehicle;
   double now_s;
-  void operator()(std::monostate /*command*/) const {}
+  void operator()(std::monostate /*heartbeat*/) const {}
+  void operator()(const RecordedCommand& c) const {
+    vm.on_recorded_command(vehicle, c.sender, c.command, now_s);
+  }
   void operator()(const Telemetry& t) const { vm.on_telemetry(vehicle, t, now_s); }
   void operator()(const Identification& s) const { vm.on_identification(vehicle, s, now_s); }
   void operator()(const Proposal& p) const { vm.on_proposal(vehicle, p, now_s); }

@@ -15,13 +15,19 @@
 
 namespace helmtune::ground {
 
-// One recorded message, converted to the view-model's struct. Commands carry nothing the
+// A command as recorded, with the station that sent it.
+struct RecordedCommand {
+  std::string sender;
+  CommandOut command;
+};
+
+// One recorded message, converted to the view-model's struct. Heartbeats carry nothing the
 // view-model takes (std::monostate) but still count as positions.
 struct ReplayMessage {
   std::uint64_t log_time_ns = 0;
   std::string vehicle;
   std::variant<std::monostate, Telemetry, Identification, Proposal, ActiveGains, Ack,
-               AgentStatus, AgentEvent, AgentLimits>
+               AgentStatus, AgentEvent, AgentLimits, RecordedCommand>
       payload;
 };
 

@@ -50,6 +50,7 @@ int Replayer::run() {
     ctx.now_s = now;
     ctx.chart_window_s = window_s_;
     ctx.wall_minus_mono_s = 0.0;  // log time is wall-clock time
+    ctx.bell = false;             // a recording's alarms are read, not rung
     ctx.clock = clock_text(static_cast<std::time_t>(now));
     draw_screen(s, ctx);
     wait_for_next_frame(next_frame);

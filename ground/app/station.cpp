@@ -31,6 +31,7 @@ Station::Station(const StationOptions& options, ViewModelConfig config,
       session_(config.session),
       preselect_(options.vehicle),
       window_s_(config.chart_window_s),
+      bell_(options.bell),
       node_(make_node(options)),
       telemetry_(node_),
       identification_(node_),
@@ -39,6 +40,7 @@ Station::Station(const StationOptions& options, ViewModelConfig config,
       acks_(node_),
       status_(node_),
       events_r_(node_),
+      limits_(node_),
       commands_(node_),
       heartbeats_(node_),
       recorder_(std::move(recorder)),
@@ -77,6 +79,7 @@ int Station::run() {
     ctx.chart_window_s = window_s_;
     ctx.wall_minus_mono_s = wall_minus_mono_s();
     ctx.clock = clock_text();
+    ctx.bell = bell_;
     draw_screen(s, ctx);
     wait_for_next_frame(next_frame);
   }
@@ -125,6 +128,14 @@ void Station::drain(double now) {
   for (const auto& m : status_.take_all()) {
     record(m);
     if (admit(m.vehicle_id())) vm_.on_status(m.vehicle_id(), from_msg(m), now);
+  }
+  for (const auto& m : limits_.take_all()) {
+    record(m);
+    if (!admit(m.vehicle_id())) continue;
+    vm_.on_limits(m.vehicle_id(), from_msg(m), now);
+    // Resending beyond the agent's command age limit is useless: it refuses the command as
+    // expired; the station says "not delivered" at that age instead.
+    if (m.command_max_age_s() > 0.0) resender_.set_resend_for_s(m.command_max_age_s());
   }
   for (const auto& m : events_r_.take_all()) {
     record(m);

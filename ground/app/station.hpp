@@ -21,6 +21,7 @@ class Terminal;
 struct StationOptions {
   int domain_id = 0;
   std::string vehicle;  // shown first; empty: the first seen
+  bool bell = true;     // beep (or flash) on each new alarm
 };
 
 class Station {
@@ -49,6 +50,7 @@ class Station {
   std::string preselect_;
   bool preselect_seen_ = false;
   double window_s_;
+  bool bell_;
   transport::Node node_;
   transport::Reader<msg::Telemetry> telemetry_;
   transport::Reader<msg::IdentificationStatus> identification_;
@@ -57,6 +59,7 @@ class Station {
   transport::Reader<msg::CommandAck> acks_;
   transport::Reader<msg::AgentStatus> status_;
   transport::Reader<msg::AgentEvent> events_r_;
+  transport::Reader<msg::AgentLimits> limits_;
   transport::Writer<msg::Command> commands_;
   transport::Writer<msg::Heartbeat> heartbeats_;
   std::unique_ptr<recording::Recorder> recorder_;

@@ -417,6 +417,7 @@ void fields(const msg::AgentLimits& m, Row& r) {
   r.add("heading_hold_link_loss", m.heading_hold_link_loss());
   r.add("control_rate_hz", m.control_rate_hz());
   r.add("compass_stale_s", m.compass_stale_s());
+  r.add("command_max_age_s", m.command_max_age_s());
 }
 
 std::string_view topic_of(transport::MessageType type) {

@@ -673,7 +673,8 @@ std::string format_line(const msg::AgentLimits& m) {
       .add("manual_link_loss", quote_value(m.manual_link_loss()))
       .add("heading_hold_link_loss", quote_value(m.heading_hold_link_loss()))
       .add("rate_hz", general(m.control_rate_hz()))
-      .add("compass_stale_s", fixed(m.compass_stale_s(), 2));
+      .add("compass_stale_s", fixed(m.compass_stale_s(), 2))
+      .add("command_max_age_s", fixed(m.command_max_age_s(), 1));
   return line.str();
 }
 
@@ -882,7 +883,8 @@ std::string format_json(const msg::AgentLimits& m) {
               {"manual_link_loss", m.manual_link_loss()},
               {"heading_hold_link_loss", m.heading_hold_link_loss()},
               {"control_rate_hz", m.control_rate_hz()},
-              {"compass_stale_s", m.compass_stale_s()}}
+              {"compass_stale_s", m.compass_stale_s()},
+              {"command_max_age_s", m.command_max_age_s()}}
       .dump();
 }
 

@@ -473,7 +473,7 @@ TEST_F(AgentFixture, CommandOlderThanTheAgeLimitIsExpired) {
   const auto ack = client.send_as_is(stale);
   ASSERT_TRUE(ack.has_value()) << agent_log();
   EXPECT_EQ(ack->result(), msg::RESULT_EXPIRED) << ack->reason();
-  EXPECT_NE(ack->reason().find("beyond the limit of 5 s"), std::string::npos) << ack->reason();
+  EXPECT_NE(ack->reason().find("beyond the limit of 3 s"), std::string::npos) << ack->reason();
   // Telemetry well after the refusal still holds the first heading.
   const double after = client.wait_for(client.telemetry_r, [](auto&) { return true; }, 5s)
                            .value_or(msg::Telemetry{})

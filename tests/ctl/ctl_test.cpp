@@ -623,6 +623,7 @@ msg::AgentLimits make_limits(const std::string& vehicle) {
   l.heading_hold_link_loss("continue");
   l.control_rate_hz(8.0);
   l.compass_stale_s(2.0);
+  l.command_max_age_s(3.0);
   return l;
 }
 
@@ -634,7 +635,8 @@ TEST(CtlFormat, LimitsLineAndJson) {
             "hysteresis_range_deg=[1.50,60.00) half_periods=5 half_periods_range=[2,50] "
             "time_limit_s=300.0 time_limit_range_s=[30.0,3600.0] validation_step_deg=30.00 "
             "link_timeout_s=10.0 manual_link_loss=\"heading_hold\" "
-            "heading_hold_link_loss=\"continue\" rate_hz=8 compass_stale_s=2.00");
+            "heading_hold_link_loss=\"continue\" rate_hz=8 compass_stale_s=2.00 "
+            "command_max_age_s=3.0");
   const nlohmann::json j = nlohmann::json::parse(format_json(l));
   EXPECT_EQ(j["topic"], "limits");
   EXPECT_EQ(j["vehicle_id"], "charlie");
@@ -653,7 +655,8 @@ TEST(CtlFormat, LimitsLineAndJson) {
   EXPECT_EQ(j["heading_hold_link_loss"], "continue");
   EXPECT_DOUBLE_EQ(j["control_rate_hz"].get<double>(), 8.0);
   EXPECT_DOUBLE_EQ(j["compass_stale_s"].get<double>(), 2.0);
-  EXPECT_EQ(j.size(), 23U);  // the topic and every IDL field
+  EXPECT_DOUBLE_EQ(j["command_max_age_s"].get<double>(), 3.0);
+  EXPECT_EQ(j.size(), 24U);  // the topic and every IDL field
 }
 
 // Answers commands for `vehicle` as helmtune-agent would: SET_HEADING is accepted below

@@ -2153,10 +2153,17 @@ TEST(ViewModelReplay, RecordedCommandsAndEveryStationsAcksAreEvents) {
   c.kind = CommandKind::kSetHeading;
   c.heading_rad = 45.0 * kDeg;
   vm.on_recorded_command("usv1", "ground-deck-12", c, 1.0);
+  vm.on_recorded_command("usv1", "ground-deck-12", c, 1.5);  // a resend, recorded too
   vm.on_ack("usv1", {4, "ground-deck-12", 99, CommandKind::kSetHeading, AckResult::kRejected,
                      "mode is IDLE"},
             1.1);
-  const Screen s = vm.screen(1.2);
+  vm.on_ack("usv1", {4, "ground-deck-12", 99, CommandKind::kSetHeading, AckResult::kRejected,
+                     "mode is IDLE"},
+            1.6);  // the answer to the resend
+  const Screen s = vm.screen(1.7);
+  EXPECT_EQ(std::count_if(s.events.begin(), s.events.end(),
+                          [](const Event& e) { return e.text.find("(#4)") != std::string::npos; }),
+            2);
   const Event* sent = find_event(s, "ground-deck-12 sent SET_HEADING 45.0 deg (#4)");
   ASSERT_NE(sent, nullptr);
   const Event* ack = find_event(s, "agent rejected SET_HEADING of ground-deck-12 (#4): mode is IDLE");
@@ -2212,6 +2219,115 @@ TEST_F(ViewModelTest, ACommandGivenUpIsNotDeliveredAndALostLinkWarnsFirst) {
   s = vm_.screen(7.0);
   EXPECT_TRUE(has_event(s, "the link to usv1 is LOST (7 s)"));
   EXPECT_EQ(s.overlay, Overlay::kHeadingForm);
+}
+
+namespace trust {
+// The shipped boat's limits (config/charlie.json), as the agent publishes them.
+AgentLimits charlie_limits() {
+  AgentLimits l;
+  l.rudder_max_rad = 35.0 * kDeg;
+  l.safety_band_rad = 60.0 * kDeg;
+  l.relay_default_rad = 25.0 * kDeg;
+  l.relay_min_rad = 0.0;
+  l.relay_max_rad = 35.0 * kDeg;
+  l.hysteresis_default_rad = 10.0 * kDeg;
+  l.hysteresis_min_rad = 1.5 * kDeg;
+  l.hysteresis_max_rad = 60.0 * kDeg;
+  l.half_periods_default = 5;
+  l.half_periods_min = 2;
+  l.half_periods_max = 50;
+  l.time_limit_default_s = 300.0;
+  l.time_limit_min_s = 30.0;
+  l.time_limit_max_s = 3600.0;
+  l.command_max_age_s = 3.0;
+  return l;
+}
+
+void retype(ViewModel& vm, std::size_t field, const std::string& text) {
+  // Down (cycling) to `field`, clear it, type.
+  for (int i = 0; i < 4 && !vm.screen(1.0).form[field].selected; ++i) vm.on_key(kKeyDown, 1.0);
+  ASSERT_TRUE(vm.screen(1.0).form[field].selected);
+  for (int i = 0; i < 16; ++i) vm.on_key(kKeyBackspace, 1.0);
+  type(vm, text);
+}
+}  // namespace trust
+
+TEST_F(ViewModelTest, TheExperimentFormIsCheckedAgainstTheAgentsLimitsAndNamesTheBand) {
+  vm_.on_limits("usv1", trust::charlie_limits(), 0.5);
+  vm_.on_key('e', 1.0);
+  Screen s = vm_.screen(1.0);
+  ASSERT_EQ(s.overlay, Overlay::kExperimentForm);
+  EXPECT_NE(s.prompt.find("usv1: relay experiment about 90.0 deg, safety band +-60 deg "
+                          "(30.0 to 150.0)"),
+            std::string::npos)
+      << s.prompt;
+  ASSERT_EQ(s.form.size(), 4U);
+  EXPECT_EQ(s.form[0].text, "25");
+  EXPECT_EQ(s.form[1].text, "10");
+  EXPECT_EQ(s.form[2].text, "5");
+  EXPECT_EQ(s.form[3].text, "300");
+
+  // A relay over the rudder limit is refused here, with the range; the values stay.
+  trust::retype(vm_, 0, "50");
+  EXPECT_TRUE(vm_.on_key(kKeyEnter, 1.0).empty());
+  s = vm_.screen(1.0);
+  EXPECT_EQ(s.overlay, Overlay::kExperimentForm);
+  EXPECT_EQ(s.prompt, "relay [deg]: 50 is outside (0, 35.0] (the rudder limit)");
+  EXPECT_EQ(s.form[0].text, "50");
+  trust::retype(vm_, 0, "20");
+  // A 0.001 s time limit: below the agent's 30 s.
+  trust::retype(vm_, 3, "0.001");
+  EXPECT_TRUE(vm_.on_key(kKeyEnter, 1.0).empty());
+  EXPECT_EQ(vm_.screen(1.0).prompt, "time limit [s]: 0.001 is outside [30, 3600] s");
+  trust::retype(vm_, 3, "120");
+  // A hysteresis below 3 x the compass noise.
+  trust::retype(vm_, 1, "1");
+  EXPECT_TRUE(vm_.on_key(kKeyEnter, 1.0).empty());
+  EXPECT_EQ(vm_.screen(1.0).prompt,
+            "hysteresis [deg]: 1 is outside [1.50, 60.0) (3 x the compass noise, the safety band)");
+  trust::retype(vm_, 1, "8");
+  const auto cmds = vm_.on_key(kKeyEnter, 1.0);
+  ASSERT_EQ(cmds.size(), 1U);
+  EXPECT_NEAR(cmds[0].relay_rudder_rad, 20.0 * kDeg, 1e-12);
+  EXPECT_NEAR(cmds[0].hysteresis_rad, 8.0 * kDeg, 1e-12);
+  EXPECT_DOUBLE_EQ(cmds[0].time_limit_s, 120.0);
+
+  // The agent refuses (its own reason): 'e' brings back what was typed, with the reason.
+  vm_.on_ack("usv1", {cmds[0].command_id, "ground", 1, CommandKind::kStartExperiment,
+                      AckResult::kRejected, "heading error 40 deg is more than half the band"},
+             1.2);
+  EXPECT_TRUE(has_event(vm_.screen(1.2), "e opens the form with the values typed"));
+  vm_.on_key('e', 1.3);
+  s = vm_.screen(1.3);
+  EXPECT_EQ(s.form[0].text, "20");
+  EXPECT_EQ(s.form[1].text, "8");
+  EXPECT_EQ(s.form[3].text, "120");
+  EXPECT_EQ(s.prompt,
+            "the agent refused the last start: heading error 40 deg is more than half the band");
+  vm_.on_key(kKeyEscape, 1.3);
+  // The reason is shown once; the typed values stay until a start is accepted.
+  vm_.on_key('e', 1.4);
+  EXPECT_EQ(vm_.screen(1.4).form[0].text, "20");
+  EXPECT_EQ(vm_.screen(1.4).prompt.find("the agent refused"), std::string::npos);
+  const auto again = vm_.on_key(kKeyEnter, 1.4);
+  ASSERT_EQ(again.size(), 1U);
+  vm_.on_ack("usv1", {again[0].command_id, "ground", 1, CommandKind::kStartExperiment,
+                      AckResult::kAccepted, ""},
+             1.5);
+  vm_.on_key('e', 1.6);
+  EXPECT_EQ(vm_.screen(1.6).form[0].text, "25");  // the agent's default again
+}
+
+TEST_F(ViewModelTest, TheManualFormUsesThePublishedRudderLimit) {
+  AgentLimits l = trust::charlie_limits();
+  l.rudder_max_rad = 30.0 * kDeg;  // tighter than the telemetry's 35
+  vm_.on_limits("usv1", l, 0.5);
+  vm_.on_key('m', 1.0);
+  EXPECT_NE(vm_.screen(1.0).prompt.find("usv1: manual rudder [deg], within +/-30.0"),
+            std::string::npos);
+  type(vm_, "32");
+  EXPECT_TRUE(vm_.on_key(kKeyEnter, 1.0).empty());
+  EXPECT_EQ(vm_.screen(1.0).prompt, "rudder [deg]: 32 is outside +/-30.0");
 }
 
 }  // namespace

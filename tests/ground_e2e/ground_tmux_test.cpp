@@ -512,16 +512,25 @@ TEST_F(GroundE2e, LongRefusalIsReadInTheDetailView) {
   ASSERT_TRUE(tmux_.wait_for_text("LINK OK", 60s)) << "no telemetry on the screen";
   tmux_.keys("e");
   ASSERT_TRUE(tmux_.wait_for_text("START EXPERIMENT", 10s)) << "no experiment form";
+  // Over the rudder limit the form itself refuses, from the agent's published limits.
   tmux_.keys("BSpace BSpace");
   tmux_.type("50");
   tmux_.keys("Enter");
-  const std::string reason = "relay_rudder must be in (0, 35.0 deg] (the rudder limit), got 50 deg";
+  ASSERT_TRUE(tmux_.wait_for_text("50 is outside (0, 35.0]", 10s)) << "the form sent 50 deg";
+  tmux_.keys("BSpace BSpace");
+  tmux_.type("25");
+  // A hysteresis the limits allow, but the expected oscillation would leave the safety band:
+  // the agent's own, long refusal.
+  tmux_.keys("Down BSpace BSpace");
+  tmux_.type("59");
+  tmux_.keys("Enter");
+  const std::string reason = "is at or above the safety band of 60.0 deg";
   const auto cut = tmux_.wait_for(
       [](const std::string& x) {
         for (const std::string& line : lines_of(x)) {
           const std::size_t end = line.find_last_not_of(' ');
           if (line.find("rejected") != std::string::npos &&
-              line.find("relay_rudder") != std::string::npos && end != std::string::npos &&
+              line.find("expected oscillation") != std::string::npos && end != std::string::npos &&
               line[end] == '>') {
             return true;
           }

@@ -155,6 +155,7 @@ TEST(GroundAdapter, LimitsCarryEveryField) {
   m.heading_hold_link_loss("continue");
   m.control_rate_hz(8.0);
   m.compass_stale_s(2.0);
+  m.command_max_age_s(3.0);
   const AgentLimits l = from_msg(m);
   EXPECT_EQ(l.rudder_max_rad, 0.61);
   EXPECT_EQ(l.safety_band_rad, 1.05);
@@ -176,6 +177,7 @@ TEST(GroundAdapter, LimitsCarryEveryField) {
   EXPECT_EQ(l.heading_hold_link_loss, "continue");
   EXPECT_EQ(l.control_rate_hz, 8.0);
   EXPECT_EQ(l.compass_stale_s, 2.0);
+  EXPECT_EQ(l.command_max_age_s, 3.0);
 }
 
 }  // namespace

@@ -303,7 +303,7 @@ TEST_F(ReplayFiles, LoadsEveryMessageInLogTimeOrder) {
   EXPECT_EQ(replay.messages.front().vehicle, "rv1");
   EXPECT_EQ(std::count_if(replay.messages.begin(), replay.messages.end(),
                           [](const hg::ReplayMessage& m) {
-                            return std::holds_alternative<std::monostate>(m.payload);
+                            return std::holds_alternative<hg::RecordedCommand>(m.payload);
                           }),
             1);
 
@@ -546,7 +546,10 @@ TEST_F(GroundReplayE2e, RecordsWhatTheStationReceivesAndSends) {
   std::size_t telemetry = 0, commands = 0;
   for (const hg::ReplayMessage& m : replay.messages) {
     if (std::holds_alternative<hg::Telemetry>(m.payload)) ++telemetry;
-    if (std::holds_alternative<std::monostate>(m.payload)) ++commands;
+    if (std::holds_alternative<std::monostate>(m.payload) ||
+        std::holds_alternative<hg::RecordedCommand>(m.payload)) {
+      ++commands;
+    }
     EXPECT_EQ(m.vehicle, vehicle);
   }
   EXPECT_GE(telemetry, 10u);

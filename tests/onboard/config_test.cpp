@@ -687,12 +687,12 @@ TEST_F(ConfigTest, SafetyKeys) {
   c = load_config(kCharlie);
   EXPECT_EQ(c.safety.manual_link_loss, LinkLossAction::kHeadingHold);
   EXPECT_EQ(c.safety.heading_hold_link_loss, LinkLossAction::kContinue);
-  EXPECT_DOUBLE_EQ(c.safety.command_max_age_s, 5.0);
+  EXPECT_DOUBLE_EQ(c.safety.command_max_age_s, 3.0);
   const json shipped = charlie_json()["safety"];
   EXPECT_EQ(shipped, (json{{"ground_link_timeout_s", 10},
                            {"manual_link_loss", "heading_hold"},
                            {"heading_hold_link_loss", "continue"},
-                           {"command_max_age_s", 5}}));
+                           {"command_max_age_s", 3}}));
 
   EXPECT_EQ(
       error_for([](json& j) { j["safety"]["manual_link_loss"] = "continue"; }),

@@ -49,6 +49,7 @@ TEST(AgentLimits, AreTheShippedConfigurationsValues) {
   EXPECT_EQ(l.heading_hold_link_loss, LinkLossAction::kContinue);
   EXPECT_DOUBLE_EQ(l.control_rate_hz, 8.0);
   EXPECT_DOUBLE_EQ(l.compass_stale_s, 2.0);
+  EXPECT_DOUBLE_EQ(l.command_max_age_s, 3.0);  // safety.command_max_age_s
 }
 
 TEST(AgentLimits, FollowTheConfiguration) {

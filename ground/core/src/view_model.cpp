@@ -694,6 +694,8 @@ void ViewModel::on_active_gains(const std::string& vehicle, const ActiveGains& g
 
 void ViewModel::on_recorded_command(const std::string& vehicle, const std::string& sender,
                                     const CommandOut& c, double now_s) {
+  // A recording holds every resend of a command: it is shown once.
+  if (!replay_seen_.insert({"c", sender, c.command_id})) return;
   std::string detail;
   switch (c.kind) {
     case CommandKind::kSetHeading:
@@ -720,7 +722,9 @@ void ViewModel::on_recorded_command(const std::string& vehicle, const std::strin
 
 void ViewModel::on_ack(const std::string& vehicle, const Ack& a, double now_s) {
   if (config_.replay) {
-    // Every station's answers: the recording is read after the fact.
+    // Every station's answers, once each (a resent command is answered again): the
+    // recording is read after the fact.
+    if (!replay_seen_.insert({"a", a.sender, a.command_id})) return;
     const bool accepted = a.result == AckResult::kAccepted;
     std::string text = prefix(vehicle) + "agent " +
                        (accepted                          ? "accepted "
@@ -775,6 +779,11 @@ void ViewModel::on_ack(const std::string& vehicle, const Ack& a, double now_s) {
   Severity severity = Severity::kGood;
   if (!accepted) {
     severity = sent.kind == CommandKind::kAbort ? Severity::kAlarm : Severity::kWarning;
+  }
+  if (sent.kind == CommandKind::kStartExperiment) {
+    experiment_refusal_ = accepted ? "" : (a.reason.empty() ? "no reason given" : a.reason);
+    keep_experiment_form_ = !accepted;
+    if (!accepted) text += "; e opens the form with the values typed";
   }
   add_event(now_s, severity, std::move(text));
 }
@@ -842,6 +851,17 @@ void ViewModel::add_event(double now_s, Severity severity, std::string text,
     ++events_dropped_;
   }
   if (selected_event_ && *selected_event_ < events_dropped_) selected_event_ = events_dropped_;
+}
+
+bool ViewModel::SeenIds::insert(std::tuple<std::string, std::string, std::uint64_t> key) {
+  constexpr std::size_t kKept = 1024;
+  if (!keys.insert(key).second) return false;
+  order.push_back(std::move(key));
+  if (order.size() > kKept) {
+    keys.erase(order.front());
+    order.pop_front();
+  }
+  return true;
 }
 
 void ViewModel::on_not_delivered(std::uint64_t command_id, double now_s) {
@@ -1129,15 +1149,16 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
   c.vehicle_id = current_;
   switch (key) {
     case 'h':
-      open_form(Overlay::kHeadingForm, "new heading [deg] (Enter sends, Esc cancels)",
+      open_form(Overlay::kHeadingForm,
+                current_ + ": new heading [deg] in [0, 360)" +
+                    (v != nullptr && v->have_telemetry
+                         ? ", now " + fixed(rad_to_deg(wrap_2pi(v->telemetry.heading_rad)), 1)
+                         : std::string()) +
+                    " (Enter sends, Esc cancels)",
                 {{"heading [deg]", "", true}});
       return {};
     case 'e':
-      open_form(Overlay::kExperimentForm, "relay experiment (Enter starts, Esc cancels)",
-                {{"relay [deg]", general(config_.relay_deg), true},
-                 {"hysteresis [deg]", general(config_.hysteresis_deg), false},
-                 {"half-periods", std::to_string(config_.half_periods), false},
-                 {"time limit [s]", general(config_.time_limit_s), false}});
+      open_experiment_form(now_s);
       return {};
     case 'm':
       if (v == nullptr || !v->have_telemetry) {
@@ -1146,8 +1167,10 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
         return {};
       }
       open_form(Overlay::kManualForm,
-                "manual rudder [deg], within +/-" +
-                    fixed(rad_to_deg(v->telemetry.rudder_max_rad), 1) +
+                current_ + ": manual rudder [deg], within +/-" +
+                    fixed(rad_to_deg(v->limits ? v->limits->rudder_max_rad
+                                               : v->telemetry.rudder_max_rad),
+                          1) +
                     " (Enter sends, Esc cancels)",
                 {{"rudder [deg]", "", true}});
       return {};
@@ -1659,7 +1682,8 @@ std::vector<CommandOut> ViewModel::submit_form(double now_s) {
       prompt_ = "rudder [deg]: no telemetry, the rudder limit is unknown";
       return {};
     }
-    const double max_deg = rad_to_deg(v->telemetry.rudder_max_rad);
+    const double max_deg =
+        rad_to_deg(v->limits ? v->limits->rudder_max_rad : v->telemetry.rudder_max_rad);
     if (std::abs(*deg) > max_deg + kRudderToleranceDeg) {
       prompt_ = form_[0].label + ": " + form_[0].text + " is outside +/-" + fixed(max_deg, 1);
       return {};
@@ -1670,7 +1694,10 @@ std::vector<CommandOut> ViewModel::submit_form(double now_s) {
     return send(c, "manual rudder " + fixed(*deg, 1) + " deg", fixed(*deg, 1) + " deg", now_s);
   }
 
-  // Experiment form: relay, hysteresis, half-periods, time limit.
+  // Experiment form: relay, hysteresis, half-periods, time limit, checked against the
+  // agent's published limits (the same bounds it enforces) once they have arrived.
+  const VehicleState* v = current_state();
+  const AgentLimits* lim = v != nullptr && v->limits ? &*v->limits : nullptr;
   std::optional<double> values[4];
   for (std::size_t i : {0U, 1U, 3U}) {
     values[i] = parse_number(form_[i].text);
@@ -1681,10 +1708,35 @@ std::vector<CommandOut> ViewModel::submit_form(double now_s) {
     }
   }
   const std::optional<int> half_periods = parse_int(form_[2].text);
-  if (!half_periods || *half_periods < 2 || *half_periods > 50) {
+  const int n_min = lim != nullptr ? static_cast<int>(lim->half_periods_min) : 2;
+  const int n_max = lim != nullptr ? static_cast<int>(lim->half_periods_max) : 50;
+  if (!half_periods || *half_periods < n_min || *half_periods > n_max) {
     form_index_ = 2;
-    number_error(form_[2], "a whole number from 2 to 50");
+    number_error(form_[2],
+                 "a whole number from " + std::to_string(n_min) + " to " + std::to_string(n_max));
     return {};
+  }
+  if (lim != nullptr) {
+    auto outside = [this](std::size_t i, const std::string& range) {
+      form_index_ = i;
+      prompt_ = form_[i].label + ": " + form_[i].text + " is outside " + range;
+      return std::vector<CommandOut>{};
+    };
+    const double relay = deg_to_rad(*values[0]);
+    if (!(relay > lim->relay_min_rad && relay <= lim->relay_max_rad + kRudderToleranceDeg)) {
+      return outside(0, "(" + general(rad_to_deg(lim->relay_min_rad)) + ", " +
+                            fixed(rad_to_deg(lim->relay_max_rad), 1) + "] (the rudder limit)");
+    }
+    const double hyst = deg_to_rad(*values[1]);
+    if (!(hyst >= lim->hysteresis_min_rad && hyst < lim->hysteresis_max_rad)) {
+      return outside(1, "[" + fixed(rad_to_deg(lim->hysteresis_min_rad), 2) + ", " +
+                            fixed(rad_to_deg(lim->hysteresis_max_rad), 1) +
+                            ") (3 x the compass noise, the safety band)");
+    }
+    if (!(*values[3] >= lim->time_limit_min_s && *values[3] <= lim->time_limit_max_s)) {
+      return outside(3, "[" + general(lim->time_limit_min_s) + ", " +
+                            general(lim->time_limit_max_s) + "] s");
+    }
   }
   c.kind = CommandKind::kStartExperiment;
   c.relay_rudder_rad = deg_to_rad(*values[0]);
@@ -1694,8 +1746,52 @@ std::vector<CommandOut> ViewModel::submit_form(double now_s) {
   const std::string what = "experiment start (relay " + general(*values[0]) + " deg, hysteresis " +
                            general(*values[1]) + " deg, " + std::to_string(*half_periods) +
                            " half-periods, " + general(*values[3]) + " s)";
+  // Kept: if the agent refuses, 'e' opens the form with these values and its reason.
+  last_experiment_form_.clear();
+  for (const FormField& f : form_) last_experiment_form_.push_back(f.text);
   close_overlay();
   return send(c, what, "", now_s);
+}
+
+// The experiment form: prefilled from the agent's defaults (or, after a refusal, with what
+// was typed), titled with the vehicle, the heading it oscillates about and the safety band.
+void ViewModel::open_experiment_form(double now_s) {
+  (void)now_s;
+  const VehicleState* v = current_state();
+  const AgentLimits* lim = v != nullptr && v->limits ? &*v->limits : nullptr;
+  std::vector<std::string> values = {
+      general(lim != nullptr ? rad_to_deg(lim->relay_default_rad) : config_.relay_deg),
+      general(lim != nullptr ? rad_to_deg(lim->hysteresis_default_rad) : config_.hysteresis_deg),
+      std::to_string(lim != nullptr ? static_cast<int>(lim->half_periods_default)
+                                    : config_.half_periods),
+      general(lim != nullptr ? lim->time_limit_default_s : config_.time_limit_s)};
+  if (keep_experiment_form_ && last_experiment_form_.size() == values.size()) {
+    values = last_experiment_form_;
+  }
+  std::string title = current_ + ": relay experiment";
+  if (v != nullptr && v->have_telemetry) {
+    const Telemetry& t = v->telemetry;
+    const double centre = t.mode == Mode::kHeadingHold ? t.reference_rad : t.heading_rad;
+    const double centre_deg = rad_to_deg(wrap_2pi(centre));
+    title += " about " + fixed(centre_deg, 1) + " deg";
+    if (lim != nullptr) {
+      const double band_deg = rad_to_deg(lim->safety_band_rad);
+      title += ", safety band +-" + general(band_deg) + " deg (" +
+               fixed(rad_to_deg(wrap_2pi(deg_to_rad(centre_deg - band_deg))), 1) + " to " +
+               fixed(rad_to_deg(wrap_2pi(deg_to_rad(centre_deg + band_deg))), 1) + ")";
+    }
+  }
+  if (lim == nullptr) title += " (the agent's limits have not arrived: it checks on receipt)";
+  title += " (Enter starts, Esc cancels)";
+  open_form(Overlay::kExperimentForm, title,
+            {{"relay [deg]", values[0], true},
+             {"hysteresis [deg]", values[1], false},
+             {"half-periods", values[2], false},
+             {"time limit [s]", values[3], false}});
+  if (!experiment_refusal_.empty()) {
+    prompt_ = "the agent refused the last start: " + experiment_refusal_;
+    experiment_refusal_.clear();
+  }
 }
 
 std::vector<CommandOut> ViewModel::send(CommandOut command, std::string what, std::string detail,

@@ -26,6 +26,7 @@ AgentLimits agent_limits(const AgentConfig& config) {
   l.heading_hold_link_loss = config.safety.heading_hold_link_loss;
   l.control_rate_hz = config.control_rate_hz;
   l.compass_stale_s = a.compass_stale_s;
+  l.command_max_age_s = config.safety.command_max_age_s;
   return l;
 }
 

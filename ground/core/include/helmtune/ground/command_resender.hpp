@@ -95,6 +95,11 @@ class CommandResender {
   // gave them up: not delivered (the agent refuses them as expired from then on when
   // resend_for_s is its command age limit).
   std::vector<std::uint64_t> take_given_up() { return std::exchange(given_up_, {}); }
+  // The agent's command age limit (its published limits): resending longer is useless, the
+  // agent refuses such a command as expired. Ignored unless finite and >= 0.
+  void set_resend_for_s(double resend_for_s) {
+    if (std::isfinite(resend_for_s) && resend_for_s >= 0.0) config_.resend_for_s = resend_for_s;
+  }
   bool outstanding(std::uint64_t command_id) const { return outstanding_.contains(command_id); }
   std::size_t outstanding_count() const { return outstanding_.size(); }
   const CommandResenderConfig& config() const { return config_; }

@@ -10,6 +10,8 @@
 #include <deque>
 #include <map>
 #include <optional>
+#include <set>
+#include <tuple>
 #include <string>
 #include <vector>
 
@@ -182,6 +184,7 @@ struct AgentLimits {
   std::string heading_hold_link_loss;
   double control_rate_hz = 0.0;
   double compass_stale_s = 0.0;
+  double command_max_age_s = 0.0;    // older commands are refused as EXPIRED
 };
 
 // What the agent logged for operators (helmtune/event).
@@ -599,6 +602,7 @@ class ViewModel {
   void open_confirm(Overlay overlay, double now_s);
   void close_overlay();
   std::vector<CommandOut> submit_form(double now_s);
+  void open_experiment_form(double now_s);
   std::vector<CommandOut> send(CommandOut command, std::string what, std::string detail,
                                double now_s);
 
@@ -632,6 +636,9 @@ class ViewModel {
     std::string what, detail;
   };
   std::optional<AskedCommand> asked_;         // kConfirmCommand's command
+  std::vector<std::string> last_experiment_form_;  // the last start sent, as typed
+  std::string experiment_refusal_;            // the agent's reason, until 'e' shows it
+  bool keep_experiment_form_ = false;         // refused: 'e' prefills the typed values
 
   std::uint64_t next_command_id_ = 1;
   std::map<std::uint64_t, SentCommand> sent_;  // awaiting their ack, oldest first
@@ -639,6 +646,13 @@ class ViewModel {
   double pending_since_s_ = 0.0;
   std::optional<double> last_heartbeat_s_;
   int telemetry_writers_ = 0;
+  // Replay: the recorded commands and acks shown, by (kind, sender, command_id); bounded.
+  struct SeenIds {
+    bool insert(std::tuple<std::string, std::string, std::uint64_t> key);
+    std::set<std::tuple<std::string, std::string, std::uint64_t>> keys;
+    std::deque<std::tuple<std::string, std::string, std::uint64_t>> order;
+  };
+  SeenIds replay_seen_;
 };
 
 }  // namespace helmtune::ground

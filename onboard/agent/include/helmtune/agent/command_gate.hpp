@@ -38,7 +38,7 @@
 namespace helmtune::agent {
 
 struct CommandGateConfig {
-  double max_age_s = 5.0;  // SafetyConfig::command_max_age_s
+  double max_age_s = 3.0;  // SafetyConfig::command_max_age_s
   std::size_t max_sessions = 64;
   std::size_t max_replies_per_session = 256;
   std::size_t evicted_sessions_kept = 4096;  // highest ids of evicted sessions

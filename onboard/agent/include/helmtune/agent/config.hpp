@@ -109,7 +109,7 @@ struct SafetyConfig {
   double ground_link_timeout_s = 10.0;   // no ground station heard for this long: act
   LinkLossAction manual_link_loss = LinkLossAction::kHeadingHold;      // or kIdle
   LinkLossAction heading_hold_link_loss = LinkLossAction::kContinue;   // or kIdle
-  double command_max_age_s = 5.0;        // a command older than this is refused as expired
+  double command_max_age_s = 3.0;        // a command older than this is refused as expired
 };
 
 struct DdsConfig {

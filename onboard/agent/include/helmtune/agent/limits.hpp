@@ -44,6 +44,7 @@ struct AgentLimits {
   LinkLossAction heading_hold_link_loss = LinkLossAction::kContinue;
   double control_rate_hz = 0.0;
   double compass_stale_s = 0.0;         // an older compass heading: failsafe
+  double command_max_age_s = 0.0;       // older commands are refused as EXPIRED
 
   bool operator==(const AgentLimits&) const = default;
 };
