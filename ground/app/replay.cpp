@@ -127,6 +127,17 @@ std::vector<ReplayIndexEntry> build_index(const std::vector<ReplayMessage>& mess
     }
     index.push_back(e);
   }
+  // One step of the agent publishes an experiment's start and the telemetry of its new mode
+  // a moment apart: marks that close are one, at the later, where the screen shows both.
+  constexpr std::uint64_t kSameMomentNs = 1'000'000'000;
+  std::optional<std::size_t> last_mark;
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    if (!index[i].mark) continue;
+    if (last_mark && index[i].log_time_ns - index[*last_mark].log_time_ns < kSameMomentNs) {
+      index[*last_mark].mark = false;
+    }
+    last_mark = i;
+  }
   return index;
 }
 

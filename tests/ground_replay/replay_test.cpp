@@ -199,6 +199,23 @@ TEST(ReplayIndex, MarksModeChangesPerVehicleAndExperimentStarts) {
   EXPECT_EQ(marks, (std::vector<std::size_t>{3, 4, 8}));
 }
 
+TEST(ReplayIndex, AnExperimentStartAndItsModeChangeAMomentApartAreOneMark) {
+  using hg::Mode;
+  using hg::Phase;
+  const std::vector<hg::ReplayMessage> messages = {
+      telemetry_message(0, "v1", Mode::kHeadingHold),
+      identification_message(10.0, 1, Phase::kCollecting),    // published first
+      telemetry_message(10.2, "v1", Mode::kSelfOscillation),  // the same step's telemetry
+      telemetry_message(11.0, "v1", Mode::kSelfOscillation),
+  };
+  const std::vector<hg::ReplayIndexEntry> index = hg::build_index(messages);
+  std::vector<std::size_t> marks;
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    if (index[i].mark) marks.push_back(i);
+  }
+  EXPECT_EQ(marks, (std::vector<std::size_t>{2}));  // where the screen shows both
+}
+
 // ---- A synthetic trial ----------------------------------------------------------------
 
 // 0-60 s IDLE, 60-200 s HEADING_HOLD, 200-300 s SELF_OSCILLATION (experiment 3 collecting),
