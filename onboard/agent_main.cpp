@@ -25,6 +25,7 @@
 #include "helmtune/agent/tuning_worker.hpp"
 #include "helmtune/agent/vehicle_io.hpp"
 #include "helmtune/recording/recorder.hpp"
+#include "helmtune/transport/network_options.hpp"
 #include "helmtune/transport/transport.hpp"
 
 namespace {
@@ -159,6 +160,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-record", opt.overrides.no_record,
                "do not record (the black box is on by default)");
   for (CLI::Option* o : app.get_options()) o->take_last();  // a repeated option: the last wins
+  // After take_last: --peer and --interface are repeatable. They replace the dds keys.
+  helmtune::transport::NetworkCli net;
+  helmtune::transport::add_network_options(app, net);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -168,6 +172,12 @@ int main(int argc, char** argv) {
   if (app.count("--vehicle") > 0) opt.overrides.vehicle_id = vehicle;
   if (app.count("--state-dir") > 0) opt.overrides.state_dir = state_dir;
   if (app.count("--record-dir") > 0) opt.overrides.record_dir = record_dir;
+  if (net.network) opt.overrides.transport = helmtune::agent::DdsTransport::kNetwork;
+  if (net.udp) opt.overrides.transport = helmtune::agent::DdsTransport::kUdp;
+  if (app.count("--peer") > 0) opt.overrides.peers = net.peers;
+  if (app.count("--interface") > 0) opt.overrides.interfaces = net.interfaces;
+  if (app.count("--profiles") > 0) opt.overrides.profiles_file = net.profiles_file;
+  if (app.count("--profile") > 0) opt.overrides.profile = net.profile;
 
   helmtune::agent::AgentConfig config;
   try {
@@ -313,7 +323,14 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     node_options.domain_id = config.dds.domain_id;
     node_options.name = "helmtune-agent/" + vid;
     node_options.profiles_file = config.dds.profiles_file;
-    node_options.transport = config.dds.network ? tp::Transport::Network : tp::Transport::Local;
+    node_options.profile = config.dds.profile;
+    node_options.peers = config.dds.peers;
+    node_options.interfaces = config.dds.interfaces;
+    switch (config.dds.transport) {
+      case ag::DdsTransport::kLocal: node_options.transport = tp::Transport::Local; break;
+      case ag::DdsTransport::kNetwork: node_options.transport = tp::Transport::Network; break;
+      case ag::DdsTransport::kUdp: node_options.transport = tp::Transport::Udp; break;
+    }
     node.emplace(node_options);
     telemetry_w.emplace(*node);
     ident_w.emplace(*node);
@@ -354,6 +371,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                                 : ", configured gains") +
                       ", " + vehicle->describe() + " at " + format_speed(speed) +
                       "x real time");
+    log_line(0.0, "dds: " + tp::to_string(node->summary()));
 
     const double period_s = 1.0 / config.control_rate_hz;
     const double status_every_s = 1.0 / config.status_rate_hz;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "helmtune/mcap/mcap.hpp"
+#include "helmtune/transport/node.hpp"
 #include "helmtune/transport/topics.hpp"
 
 namespace helmtune::log {
@@ -122,6 +123,9 @@ struct ReplayOptions {
   int domain_id = -1;  // < 0: the transport's default
   bool loop = false;
   double wait_readers_s = 0.0;  // wait this long for a telemetry reader before starting
+  // Transport, peers, interfaces, profiles (network_options.hpp); its domain_id and name are
+  // replaced by domain_id above and "helmtune-log-replay".
+  transport::NodeOptions network;
 };
 
 // Republishes every message on its topic with the type's QoS, except ExperimentData, which

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "experiment.hpp"
+#include "helmtune/transport/network_options.hpp"
 #include "identify.hpp"
 #include "log_core.hpp"
 
@@ -86,6 +87,8 @@ int main(int argc, char** argv) {
   rpl->add_flag("--loop", replay_options.loop, "start again at the end");
   rpl->add_option("--wait-readers", replay_options.wait_readers_s,
                   "wait up to this many seconds for a telemetry reader before starting");
+  helmtune::transport::NetworkCli replay_network;
+  helmtune::transport::add_network_options(*rpl, replay_network);
 
   CLI11_PARSE(app, argc, argv);
 
@@ -156,6 +159,7 @@ int main(int argc, char** argv) {
   if (rpl->parsed()) {
     std::signal(SIGINT, on_signal);
     std::signal(SIGTERM, on_signal);
+    replay_options.network = helmtune::transport::to_node_options(replay_network);
     try {
       const std::uint64_t n =
           helmtune::log::replay(replay_file, replay_options, &g_stop, std::cout);

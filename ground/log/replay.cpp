@@ -77,7 +77,7 @@ std::uint64_t replay(const std::filesystem::path& path, const ReplayOptions& opt
     }
   }
 
-  transport::NodeOptions node_options;
+  transport::NodeOptions node_options = options.network;
   node_options.domain_id = options.domain_id;
   node_options.name = "helmtune-log-replay";
   const transport::Node node(node_options);

@@ -5,7 +5,7 @@ find_package(nlohmann_json REQUIRED)
 
 add_library(helmtune_ctl_core STATIC ctl.cpp cli.cpp)
 target_include_directories(helmtune_ctl_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(helmtune_ctl_core PUBLIC helmtune_transport CLI11::CLI11
+target_link_libraries(helmtune_ctl_core PUBLIC helmtune_transport helmtune_network_options CLI11::CLI11
                       PRIVATE nlohmann_json::nlohmann_json helmtune_warnings)
 
 add_executable(helmtune-ctl ctl_main.cpp)

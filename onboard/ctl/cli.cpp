@@ -48,13 +48,7 @@ void configure(CLI::App& app, Options& options) {
   app.add_option("--command-id", options.command_id,
                  "Force the command_id (default: 1, the session's first)")
       ->check(CLI::PositiveNumber);
-  app.add_option("--profiles", options.profiles_file,
-                 "Fast DDS XML profiles file (participant QoS from --profile)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--profile", options.profile, "Participant profile in --profiles")
-      ->capture_default_str();
-  app.add_flag("--network", options.network,
-               "Talk on every interface (default without --profiles: this machine only)");
+  transport::add_network_options(app, options.network);
 
   CLI::App* heading = command_subcommand(app, options, "heading", "Hold a heading (SET_HEADING)",
                                          msg::CMD_SET_HEADING);

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "ctl.hpp"
+#include "helmtune/transport/network_options.hpp"
 
 namespace helmtune::ctl {
 
@@ -23,9 +24,7 @@ struct Options {
   std::string sender;                       // empty: default_sender()
   std::optional<std::uint64_t> session;     // unset: random_session()
   std::optional<std::uint64_t> command_id;  // unset: 1, the session's first
-  std::string profiles_file;
-  std::string profile = "helmtune_participant";
-  bool network = false;
+  transport::NetworkCli network;  // --network, --udp, --peer, --interface, --profiles, --profile
 
   // The subcommand.
   Action action = Action::kCommand;

@@ -68,12 +68,9 @@ std::string seconds_text(double seconds) {
 }
 
 transport::NodeOptions node_options(const Options& options, int domain) {
-  transport::NodeOptions node;
+  transport::NodeOptions node = transport::to_node_options(options.network);
   node.domain_id = domain;
   node.name = "helmtune-ctl";
-  node.profiles_file = options.profiles_file;
-  node.profile = options.profile;
-  node.transport = options.network ? transport::Transport::Network : transport::Transport::Local;
   return node;
 }
 

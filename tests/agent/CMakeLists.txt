@@ -23,3 +23,9 @@ target_include_directories(helmtune_hil_trial_tests PRIVATE ${PROJECT_SOURCE_DIR
 add_dependencies(helmtune_hil_trial_tests helmtune-agent helmtune-vessel)
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
              ${CMAKE_CURRENT_SOURCE_DIR}/hil_labels.cmake)
+
+# The agent's network configuration keys and options (no DDS, no process).
+helmtune_add_tests(helmtune_agent_dds_config_tests SOURCES dds_config_test.cpp
+                   LIBS helmtune_agent_core nlohmann_json::nlohmann_json)
+target_compile_definitions(helmtune_agent_dds_config_tests PRIVATE
+                           HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,10 +1,12 @@
 # helmtune_test_support: what the process-level suites share (shell commands, child
-# processes, tmux sessions, scratch directories, DDS domain ids, the @mcap/core install),
-# and its own tests.
+# processes, tmux sessions, scratch directories, DDS domain ids, the @mcap/core install, two
+# hosts in network namespaces), and its own tests.
+find_package(nlohmann_json 3.11 REQUIRED)
 file(GLOB helmtune_test_support_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(helmtune_test_support STATIC ${helmtune_test_support_sources})
 target_include_directories(helmtune_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(helmtune_test_support PRIVATE GTest::gtest helmtune_warnings)
+target_link_libraries(helmtune_test_support PRIVATE GTest::gtest nlohmann_json::nlohmann_json
+                      helmtune_warnings)
 
 helmtune_add_tests(helmtune_test_support_tests SOURCES support_test.cpp
                    LIBS helmtune_test_support)

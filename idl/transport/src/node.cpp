@@ -1,20 +1,31 @@
 #include "helmtune/transport/node.hpp"
 
+#include <ifaddrs.h>
+#include <netinet/in.h>
+
+#include <algorithm>
 #include <charconv>
+#include <cstring>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 #include <system_error>
 #include <utility>
+#include <vector>
 
+#include <fastdds/rtps/common/Locator.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 
+#include "helmtune/transport/address.hpp"
 #include "helmtunePubSubTypes.h"
 #include "helmtuneTypeObject.h"
 #include "node_impl.hpp"
@@ -57,7 +68,252 @@ void configure_local_transport(dds::DomainParticipantQos& qos) {
   transport.user_transports.push_back(udp);
 }
 
+// The IPv4 addresses of this machine's interfaces, by interface name.
+std::vector<std::pair<std::string, std::string>> local_ipv4_addresses() {
+  std::vector<std::pair<std::string, std::string>> out;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) fail("cannot list the network interfaces (getifaddrs)");
+  for (const ifaddrs* i = list; i != nullptr; i = i->ifa_next) {
+    if (i->ifa_addr == nullptr || i->ifa_addr->sa_family != AF_INET) continue;
+    char text[INET_ADDRSTRLEN] = {};
+    sockaddr_in address{};
+    std::memcpy(&address, i->ifa_addr, sizeof address);
+    if (inet_ntop(AF_INET, &address.sin_addr, text, sizeof text) == nullptr) continue;
+    out.emplace_back(i->ifa_name, text);
+  }
+  freeifaddrs(list);
+  return out;
+}
+
+// The allow-list entries as IPv4 addresses of this machine: an address must be one of them,
+// a name must have one. Throws naming the entry and what the machine has.
+std::vector<std::string> resolve_interfaces(const std::vector<std::string>& entries) {
+  std::vector<std::string> out;
+  if (entries.empty()) return out;
+  const auto local = local_ipv4_addresses();
+  auto have = [&local] {
+    std::string text;
+    for (const auto& [name, address] : local) {
+      text += (text.empty() ? "" : ", ") + name + " " + address;
+    }
+    return text.empty() ? std::string("none") : text;
+  };
+  for (const std::string& entry : entries) {
+    if (!valid_interface(entry)) fail("interface '" + entry + "' " + kInterfaceRule);
+    const bool is_address = parse_ipv4(entry).has_value();
+    std::size_t found = 0;
+    for (const auto& [name, address] : local) {
+      if ((is_address ? address : name) != entry) continue;
+      ++found;
+      if (std::find(out.begin(), out.end(), address) == out.end()) out.push_back(address);
+    }
+    if (found == 0) {
+      fail(std::string(is_address ? "no network interface has the address '"
+                                  : "no network interface '") +
+           entry + (is_address ? "'" : "' with an IPv4 address") + " (this machine has: " +
+           have() + ")");
+    }
+  }
+  return out;
+}
+
+std::vector<PeerAddress> parse_peers(const std::vector<std::string>& peers) {
+  std::vector<PeerAddress> out;
+  for (const std::string& text : peers) {
+    const std::optional<PeerAddress> peer = parse_peer(text);
+    if (!peer) fail("peer '" + text + "' " + kPeerRule);
+    out.push_back(*peer);
+  }
+  return out;
+}
+
+std::string peer_text(const eprosima::fastrtps::rtps::Locator_t& locator) {
+  namespace rtps = eprosima::fastrtps::rtps;
+  const std::string address = rtps::IPLocator::toIPv4string(locator);
+  return locator.port == 0 ? address : address + ":" + std::to_string(locator.port);
+}
+
+// Unicast discovery to `peers` only: the announcements go to them, and a metatraffic unicast
+// locator on every allowed interface (address and port left to Fast DDS, the well-known
+// port of the participant id) replaces the default multicast ones.
+void configure_peers(dds::DomainParticipantQos& qos, const std::vector<PeerAddress>& peers) {
+  namespace rtps = eprosima::fastrtps::rtps;
+  auto& builtin = qos.wire_protocol().builtin;
+  builtin.initialPeersList.clear();
+  for (const PeerAddress& peer : peers) {
+    rtps::Locator_t locator;
+    locator.kind = LOCATOR_KIND_UDPv4;
+    rtps::IPLocator::setIPv4(locator, peer.ipv4);
+    locator.port = peer.port;
+    builtin.initialPeersList.push_back(locator);
+  }
+  rtps::Locator_t any;
+  any.kind = LOCATOR_KIND_UDPv4;
+  any.port = 0;
+  builtin.metatrafficUnicastLocatorList.clear();
+  builtin.metatrafficUnicastLocatorList.push_back(any);
+  builtin.metatrafficMulticastLocatorList.clear();
+}
+
+void configure_field_timing(dds::DomainParticipantQos& qos) {
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  discovery.leaseDuration =
+      eprosima::fastrtps::Duration_t(static_cast<long double>(kFieldLeaseDuration_s));
+  discovery.leaseDuration_announcementperiod =
+      eprosima::fastrtps::Duration_t(static_cast<long double>(kFieldAnnouncementPeriod_s));
+}
+
+double seconds_of(const eprosima::fastrtps::Duration_t& duration) {
+  return static_cast<double>(duration.seconds) + static_cast<double>(duration.nanosec) * 1e-9;
+}
+
+// The participant QoS of `options` (the profile loaded when there is one), and its summary.
+dds::DomainParticipantQos participant_qos(const NodeOptions& options,
+                                          ParticipantSummary& summary) {
+  namespace rtps = eprosima::fastdds::rtps;
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  dds::DomainParticipantQos qos = dds::PARTICIPANT_QOS_DEFAULT;
+  const std::vector<PeerAddress> peers = parse_peers(options.peers);
+  const std::vector<std::string> interfaces = resolve_interfaces(options.interfaces);
+  auto& transport = qos.transport();
+
+  if (!options.profiles_file.empty()) {
+    std::error_code error;
+    if (!std::filesystem::is_regular_file(options.profiles_file, error)) {
+      fail("Fast DDS profiles file '" + options.profiles_file + "' not found");
+    }
+    if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
+      fail("cannot load Fast DDS profiles file '" + options.profiles_file + "'");
+    }
+    if (factory->get_participant_qos_from_profile(options.profile, qos) !=
+        ReturnCode_t::RETCODE_OK) {
+      fail("no participant profile '" + options.profile + "' in '" + options.profiles_file + "'");
+    }
+    summary.transport = "profile " + options.profile + " in " + options.profiles_file;
+    if (!interfaces.empty()) {
+      // The profile's descriptors are shared with the loaded profile: replaced by copies.
+      bool any_udp = false;
+      for (auto& descriptor : transport.user_transports) {
+        const auto* udp = dynamic_cast<const rtps::UDPv4TransportDescriptor*>(descriptor.get());
+        if (udp == nullptr) continue;
+        auto copy = std::make_shared<rtps::UDPv4TransportDescriptor>(*udp);
+        copy->interfaceWhiteList = interfaces;
+        descriptor = copy;
+        any_udp = true;
+      }
+      if (transport.use_builtin_transports || !any_udp) {
+        fail("interface '" + options.interfaces.front() + "': participant profile '" +
+             options.profile + "' in '" + options.profiles_file +
+             "' has no UDPv4 transport descriptor of its own to restrict");
+      }
+    }
+  } else {
+    summary.transport = to_string(options.transport);
+    switch (options.transport) {
+      case Transport::Local:
+        if (!options.peers.empty()) {
+          fail("peer '" + options.peers.front() + "' needs transport network or udp, not local");
+        }
+        if (!options.interfaces.empty()) {
+          fail("interface '" + options.interfaces.front() +
+               "' needs transport network or udp, not local");
+        }
+        configure_local_transport(qos);
+        break;
+      case Transport::Network:
+        configure_field_timing(qos);
+        if (!interfaces.empty()) {
+          transport.use_builtin_transports = false;
+          transport.user_transports.clear();
+          transport.user_transports.push_back(
+              std::make_shared<rtps::SharedMemTransportDescriptor>());
+          auto udp = std::make_shared<rtps::UDPv4TransportDescriptor>();
+          udp->interfaceWhiteList = interfaces;
+          transport.user_transports.push_back(udp);
+        }
+        break;
+      case Transport::Udp: {
+        configure_field_timing(qos);
+        transport.use_builtin_transports = false;
+        transport.user_transports.clear();
+        auto udp = std::make_shared<rtps::UDPv4TransportDescriptor>();
+        udp->interfaceWhiteList = interfaces;
+        transport.user_transports.push_back(udp);
+        break;
+      }
+    }
+  }
+  if (!peers.empty()) configure_peers(qos, peers);
+
+  // The summary, read back from the QoS as the participant will get it.
+  summary.shared_memory = transport.use_builtin_transports;
+  summary.interfaces.clear();
+  for (const auto& descriptor : transport.user_transports) {
+    if (dynamic_cast<const rtps::SharedMemTransportDescriptor*>(descriptor.get()) != nullptr) {
+      summary.shared_memory = true;
+    }
+    if (const auto* udp = dynamic_cast<const rtps::UDPv4TransportDescriptor*>(descriptor.get())) {
+      for (const std::string& address : udp->interfaceWhiteList) {
+        if (std::find(summary.interfaces.begin(), summary.interfaces.end(), address) ==
+            summary.interfaces.end()) {
+          summary.interfaces.push_back(address);
+        }
+      }
+    }
+  }
+  const auto& builtin = qos.wire_protocol().builtin;
+  summary.peers.clear();
+  for (const auto& locator : builtin.initialPeersList) summary.peers.push_back(peer_text(locator));
+  summary.multicast_discovery = !builtin.metatrafficMulticastLocatorList.empty() ||
+                                builtin.metatrafficUnicastLocatorList.empty();
+  summary.lease_duration_s = seconds_of(builtin.discovery_config.leaseDuration);
+  summary.announcement_period_s =
+      seconds_of(builtin.discovery_config.leaseDuration_announcementperiod);
+  return qos;
+}
+
+std::string seconds_text(double seconds) {
+  std::ostringstream text;
+  text << seconds << " s";
+  return text.str();
+}
+
 }  // namespace
+
+const char* to_string(Transport transport) {
+  switch (transport) {
+    case Transport::Local:
+      return "local";
+    case Transport::Network:
+      return "network";
+    case Transport::Udp:
+      return "udp";
+  }
+  return "?";
+}
+
+ParticipantSummary summarize(const NodeOptions& options) {
+  ParticipantSummary summary;
+  participant_qos(options, summary);
+  return summary;
+}
+
+std::string to_string(const ParticipantSummary& summary) {
+  auto list = [](const std::vector<std::string>& items) {
+    std::string text;
+    for (const std::string& item : items) text += (text.empty() ? "" : " ") + item;
+    return text;
+  };
+  std::string text = summary.transport;
+  text += summary.shared_memory ? ", shared memory" : ", no shared memory";
+  if (!summary.peers.empty()) text += ", peers " + list(summary.peers);
+  text += summary.interfaces.empty() ? ", every interface"
+                                     : ", interfaces " + list(summary.interfaces);
+  text += summary.multicast_discovery ? ", multicast discovery" : ", no multicast";
+  text += ", lease " + seconds_text(summary.lease_duration_s) + ", announcements every " +
+          seconds_text(summary.announcement_period_s);
+  return text;
+}
 
 int default_domain_id() {
   const char* value = std::getenv("HELMTUNE_DOMAIN_ID");
@@ -117,6 +373,7 @@ Node& Node::operator=(Node&&) noexcept = default;
 
 int Node::domain_id() const { return impl_->domain_id(); }
 const std::string& Node::name() const { return impl_->name(); }
+const ParticipantSummary& Node::summary() const { return impl_->summary(); }
 
 namespace detail {
 
@@ -128,23 +385,7 @@ NodeImpl::NodeImpl(const NodeOptions& options)
          std::to_string(kMaxDomainId) + "]");
   }
   auto* factory = dds::DomainParticipantFactory::get_instance();
-
-  dds::DomainParticipantQos qos = dds::PARTICIPANT_QOS_DEFAULT;
-  if (!options.profiles_file.empty()) {
-    std::error_code error;
-    if (!std::filesystem::is_regular_file(options.profiles_file, error)) {
-      fail("Fast DDS profiles file '" + options.profiles_file + "' not found");
-    }
-    if (factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK) {
-      fail("cannot load Fast DDS profiles file '" + options.profiles_file + "'");
-    }
-    if (factory->get_participant_qos_from_profile(options.profile, qos) !=
-        ReturnCode_t::RETCODE_OK) {
-      fail("no participant profile '" + options.profile + "' in '" + options.profiles_file + "'");
-    }
-  } else if (options.transport == Transport::Local) {
-    configure_local_transport(qos);
-  }
+  dds::DomainParticipantQos qos = participant_qos(options, summary_);
   qos.name(name_);
 
   // Register the type objects before any participant exists: the generated types do it

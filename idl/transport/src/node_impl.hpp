@@ -26,6 +26,7 @@ class NodeImpl {
 
   int domain_id() const { return domain_id_; }
   const std::string& name() const { return name_; }
+  const ParticipantSummary& summary() const { return summary_; }
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
 
@@ -49,6 +50,7 @@ class NodeImpl {
 
   int domain_id_ = 0;
   std::string name_;
+  ParticipantSummary summary_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;

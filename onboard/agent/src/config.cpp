@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "helmtune/angles.hpp"
+#include "helmtune/transport/address.hpp"
 
 namespace helmtune::agent {
 namespace {
@@ -105,6 +106,7 @@ constexpr std::int64_t kDomainMin = 0;
 constexpr std::int64_t kDomainMax = 232;  // the largest domain id Fast DDS maps to ports
 const char* const kVehicleIdRule = "must be 1 to 64 letters, digits, '_' or '-'";
 const char* const kPathRule = "must be a non-empty path";
+constexpr std::size_t kMaxDdsAddresses = 16;  // dds.peers, dds.interfaces
 
 std::string integer_rule(std::int64_t lo, std::int64_t hi) {
   return "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
@@ -231,6 +233,26 @@ class Section {
     return has(key) ? choice(key, choices) : fallback;
   }
 
+  // An array of at most `max_size` strings, each accepted by `valid` (else `rule`, naming
+  // key[i]).
+  template <typename Valid>
+  std::vector<std::string> strings(const char* key, std::size_t max_size, Valid&& valid,
+                                   const std::string& rule) const {
+    const json& v = require(key);
+    if (!v.is_array() || v.size() > max_size) {
+      fail(key, "must be an array of at most " + std::to_string(max_size) + " strings", v);
+    }
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const std::string item = std::string(key) + "[" + std::to_string(i) + "]";
+      if (!v[i].is_string() || !valid(v[i].get_ref<const std::string&>())) {
+        fail(item.c_str(), rule, v[i]);
+      }
+      out.push_back(v[i].get<std::string>());
+    }
+    return out;
+  }
+
   bool boolean_or(const char* key, bool fallback) const {
     if (!has(key)) return fallback;
     const json& v = j_.at(key);
@@ -241,6 +263,7 @@ class Section {
   [[noreturn]] void fail(const char* key, const std::string& what, const json& got) const {
     throw ConfigError(*source_ + ": " + join_path(path_, key) + " " + what + ", got " + shown(got));
   }
+
   [[noreturn]] void fail(const char* key, const std::string& what) const {
     fail(key, what, j_.at(key));
   }
@@ -459,6 +482,15 @@ std::string resolve(const std::string& path, const std::string& source) {
 }
 
 }  // namespace
+
+const char* to_string(DdsTransport transport) {
+  switch (transport) {
+    case DdsTransport::kLocal: return "local";
+    case DdsTransport::kNetwork: return "network";
+    case DdsTransport::kUdp: return "udp";
+  }
+  return "?";
+}
 
 const char* to_string(EndRule rule) {
   switch (rule) {
@@ -808,12 +840,54 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
     }
   }
   if (top.has("dds")) {
-    const Section dds = top.section("dds", {"domain_id", "profiles_file", "network"});
+    const Section dds =
+        top.section("dds", {"domain_id", "profiles_file", "profile", "transport", "network",
+                            "peers", "interfaces"});
     c.dds.domain_id =
         static_cast<int>(dds.integer_or("domain_id", c.dds.domain_id, kDomainMin, kDomainMax));
     c.dds.profiles_file = dds.string_or("profiles_file", c.dds.profiles_file);
-    c.dds.network = dds.boolean_or("network", c.dds.network);
+    if (dds.has("profile")) {
+      c.dds.profile = dds.string("profile");
+      if (c.dds.profile.empty()) dds.fail("profile", "must be a non-empty profile name");
+    }
+    c.dds.transport = dds.choice_or<DdsTransport>("transport", c.dds.transport,
+                                                  {{"local", DdsTransport::kLocal},
+                                                   {"network", DdsTransport::kNetwork},
+                                                   {"udp", DdsTransport::kUdp}});
+    // dds.network is the older form of dds.transport "network".
+    if (dds.has("network")) {
+      if (dds.has("transport")) {
+        dds.fail("network", "is the older form of dds.transport \"network\"; give only "
+                            "dds.transport");
+      }
+      if (dds.boolean_or("network", false)) c.dds.transport = DdsTransport::kNetwork;
+    }
+    if (dds.has("peers")) {
+      c.dds.peers = dds.strings(
+          "peers", kMaxDdsAddresses,
+          [](const std::string& p) { return transport::parse_peer(p).has_value(); },
+          transport::kPeerRule);
+    }
+    if (dds.has("interfaces")) {
+      c.dds.interfaces = dds.strings(
+          "interfaces", kMaxDdsAddresses,
+          [](const std::string& i) { return transport::valid_interface(i); },
+          transport::kInterfaceRule);
+    }
+    if (!c.dds.profiles_file.empty() && c.dds.transport != DdsTransport::kLocal) {
+      dds.fail(dds.has("transport") ? "transport" : "network",
+               "must be left out with dds.profiles_file: the profile sets the transports");
+    }
+    const bool code_local = c.dds.profiles_file.empty() && c.dds.transport == DdsTransport::kLocal;
+    if (code_local && !c.dds.peers.empty()) {
+      dds.fail("peers", "needs dds.transport \"udp\" or \"network\" (or dds.profiles_file)");
+    }
+    if (code_local && !c.dds.interfaces.empty()) {
+      dds.fail("interfaces",
+               "needs dds.transport \"udp\" or \"network\" (or dds.profiles_file)");
+    }
   }
+  c.dds.network = c.dds.transport == DdsTransport::kNetwork;
   c.dds.profiles_file = resolve(c.dds.profiles_file, source_name);
   if (top.has("recording")) {
     const Section rec = top.section(
@@ -862,7 +936,50 @@ void apply_overrides(AgentConfig& config, const ConfigOverrides& o) {
   if (o.state_dir) state_dir = path("--state-dir", *o.state_dir);
   if (o.record_dir) record_dir = path("--record-dir", *o.record_dir);
 
+  const auto addresses = [&refuse](const char* option, const std::vector<std::string>& list,
+                                  auto&& valid, const char* rule) {
+    if (list.size() > kMaxDdsAddresses) {
+      refuse(option, "may be given at most " + std::to_string(kMaxDdsAddresses) + " times",
+             json(list.size()));
+    }
+    for (const std::string& item : list) {
+      if (!valid(item)) refuse(option, rule, json(item));
+    }
+  };
+  if (o.peers) {
+    addresses("--peer", *o.peers,
+              [](const std::string& p) { return transport::parse_peer(p).has_value(); },
+              transport::kPeerRule);
+  }
+  if (o.interfaces) {
+    addresses("--interface", *o.interfaces,
+              [](const std::string& i) { return transport::valid_interface(i); },
+              transport::kInterfaceRule);
+  }
+  if (o.profile && o.profile->empty()) {
+    refuse("--profile", "must be a non-empty profile name", json(*o.profile));
+  }
+  std::string profiles_file;
+  if (o.profiles_file) profiles_file = path("--profiles", *o.profiles_file);
+
   if (o.domain_id) config.dds.domain_id = *o.domain_id;
+  DdsConfig& dds = config.dds;
+  if (o.transport) {
+    dds.transport = *o.transport;
+    dds.profiles_file.clear();
+  }
+  if (o.profiles_file) {
+    dds.profiles_file = profiles_file;
+    dds.transport = DdsTransport::kLocal;
+  }
+  if (o.profile) dds.profile = *o.profile;
+  if (o.peers) dds.peers = *o.peers;
+  if (o.interfaces) dds.interfaces = *o.interfaces;
+  if ((o.peers || o.interfaces) && dds.profiles_file.empty() &&
+      dds.transport == DdsTransport::kLocal) {
+    dds.transport = DdsTransport::kUdp;
+  }
+  dds.network = dds.transport == DdsTransport::kNetwork;
   if (o.vehicle_id) config.vehicle_id = *o.vehicle_id;
   if (o.state_dir) config.state_dir = state_dir;
   if (o.record_dir) config.recording.directory = record_dir;

@@ -3,6 +3,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace helmtune::transport {
 
@@ -14,8 +15,32 @@ class NodeImpl;
 enum class Transport {
   Local,    // shared memory + UDPv4 on 127.0.0.1 only: this machine only, nothing is sent
             // on any other interface (default; tests, simulation, bench)
-  Network,  // Fast DDS built-in: shared memory + UDPv4 on every interface, multicast discovery
+  Network,  // shared memory + UDPv4 on every interface (or NodeOptions::interfaces),
+            // multicast discovery unless NodeOptions::peers are given
+  Udp,      // UDPv4 only, no shared memory: what a boat and a shore station use; two network
+            // namespaces of one machine share /dev/shm, so shared memory would bypass the link
 };
+const char* to_string(Transport transport);  // "local", "network", "udp"
+
+// Discovery timing of the field transports (Network, Udp; a profiles file sets its own, and
+// config/dds/boat.xml and shore.xml use these). Fast DDS's defaults are a 20 s lease and a
+// 3 s announcement period.
+//
+// The lease is 30 s so that the usual radio dropouts, up to about 15-20 s when the boat turns
+// behind an obstacle or the laptop is carried about, are ridden out: the agent and the shore
+// keep each other, reliable writers repeat what was missed as soon as the link is back, best
+// effort telemetry flows again at once, and the ground station shows stale values rather than
+// an agent that left. Longer would keep a crashed peer's endpoints for longer; ground link
+// loss itself is judged by the agent's heartbeat timeout (safety.ground_link_timeout_s), not
+// by the lease. A cut longer than 30 s (45 s, say) expires the lease: each side drops the
+// other's endpoints, and when the link is back the periodic announcements to the peers find
+// them again within one announcement period, plus the endpoint exchange.
+//
+// Announcements every 3 s give ten chances per lease: at 20 % loss all ten are lost with a
+// probability of 1e-7, so a lossy link never expires a lease by itself. Each announcement
+// goes to every peer port (four per peer given without a port), some 1-2 kB every 3 s.
+inline constexpr double kFieldLeaseDuration_s = 30.0;
+inline constexpr double kFieldAnnouncementPeriod_s = 3.0;
 
 // Largest domain id Fast DDS's default UDP port mapping supports.
 inline constexpr int kMaxDomainId = 232;
@@ -34,7 +59,36 @@ struct NodeOptions {
   std::string profiles_file;
   std::string profile = "helmtune_participant";
   Transport transport = Transport::Local;
+  // Unicast initial peers, "10.0.0.2" or "10.0.0.2:7412" (address.hpp). Without a port, the
+  // discovery ports of the first four participants of the domain on that host. With peers,
+  // discovery is unicast only: no multicast is sent or listened to. Needs Transport::Network
+  // or Udp; with a profiles file, they replace the profile's initial peers.
+  std::vector<std::string> peers;
+  // Interface allow-list: IPv4 addresses of this machine or interface names (resolved to
+  // their IPv4 addresses), so that DDS uses the radio and not the boat's other links. Empty:
+  // every interface. Needs Transport::Network or Udp; with a profiles file, they replace the
+  // allow-list of the profile's UDPv4 transports.
+  std::vector<std::string> interfaces;
 };
+
+// What a participant is configured with, for logs and tests.
+struct ParticipantSummary {
+  std::string transport;                // "local", "network", "udp" or "profile P in F"
+  bool shared_memory = false;
+  bool multicast_discovery = true;      // false: discovery by the initial peers only
+  std::vector<std::string> peers;       // "10.0.0.2" (the well-known ports) or "10.0.0.2:7412"
+  std::vector<std::string> interfaces;  // IPv4 allow-list; empty: every interface
+  double lease_duration_s = 0.0;
+  double announcement_period_s = 0.0;
+};
+
+// The participant a Node with `options` gets (profile loaded, peers parsed, interface names
+// resolved), without creating it. Throws std::runtime_error as Node would, naming the bad
+// value: an unparsable peer, an unknown interface, peers with Transport::Local.
+ParticipantSummary summarize(const NodeOptions& options);
+// One line, e.g. "udp, peers 10.0.0.2, interfaces 10.0.0.1, multicast off, lease 30 s,
+// announcements every 3 s".
+std::string to_string(const ParticipantSummary& summary);
 
 // Owns the DomainParticipant and one Publisher and Subscriber. Writer<T> and Reader<T> are
 // created on a Node and share its participant; they keep it alive, so a Node may be destroyed
@@ -51,6 +105,7 @@ class Node {
 
   int domain_id() const;
   const std::string& name() const;
+  const ParticipantSummary& summary() const;
 
   // For Writer<T> / Reader<T>.
   const std::shared_ptr<detail::NodeImpl>& impl() const { return impl_; }

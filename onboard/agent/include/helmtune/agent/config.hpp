@@ -7,6 +7,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "helmtune/angles.hpp"
 #include "helmtune/autopilot.hpp"
@@ -112,10 +113,19 @@ struct SafetyConfig {
   double command_max_age_s = 5.0;        // a command older than this is refused as expired
 };
 
+// How the agent's DDS participant talks when no profiles file is given (the transport's
+// Transport: local, network, udp; docs/network.md).
+enum class DdsTransport { kLocal, kNetwork, kUdp };
+const char* to_string(DdsTransport transport);  // "local", "network", "udp"
+
 struct DdsConfig {
   int domain_id = 0;
-  std::string profiles_file;             // empty: configured from code (loopback)
-  bool network = false;                  // code-configured transport: all interfaces
+  std::string profiles_file;             // empty: configured from code, by `transport`
+  std::string profile = "helmtune_participant";  // participant profile in profiles_file
+  DdsTransport transport = DdsTransport::kLocal;
+  std::vector<std::string> peers;        // unicast initial peers, "10.0.0.2[:7412]"
+  std::vector<std::string> interfaces;   // interface allow-list, names or IPv4 addresses
+  bool network = false;                  // transport == kNetwork (the older key dds.network)
 };
 
 // The black box (idl/recording): every message published and command received.
@@ -155,6 +165,15 @@ struct ConfigOverrides {
   std::optional<std::string> state_dir;  // --state-dir
   std::optional<std::string> record_dir; // --record-dir
   bool no_record = false;                // --no-record
+  // The network options (helmtune/transport/network_options.hpp). --network / --udp replace
+  // dds.transport and drop dds.profiles_file; --profiles replaces dds.profiles_file; --peer
+  // and --interface replace dds.peers and dds.interfaces and, on transport local without a
+  // profiles file, make it udp.
+  std::optional<DdsTransport> transport;               // --network, --udp
+  std::optional<std::vector<std::string>> peers;       // --peer
+  std::optional<std::vector<std::string>> interfaces;  // --interface
+  std::optional<std::string> profiles_file;            // --profiles
+  std::optional<std::string> profile;                  // --profile
 };
 
 // Throws ConfigError naming the option, e.g. "--domain must be an integer in [0, 232], got -3".

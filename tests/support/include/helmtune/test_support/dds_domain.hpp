@@ -20,7 +20,7 @@ struct DomainBlock {
 //   120-129  tests/log           (replay)
 //   130-139  tests/log           (identify: an agent records an experiment)
 //   140-229  tests/agent         (getpid() % 90 + 140, its own formula until it moves here)
-//   230-232  free
+//   230-232  tests/netns         (agent and client in their own network namespaces)
 inline constexpr DomainBlock kCtlDomains{1, 19, "HELMTUNE_CTL_TEST_DOMAIN_ID"};
 inline constexpr DomainBlock kTransportDomains{20, 40, "HELMTUNE_TEST_DOMAIN_ID"};
 inline constexpr DomainBlock kGroundE2eDomains{60, 40};
@@ -28,6 +28,7 @@ inline constexpr DomainBlock kGroundReplayDomains{100, 20};
 inline constexpr DomainBlock kLogDomains{120, 10};
 inline constexpr DomainBlock kLogAgentDomains{130, 10};
 inline constexpr DomainBlock kAgentDomains{140, 90};
+inline constexpr DomainBlock kNetnsDomains{230, 3};
 
 // This process's id in `block`: first + getpid() % count, unless `block.env` is set.
 int test_domain(const DomainBlock& block);

@@ -1,0 +1,74 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  helmtune field profile: the SHORE end of a boat/shore radio link (docs/network.md)
+  ==================================================================================
+
+  The shore programs use it through their option profiles (two hyphens; XML comments cannot
+  hold them): helmtune-ctl, helmtune-log replay, the ground station. The boat end is
+  boat.xml. Example addresses: the boat's radio is 192.168.50.1, the shore laptop's
+  192.168.50.2; change them here, or give the options peer / interface (or the agent's dds.peers /
+  dds.interfaces), which replace the file's.
+
+  What it sets, and why (the same as the programs' options udp, peer ADDR, interface IF):
+    * UDPv4 only, no shared memory: nothing bypasses the radio.
+    * Interface allow-list: the laptop's wifi address only, not its other links (the
+      office network on a cable, a phone's hotspot).
+    * Unicast discovery: announcements go to the boat's discovery ports (an address without
+      a port means the ports of the first four participants of the domain there), and the
+      metatraffic unicast locator below (any allowed address, the participant's well-known
+      port) replaces the default multicast locators: no multicast at all, which wifi carries
+      badly.
+    * Lease 30 s, announcements every 3 s (Fast DDS: 20 s and 3 s): a radio dropout of up to
+      30 s is ridden out without losing the other side; a longer one is rediscovered within an
+      announcement period of the link coming back (the reasons: kFieldLeaseDuration_s in
+      idl/transport/include/helmtune/transport/node.hpp).
+
+  The participant profile is helmtune_shore (give it with the option profile, or the agent's
+  dds.profile): its own name, and its own transport id, so that one process may load both
+  files (and config/fastdds_profiles.xml) beside each other. The domain id and participant
+  name come from the program, the topic QoS from code.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>helmtune_shore_wifi</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>192.168.50.2</address>
+        </interfaceWhiteList>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="helmtune_shore">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <leaseDuration>
+              <sec>30</sec>
+            </leaseDuration>
+            <leaseAnnouncement>
+              <sec>3</sec>
+            </leaseAnnouncement>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator>
+              <udpv4/>
+            </locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator>
+              <udpv4>
+                <address>192.168.50.1</address>
+              </udpv4>
+            </locator>
+          </initialPeersList>
+        </builtin>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports>
+          <transport_id>helmtune_shore_wifi</transport_id>
+        </userTransports>
+      </rtps>
+    </participant>
+  </profiles>
+</dds>

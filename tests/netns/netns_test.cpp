@@ -1,0 +1,278 @@
+// Boat and shore as two hosts: the agent (shipped config, simulated vessel, real time) in
+// the namespace "boat" with `--udp --peer <shore> --interface <its veth>`, helmtune-ctl in
+// "shore" with `--udp --peer <boat>`, a veth pair between them (helmtune/test_support/
+// netns.hpp). What it costs to join and to watch telemetry, a heading command under 20 %
+// loss each way, and a 15 s cut during heading hold. Skipped, with the reason, where network
+// namespaces cannot be made (not root, no `ip netns`). Label "netns".
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "helmtune/test_support/dds_domain.hpp"
+#include "helmtune/test_support/netns.hpp"
+#include "helmtune/test_support/process.hpp"
+#include "helmtune/test_support/scratch_dir.hpp"
+#include "helmtune/test_support/shell.hpp"
+
+namespace helmtune {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using std::chrono::milliseconds;
+using test_support::ChildProcess;
+using test_support::NetnsPair;
+using test_support::ProgramResult;
+using test_support::ScratchDir;
+
+constexpr milliseconds kPoll{50};
+constexpr double kFieldAnnouncementPeriod_s = 3.0;  // the agent's (transport/node.hpp)
+
+double since_s(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+// Polls `done` every 50 ms until it holds or `timeout_s` passed.
+bool wait_until(const std::function<bool()>& done, double timeout_s) {
+  const Clock::time_point start = Clock::now();
+  while (!done()) {
+    if (since_s(start) > timeout_s) return false;
+    std::this_thread::sleep_for(kPoll);
+  }
+  return true;
+}
+
+std::size_t count_lines(const std::string& text, const std::string& prefix) {
+  std::size_t n = 0;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(prefix, 0) == 0) ++n;
+  }
+  return n;
+}
+
+std::string last_line(const std::string& text, const std::string& prefix) {
+  std::string last;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(prefix, 0) == 0) last = line;
+  }
+  return last;
+}
+
+void figure(const std::string& text) {
+  std::printf("[netns figure] %s\n", text.c_str());
+  std::fflush(stdout);
+}
+
+class NetnsLink : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string reason = NetnsPair::unavailable_reason();
+    if (!reason.empty()) GTEST_SKIP() << "two-host tests skipped: " << reason;
+    link_ = std::make_unique<NetnsPair>();
+    scratch_ = std::make_unique<ScratchDir>("helmtune-netns");
+    domain_ = test_support::test_domain(test_support::kNetnsDomains);
+  }
+
+  void TearDown() override {
+    for (ChildProcess* c : {&watch_, &agent_}) {
+      if (c->started()) c->stop();
+    }
+    if (HasFailure() && scratch_) {
+      std::printf("--- agent log ---\n%s--- watch log ---\n%s", agent_log().c_str(),
+                  test_support::read_file(scratch_->file("watch.log")).c_str());
+    }
+  }
+
+  std::string agent_log() const { return test_support::read_file(scratch_->file("agent.log")); }
+
+  // The agent on the boat, UDP to the shore on the boat's veth only; true once it is up.
+  bool start_agent() {
+    agent_ = link_->start_in(
+        link_->boat(),
+        {HELMTUNE_AGENT, "--config", std::string(HELMTUNE_SOURCE_DIR) + "/config/charlie.json",
+         "--speed", "1", "--domain", std::to_string(domain_), "--state-dir",
+         scratch_->file("state").string(), "--no-record", "--udp", "--peer",
+         link_->shore_address(), "--interface", link_->boat_interface()},
+        scratch_->file("agent.log"));
+    if (!agent_.started() ||
+        !wait_until([this] { return agent_log().find("dds: udp") != std::string::npos; }, 20.0)) {
+      return false;
+    }
+    // A shore participant that starts within about a second of the agent's (while the
+    // agent still sends its first announcements) is never matched across the two
+    // namespaces with Debian's Fast DDS 2.9.1, over UDP with or without peers; one that
+    // starts later is. Until that is understood, the shore starts after the agent's first
+    // periodic announcement (docs/network.md, "Known limitation").
+    const Clock::time_point up = Clock::now();
+    return wait_until([&] { return since_s(up) >= kFieldAnnouncementPeriod_s; }, 5.0);
+  }
+
+  // helmtune-ctl on the shore, UDP to the boat.
+  ProgramResult ctl(const std::vector<std::string>& args, double timeout_s) const {
+    std::vector<std::string> argv{HELMTUNE_CTL,     "--domain", std::to_string(domain_),
+                                  "--udp",          "--peer",   link_->boat_address(),
+                                  "--timeout",      std::to_string(timeout_s)};
+    argv.insert(argv.end(), args.begin(), args.end());
+    return link_->run_in(link_->shore(), argv);
+  }
+
+  void start_watch() {
+    watch_ = link_->start_in(
+        link_->shore(),
+        {HELMTUNE_CTL, "--domain", std::to_string(domain_), "--udp", "--peer",
+         link_->boat_address(), "watch", "--topics", "telemetry", "--duration", "110"},
+        scratch_->file("watch.log"));
+  }
+  std::size_t telemetry_lines() const {
+    return count_lines(test_support::read_file(scratch_->file("watch.log")), "telemetry ");
+  }
+
+  std::unique_ptr<NetnsPair> link_;
+  std::unique_ptr<ScratchDir> scratch_;
+  int domain_ = 0;
+  ChildProcess agent_;
+  ChildProcess watch_;
+};
+
+// (a) status and a heading command answered across the link; the bytes it takes to join and
+// per second of 8 Hz telemetry.
+TEST_F(NetnsLink, StatusAndHeadingAnsweredWithTheBytesTheyCost) {
+  ASSERT_TRUE(start_agent()) << agent_log();
+  EXPECT_NE(agent_log().find("dds: udp, no shared memory, peers " + link_->shore_address() +
+                             ", interfaces " + link_->boat_address() + ", no multicast"),
+            std::string::npos)
+      << agent_log();
+
+  const NetnsPair::Bytes before = link_->boat_bytes();
+  const ProgramResult status = ctl({"status"}, 20.0);
+  const NetnsPair::Bytes after = link_->boat_bytes();
+  ASSERT_EQ(status.status, 0) << status.out << status.err;
+  EXPECT_NE(status.out.find("vehicle=charlie"), std::string::npos) << status.out;
+  const std::uint64_t join_bytes = after.total() - before.total();
+  figure("status over udp: answered in " + std::to_string(status.seconds) + " s, " +
+         std::to_string(join_bytes) + " bytes on the link (boat sent " +
+         std::to_string(after.sent - before.sent) + ", received " +
+         std::to_string(after.received - before.received) + ")");
+  EXPECT_LT(status.seconds, 10.0);
+  EXPECT_GT(join_bytes, 2000U);     // discovery and the samples did cross the veth
+  EXPECT_LT(join_bytes, 400000U);  // generous: a join must not cost a slow radio minutes
+
+  const ProgramResult heading = ctl({"heading", "90"}, 20.0);
+  ASSERT_EQ(heading.status, 0) << heading.out << heading.err;
+  EXPECT_EQ(heading.out.rfind("ACCEPTED SET_HEADING", 0), 0U) << heading.out;
+  figure("heading 90 over udp: accepted in " + std::to_string(heading.seconds) + " s");
+
+  // The shore's profile (its addresses replaced by the link's) talks to the boat as well.
+  const ProgramResult profiled = link_->run_in(
+      link_->shore(), {HELMTUNE_CTL, "--domain", std::to_string(domain_), "--profiles",
+                       std::string(HELMTUNE_SOURCE_DIR) + "/config/dds/shore.xml", "--profile",
+                       "helmtune_shore", "--peer",
+                       link_->boat_address(), "--interface", link_->shore_interface(),
+                       "--timeout", "20", "status"});
+  EXPECT_EQ(profiled.status, 0) << profiled.out << profiled.err;
+
+  // Telemetry at 8 Hz: bytes per second once the watcher receives.
+  start_watch();
+  ASSERT_TRUE(wait_until([this] { return telemetry_lines() >= 1; }, 20.0));
+  const std::size_t lines0 = telemetry_lines();
+  const NetnsPair::Bytes bytes0 = link_->boat_bytes();
+  const Clock::time_point t0 = Clock::now();
+  ASSERT_TRUE(wait_until([&] { return telemetry_lines() >= lines0 + 40; }, 15.0));
+  const double elapsed_s = since_s(t0);
+  const NetnsPair::Bytes bytes1 = link_->boat_bytes();
+  const double rate_hz = static_cast<double>(telemetry_lines() - lines0) / elapsed_s;
+  const double bytes_per_s = static_cast<double>(bytes1.total() - bytes0.total()) / elapsed_s;
+  figure("telemetry: " + std::to_string(rate_hz) + " Hz, " + std::to_string(bytes_per_s) +
+         " bytes/s on the link (boat sent " +
+         std::to_string(static_cast<double>(bytes1.sent - bytes0.sent) / elapsed_s) + "/s)");
+  EXPECT_GT(rate_hz, 6.0);
+  EXPECT_LT(rate_hz, 10.0);
+  EXPECT_GT(bytes_per_s, 8.0 * 100.0);  // the telemetry crossed the veth, not shared memory
+  EXPECT_LT(bytes_per_s, 20000.0);     // a 160 kbit/s radio would carry it
+}
+
+// (b) 20 % of the packets lost each way: heading commands are still answered; then a
+// 64 kbit/s limit.
+TEST_F(NetnsLink, HeadingCommandAnsweredUnderTwentyPercentLossEachWay) {
+  ASSERT_TRUE(start_agent()) << agent_log();
+  link_->set_loss(20);
+  double worst_s = 0.0;
+  for (const char* heading : {"30", "60", "120"}) {
+    const ProgramResult r = ctl({"heading", heading}, 30.0);
+    ASSERT_EQ(r.status, 0) << "heading " << heading << ": " << r.out << r.err;
+    EXPECT_EQ(r.out.rfind("ACCEPTED SET_HEADING", 0), 0U) << r.out;
+    figure("heading " + std::string(heading) + " at 20 % loss each way: accepted in " +
+           std::to_string(r.seconds) + " s (a new participant: discovery included)");
+    worst_s = std::max(worst_s, r.seconds);
+  }
+  EXPECT_LT(worst_s, 25.0);
+  link_->set_loss(0);
+  const ProgramResult clean = ctl({"heading", "180"}, 20.0);
+  EXPECT_EQ(clean.status, 0) << clean.out << clean.err;
+  figure("heading 180 with the loss removed: accepted in " + std::to_string(clean.seconds) + " s");
+
+  // A slow radio: 64 kbit/s each way (tc tbf), more than the 8 Hz telemetry needs.
+  link_->set_rate_limit(64);
+  const ProgramResult slow = ctl({"status"}, 20.0);
+  EXPECT_EQ(slow.status, 0) << slow.out << slow.err;
+  figure("status at 64 kbit/s each way: answered in " + std::to_string(slow.seconds) + " s");
+  EXPECT_LT(slow.seconds, 15.0);
+  link_->set_rate_limit(0);
+}
+
+// (c) A 15 s cut during heading hold: the shore's watcher rides it out (lease 30 s) and a
+// new status is answered soon after the link returns; the boat kept holding.
+TEST_F(NetnsLink, FifteenSecondCutDuringHeadingHold) {
+  ASSERT_TRUE(start_agent()) << agent_log();
+  const ProgramResult heading = ctl({"heading", "45"}, 20.0);
+  ASSERT_EQ(heading.status, 0) << heading.out << heading.err;
+  start_watch();
+  ASSERT_TRUE(wait_until([this] { return telemetry_lines() >= 8; }, 20.0));
+
+  link_->set_link_up(false);
+  const Clock::time_point cut = Clock::now();
+  // Nothing crosses: a status asked during the cut times out (exit 2).
+  const ProgramResult during = ctl({"status"}, 3.0);
+  EXPECT_EQ(during.status, 2) << during.out << during.err;
+  const std::size_t lines_in_cut = telemetry_lines();
+  wait_until([&] { return since_s(cut) >= 15.0; }, 16.0);
+  EXPECT_EQ(telemetry_lines(), lines_in_cut) << "telemetry arrived through a cut link";
+
+  link_->set_link_up(true);
+  const Clock::time_point up = Clock::now();
+  ASSERT_TRUE(wait_until([&] { return telemetry_lines() > lines_in_cut; }, 20.0))
+      << "telemetry did not resume within 20 s of the link returning";
+  const double telemetry_back_s = since_s(up);
+
+  std::optional<double> status_back_s;
+  int attempts = 0;
+  while (!status_back_s && since_s(up) < 30.0) {
+    ++attempts;
+    if (ctl({"status"}, 5.0).status == 0) status_back_s = since_s(up);
+  }
+  ASSERT_TRUE(status_back_s.has_value()) << "no status within 30 s of the link returning";
+  figure("15 s cut: telemetry back " + std::to_string(telemetry_back_s) +
+         " s after the link returned, a new status answered " + std::to_string(*status_back_s) +
+         " s after (" + std::to_string(attempts) + " attempt(s))");
+  EXPECT_LT(telemetry_back_s, 5.0);  // the watcher's match outlived the cut: no rediscovery
+  EXPECT_LT(*status_back_s, 10.0);
+
+  const std::string last =
+      last_line(test_support::read_file(scratch_->file("watch.log")), "telemetry ");
+  EXPECT_NE(last.find("mode=HEADING_HOLD"), std::string::npos) << last;
+  EXPECT_NE(last.find("ref=45.00"), std::string::npos) << last;
+}
+
+}  // namespace
+}  // namespace helmtune
