@@ -18,6 +18,7 @@
 #include "front_end.hpp"
 #include "helmtune/ground/view_model.hpp"
 #include "helmtune/recording/recorder.hpp"
+#include "helmtune/transport/network_options.hpp"
 #include "helmtune/transport/transport.hpp"
 #include "replay.hpp"
 #include "replayer.hpp"
@@ -47,6 +48,7 @@ struct Options {
   std::string sender;
   double link_timeout_s = 3.0;
   bool bell = true;
+  transport::NetworkCli network;
   bool record = false;
   std::string record_dir = "logs";
   std::string replay_file;
@@ -66,6 +68,7 @@ int run(int argc, char** argv) {
   app.add_option("--link-timeout", options.link_timeout_s,
                  "telemetry older than this shows the link as LOST [s]")
       ->check(CLI::PositiveNumber);
+  transport::add_network_options(app, options.network);
   CLI::Option* record =
       app.add_option("--record", options.record_dir,
                      "record everything received and sent to MCAP files in DIR (default: logs)")
@@ -129,6 +132,7 @@ int run(int argc, char** argv) {
     station_options.domain_id = options.domain;
     station_options.vehicle = options.vehicle;
     station_options.bell = options.bell;
+    station_options.network = transport::to_node_options(options.network);
     Station station(station_options, std::move(config), std::move(recorder));
     return station.run();
   } catch (const std::exception& e) {

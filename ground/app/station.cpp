@@ -17,7 +17,7 @@ ViewModelConfig with_recording(ViewModelConfig config, bool recording) {
 }
 
 transport::NodeOptions make_node(const StationOptions& options) {
-  transport::NodeOptions node;
+  transport::NodeOptions node = options.network;
   node.domain_id = options.domain_id;
   node.name = "helmtune-ground";
   return node;

@@ -2108,7 +2108,8 @@ TEST(ViewModelKeysNow, QuitAsksWhileAProposalWaits) {
   EXPECT_FALSE(vm.quit_requested());
   const Screen s = vm.screen(0.2);
   EXPECT_EQ(s.overlay, Overlay::kConfirmQuit);
-  EXPECT_NE(s.prompt.find("proposal 3 waits for a decision"), std::string::npos) << s.prompt;
+  EXPECT_NE(s.prompt.find("a proposal waits for a decision (usv1 #3)"), std::string::npos)
+      << s.prompt;
   vm.on_key('n', 0.2);
   EXPECT_FALSE(vm.quit_requested());
   vm.on_key('q', 0.3);
@@ -2199,6 +2200,12 @@ TEST(ViewModelAlarms, AnAgentThatLeftIsStoppedNotJustLateAndComesBack) {
   s = vm.screen(6.2);
   EXPECT_TRUE(s.alarms.empty());
   EXPECT_FALSE(s.stale);
+  // A link cut: telemetry stops, the writer's lease runs out 30 s later. That is the link.
+  vm.on_telemetry_writers(0, 36.1);
+  s = vm.screen(36.2);
+  ASSERT_EQ(s.alarms.size(), 1U);
+  EXPECT_EQ(s.alarms[0].name, "LINK LOST");
+  EXPECT_EQ(s.stale_reason, "LINK LOST");
 }
 
 TEST_F(ViewModelTest, ACommandGivenUpIsNotDeliveredAndALostLinkWarnsFirst) {
@@ -2328,6 +2335,38 @@ TEST_F(ViewModelTest, TheManualFormUsesThePublishedRudderLimit) {
   type(vm_, "32");
   EXPECT_TRUE(vm_.on_key(kKeyEnter, 1.0).empty());
   EXPECT_EQ(vm_.screen(1.0).prompt, "rudder [deg]: 32 is outside +/-30.0");
+}
+
+TEST(ViewModelFleet, QuitAndAbortNameEveryVehicleWithAnExperiment) {
+  ViewModel vm(ViewModelConfig{});
+  vm.on_telemetry("usv1", make_telemetry(90.0, 90.0, 1, Mode::kSelfOscillation), 0.0);
+  vm.on_telemetry("usv2", make_telemetry(10.0, 10.0, 1), 0.0);
+  vm.on_telemetry("usv3", make_telemetry(20.0, 20.0, 1, Mode::kSelfOscillation), 0.0);
+  vm.on_proposal("usv2", make_proposal(4), 0.0);
+  vm.on_key('v', 0.1);
+  vm.on_key(kKeyDown, 0.1);
+  vm.on_key(kKeyEnter, 0.1);
+  ASSERT_EQ(vm.current_vehicle(), "usv2");
+  // ABORT on usv2 has nothing to abort, and says where the experiments are.
+  EXPECT_TRUE(vm.on_key('x', 0.2).empty());
+  EXPECT_TRUE(has_event(vm.screen(0.2),
+                        "abort: nothing to abort in HEADING_HOLD on usv2; an experiment runs on "
+                        "usv1, usv3 (v picks it): nothing sent"));
+  vm.on_key('q', 0.3);
+  const Screen s = vm.screen(0.3);
+  EXPECT_EQ(s.overlay, Overlay::kConfirmQuit);
+  EXPECT_NE(s.prompt.find("an experiment is running on usv1, usv3"), std::string::npos) << s.prompt;
+  EXPECT_NE(s.prompt.find("a proposal waits for a decision (usv2 #4)"), std::string::npos);
+  // The rows say the same for the overview.
+  ASSERT_EQ(s.vehicles.size(), 3U);
+  EXPECT_TRUE(s.vehicles[0].experiment);
+  EXPECT_EQ(s.vehicles[1].proposal_waiting, 4U);
+  EXPECT_EQ(s.vehicles[1].severity, Severity::kWarning);
+  EXPECT_TRUE(s.vehicles[2].experiment);
+  // Every vehicle's heartbeat, the shown one first.
+  const std::vector<HeartbeatOut> beats = vm.heartbeats(0.4);
+  ASSERT_EQ(beats.size(), 3U);
+  EXPECT_EQ(beats[0].vehicle_id, "usv2");
 }
 
 }  // namespace

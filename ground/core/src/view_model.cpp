@@ -881,6 +881,10 @@ void ViewModel::on_telemetry_writers(int count, double now_s) {
   if (count == 0 && telemetry_writers_ > 0) {
     for (auto& [id, v] : vehicles_) {
       if (!v.have_telemetry || v.agent_gone) continue;
+      // A writer that leaves while its telemetry is fresh said goodbye: the agent stopped.
+      // One that leaves long after the last telemetry timed out (the participant lease
+      // after a link cut): that is the link, shown as LOST.
+      if (link_state(v, now_s) == LinkState::kLost) continue;
       v.agent_gone = true;
       add_event(now_s, Severity::kAlarm, prefix(id) + "agent stopped: its telemetry writer left");
     }
@@ -1089,21 +1093,32 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
       return {};
     }
     case 'q': {
-      const VehicleState* cur = current_state();
-      const bool pending = cur != nullptr && cur->proposal &&
-                           cur->proposal->state == ProposalState::kPending &&
-                           cur->superseded != cur->proposal->proposal_id;
-      if (config_.replay || (!experiment_running() && !pending)) {
+      // Every vehicle's running experiment and waiting proposal, not only the one on screen.
+      std::string experiments, proposals;
+      for (const auto& [id, vs] : vehicles_) {
+        if (vs.have_telemetry && vs.telemetry.mode == Mode::kSelfOscillation) {
+          experiments += (experiments.empty() ? "" : ", ") + id;
+        }
+        if (vs.proposal && vs.proposal->state == ProposalState::kPending &&
+            vs.superseded != vs.proposal->proposal_id) {
+          proposals += (proposals.empty() ? "" : ", ") + id + " #" +
+                       std::to_string(vs.proposal->proposal_id);
+        }
+      }
+      if (config_.replay || (experiments.empty() && proposals.empty())) {
         quit_ = true;
       } else {
         overlay_ = Overlay::kConfirmQuit;
-        title_ = prompt_ =
-            experiment_running()
-                ? "an experiment is running: without this station's heartbeat the agent "
-                  "aborts it. Quit? (y: quit, any other key: stay)"
-                : "proposal " + std::to_string(cur->proposal->proposal_id) +
-                      " waits for a decision: quitting leaves it undecided (and a demo stops "
-                      "its agent). Quit? (y: quit, any other key: stay)";
+        std::string why;
+        if (!experiments.empty()) {
+          why = "an experiment is running on " + experiments +
+                ": without this station's heartbeat the agent aborts it";
+        }
+        if (!proposals.empty()) {
+          why += (why.empty() ? "" : "; ") + std::string("a proposal waits for a decision (") +
+                 proposals + "): quitting leaves it undecided (and a demo stops its agent)";
+        }
+        title_ = prompt_ = why + ". Quit? (y: quit, any other key: stay)";
       }
       return {};
     }
@@ -1183,7 +1198,7 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
         return send(c, "idle", "", now_s);
       }
       ask_before(c, "idle", "",
-                 std::string("leave ") + to_string(v->telemetry.mode) +
+                 current_ + ": leave " + to_string(v->telemetry.mode) +
                      " for IDLE: the rudder centres and nothing holds the heading. "
                      "Send? (y: send, any other key: cancel)");
       return {};
@@ -1198,7 +1213,7 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
       if (v->telemetry.mode == Mode::kHeadingHold || v->telemetry.mode == Mode::kSelfOscillation) {
         ask_before(c, std::string("estimator switch to ") + to_string(c.estimator),
                    to_string(c.estimator),
-                   std::string("switch the yaw-rate estimator ") + to_string(v->telemetry.estimator) +
+                   current_ + ": switch the yaw-rate estimator " + to_string(v->telemetry.estimator) +
                        " -> " + to_string(c.estimator) + " in " + to_string(v->telemetry.mode) +
                        (v->telemetry.mode == Mode::kSelfOscillation
                             ? " (the relay goes on; heading hold after it uses the new one)"
@@ -1266,7 +1281,15 @@ std::string ViewModel::unavailable(int key, double now_s) const {
       break;
     case 'x':
       if (mode != Mode::kSelfOscillation && mode != Mode::kManual && !validating) {
-        return std::string("abort: nothing to abort in ") + to_string(mode);
+        std::string others;
+        for (const auto& [id, vs] : vehicles_) {
+          if (id != current_ && vs.have_telemetry && vs.telemetry.mode == Mode::kSelfOscillation) {
+            others += (others.empty() ? "" : ", ") + id;
+          }
+        }
+        return std::string("abort: nothing to abort in ") + to_string(mode) +
+               (others.empty() ? "" : " on " + current_ + "; an experiment runs on " + others +
+                                          " (v picks it)");
       }
       break;
     case 'a':

@@ -509,8 +509,9 @@ class ViewModel {
   // The station gave up resending this command without an answer: not delivered.
   void on_not_delivered(std::uint64_t command_id, double now_s);
   // How many telemetry writers the station's reader has matched. Falling to 0 from more
-  // means every agent has left (a clean exit unmatches at once): their values are stale and
-  // AGENT STOPPED is an alarm until telemetry comes again.
+  // while a vehicle's telemetry is fresh means its agent has left (a clean exit unmatches at
+  // once): its values are stale and AGENT STOPPED is an alarm until telemetry comes again.
+  // Falling to 0 after the link was LOST is the lease running out: still LINK LOST.
   void on_telemetry_writers(int count, double now_s);
   // An event of the front end (recorder, replay): it joins the one event log.
   void on_local_event(double now_s, Severity severity, std::string text);
