@@ -385,6 +385,7 @@ msg::AgentLimits to_msg(const AgentLimits& l, const std::string& vehicle_id,
   m.control_rate_hz(l.control_rate_hz);
   m.compass_stale_s(l.compass_stale_s);
   m.command_max_age_s(l.command_max_age_s);
+  m.telemetry_rate_hz(l.telemetry_rate_hz);
   return m;
 }
 

@@ -393,6 +393,7 @@ AgentLimits from_msg(const msg::AgentLimits& m) {
   l.control_rate_hz = m.control_rate_hz();
   l.compass_stale_s = m.compass_stale_s();
   l.command_max_age_s = m.command_max_age_s();
+  l.telemetry_rate_hz = m.telemetry_rate_hz();
   return l;
 }
 

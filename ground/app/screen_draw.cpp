@@ -530,6 +530,26 @@ int header(const Screen& s, const DrawContext& ctx) {
   return 2;
 }
 
+// With more than one vehicle, a row under the header: every vehicle's mode and link, an
+// experiment and a waiting proposal, in its worst severity; the one shown is bracketed.
+int fleet_strip(const Screen& s, int y) {
+  if (s.vehicles.size() < 2) return y;
+  std::vector<HeaderItem> items;
+  for (const VehicleRow& v : s.vehicles) {
+    std::string text = v.vehicle_id + " " + (v.mode == "HEADING_HOLD" ? "HOLD" : v.mode);
+    if (v.mode == "SELF_OSCILLATION") text = v.vehicle_id + " EXPERIMENT";
+    text += std::string(" ") + link_text(v.link);
+    if (v.proposal_waiting != 0) text += fmt(" #%u waiting", v.proposal_waiting);
+    if (v.current) text = "[" + text + "]";
+    items.push_back({marked(v.severity, text),
+                     severity_attr(v.severity) | (v.current ? A_BOLD : A_NORMAL),
+                     v.current ? 0 : 1});
+  }
+  fit_items(items, cols() + 2);
+  draw_items(y, 0, cols(), items);
+  return y + 1;
+}
+
 std::string heading_numbers(const Screen& s) {
   return fmt("%5.1f ref %5.1f err %+5.1f r %+5.1f deg/s", wrap360(s.heading_deg),
              wrap360(s.reference_deg), s.error_deg, s.yaw_rate_dps);
@@ -1540,7 +1560,7 @@ void draw_screen(const Screen& s, const DrawContext& ctx) {
     for (const Alarm& a : s.alarms) line += "  !! " + a.name;
     put(1, 0, cols(), line, severity_attr(s.alarms.empty() ? Severity::kNormal : Severity::kAlarm));
   } else {
-    const int top = header(s, ctx);
+    const int top = fleet_strip(s, header(s, ctx));
     if (cols() >= 120 && rows() >= 30) {
       wide_layout(s, ctx, top);
     } else {

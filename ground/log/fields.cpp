@@ -418,6 +418,7 @@ void fields(const msg::AgentLimits& m, Row& r) {
   r.add("control_rate_hz", m.control_rate_hz());
   r.add("compass_stale_s", m.compass_stale_s());
   r.add("command_max_age_s", m.command_max_age_s());
+  r.add("telemetry_rate_hz", m.telemetry_rate_hz());
 }
 
 std::string_view topic_of(transport::MessageType type) {

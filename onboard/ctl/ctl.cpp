@@ -674,7 +674,8 @@ std::string format_line(const msg::AgentLimits& m) {
       .add("heading_hold_link_loss", quote_value(m.heading_hold_link_loss()))
       .add("rate_hz", general(m.control_rate_hz()))
       .add("compass_stale_s", fixed(m.compass_stale_s(), 2))
-      .add("command_max_age_s", fixed(m.command_max_age_s(), 1));
+      .add("command_max_age_s", fixed(m.command_max_age_s(), 1))
+      .add("telemetry_rate_hz", general(m.telemetry_rate_hz()));
   return line.str();
 }
 
@@ -884,7 +885,8 @@ std::string format_json(const msg::AgentLimits& m) {
               {"heading_hold_link_loss", m.heading_hold_link_loss()},
               {"control_rate_hz", m.control_rate_hz()},
               {"compass_stale_s", m.compass_stale_s()},
-              {"command_max_age_s", m.command_max_age_s()}}
+              {"command_max_age_s", m.command_max_age_s()},
+              {"telemetry_rate_hz", m.telemetry_rate_hz()}}
       .dump();
 }
 

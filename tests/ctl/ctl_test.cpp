@@ -624,6 +624,7 @@ msg::AgentLimits make_limits(const std::string& vehicle) {
   l.control_rate_hz(8.0);
   l.compass_stale_s(2.0);
   l.command_max_age_s(3.0);
+  l.telemetry_rate_hz(8.0);
   return l;
 }
 
@@ -636,7 +637,7 @@ TEST(CtlFormat, LimitsLineAndJson) {
             "time_limit_s=300.0 time_limit_range_s=[30.0,3600.0] validation_step_deg=30.00 "
             "link_timeout_s=10.0 manual_link_loss=\"heading_hold\" "
             "heading_hold_link_loss=\"continue\" rate_hz=8 compass_stale_s=2.00 "
-            "command_max_age_s=3.0");
+            "command_max_age_s=3.0 telemetry_rate_hz=8");
   const nlohmann::json j = nlohmann::json::parse(format_json(l));
   EXPECT_EQ(j["topic"], "limits");
   EXPECT_EQ(j["vehicle_id"], "charlie");
@@ -656,7 +657,8 @@ TEST(CtlFormat, LimitsLineAndJson) {
   EXPECT_DOUBLE_EQ(j["control_rate_hz"].get<double>(), 8.0);
   EXPECT_DOUBLE_EQ(j["compass_stale_s"].get<double>(), 2.0);
   EXPECT_DOUBLE_EQ(j["command_max_age_s"].get<double>(), 3.0);
-  EXPECT_EQ(j.size(), 24U);  // the topic and every IDL field
+  EXPECT_DOUBLE_EQ(j["telemetry_rate_hz"].get<double>(), 8.0);
+  EXPECT_EQ(j.size(), 25U);  // the topic and every IDL field
 }
 
 // Answers commands for `vehicle` as helmtune-agent would: SET_HEADING is accepted below

@@ -2369,5 +2369,22 @@ TEST(ViewModelFleet, QuitAndAbortNameEveryVehicleWithAnExperiment) {
   EXPECT_EQ(beats[0].vehicle_id, "usv2");
 }
 
+TEST(ViewModelLink, ThinnedTelemetryIsNotCountedAsLoss) {
+  ViewModel vm(ViewModelConfig{});
+  AgentLimits l = trust::charlie_limits();
+  l.control_rate_hz = 8.0;
+  l.telemetry_rate_hz = 2.0;  // every 4th step on the link
+  vm.on_limits("usv1", l, 0.0);
+  std::uint32_t seq = 1;
+  for (int i = 0; i < 20; ++i, seq += 4) {
+    vm.on_telemetry("usv1", make_telemetry(90.0, 90.0, seq), 0.5 * i);
+  }
+  EXPECT_DOUBLE_EQ(vm.screen(10.0).loss_percent, 0.0);
+  // Two samples lost: a gap of three strides.
+  seq += 8;
+  vm.on_telemetry("usv1", make_telemetry(90.0, 90.0, seq), 10.5);
+  EXPECT_NEAR(vm.screen(10.5).loss_percent, 100.0 * 2.0 / 23.0, 1e-9);
+}
+
 }  // namespace
 }  // namespace helmtune::ground

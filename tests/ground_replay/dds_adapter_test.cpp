@@ -156,6 +156,7 @@ TEST(GroundAdapter, LimitsCarryEveryField) {
   m.control_rate_hz(8.0);
   m.compass_stale_s(2.0);
   m.command_max_age_s(3.0);
+  m.telemetry_rate_hz(2.0);
   const AgentLimits l = from_msg(m);
   EXPECT_EQ(l.rudder_max_rad, 0.61);
   EXPECT_EQ(l.safety_band_rad, 1.05);
@@ -178,6 +179,7 @@ TEST(GroundAdapter, LimitsCarryEveryField) {
   EXPECT_EQ(l.control_rate_hz, 8.0);
   EXPECT_EQ(l.compass_stale_s, 2.0);
   EXPECT_EQ(l.command_max_age_s, 3.0);
+  EXPECT_EQ(l.telemetry_rate_hz, 2.0);
 }
 
 }  // namespace

@@ -381,7 +381,8 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
       "half_periods_min",    "half_periods_max",     "time_limit_default_s",
       "time_limit_min_s",    "time_limit_max_s",     "validation_step_rad",
       "ground_link_timeout_s", "manual_link_loss",   "heading_hold_link_loss",
-      "control_rate_hz",     "compass_stale_s",      "command_max_age_s"};
+      "control_rate_hz",     "compass_stale_s",      "command_max_age_s",
+      "telemetry_rate_hz"};
   EXPECT_EQ(split_csv_line(limits[0]), limits_expected);
   const std::vector<std::string> l = split_csv_line(limits[1]);
   ASSERT_EQ(l.size(), limits_expected.size());

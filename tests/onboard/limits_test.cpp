@@ -50,6 +50,7 @@ TEST(AgentLimits, AreTheShippedConfigurationsValues) {
   EXPECT_DOUBLE_EQ(l.control_rate_hz, 8.0);
   EXPECT_DOUBLE_EQ(l.compass_stale_s, 2.0);
   EXPECT_DOUBLE_EQ(l.command_max_age_s, 3.0);  // safety.command_max_age_s
+  EXPECT_DOUBLE_EQ(l.telemetry_rate_hz, 8.0);  // not set: every step, control_rate_hz
 }
 
 TEST(AgentLimits, FollowTheConfiguration) {

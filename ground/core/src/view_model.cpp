@@ -521,8 +521,16 @@ void ViewModel::count_seq(VehicleState& v, std::uint32_t seq) {
       v.lost_count = 0;
       received();
     } else {
+      // seq counts the agent's control steps; the link carries every stride-th (its limits'
+      // telemetry rate), so a gap of one stride loses nothing.
+      std::uint32_t stride = 1;
+      if (v.limits && v.limits->telemetry_rate_hz > 0.0 && v.limits->control_rate_hz > 0.0 &&
+          !config_.replay) {
+        stride = static_cast<std::uint32_t>(std::max(
+            1L, std::lround(v.limits->control_rate_hz / v.limits->telemetry_rate_hz)));
+      }
       const std::size_t missed = std::min<std::size_t>(
-          static_cast<std::uint32_t>(seq - v.telemetry.seq) - 1U, kLossWindow);
+          (static_cast<std::uint32_t>(seq - v.telemetry.seq) - 1U) / stride, kLossWindow);
       for (std::size_t i = 0; i < missed; ++i) {
         v.seq_lost.push_back(true);
         ++v.lost_count;

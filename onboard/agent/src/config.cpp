@@ -659,7 +659,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
                       std::string(root.type_name()));
   }
   const Section top(root, "", &source_name,
-                    {"vehicle_id", "control_rate_hz", "status_rate_hz", "state_dir",
+                    {"vehicle_id", "control_rate_hz", "status_rate_hz", "telemetry_rate_hz",
+                     "state_dir",
                      "propeller_n2_v", "rudder", "compass", "estimator", "experiment", "design",
                      "prior_model", "initial_gains", "simulation", "safety", "dds", "recording",
                      "validation", "vehicle"});
@@ -672,6 +673,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   c.control_rate_hz = top.number("control_rate_hz", closed(1.0, 100.0));
   c.status_rate_hz = top.number_or("status_rate_hz", c.status_rate_hz,
                                    open_closed(0.0, c.control_rate_hz, "control_rate_hz"));
+  c.telemetry_rate_hz = top.number_or("telemetry_rate_hz", c.control_rate_hz,
+                                      open_closed(0.0, c.control_rate_hz, "control_rate_hz"));
   c.state_dir = resolve(top.path("state_dir"), source_name);
 
   a.propeller_n2 = top.number("propeller_n2_v", open_closed(0.0, 1e6));

@@ -27,6 +27,8 @@ AgentLimits agent_limits(const AgentConfig& config) {
   l.control_rate_hz = config.control_rate_hz;
   l.compass_stale_s = a.compass_stale_s;
   l.command_max_age_s = config.safety.command_max_age_s;
+  l.telemetry_rate_hz =
+      config.telemetry_rate_hz > 0.0 ? config.telemetry_rate_hz : config.control_rate_hz;
   return l;
 }
 

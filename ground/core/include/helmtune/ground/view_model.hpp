@@ -185,6 +185,7 @@ struct AgentLimits {
   double control_rate_hz = 0.0;
   double compass_stale_s = 0.0;
   double command_max_age_s = 0.0;    // older commands are refused as EXPIRED
+  double telemetry_rate_hz = 0.0;    // on the link; seq counts every control step
 };
 
 // What the agent logged for operators (helmtune/event).

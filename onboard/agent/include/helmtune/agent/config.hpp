@@ -141,6 +141,10 @@ struct AgentConfig {
   std::string vehicle_id = "charlie";
   double control_rate_hz = 8.0;
   double status_rate_hz = 1.0;
+  // Telemetry sent on the link (a slow radio): every step's is recorded on the boat, every
+  // control_rate_hz / telemetry_rate_hz-th is published, and any step with an answer or an
+  // event. 0: control_rate_hz (all). The control loop is untouched.
+  double telemetry_rate_hz = 0.0;
   AutopilotConfig autopilot;             // vehicle, estimator, experiment, design, gains
   VehicleConfig vehicle;                 // the devices; default: the simulated vessel
   VesselSimConfig simulation;            // the simulated vessel (when vehicle is simulated)

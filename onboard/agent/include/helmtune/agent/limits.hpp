@@ -45,6 +45,7 @@ struct AgentLimits {
   double control_rate_hz = 0.0;
   double compass_stale_s = 0.0;         // an older compass heading: failsafe
   double command_max_age_s = 0.0;       // older commands are refused as EXPIRED
+  double telemetry_rate_hz = 0.0;       // telemetry on the link (seq counts every step)
 
   bool operator==(const AgentLimits&) const = default;
 };
