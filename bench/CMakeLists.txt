@@ -27,3 +27,15 @@ target_link_libraries(helmtune-study PRIVATE helmtune_common helmtune_warnings)
 add_executable(bench_prediction prediction_bench.cpp)
 target_link_libraries(bench_prediction PRIVATE helmtune_common benchmark::benchmark
                       helmtune_warnings)
+
+# The ground station with 16 vehicles: its view-model and drawing in process, and
+# helmtune-ground itself in a tmux pane in front of 16 publishers.
+set(CURSES_NEED_WIDE TRUE)
+find_package(Curses REQUIRED)
+add_executable(bench_ground_fleet ground_fleet_bench.cpp)
+target_include_directories(bench_ground_fleet PRIVATE ${CURSES_INCLUDE_DIRS})
+target_link_libraries(bench_ground_fleet PRIVATE helmtune_ground_app ${CURSES_LIBRARIES}
+                      benchmark::benchmark helmtune_warnings)
+target_compile_definitions(bench_ground_fleet PRIVATE
+                           HELMTUNE_GROUND="$<TARGET_FILE:helmtune-ground>")
+add_dependencies(bench_ground_fleet helmtune-ground)

@@ -26,41 +26,21 @@
 #include "helmtune/test_support/scratch_dir.hpp"
 #include "helmtune/test_support/shell.hpp"
 #include "helmtune/test_support/tmux.hpp"
+#include "screen_text.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 namespace ts = helmtune::test_support;
 using ts::quote;
+using helmtune::ground_e2e::has_line_with;
+using helmtune::ground_e2e::lines_of;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 
 int test_domain() { return ts::test_domain(ts::kGroundE2eDomains); }
 
 constexpr double kLinkTimeoutS = 3.0;
-
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-std::vector<std::string> lines_of(const std::string& screen) {
-  std::vector<std::string> lines;
-  std::istringstream in(screen);
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
-// A line holding every word (case-insensitive).
-bool has_line_with(const std::string& screen, std::initializer_list<const char*> words) {
-  for (const std::string& line : lines_of(screen)) {
-    const std::string l = lower(line);
-    bool all = true;
-    for (const char* w : words) all = all && l.find(lower(w)) != std::string::npos;
-    if (all) return true;
-  }
-  return false;
-}
 
 // The numbers of the first gains row named `name`: active, then proposed when shown.
 std::vector<double> gain_row(const std::string& screen, const std::string& name) {
