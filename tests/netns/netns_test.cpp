@@ -4,146 +4,21 @@
 // netns.hpp). What it costs to join and to watch telemetry, a heading command under 20 %
 // loss each way, and a 15 s cut during heading hold. Skipped, with the reason, where network
 // namespaces cannot be made (not root, no `ip netns`). Label "netns".
-#include <chrono>
+#include <algorithm>
 #include <cstdint>
-#include <cstdio>
-#include <filesystem>
-#include <functional>
-#include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
-#include <thread>
-#include <vector>
 
 #include <gtest/gtest.h>
 
-#include "helmtune/test_support/dds_domain.hpp"
-#include "helmtune/test_support/netns.hpp"
-#include "helmtune/test_support/process.hpp"
-#include "helmtune/test_support/scratch_dir.hpp"
 #include "helmtune/test_support/shell.hpp"
+#include "netns_fixture.hpp"
 
-namespace helmtune {
+namespace helmtune::netns_test {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-using std::chrono::milliseconds;
-using test_support::ChildProcess;
 using test_support::NetnsPair;
 using test_support::ProgramResult;
-using test_support::ScratchDir;
-
-constexpr milliseconds kPoll{50};
-constexpr double kFieldAnnouncementPeriod_s = 3.0;  // the agent's (transport/node.hpp)
-
-double since_s(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-// Polls `done` every 50 ms until it holds or `timeout_s` passed.
-bool wait_until(const std::function<bool()>& done, double timeout_s) {
-  const Clock::time_point start = Clock::now();
-  while (!done()) {
-    if (since_s(start) > timeout_s) return false;
-    std::this_thread::sleep_for(kPoll);
-  }
-  return true;
-}
-
-std::size_t count_lines(const std::string& text, const std::string& prefix) {
-  std::size_t n = 0;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind(prefix, 0) == 0) ++n;
-  }
-  return n;
-}
-
-std::string last_line(const std::string& text, const std::string& prefix) {
-  std::string last;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) {
-    if (line.rfind(prefix, 0) == 0) last = line;
-  }
-  return last;
-}
-
-void figure(const std::string& text) {
-  std::printf("[netns figure] %s\n", text.c_str());
-  std::fflush(stdout);
-}
-
-class NetnsLink : public ::testing::Test {
- protected:
-  void SetUp() override {
-    const std::string reason = NetnsPair::unavailable_reason();
-    if (!reason.empty()) GTEST_SKIP() << "two-host tests skipped: " << reason;
-    link_ = std::make_unique<NetnsPair>();
-    scratch_ = std::make_unique<ScratchDir>("helmtune-netns");
-    domain_ = test_support::test_domain(test_support::kNetnsDomains);
-  }
-
-  void TearDown() override {
-    for (ChildProcess* c : {&watch_, &agent_}) {
-      if (c->started()) c->stop();
-    }
-    if (HasFailure() && scratch_) {
-      std::printf("--- agent log ---\n%s--- watch log ---\n%s", agent_log().c_str(),
-                  test_support::read_file(scratch_->file("watch.log")).c_str());
-    }
-  }
-
-  std::string agent_log() const { return test_support::read_file(scratch_->file("agent.log")); }
-
-  // The agent on the boat, UDP to the shore on the boat's veth only; true once it is up.
-  bool start_agent() {
-    agent_ = link_->start_in(
-        link_->boat(),
-        {HELMTUNE_AGENT, "--config", std::string(HELMTUNE_SOURCE_DIR) + "/config/charlie.json",
-         "--speed", "1", "--domain", std::to_string(domain_), "--state-dir",
-         scratch_->file("state").string(), "--no-record", "--udp", "--peer",
-         link_->shore_address(), "--interface", link_->boat_interface()},
-        scratch_->file("agent.log"));
-    if (!agent_.started() ||
-        !wait_until([this] { return agent_log().find("dds: udp") != std::string::npos; }, 20.0)) {
-      return false;
-    }
-    // A shore participant that starts within about a second of the agent's (while the
-    // agent still sends its first announcements) is never matched across the two
-    // namespaces with Debian's Fast DDS 2.9.1, over UDP with or without peers; one that
-    // starts later is. Until that is understood, the shore starts after the agent's first
-    // periodic announcement (docs/network.md, "Known limitation").
-    const Clock::time_point up = Clock::now();
-    return wait_until([&] { return since_s(up) >= kFieldAnnouncementPeriod_s; }, 5.0);
-  }
-
-  // helmtune-ctl on the shore, UDP to the boat.
-  ProgramResult ctl(const std::vector<std::string>& args, double timeout_s) const {
-    std::vector<std::string> argv{HELMTUNE_CTL,     "--domain", std::to_string(domain_),
-                                  "--udp",          "--peer",   link_->boat_address(),
-                                  "--timeout",      std::to_string(timeout_s)};
-    argv.insert(argv.end(), args.begin(), args.end());
-    return link_->run_in(link_->shore(), argv);
-  }
-
-  void start_watch() {
-    watch_ = link_->start_in(
-        link_->shore(),
-        {HELMTUNE_CTL, "--domain", std::to_string(domain_), "--udp", "--peer",
-         link_->boat_address(), "watch", "--topics", "telemetry", "--duration", "110"},
-        scratch_->file("watch.log"));
-  }
-  std::size_t telemetry_lines() const {
-    return count_lines(test_support::read_file(scratch_->file("watch.log")), "telemetry ");
-  }
-
-  std::unique_ptr<NetnsPair> link_;
-  std::unique_ptr<ScratchDir> scratch_;
-  int domain_ = 0;
-  ChildProcess agent_;
-  ChildProcess watch_;
-};
 
 // (a) status and a heading command answered across the link; the bytes it takes to join and
 // per second of 8 Hz telemetry.
@@ -275,4 +150,4 @@ TEST_F(NetnsLink, FifteenSecondCutDuringHeadingHold) {
 }
 
 }  // namespace
-}  // namespace helmtune
+}  // namespace helmtune::netns_test
