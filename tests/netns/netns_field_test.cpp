@@ -169,9 +169,14 @@ TEST_F(NetnsExperiment, ApprovalUnderLossThenACutDuringTheNextExperiment) {
 
   // Nothing executed late: every ack the shore saw, for the station's and ctl's commands,
   // is ACCEPTED, and the agent counted no command as expired.
-  const std::vector<std::string> acks = lines_with(shore(), "ack ");
-  EXPECT_FALSE(lines_with(shore(), "ack ", {"kind=APPROVE_PROPOSAL", "result=ACCEPTED"}).empty())
+  // The ack is reliable, but at 20 % loss its repair to this watcher may come after the gains.
+  EXPECT_TRUE(wait_until(
+      [&] {
+        return !lines_with(shore(), "ack ", {"kind=APPROVE_PROPOSAL", "result=ACCEPTED"}).empty();
+      },
+      15.0))
       << shore();
+  const std::vector<std::string> acks = lines_with(shore(), "ack ");
   for (const std::string& a : acks) EXPECT_NE(a.find("result=ACCEPTED"), std::string::npos) << a;
   const ProgramResult status = ctl({"status"}, 30.0);
   ASSERT_EQ(status.status, 0) << status.out << status.err;
