@@ -255,6 +255,65 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
 
 // A recorded trial with a heading hold on each estimator: helmtune-log report finds both
 // segments and the KF rudder is quieter over the upper half-band (Fig. 8).
+// A slow radio: telemetry_rate_hz 2 of the 8 Hz loop. The link carries every 4th step (and
+// each step with an answer or an event), the black box every step, seq counting steps.
+TEST_F(AgentFixture, ThinnedTelemetryOnTheLinkAndEveryStepInTheRecording) {
+  config_["telemetry_rate_hz"] = 2.0;
+  start_agent(10.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(accepted(client.heading(90.0)));
+  std::vector<msg::Telemetry> seen;
+  const auto end = std::chrono::steady_clock::now() + 20s;
+  while (std::chrono::steady_clock::now() < end &&
+         (seen.empty() || seen.back().loop_time_s() < 40.0)) {
+    for (const msg::Telemetry& t : client.telemetry_r.take_all()) seen.push_back(t);
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_GE(seen.size(), 20u) << agent_log();
+  const double span_s = seen.back().loop_time_s() - seen.front().loop_time_s();
+  ASSERT_GT(span_s, 20.0);
+  const double rate_hz = static_cast<double>(seen.size() - 1) / span_s;
+  EXPECT_GT(rate_hz, 1.8);
+  EXPECT_LT(rate_hz, 2.6);  // 2 Hz, plus the few steps with an answer or an event
+  std::size_t off_stride = 0;
+  for (std::size_t i = 1; i < seen.size(); ++i) {
+    const std::uint32_t step = seen[i].seq() - seen[i - 1].seq();
+    EXPECT_GE(step, 1u);
+    EXPECT_LE(step, 8u);  // on loopback nothing is lost: at most a stride after an extra one
+    if (step != 4u) ++off_stride;
+  }
+  EXPECT_LE(off_stride, 8u);
+  std::printf("telemetry on the link at telemetry_rate_hz 2: %.2f Hz over %.0f s, %zu of %zu "
+              "steps off the stride of 4\n",
+              rate_hz, span_s, off_stride, seen.size() - 1);
+  ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir_ / "logs")) files.push_back(e.path());
+  ASSERT_EQ(files.size(), 1u);
+  helmtune::mcap::Reader log;
+  log.open(files[0]);
+  std::uint16_t telemetry_channel = 0;
+  for (const auto& [cid, ch] : log.channels()) {
+    if (ch.topic == "helmtune/telemetry") telemetry_channel = cid;
+  }
+  std::uint32_t last_seq = 0;
+  std::uint64_t recorded = 0, gaps = 0;
+  for (const helmtune::mcap::Message& m : log.read_messages()) {
+    if (m.channel_id != telemetry_channel) continue;
+    msg::Telemetry t;
+    ASSERT_TRUE(tp::from_cdr(m.data.data(), m.data.size(), t));
+    if (recorded > 0 && t.seq() != last_seq + 1) ++gaps;
+    last_seq = t.seq();
+    ++recorded;
+  }
+  EXPECT_EQ(gaps, 0u);  // every step recorded
+  EXPECT_GT(recorded, 8u * 40u);
+  std::printf("recorded: %llu telemetry samples, no gap\n",
+              static_cast<unsigned long long>(recorded));
+}
+
 TEST_F(AgentFixture, RecordedTrialReportShowsTheKalmanRudderQuieter) {
   start_agent(40.0);
   Client client(vehicle_);
