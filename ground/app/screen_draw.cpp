@@ -1175,24 +1175,26 @@ std::string fit_footer(const std::string& legend, int width) {
 // The main screen's keys in the footer bar; the ones the agent would refuse now are dimmed
 // and out of the bar. To fit: single gaps, then the refused keys without their labels, then
 // the other labels shortened alike.
+// The key legend: full labels where they fit; on a narrow terminal the labels go, least used
+// first, the key letters stay, and ABORT, help and quit keep theirs.
 void key_footer(int y, int w, const std::vector<KeyHint>& keys) {
-  std::size_t keep = 0, gap = 2;
-  for (const KeyHint& k : keys) keep = std::max(keep, k.label.size());
-  bool refused_labels = true;
-  auto label_of = [&](const KeyHint& k) {
-    return k.available || refused_labels ? k.label.substr(0, keep) : std::string();
-  };
+  static constexpr std::string_view kDropOrder = "lvuscrafmieh";
+  std::vector<bool> labelled(keys.size(), true);
+  std::size_t gap = 2;
   auto width = [&] {
     std::size_t n = 0;
-    for (const KeyHint& k : keys) {
-      const std::size_t label = label_of(k).size();
-      n += k.key.size() + (label > 0 ? 1 + label : 0) + gap;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      n += keys[i].key.size() + (labelled[i] ? 1 + keys[i].label.size() : 0) + gap;
     }
     return static_cast<int>(n) - static_cast<int>(gap);
   };
+  for (char drop : kDropOrder) {
+    if (width() <= w) break;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      if (keys[i].key.size() == 1 && keys[i].key[0] == drop) labelled[i] = false;
+    }
+  }
   if (width() > w) gap = 1;
-  if (width() > w) refused_labels = false;
-  while (keep > 1 && width() > w) --keep;
   put(y, 0, w, std::string(static_cast<std::size_t>(std::max(w, 0)), ' '), A_REVERSE);
   Line line(y, 0, w);
   for (std::size_t i = 0; i < keys.size(); ++i) {
@@ -1200,8 +1202,7 @@ void key_footer(int y, int w, const std::vector<KeyHint>& keys) {
     const attr_t attr = k.available ? A_REVERSE : A_DIM;
     if (i > 0) line.add(std::string(gap, ' '), A_REVERSE);
     line.add(k.key, attr | (k.available ? A_BOLD : A_NORMAL));
-    const std::string label = label_of(k);
-    if (!label.empty()) line.add(" " + label, attr);
+    if (labelled[i]) line.add(" " + k.label, attr);
   }
 }
 

@@ -2192,9 +2192,13 @@ TEST(ViewModelAlarms, AnAgentThatLeftIsStoppedNotJustLateAndComesBack) {
   EXPECT_TRUE(s.stale);
   EXPECT_EQ(s.stale_reason, "AGENT STOPPED");
   EXPECT_TRUE(has_event(s, "agent stopped: its telemetry writer left"));
+  vm.heartbeats(5.0);   // where the station's time passes: no link-lost event on top
   s = vm.screen(5.0);  // still that, not LINK LOST
   ASSERT_EQ(s.alarms.size(), 1U);
   EXPECT_EQ(s.alarms[0].name, "AGENT STOPPED");
+  EXPECT_FALSE(has_event(s, "link lost"));
+  vm.on_local_event(5.0, Severity::kNormal, "after the stop");
+  EXPECT_FALSE(find_event(vm.screen(5.0), "after the stop")->agent_t_s.has_value());
   vm.on_telemetry_writers(1, 6.0);
   trust::stream(vm, {91.0}, 90.0, Mode::kHeadingHold, 6.1, 2);
   s = vm.screen(6.2);

@@ -30,7 +30,7 @@ constexpr MainKey kMainKeys[] = {
     {'h', "heading"}, {'e', "experiment"}, {'x', "ABORT"},    {'i', "idle"},
     {'m', "manual"},  {'f', "estimator"},  {'a', "approve"},  {'r', "reject"},
     {'c', "model"},   {'s', "validate"},   {'u', "revert"},   {'v', "vehicle"},
-    {'l', "log filter"}, {'?', "help"},    {'q', "quit"},
+    {'l', "log"}, {'?', "help"},    {'q', "quit"},
 };
 constexpr const char* kReplayFooter =
     "REPLAY  space pause  . step  < > 10 s  [ ] 60 s  n next mark  + - speed  "
@@ -503,7 +503,10 @@ LinkState ViewModel::link_state(const VehicleState& v, double now_s) const {
 // Recovery is reported by the telemetry that ends it.
 void ViewModel::check_links(double now_s) {
   for (auto& [id, v] : vehicles_) {
-    if (v.link_lost_reported || link_state(v, now_s) != LinkState::kLost) continue;
+    // An agent that stopped has been reported as such: no link-lost event after it.
+    if (v.agent_gone || v.link_lost_reported || link_state(v, now_s) != LinkState::kLost) {
+      continue;
+    }
     v.link_lost_reported = true;
     add_event(now_s, Severity::kAlarm,
               prefix(id) + "link lost: no telemetry for " + fixed(now_s - v.telemetry_s, 1) + " s");
@@ -907,7 +910,10 @@ void ViewModel::on_local_event(double now_s, Severity severity, std::string text
 // The agent's loop time at local time now_s: the last telemetry's, run on at the agent's
 // speed factor; none before telemetry.
 std::optional<double> ViewModel::agent_time(const VehicleState& v, double now_s) const {
-  if (!v.have_telemetry) return std::nullopt;
+  // Not run on past a stopped agent or a lost link: its clock is not known then.
+  if (!v.have_telemetry || v.agent_gone || link_state(v, now_s) == LinkState::kLost) {
+    return std::nullopt;
+  }
   const double speed = v.status ? v.status->speed_factor : 1.0;
   return v.telemetry.loop_time_s + std::max(0.0, now_s - v.telemetry_s) * speed;
 }
@@ -2057,11 +2063,12 @@ Screen ViewModel::screen(double now_s) const {
       s.values_age_s = now_s - v->telemetry_s;
       s.stale_reason = v->agent_gone ? "AGENT STOPPED" : "LINK LOST";
     }
-    if (const std::optional<double> t = agent_time(*v, now_s)) {
+    if (v->have_telemetry) {
       const double speed = v->status ? v->status->speed_factor : 1.0;
       s.speed_factor = speed;
       s.show_agent_time = std::abs(speed - 1.0) > 1e-6;
-      s.agent_time_s = s.stale ? v->telemetry.loop_time_s : *t;
+      // Stale: the last time the agent told, not run on.
+      s.agent_time_s = agent_time(*v, now_s).value_or(v->telemetry.loop_time_s);
     }
     if (v->proposal && v->proposal->state == ProposalState::kPending &&
         v->superseded != v->proposal->proposal_id) {
