@@ -127,16 +127,20 @@ std::vector<ReplayIndexEntry> build_index(const std::vector<ReplayMessage>& mess
     }
     index.push_back(e);
   }
-  // One step of the agent publishes an experiment's start and the telemetry of its new mode
-  // a moment apart: marks that close are one, at the later, where the screen shows both.
-  constexpr std::uint64_t kSameMomentNs = 1'000'000'000;
-  std::optional<std::size_t> last_mark;
-  for (std::size_t i = 0; i < index.size(); ++i) {
-    if (!index[i].mark) continue;
-    if (last_mark && index[i].log_time_ns - index[*last_mark].log_time_ns < kSameMomentNs) {
-      index[*last_mark].mark = false;
+  // One step of the agent publishes an experiment's start, then the telemetry of its new
+  // mode: when that vehicle's next telemetry is a mode change, the two marks are one, at the
+  // telemetry, where the screen shows both.
+  std::map<std::string, std::size_t> start_mark;  // vehicle -> its experiment-start mark
+  for (std::size_t i = 0; i < messages.size(); ++i) {
+    const ReplayMessage& m = messages[i];
+    if (std::holds_alternative<Identification>(m.payload)) {
+      if (index[i].mark) start_mark[m.vehicle] = i;
+    } else if (std::holds_alternative<Telemetry>(m.payload)) {
+      const auto it = start_mark.find(m.vehicle);
+      if (it == start_mark.end()) continue;
+      if (index[i].mark) index[it->second].mark = false;
+      start_mark.erase(it);
     }
-    last_mark = i;
   }
   return index;
 }

@@ -53,7 +53,7 @@ struct ReplayIndexEntry {
 
 // The index of `messages`: a mark at each telemetry whose mode differs from that vehicle's
 // previous one, and at each identification of a new experiment (or one collecting again);
-// marks less than 1 s of log time apart are one, at the later.
+// an experiment's start whose vehicle's next telemetry changes mode is one mark, there.
 std::vector<ReplayIndexEntry> build_index(const std::vector<ReplayMessage>& messages);
 
 class ReplayController {

@@ -199,21 +199,25 @@ TEST(ReplayIndex, MarksModeChangesPerVehicleAndExperimentStarts) {
   EXPECT_EQ(marks, (std::vector<std::size_t>{3, 4, 8}));
 }
 
-TEST(ReplayIndex, AnExperimentStartAndItsModeChangeAMomentApartAreOneMark) {
+TEST(ReplayIndex, AnExperimentStartAndItsModeChangeInOneStepAreOneMark) {
   using hg::Mode;
   using hg::Phase;
+  // A recording at 40x: the heading hold, the start and its mode change within 0.2 s of log
+  // time; only the start and the same step's telemetry are one.
   const std::vector<hg::ReplayMessage> messages = {
-      telemetry_message(0, "v1", Mode::kHeadingHold),
-      identification_message(10.0, 1, Phase::kCollecting),    // published first
-      telemetry_message(10.2, "v1", Mode::kSelfOscillation),  // the same step's telemetry
-      telemetry_message(11.0, "v1", Mode::kSelfOscillation),
+      telemetry_message(0, "v1", Mode::kIdle),
+      telemetry_message(0.05, "v1", Mode::kHeadingHold),      // mark
+      telemetry_message(0.10, "v1", Mode::kHeadingHold),
+      identification_message(0.15, 1, Phase::kCollecting),    // published first
+      telemetry_message(0.16, "v1", Mode::kSelfOscillation),  // the same step's telemetry
+      telemetry_message(0.20, "v1", Mode::kSelfOscillation),
   };
   const std::vector<hg::ReplayIndexEntry> index = hg::build_index(messages);
   std::vector<std::size_t> marks;
   for (std::size_t i = 0; i < index.size(); ++i) {
     if (index[i].mark) marks.push_back(i);
   }
-  EXPECT_EQ(marks, (std::vector<std::size_t>{2}));  // where the screen shows both
+  EXPECT_EQ(marks, (std::vector<std::size_t>{1, 4}));  // 4: where the screen shows both
 }
 
 // ---- A synthetic trial ----------------------------------------------------------------
