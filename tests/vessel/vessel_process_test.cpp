@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -136,7 +137,9 @@ TEST(VesselProcess, NmeaOnPtyAndUdpAtTheCompassRateAndOneHertz) {
   EXPECT_LE(pty.hdt, 7);
   EXPECT_GE(pty.rmc, 2);
   EXPECT_LE(pty.rmc, 4);
-  EXPECT_EQ(pty.rpm, pty.rmc);
+  // RPM follows RMC each second: the window's end may fall between the two of a pair.
+  EXPECT_GE(pty.rpm, 2);
+  EXPECT_LE(std::abs(pty.rpm - pty.rmc), 1);
   EXPECT_EQ(pty.other, 0);
   const field::NmeaCounters& c = decoder.counters();
   EXPECT_EQ(c.bad_checksum, 0u);
