@@ -266,7 +266,6 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                                                  (config.telemetry_rate_hz > 0.0
                                                       ? config.telemetry_rate_hz
                                                       : config.control_rate_hz))));
-  std::uint64_t step_index = 0;
   // What a step gave out, except the rudder: published, recorded, logged.
   auto publish_step = [&](const ag::StepOutput& out) {
     const helmtune::Autopilot& ap = sup->autopilot();
@@ -289,11 +288,10 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     // Every step's telemetry goes to the black box; the link gets every stride-th, and each
     // step that answered a command or had an event, so the station sees changes at once.
     if (recorder) recorder->record(tm, unix_ns());
-    if (telemetry_w && (step_index % telemetry_stride == 0 || !out.replies.empty() ||
+    if (telemetry_w && (tm.seq() % telemetry_stride == 0 || !out.replies.empty() ||
                         !out.events.empty())) {
       telemetry_w->write(tm);
     }
-    ++step_index;
     if (out.identification_progressed) {
       publish(ident_w, ag::identification_msg(ap, vid, mono_ns()));
       // An ended experiment's record, once, to the black box only (helmtune-log identify).

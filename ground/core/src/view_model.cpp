@@ -303,16 +303,6 @@ bool seq_went_back(std::uint32_t previous, std::uint32_t seq) {
 
 bool gives_up(Phase p) { return p == Phase::kFailed || p == Phase::kAborted; }
 
-double wrap360_deg(double deg) {
-  const double w = std::fmod(deg, 360.0);
-  return w < 0.0 ? w + 360.0 : w;
-}
-
-double wrap180_deg(double deg) {
-  const double w = wrap360_deg(deg + 180.0) - 180.0;
-  return w;
-}
-
 void trim_chart(std::deque<ChartPoint>& chart, double oldest_s) {
   while (!chart.empty() && chart.front().t_s < oldest_s) chart.pop_front();
 }
@@ -568,11 +558,11 @@ void ViewModel::on_telemetry(const std::string& vehicle, const Telemetry& t, dou
 
   // The chart's heading is continuous: each sample moves it by the wrapped change, so a
   // 0/360 crossing is a small step; the reference is drawn at its wrapped error from it.
-  const double heading_deg = rad_to_deg(wrap_2pi(t.heading_rad));
   if (v.heading_chart.empty()) {
-    v.unwrapped_heading_deg = heading_deg;
+    v.unwrapped_heading_deg = rad_to_deg(wrap_2pi(t.heading_rad));
   } else {
-    v.unwrapped_heading_deg += wrap180_deg(heading_deg - wrap360_deg(v.unwrapped_heading_deg));
+    v.unwrapped_heading_deg +=
+        rad_to_deg(heading_error(t.heading_rad, v.telemetry.heading_rad));
   }
   const double band_deg =
       t.mode == Mode::kSelfOscillation ? rad_to_deg(std::abs(t.relay_hysteresis_rad)) : 0.0;
@@ -943,14 +933,13 @@ std::vector<std::size_t> ViewModel::shown_events() const {
 // Up/Down select an older/newer line (Down past the newest follows the newest again),
 // PgUp/PgDn move ten, Home the oldest, End follows, Enter opens the detail view, 'l' cycles
 // the filter. Returns false for any other key.
-bool ViewModel::log_key(int key, double now_s) {
+bool ViewModel::log_key(int key) {
   constexpr std::size_t kPage = 10;
   if (key == 'l') {
     filter_ = filter_ == EventFilter::kAll        ? EventFilter::kWarnings
               : filter_ == EventFilter::kWarnings ? EventFilter::kAlarms
                                                   : EventFilter::kAll;
     selected_event_.reset();
-    (void)now_s;
     return true;
   }
   if (key != kKeyUp && key != kKeyDown && key != kKeyPageUp && key != kKeyPageDown &&
@@ -1096,7 +1085,7 @@ bool ViewModel::commands_allowed(double now_s) {
 }
 
 std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
-  if (log_key(key, now_s)) return {};
+  if (log_key(key)) return {};
   switch (key) {
     case '?': {
       overlay_ = Overlay::kHelp;
@@ -1162,7 +1151,7 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
       return {};
   }
   if (!commands_allowed(now_s)) return {};
-  if (const std::string why = unavailable(key, now_s); !why.empty()) {
+  if (const std::string why = unavailable(key); !why.empty()) {
     add_event(now_s, Severity::kWarning, why + ": nothing sent");
     return {};
   }
@@ -1187,7 +1176,7 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
                 {{"heading [deg]", "", true}});
       return {};
     case 'e':
-      open_experiment_form(now_s);
+      open_experiment_form();
       return {};
     case 'm':
       if (v == nullptr || !v->have_telemetry) {
@@ -1279,8 +1268,7 @@ std::vector<CommandOut> ViewModel::confirm_command_key(int key, double now_s) {
 
 // What the agent refuses in its current mode (supervisor.cpp, autopilot.cpp), so that the
 // station says so at once instead of sending and showing the refusal.
-std::string ViewModel::unavailable(int key, double now_s) const {
-  (void)now_s;
+std::string ViewModel::unavailable(int key) const {
   const VehicleState* v = current_state();
   if (v == nullptr || !v->have_telemetry) return {};
   const Mode mode = v->telemetry.mode;
@@ -1702,7 +1690,7 @@ std::vector<CommandOut> ViewModel::submit_form(double now_s) {
       return {};
     }
     c.kind = CommandKind::kSetHeading;
-    c.heading_rad = wrap_2pi(deg_to_rad(*deg));
+    c.heading_rad = deg_to_rad(*deg);
     close_overlay();
     return send(c, "heading " + fixed(rad_to_deg(c.heading_rad), 1) + " deg",
                 fixed(rad_to_deg(c.heading_rad), 1) + " deg", now_s);
@@ -1792,8 +1780,7 @@ std::vector<CommandOut> ViewModel::submit_form(double now_s) {
 
 // The experiment form: prefilled from the agent's defaults (or, after a refusal, with what
 // was typed), titled with the vehicle, the heading it oscillates about and the safety band.
-void ViewModel::open_experiment_form(double now_s) {
-  (void)now_s;
+void ViewModel::open_experiment_form() {
   const VehicleState* v = current_state();
   const AgentLimits* lim = v != nullptr && v->limits ? &*v->limits : nullptr;
   std::vector<std::string> values = {
@@ -2124,7 +2111,7 @@ Screen ViewModel::screen(double now_s) const {
       }
       for (const MainKey& k : kMainKeys) {
         KeyHint hint{std::string(1, static_cast<char>(k.key)), k.label,
-                     unavailable(k.key, now_s).empty()};
+                     unavailable(k.key).empty()};
         if (hint.available) s.footer += (s.footer.empty() ? "" : "  ") + hint.key + " " + hint.label;
         s.keys.push_back(std::move(hint));
       }

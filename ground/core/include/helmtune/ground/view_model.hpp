@@ -570,7 +570,7 @@ class ViewModel {
   void add_event(double now_s, Severity severity, std::string text, std::string fold_key = {});
   std::optional<double> agent_time(const VehicleState& v, double now_s) const;
   std::vector<std::size_t> shown_events() const;  // indices into events_ that pass the filter
-  bool log_key(int key, double now_s);             // true: the key moved the log
+  bool log_key(int key);                           // true: the key moved the log
   void open_event_detail();
   void event_detail_key(int key);
   std::vector<Alarm> alarms(const VehicleState* v, double now_s) const;
@@ -585,7 +585,7 @@ class ViewModel {
   void ask_before(CommandOut command, std::string what, std::string detail, std::string question);
   std::vector<CommandOut> confirm_command_key(int key, double now_s);
   // Why the agent would refuse this key's action now (empty: it would not).
-  std::string unavailable(int key, double now_s) const;
+  std::string unavailable(int key) const;
   void picker_key(int key, double now_s);
   void help_key(int key);
   void open_revert(double now_s);
@@ -604,7 +604,7 @@ class ViewModel {
   void open_confirm(Overlay overlay, double now_s);
   void close_overlay();
   std::vector<CommandOut> submit_form(double now_s);
-  void open_experiment_form(double now_s);
+  void open_experiment_form();
   std::vector<CommandOut> send(CommandOut command, std::string what, std::string detail,
                                double now_s);
 
