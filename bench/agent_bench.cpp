@@ -91,7 +91,7 @@ int main(int argc, char** argv) {
   rusage usage_agent{};
   int status = 0;
   {
-    tp::Node node(domain, "agent-bench");
+    const tp::Node node(tp::station_options(domain, "agent-bench"));
     tp::Writer<msg::Command> commands(node);
     tp::Writer<msg::Heartbeat> heartbeats(node);
     tp::Reader<msg::Telemetry> telemetry(node);

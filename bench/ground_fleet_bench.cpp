@@ -301,7 +301,7 @@ double process_rss_kib(long pid) {
 // The 16 vehicles' telemetry at 8 Hz (spread over the period), status and identification at
 // 1 Hz, until `stop`.
 void publish_fleet(int domain, const std::atomic<bool>& stop) {
-  tp::Node node(domain, "ground-bench-fleet");
+  const tp::Node node(tp::vehicle_options(domain, "bench-fleet"));
   tp::Writer<msg::Telemetry> telemetry_w(node);
   tp::Writer<msg::AgentStatus> status_w(node);
   tp::Writer<msg::IdentificationStatus> identification_w(node);

@@ -129,6 +129,14 @@ struct Options {
 
 int run(const Options& opt, const helmtune::agent::AgentConfig& config);
 
+// The agent's readers take commands and heartbeats only from the station they name.
+template <typename T>
+helmtune::transport::SenderCheck<T> station_check() {
+  return [](const T& sample, const std::optional<std::string>& writer_partition) {
+    return helmtune::agent::sender_refusal(sample.sender(), writer_partition);
+  };
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -178,6 +186,7 @@ int main(int argc, char** argv) {
   if (app.count("--interface") > 0) opt.overrides.interfaces = net.interfaces;
   if (app.count("--profiles") > 0) opt.overrides.profiles_file = net.profiles_file;
   if (app.count("--profile") > 0) opt.overrides.profile = net.profile;
+  if (app.count("--security") > 0) opt.overrides.security_dir = net.security_dir;
 
   helmtune::agent::AgentConfig config;
   try {
@@ -233,6 +242,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   std::optional<tp::FairReader<helmtune::msg::Heartbeat>> heartbeat_r;
   std::uint64_t commands_dropped = 0;   // the reader's count at the last step
   std::uint64_t drops_unreported = 0;  // dropped since the last warning
+  std::uint64_t refusals_reported = 0;  // commands and heartbeats refused, warned of
   std::uint32_t seq = 0;
   std::uint32_t experiment_recorded = 0;  // the last experiment whose record is in the black box
   double loop_t = 0.0;
@@ -339,6 +349,12 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     node_options.profile = config.dds.profile;
     node_options.peers = config.dds.peers;
     node_options.interfaces = config.dds.interfaces;
+    node_options.security_dir = config.dds.security_dir;
+    tp::set_vehicle_role(node_options, vid);
+    if (!config.dds.security_dir.empty()) {
+      tp::require_role(tp::load_security_identity(config.dds.security_dir),
+                       tp::SecurityRole::Vehicle, vid, "helmtune-agent");
+    }
     switch (config.dds.transport) {
       case ag::DdsTransport::kLocal: node_options.transport = tp::Transport::Local; break;
       case ag::DdsTransport::kNetwork: node_options.transport = tp::Transport::Network; break;
@@ -353,8 +369,11 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     status_w.emplace(*node);
     event_w.emplace(*node);
     limits_w.emplace(*node);
-    command_r.emplace(*node);
-    heartbeat_r.emplace(*node, tp::FairQueueLimits{1, 64});
+    // Only the station a command or heartbeat names may have sent it: its writer publishes in
+    // "station/<sender>", which with DDS Security that station's certificate alone may.
+    command_r.emplace(*node, tp::FairQueueLimits{}, station_check<helmtune::msg::Command>());
+    heartbeat_r.emplace(*node, tp::FairQueueLimits{1, 64},
+                        station_check<helmtune::msg::Heartbeat>());
 
     // The black box. A recorder that cannot start is reported; the vehicle still runs.
     if (config.recording.enabled) {
@@ -518,6 +537,20 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
           }
           last_record_warning = w;
         }
+        // Samples from writers that are not the station they name: one warning per status
+        // period at most.
+        const tp::SenderRefusals refused_c = command_r->refusals();
+        const tp::SenderRefusals refused_h = heartbeat_r->refusals();
+        if (refused_c.count + refused_h.count > refusals_reported) {
+          report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "commands",
+                  std::to_string(refused_c.count + refused_h.count - refusals_reported) +
+                      " commands/heartbeats refused: " +
+                      (refused_c.count > 0 ? refused_c.last : refused_h.last)});
+          refusals_reported = refused_c.count + refused_h.count;
+        }
+        s.commands_refused_sender(refused_c.count);
+        s.heartbeats_refused_sender(refused_h.count);
+        s.security(node->summary().security);
         // Dropped commands: one warning per status period at most, not one per step.
         if (drops_unreported > 0) {
           std::string who;

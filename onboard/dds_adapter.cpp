@@ -1,7 +1,10 @@
 #include "dds_adapter.hpp"
 
+
 #include <algorithm>
 #include <cmath>
+
+#include "helmtune/transport/roles.hpp"
 
 namespace helmtune::agent {
 
@@ -450,6 +453,19 @@ msg::ExperimentData experiment_msg(const Autopilot& ap, const std::string& vehic
     d.step_propeller_n2().push_back(s.propeller_n2);
   }
   return d;
+}
+
+std::string sender_refusal(const std::string& sender,
+                           const std::optional<std::string>& writer_partition) {
+  const std::string name = "'" + sender.substr(0, kMaxSenderLength) + "'";
+  if (!writer_partition) return "from " + name + " by a writer discovery has not reported";
+  const std::optional<std::string> station = transport::partition::station_of(*writer_partition);
+  if (!station) {
+    return "from " + name + " published in partition '" + *writer_partition +
+           "', not a station's";
+  }
+  if (*station != sender) return "sent as " + name + " by station '" + *station + "'";
+  return {};
 }
 
 }  // namespace helmtune::agent

@@ -5,6 +5,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "helmtune.h"
@@ -14,6 +15,13 @@ namespace helmtune::agent {
 
 // Sender names beyond this are refused (and not answered: the answer is keyed on the name).
 inline constexpr std::size_t kMaxSenderLength = 64;
+
+// Why a command or heartbeat naming `sender` is refused, given the partition its writer
+// publishes in (nullopt: unknown writer); empty if it came from that station
+// ("station/<sender>", helmtune/transport/roles.hpp). With DDS Security only the station's
+// certificate may publish there, so this binds the name to the authenticated identity.
+std::string sender_refusal(const std::string& sender,
+                           const std::optional<std::string>& writer_partition);
 
 // Rejects (with the reason) a command whose enums are out of range or that has no sender,
 // session or command_id.

@@ -87,6 +87,24 @@ int run(int argc, char** argv) {
 
   ViewModelConfig config;
   config.sender = options.sender.empty() ? default_sender() : options.sender;
+  // With DDS Security the station is its certificate's name: commands from any other name
+  // would be refused by the agent.
+  if (!options.network.security_dir.empty() && options.replay_file.empty()) {
+    try {
+      const transport::SecurityIdentity identity =
+          transport::load_security_identity(options.network.security_dir);
+      if (identity.role == transport::SecurityRole::Viewer) {
+        config.read_only = "view only: identity '" + identity.name + "' is a viewer";
+      } else {
+        transport::require_role(identity, transport::SecurityRole::Station, options.sender,
+                                "helmtune-ground (or a viewer identity, to watch)");
+      }
+      config.sender = identity.name;
+    } catch (const std::exception& e) {
+      std::cerr << "helmtune-ground: " << e.what() << "\n";
+      return kExitUsage;
+    }
+  }
   config.lost_after_s = options.link_timeout_s;
   // A new session per run: commands are numbered from 1 in it, and the agent never takes
   // them for repeats of a previous run's with the same sender name.

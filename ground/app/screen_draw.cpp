@@ -504,6 +504,7 @@ int header(const Screen& s, const DrawContext& ctx) {
   std::vector<HeaderItem> right;
   if (s.show_agent_time) right.push_back({agent_clock(s), A_BOLD, 2, true});
   if (s.replay) right.push_back({"REPLAY", A_REVERSE | A_BOLD, 0, true});
+  if (s.read_only) right.push_back({"VIEW ONLY", A_REVERSE | A_BOLD, 0, true});
   if (s.recording) right.push_back({"REC", severity_attr(Severity::kAlarm), 1, true});
   right.push_back({ctx.clock, A_NORMAL, 2, true});
 

@@ -16,10 +16,15 @@ ViewModelConfig with_recording(ViewModelConfig config, bool recording) {
   return config;
 }
 
-transport::NodeOptions make_node(const StationOptions& options) {
+transport::NodeOptions make_node(const StationOptions& options, const ViewModelConfig& config) {
   transport::NodeOptions node = options.network;
   node.domain_id = options.domain_id;
   node.name = "helmtune-ground";
+  if (config.read_only.empty()) {
+    transport::set_station_role(node, config.sender);
+  } else {
+    transport::set_viewer_role(node);
+  }
   return node;
 }
 
@@ -32,7 +37,7 @@ Station::Station(const StationOptions& options, ViewModelConfig config,
       preselect_(options.vehicle),
       window_s_(config.chart_window_s),
       bell_(options.bell),
-      node_(make_node(options)),
+      node_(make_node(options, config)),
       telemetry_(node_),
       identification_(node_),
       proposals_(node_),
@@ -41,10 +46,13 @@ Station::Station(const StationOptions& options, ViewModelConfig config,
       status_(node_),
       events_r_(node_),
       limits_(node_),
-      commands_(node_),
-      heartbeats_(node_),
       recorder_(std::move(recorder)),
-      vm_(with_recording(std::move(config), recorder_ != nullptr)) {}
+      vm_(with_recording(config, recorder_ != nullptr)) {
+  if (config.read_only.empty()) {
+    commands_.emplace(node_);
+    heartbeats_.emplace(node_);
+  }
+}
 
 template <typename T>
 void Station::record(const T& m) {
@@ -52,7 +60,8 @@ void Station::record(const T& m) {
 }
 
 void Station::write(const msg::Command& command) {
-  commands_.write(command);
+  if (!commands_) return;
+  commands_->write(command);
   record(command);
 }
 
@@ -65,7 +74,7 @@ int Station::run() {
     read_keys(terminal, now);
     for (const HeartbeatOut& beat : vm_.heartbeats(now)) {
       const msg::Heartbeat m = to_msg(beat, sender_, session_, mono_ns());
-      heartbeats_.write(m);
+      if (heartbeats_) heartbeats_->write(m);
       record(m);
     }
     resend(now);

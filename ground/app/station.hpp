@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -61,8 +62,9 @@ class Station {
   transport::Reader<msg::AgentStatus> status_;
   transport::Reader<msg::AgentEvent> events_r_;
   transport::Reader<msg::AgentLimits> limits_;
-  transport::Writer<msg::Command> commands_;
-  transport::Writer<msg::Heartbeat> heartbeats_;
+  // None for a viewer (read-only identity): its permissions allow no writer.
+  std::optional<transport::Writer<msg::Command>> commands_;
+  std::optional<transport::Writer<msg::Heartbeat>> heartbeats_;
   std::unique_ptr<recording::Recorder> recorder_;
   std::string recorder_warning_;
   ViewModel vm_;

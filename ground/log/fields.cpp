@@ -347,6 +347,9 @@ void fields(const msg::AgentStatus& m, Row& r) {
   r.add("heartbeats_received", m.heartbeats_received());
   r.add("senders_tracked", m.senders_tracked());
   r.add("senders_evicted", m.senders_evicted());
+  r.add("commands_refused_sender", m.commands_refused_sender());
+  r.add("heartbeats_refused_sender", m.heartbeats_refused_sender());
+  r.add("security", m.security());
   r.add("warning", m.warning());
 }
 

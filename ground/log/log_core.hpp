@@ -123,13 +123,22 @@ struct ReplayOptions {
   int domain_id = -1;  // < 0: the transport's default
   bool loop = false;
   double wait_readers_s = 0.0;  // wait this long for a telemetry reader before starting
+  // Republish under the recorded vehicle ids, not replay_vehicle_id(): refused for a vehicle
+  // heard on the domain (its status or telemetry within 3 s).
+  bool as_recorded = false;
   // Transport, peers, interfaces, profiles (network_options.hpp); its domain_id and name are
   // replaced by domain_id above and "helmtune-log-replay".
   transport::NodeOptions network;
 };
 
-// Republishes every message on its topic with the type's QoS, except ExperimentData, which
-// the agent only records; returns messages written.
+// "replay-charlie" for "charlie" (an id that already starts with "replay-" is kept).
+std::string replay_vehicle_id(const std::string& recorded_id);
+
+// Republishes every vehicle message on its topic with the type's QoS, under
+// replay_vehicle_id() of its vehicle (or the recorded id with as_recorded), one DDS node per
+// vehicle in the replay role (helmtune/transport/roles.hpp); returns messages written.
+// Commands and heartbeats are never republished, nor ExperimentData, which the agent only
+// records.
 // `stop` (may be null) is polled between messages. Throws mcap::Error for a bad file.
 std::uint64_t replay(const std::filesystem::path& path, const ReplayOptions& options,
                      const std::atomic<bool>* stop, std::ostream& log);

@@ -77,7 +77,10 @@ int main(int argc, char** argv) {
 
   std::string replay_file;
   helmtune::log::ReplayOptions replay_options;
-  CLI::App* rpl = app.add_subcommand("replay", "republish every message on its topic (DDS)");
+  CLI::App* rpl = app.add_subcommand(
+      "replay",
+      "republish the vehicles' messages on their topics (DDS) as replay-<vehicle>; never "
+      "commands or heartbeats");
   rpl->add_option("FILE", replay_file, "MCAP recording")->required();
   rpl->add_option("--rate", replay_options.rate, "times the recorded timing")
       ->check(CLI::PositiveNumber);
@@ -85,6 +88,9 @@ int main(int argc, char** argv) {
                   "DDS domain (default HELMTUNE_DOMAIN_ID or 0)")
       ->check(CLI::Range(0, 232));
   rpl->add_flag("--loop", replay_options.loop, "start again at the end");
+  rpl->add_flag("--as-recorded", replay_options.as_recorded,
+                "republish under the recorded vehicle ids (refused for a vehicle that is live "
+                "on the domain)");
   rpl->add_option("--wait-readers", replay_options.wait_readers_s,
                   "wait up to this many seconds for a telemetry reader before starting");
   helmtune::transport::NetworkCli replay_network;

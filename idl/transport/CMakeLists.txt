@@ -3,7 +3,9 @@ file(GLOB helmtune_transport_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DI
 add_library(helmtune_transport STATIC ${helmtune_transport_sources})
 target_include_directories(helmtune_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(helmtune_transport PUBLIC helmtune_msgs PRIVATE helmtune_warnings)
+find_package(nlohmann_json 3.11 REQUIRED)
+target_link_libraries(helmtune_transport PUBLIC helmtune_msgs
+                      PRIVATE nlohmann_json::nlohmann_json helmtune_warnings)
 target_compile_features(helmtune_transport PUBLIC cxx_std_20)
 
 # The peer and interface address rules alone (address.hpp), for code that checks addresses

@@ -634,7 +634,10 @@ std::string format_line(const msg::AgentStatus& m) {
       .add("dropped", std::to_string(m.commands_dropped()))
       .add("heartbeats", std::to_string(m.heartbeats_received()))
       .add("senders", std::to_string(m.senders_tracked()))
-      .add("evicted", std::to_string(m.senders_evicted()));
+      .add("evicted", std::to_string(m.senders_evicted()))
+      .add("refused_sender", std::to_string(m.commands_refused_sender()))
+      .add("heartbeats_refused", std::to_string(m.heartbeats_refused_sender()))
+      .add("security", quote_value(m.security().empty() ? "off" : m.security()));
   for (std::size_t i = 0; i < m.devices().size(); ++i) {
     const msg::DeviceHealth& d = m.devices()[i];
     line.add("device" + std::to_string(i),
@@ -932,6 +935,9 @@ std::string format_json(const msg::AgentStatus& m) {
               {"heartbeats_received", m.heartbeats_received()},
               {"senders_tracked", m.senders_tracked()},
               {"senders_evicted", m.senders_evicted()},
+              {"commands_refused_sender", m.commands_refused_sender()},
+              {"heartbeats_refused_sender", m.heartbeats_refused_sender()},
+              {"security", m.security()},
               {"warning", m.warning()},
               {"devices", devices_json(m)}}
       .dump();

@@ -67,10 +67,18 @@ std::string seconds_text(double seconds) {
   return text + " s";
 }
 
+// Sends: a station named as the commands' sender; only watches: a viewer.
 transport::NodeOptions node_options(const Options& options, int domain) {
   transport::NodeOptions node = transport::to_node_options(options.network);
   node.domain_id = domain;
   node.name = "helmtune-ctl";
+  const bool sends = options.action == Action::kCommand || options.action == Action::kHeartbeat ||
+                     options.heartbeat;
+  if (sends) {
+    transport::set_station_role(node, options.sender.empty() ? default_sender() : options.sender);
+  } else {
+    transport::set_viewer_role(node);
+  }
   return node;
 }
 
@@ -338,7 +346,7 @@ int run_limits(const Options& options, int domain) {
   return 0;
 }
 
-int run(const Options& options) {
+int run(Options options) {
   int domain = options.domain;
   if (domain < 0) {
     try {
@@ -354,6 +362,22 @@ int run(const Options& options) {
     std::cerr << "helmtune-ctl: --vehicle '*' only selects what watch and status show; a "
                  "command needs one vehicle\n";
     return kExitUsage;
+  }
+  // With DDS Security a command's sender is the station's certificate name; watching needs
+  // any identity of the fleet.
+  if (!options.network.security_dir.empty()) {
+    try {
+      const transport::SecurityIdentity identity =
+          transport::load_security_identity(options.network.security_dir);
+      if (sends) {
+        transport::require_role(identity, transport::SecurityRole::Station, options.sender,
+                                "helmtune-ctl, to send,");
+        options.sender = identity.name;
+      }
+    } catch (const std::exception& error) {
+      std::cerr << "helmtune-ctl: " << error.what() << "\n";
+      return kExitUsage;
+    }
   }
   try {
     switch (options.action) {

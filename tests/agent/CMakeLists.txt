@@ -29,3 +29,15 @@ helmtune_add_tests(helmtune_agent_dds_config_tests SOURCES dds_config_test.cpp
                    LIBS helmtune_agent_core nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_agent_dds_config_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# DDS Security end to end: a keystore from helmtune-certs, the agent with its vehicle
+# identity, an authorised station beside unauthenticated, posing and read-only ones.
+helmtune_add_tests(helmtune_agent_security_tests SOURCES agent_security_test.cpp
+                   LIBS helmtune_transport helmtune_mcap helmtune_test_support
+                        nlohmann_json::nlohmann_json)
+target_compile_definitions(helmtune_agent_security_tests PRIVATE
+                           HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"
+                           HELMTUNE_CERTS="$<TARGET_FILE:helmtune-certs>")
+target_include_directories(helmtune_agent_security_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/mcap)
+add_dependencies(helmtune_agent_security_tests helmtune-agent helmtune-certs)

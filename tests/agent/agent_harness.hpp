@@ -158,8 +158,10 @@ inline std::int64_t mono_ns() {
 // What a ground station sees and sends: one session, commands numbered from 1.
 class Client {
  public:
-  explicit Client(const std::string& vehicle, const std::string& sender = "test-ground")
-      : node_(test_domain(), sender),
+  // `security_dir`: a station identity of the fleet (helmtune-certs); empty: security off.
+  explicit Client(const std::string& vehicle, const std::string& sender = "test-ground",
+                  const std::string& security_dir = {})
+      : node_(station_node(sender, security_dir)),
         command_w(node_),
         heartbeat_w(node_),
         ack_r(node_),
@@ -235,6 +237,7 @@ class Client {
   }
   std::uint64_t session() const { return session_; }
   std::uint64_t last_id() const { return next_id_; }
+  const tp::Node& node() const { return node_; }
 
   // Polls `pred` on arriving samples of `reader` until it holds or the timeout passes,
   // sending a heartbeat every 200 ms when `keep_alive`.
@@ -257,6 +260,12 @@ class Client {
   }
 
  private:
+  static tp::NodeOptions station_node(const std::string& sender, const std::string& security_dir) {
+    tp::NodeOptions options = tp::station_options(test_domain(), sender);
+    options.security_dir = security_dir;
+    return options;
+  }
+
   tp::Node node_;
 
  public:

@@ -438,7 +438,7 @@ TEST_F(AgentFixture, FloodFromAnotherSenderDoesNotLoseTheOperatorsCommands) {
   ASSERT_TRUE(op.wait_matched()) << agent_log();
   op.heartbeat();
 
-  tp::Node flood_node(test_domain(), "flooder");
+  const tp::Node flood_node(tp::station_options(test_domain(), "flooder"));
   tp::Writer<msg::Command> flood_w(flood_node);
   ASSERT_TRUE(flood_w.wait_for_matched(1, 10s));
   std::atomic<bool> stop{false};
@@ -560,7 +560,7 @@ TEST_F(AgentFixture, LimitsReachALateStationAndAreRecorded) {
   ASSERT_TRUE(client.wait_matched()) << agent_log();
   ASSERT_TRUE(client.wait_for(client.telemetry_r, [](auto&) { return true; }, 10s).has_value());
 
-  const tp::Node late(test_domain(), "late-station");
+  const tp::Node late(tp::station_options(test_domain(), "late-station"));
   tp::Reader<msg::AgentLimits> limits_r(late);
   const auto limits = client.wait_for(limits_r, [](auto&) { return true; }, 10s);
   ASSERT_TRUE(limits.has_value()) << agent_log();

@@ -100,6 +100,29 @@ TEST(AgentDdsConfig, BadValuesNameTheKey) {
             std::string::npos);
 }
 
+// dds.security names the vehicle's identity directory, relative to the file; --security
+// replaces it.
+TEST(AgentDdsConfig, SecurityDirectoryIsRelativeToTheFile) {
+  const AgentConfig c =
+      parse_config(charlie_with({{"security", {{"directory", "keys/charlie"}}}}).dump(),
+                   "/etc/helmtune/charlie.json");
+  EXPECT_EQ(c.dds.security_dir, "/etc/helmtune/keys/charlie");
+  EXPECT_TRUE(load(json::object()).dds.security_dir.empty());
+  EXPECT_EQ(load_error({{"security", {{"directory", ""}}}}).find(
+                kSource + ": dds.security.directory must"),
+            0U)
+      << load_error({{"security", {{"directory", ""}}}});
+  EXPECT_NE(load_error({{"security", {{"dir", "keys"}}}})
+                .find("unknown key dds.security.dir (expected one of"),
+            std::string::npos)
+      << load_error({{"security", {{"dir", "keys"}}}});
+  AgentConfig o = c;
+  ConfigOverrides overrides;
+  overrides.security_dir = "/srv/keys/charlie";
+  apply_overrides(o, overrides);
+  EXPECT_EQ(o.dds.security_dir, "/srv/keys/charlie");
+}
+
 TEST(AgentDdsConfig, ProfilesFileTakesPeersAndInterfaces) {
   const AgentConfig c = load({{"profiles_file", "dds/boat.xml"},
                               {"profile", "helmtune_boat"},

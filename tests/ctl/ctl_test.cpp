@@ -669,7 +669,7 @@ class FakeAgent {
  public:
   explicit FakeAgent(std::string vehicle)
       : vehicle_(std::move(vehicle)),
-        node_(test_domain(), "fake-agent"),
+        node_(transport::vehicle_options(test_domain(), vehicle)),
         commands_(node_),
         heartbeats_(node_),
         acks_(node_),

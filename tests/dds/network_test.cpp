@@ -98,7 +98,7 @@ TEST(TransportSummary, PeersTurnMulticastOffAndInterfaceNamesResolve) {
   EXPECT_EQ(udp.interfaces, Strings{"127.0.0.1"});
   EXPECT_EQ(to_string(udp),
             "udp, no shared memory, peers 10.0.0.2 10.0.0.3:7412, interfaces 127.0.0.1, no "
-            "multicast, lease 30 s, announcements every 3 s");
+            "multicast, lease 30 s, announcements every 3 s, security off");
 
   // Network with an allow-list keeps shared memory beside the restricted UDP.
   const ParticipantSummary network = summarize(options_of(Transport::Network, {}, {"127.0.0.1"}));

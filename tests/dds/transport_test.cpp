@@ -11,7 +11,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -540,6 +542,79 @@ TEST(TransportNode, TopicCarryingAnotherTypeThrowsNamingTheTopic) {
   // The same type on the same topic shares it.
   Reader<msg::Telemetry> telemetry_reader(node, name, Qos::Telemetry);
   EXPECT_TRUE(telemetry_reader.wait_for_matched(1, kMatchTimeout));
+}
+
+// Roles: a vehicle's readers hear only stations, and a sender check sees the partition of
+// each sample's writer ("station/<name>"), so a command names the station that sent it.
+TEST(TransportRoles, PartitionsSeparateRolesAndNameTheWriter) {
+  const Node agent(vehicle_options(test_domain(), "boat"));
+  const Node operator_node(station_options(test_domain(), "operator"));
+  const Node plain(test_domain(), "plain");  // default partition, reads every partition
+  std::vector<std::string> partitions;
+  std::mutex mutex;
+  FairReader<msg::Command> commands(agent, FairQueueLimits{},
+                                    [&](const msg::Command&, const std::optional<std::string>& p) {
+                                      std::lock_guard<std::mutex> lock(mutex);
+                                      partitions.push_back(p.value_or("unknown"));
+                                      return p == "station/operator" ? std::string()
+                                                                     : std::string("refused");
+                                    });
+  Writer<msg::Command> from_operator(operator_node);
+  Writer<msg::Command> from_plain(plain);
+  Reader<msg::Telemetry> everything(plain);
+  Writer<msg::Telemetry> telemetry(agent);
+
+  ASSERT_TRUE(from_operator.wait_for_matched(1, std::chrono::seconds(10)));
+  ASSERT_TRUE(everything.wait_for_matched(1, std::chrono::seconds(10)));
+  // The default partition is not a station's: never matched by the vehicle.
+  EXPECT_FALSE(from_plain.wait_for_matched(1, std::chrono::milliseconds(1500)));
+  EXPECT_EQ(operator_node.publish_partition(), "station/operator");
+  EXPECT_EQ(agent.publish_partition(), "vehicle/boat");
+
+  msg::Command c;
+  c.vehicle_id("boat");
+  c.sender("operator");
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(from_operator.write(c));
+  ASSERT_TRUE(from_plain.write(c));
+  msg::Telemetry t;
+  t.vehicle_id("boat");
+  ASSERT_TRUE(telemetry.write(t));
+  ASSERT_TRUE(from_operator.wait_for_acknowledgments(std::chrono::seconds(5)));
+  for (int i = 0; i < 50 && commands.pending() < 3; ++i) {
+    commands.wait_for_data(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(commands.take_all().size(), 3U);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    EXPECT_EQ(partitions, std::vector<std::string>(3, "station/operator"));
+  }
+  EXPECT_EQ(commands.refusals().count, 0U);
+  EXPECT_TRUE(everything.wait_for_data(std::chrono::seconds(5)));
+  EXPECT_EQ(everything.take_all().size(), 1U);
+  EXPECT_EQ(partition::station_of("station/ops"), std::optional<std::string>("ops"));
+  EXPECT_EQ(partition::station_of("station/"), std::nullopt);
+  EXPECT_EQ(partition::station_of("vehicle/ops"), std::nullopt);
+}
+
+// A security directory that is missing a file is named with the file, before DDS.
+TEST(TransportSecurity, IncompleteIdentityDirectoryThrowsNamingTheFile) {
+  const std::string dir = std::filesystem::temp_directory_path() /
+                          ("helmtune-sec-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  NodeOptions options;
+  options.domain_id = test_domain();
+  options.security_dir = dir;
+  try {
+    const Node node(options);
+    ADD_FAILURE() << "created without certificates";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "helmtune::transport: security directory '" + dir +
+                                         "' has no ca.cert.pem (helmtune-certs create makes "
+                                         "one directory per identity)");
+  }
+  options.security_dir = dir + "/none";
+  EXPECT_THROW(Node{options}, std::runtime_error);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(TransportNode, MissingProfilesFileThrowsNamingIt) {

@@ -2100,6 +2100,29 @@ TEST(ViewModelKeysNow, ActionsTheAgentWouldRefuseAreUnavailable) {
   EXPECT_TRUE(has_event(vm.screen(0.3), "approve: not while an experiment runs: nothing sent"));
 }
 
+// A viewer identity: the station watches, every command key is unavailable with the reason,
+// nothing is sent, no heartbeat either, and the header says VIEW ONLY.
+TEST(ViewModelKeysNow, AViewerSendsNothing) {
+  ViewModelConfig config;
+  config.read_only = "view only: identity 'desk' is a viewer";
+  ViewModel vm(config);
+  trust::stream(vm, {90.0}, 90.0);
+  vm.on_proposal("usv1", make_proposal(3), 0.1);
+  const Screen s = vm.screen(0.2);
+  EXPECT_TRUE(s.read_only);
+  int available = 0;
+  for (const KeyHint& k : s.keys) available += k.available ? 1 : 0;
+  EXPECT_EQ(available, 4) << s.footer;  // vehicle, log, help, quit
+  EXPECT_EQ(s.footer, "v vehicle  l log  ? help  q quit");
+  for (int key : {'h', 'e', 'x', 'i', 'm', 'f', 'a', 'r', 'c', 's', 'u'}) {
+    EXPECT_TRUE(vm.on_key(key, 0.3).empty()) << static_cast<char>(key);
+    EXPECT_EQ(vm.screen(0.3).overlay, Overlay::kNone) << static_cast<char>(key);
+  }
+  EXPECT_TRUE(has_event(vm.screen(0.3), "view only: identity 'desk' is a viewer: nothing sent"));
+  EXPECT_TRUE(vm.heartbeats(0.4).empty());
+  EXPECT_TRUE(vm.heartbeats(5.0).empty());
+}
+
 TEST(ViewModelKeysNow, QuitAsksWhileAProposalWaits) {
   ViewModel vm(ViewModelConfig{});
   trust::stream(vm, {90.0}, 90.0);

@@ -536,7 +536,7 @@ TEST_F(GroundReplayE2e, RecordsWhatTheStationReceivesAndSends) {
                                        vehicle + " --record " + quote(logs.string())));
   ASSERT_TRUE(wait_for_all({"REC"})) << "no REC indicator";
   {
-    helmtune::transport::Node node(domain, "replay-test");
+    const helmtune::transport::Node node(helmtune::transport::vehicle_options(domain, vehicle));
     helmtune::transport::Writer<msg::Telemetry> writer(node);
     msg::Telemetry m;
     m.vehicle_id(vehicle);

@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "helmtune/recording/recorder.hpp"
@@ -436,29 +438,64 @@ TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {
   EXPECT_NE(r.out.find("psd upper-band EB "), std::string::npos) << r.out;
 }
 
-TEST_F(LogTest, ReplayPublishesTheRecordedTelemetry) {
+// The replay republishes the vehicle's telemetry as "replay-<vehicle>" and never the
+// recording's commands or heartbeats, which a live agent would take as a station's.
+TEST_F(LogTest, ReplayPublishesTheTelemetryUnderAReplayIdAndNoCommands) {
   const int domain = ts::test_domain(ts::kLogDomains);
-  transport::Node node(domain, "log-test");
+  const transport::Node node(domain, "log-test");  // every partition
   transport::Reader<msg::Telemetry> reader(node);
+  transport::Reader<msg::Command> commands(node);
+  transport::Reader<msg::Heartbeat> heartbeats(node);
 
   ts::ChildProcess replay({HELMTUNE_LOG, "replay", file_->string(), "--rate", "20", "--domain",
                            std::to_string(domain), "--loop", "--wait-readers", "10"});
   ASSERT_TRUE(replay.started());
 
   int ours = 0;
+  int recorded_id = 0;
   int consistent = 0;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (ours < 100 && std::chrono::steady_clock::now() < deadline) {
+  while (ours < 200 && std::chrono::steady_clock::now() < deadline) {
     reader.wait_for_data(std::chrono::milliseconds(200));
     for (const msg::Telemetry& t : reader.take_all()) {
-      if (t.vehicle_id() != vehicle()) continue;
+      if (t.vehicle_id() == vehicle()) ++recorded_id;
+      if (t.vehicle_id() != "replay-" + vehicle()) continue;
       ++ours;
       if (t.heading_rad() == heading_at(t.seq()) && t.seq() < kTelemetryCount) ++consistent;
     }
   }
   EXPECT_EQ(replay.stop(SIGTERM, std::chrono::seconds(60)), 0);
-  EXPECT_GE(ours, 100);
+  EXPECT_GE(ours, 200);  // 200 of the recording's 1600 telemetry, past its 25 commands
   EXPECT_EQ(consistent, ours);
+  EXPECT_EQ(recorded_id, 0);
+  EXPECT_EQ(commands.received(), 0U);
+  EXPECT_EQ(heartbeats.received(), 0U);
+}
+
+// --as-recorded keeps the recorded id, and is refused while that vehicle is live.
+TEST_F(LogTest, ReplayAsRecordedIsRefusedWhileTheVehicleIsLive) {
+  const int domain = ts::test_domain(ts::kLogDomains);
+  const transport::Node live(transport::vehicle_options(domain, vehicle()));
+  transport::Writer<msg::AgentStatus> status(live);
+  std::atomic<bool> stop{false};
+  std::thread beating([&] {
+    msg::AgentStatus s;
+    s.vehicle_id(vehicle());
+    while (!stop) {
+      status.write(s);
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  });
+  const ts::ProgramResult r = ts::run_program({HELMTUNE_LOG, "replay", file_->string(),
+                                               "--domain", std::to_string(domain),
+                                               "--as-recorded"});
+  stop = true;
+  beating.join();
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("vehicle '" + vehicle() + "' is live on DDS domain " +
+                       std::to_string(domain)),
+            std::string::npos)
+      << r.out << r.err;
 }
 
 }  // namespace

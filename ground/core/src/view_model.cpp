@@ -26,6 +26,17 @@ struct MainKey {
   int key;
   const char* label;
 };
+
+// The main keys that send a command.
+bool sends_command(int key) {
+  switch (key) {
+    case 'h': case 'e': case 'x': case 'i': case 'm': case 'f':
+    case 'a': case 'r': case 'c': case 's': case 'u':
+      return true;
+    default:
+      return false;
+  }
+}
 constexpr MainKey kMainKeys[] = {
     {'h', "heading"}, {'e', "experiment"}, {'x', "ABORT"},    {'i', "idle"},
     {'m', "manual"},  {'f', "estimator"},  {'a', "approve"},  {'r', "reject"},
@@ -1077,6 +1088,10 @@ bool ViewModel::commands_allowed(double now_s) {
     add_event(now_s, Severity::kWarning, kReplayDisabled);
     return false;
   }
+  if (!config_.read_only.empty()) {
+    add_event(now_s, Severity::kWarning, config_.read_only + ": nothing sent");
+    return false;
+  }
   if (current_.empty()) {
     add_event(now_s, Severity::kWarning, "no vehicle seen yet: nothing sent");
     return false;
@@ -1269,6 +1284,7 @@ std::vector<CommandOut> ViewModel::confirm_command_key(int key, double now_s) {
 // What the agent refuses in its current mode (supervisor.cpp, autopilot.cpp), so that the
 // station says so at once instead of sending and showing the refusal.
 std::string ViewModel::unavailable(int key) const {
+  if (!config_.read_only.empty() && sends_command(key)) return config_.read_only;
   const VehicleState* v = current_state();
   if (v == nullptr || !v->have_telemetry) return {};
   const Mode mode = v->telemetry.mode;
@@ -1835,7 +1851,7 @@ std::vector<CommandOut> ViewModel::send(CommandOut command, std::string what, st
 std::vector<HeartbeatOut> ViewModel::heartbeats(double now_s) {
   check_links(now_s);
   std::vector<HeartbeatOut> out;
-  if (config_.replay || current_.empty()) return out;
+  if (config_.replay || !config_.read_only.empty() || current_.empty()) return out;
   if (last_heartbeat_s_ && now_s - *last_heartbeat_s_ < kHeartbeatPeriodS) return out;
   last_heartbeat_s_ = now_s;
   out.push_back(HeartbeatOut{current_});
@@ -1914,6 +1930,7 @@ Screen ViewModel::screen(double now_s) const {
   s.mode = "NO DATA";
   s.recording = config_.recording;
   s.replay = config_.replay;
+  s.read_only = !config_.read_only.empty();
 
   const VehicleState* v = current_state();
   if (v != nullptr) {

@@ -62,6 +62,9 @@ bool wait_until(std::chrono::milliseconds timeout, Count count, int wanted) {
   return true;
 }
 
+// How long a sample from a writer not yet reported by discovery waits for it.
+constexpr int kUnknownWriterWaitMs = 200;
+
 std::string describe(const std::string& topic, Qos qos) {
   return "topic '" + topic + "' (QoS " + std::string(to_string(qos)) + ")";
 }
@@ -130,6 +133,7 @@ WriterCore::WriterCore(std::shared_ptr<NodeImpl> node, MessageType type, std::st
     impl_->node->release_topic(impl_->topic_name);
     fail("cannot create DataWriter on " + describe(impl_->topic_name, qos));
   }
+  impl_->node->add_writer(guid_of(impl_->writer->guid()), impl_->node->publish_partition());
   if (qos_profile(qos).per_sender) {
     impl_->type = impl_->node->type_support(type);
     impl_->key_holder = impl_->type.create_data();
@@ -137,6 +141,7 @@ WriterCore::WriterCore(std::shared_ptr<NodeImpl> node, MessageType type, std::st
 }
 
 WriterCore::~WriterCore() {
+  impl_->node->remove_writer(guid_of(impl_->writer->guid()));
   impl_->node->publisher()->delete_datawriter(impl_->writer);
   if (impl_->key_holder != nullptr) impl_->type.delete_data(impl_->key_holder);
   impl_->node->release_topic(impl_->topic_name);
@@ -177,8 +182,11 @@ namespace {
 // Moves every valid sample out of the DataReader into the sink as it arrives.
 class DrainingListener final : public dds::DataReaderListener {
  public:
-  DrainingListener(dds::TypeSupport type, ReaderCore::Sink sink)
-      : type_(std::move(type)), sink_(std::move(sink)), scratch_(type_.create_data()) {}
+  DrainingListener(dds::TypeSupport type, ReaderCore::Sink sink, NodeImpl* partitions)
+      : type_(std::move(type)),
+        sink_(std::move(sink)),
+        scratch_(type_.create_data()),
+        partitions_(partitions) {}
   ~DrainingListener() override { type_.delete_data(scratch_); }
   DrainingListener(const DrainingListener&) = delete;
   DrainingListener& operator=(const DrainingListener&) = delete;
@@ -193,6 +201,11 @@ class DrainingListener final : public dds::DataReaderListener {
       std::memcpy(meta.instance.data(), key, meta.instance.size());
       meta.valid = info.valid_data;
       meta.writers_gone = info.instance_state != dds::ALIVE_INSTANCE_STATE;
+      if (partitions_ != nullptr && info.valid_data) {
+        NodeImpl::Guid writer{};
+        std::memcpy(writer.data(), info.publication_handle.value, writer.size());
+        meta.writer_partition = partitions_->writer_partition(writer, kUnknownWriterWaitMs);
+      }
       sink_(scratch_, meta);
     }
   }
@@ -207,6 +220,7 @@ class DrainingListener final : public dds::DataReaderListener {
   dds::TypeSupport type_;
   ReaderCore::Sink sink_;
   void* scratch_;
+  NodeImpl* partitions_;  // non-null: look up each sample's writer partition
   std::mutex mutex_;
   bool closed_ = false;
 };
@@ -222,13 +236,14 @@ struct ReaderCore::Impl {
 };
 
 ReaderCore::ReaderCore(std::shared_ptr<NodeImpl> node, MessageType type, std::string topic, Qos qos,
-                       Sink sink)
+                       Sink sink, bool with_writer_partition)
     : impl_(std::make_unique<Impl>()) {
   impl_->node = std::move(node);
   impl_->topic_name = std::move(topic);
   impl_->qos = qos;
   impl_->listener =
-      std::make_unique<DrainingListener>(impl_->node->type_support(type), std::move(sink));
+      std::make_unique<DrainingListener>(impl_->node->type_support(type), std::move(sink),
+                                         with_writer_partition ? impl_->node.get() : nullptr);
   dds::Topic* dds_topic = impl_->node->acquire_topic(impl_->topic_name, type);
 
   dds::DataReaderQos reader_qos = dds::DATAREADER_QOS_DEFAULT;

@@ -4,6 +4,7 @@
 #include <netinet/in.h>
 
 #include <algorithm>
+#include <chrono>
 #include <charconv>
 #include <cstring>
 #include <cstdint>
@@ -23,9 +24,13 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 
 #include "helmtune/transport/address.hpp"
+#include "helmtune/transport/security.hpp"
 #include "helmtunePubSubTypes.h"
 #include "helmtuneTypeObject.h"
 #include "node_impl.hpp"
@@ -163,6 +168,29 @@ void configure_field_timing(dds::DomainParticipantQos& qos) {
       eprosima::fastrtps::Duration_t(static_cast<long double>(kFieldAnnouncementPeriod_s));
 }
 
+// DDS Security's builtin plugins on the identity's files (security.hpp).
+void configure_security(dds::DomainParticipantQos& qos, const SecurityIdentity& identity) {
+  auto file = [&identity](const char* name) {
+    return "file://" + (std::filesystem::path(identity.directory) / name).string();
+  };
+  auto& properties = qos.properties().properties();
+  auto set = [&properties](std::string name, std::string value) {
+    properties.emplace_back(std::move(name), std::move(value));
+  };
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+  const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+  set("dds.sec.auth.plugin", "builtin.PKI-DH");
+  set(auth + "identity_ca", file("ca.cert.pem"));
+  set(auth + "identity_certificate", file("cert.pem"));
+  set(auth + "private_key", file("key.pem"));
+  if (identity.has_crl) set(auth + "identity_crl", file("crl.pem"));
+  set("dds.sec.access.plugin", "builtin.Access-Permissions");
+  set(access + "permissions_ca", file("ca.cert.pem"));
+  set(access + "governance", file("governance.p7s"));
+  set(access + "permissions", file("permissions.p7s"));
+  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 double seconds_of(const eprosima::fastrtps::Duration_t& duration) {
   return static_cast<double>(duration.seconds) + static_cast<double>(duration.nanosec) * 1e-9;
 }
@@ -244,6 +272,13 @@ dds::DomainParticipantQos participant_qos(const NodeOptions& options,
     }
   }
   if (!peers.empty()) configure_peers(qos, peers);
+  summary.security = "off";
+  if (!options.security_dir.empty()) {
+    const SecurityIdentity identity = load_security_identity(options.security_dir);
+    configure_security(qos, identity);
+    summary.security = std::string("identity ") + identity.name + " (" + to_string(identity.role) +
+                       ") of fleet " + identity.fleet;
+  }
 
   // The summary, read back from the QoS as the participant will get it.
   summary.shared_memory = transport.use_builtin_transports;
@@ -312,6 +347,7 @@ std::string to_string(const ParticipantSummary& summary) {
   text += summary.multicast_discovery ? ", multicast discovery" : ", no multicast";
   text += ", lease " + seconds_text(summary.lease_duration_s) + ", announcements every " +
           seconds_text(summary.announcement_period_s);
+  text += summary.security == "off" ? ", security off" : ", security: " + summary.security;
   return text;
 }
 
@@ -376,12 +412,43 @@ Node& Node::operator=(Node&&) noexcept = default;
 int Node::domain_id() const { return impl_->domain_id(); }
 const std::string& Node::name() const { return impl_->name(); }
 const ParticipantSummary& Node::summary() const { return impl_->summary(); }
+const std::string& Node::publish_partition() const { return impl_->publish_partition(); }
 
 namespace detail {
 
+NodeImpl::Guid guid_of(const eprosima::fastrtps::rtps::GUID_t& guid) {
+  NodeImpl::Guid out{};
+  std::memcpy(out.data(), guid.guidPrefix.value, 12);
+  std::memcpy(out.data() + 12, guid.entityId.value, 4);
+  return out;
+}
+
+// Keeps the partitions of the remote writers as discovery reports them.
+class NodeImpl::DiscoveryListener final : public dds::DomainParticipantListener {
+ public:
+  explicit DiscoveryListener(NodeImpl& node) : node_(node) {}
+
+  void on_publisher_discovery(dds::DomainParticipant* /*participant*/,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo;
+    const Guid guid = guid_of(info.info.guid());
+    if (info.status == Status::REMOVED_WRITER) {
+      node_.remove_writer(guid);
+      return;
+    }
+    const auto& names = info.info.m_qos.m_partition.names();
+    node_.add_writer(guid, names.empty() ? std::string() : names.front());
+  }
+
+ private:
+  NodeImpl& node_;
+};
+
 NodeImpl::NodeImpl(const NodeOptions& options)
     : domain_id_(options.domain_id < 0 ? default_domain_id() : options.domain_id),
-      name_(options.name.empty() ? std::string(kDefaultName) : options.name) {
+      name_(options.name.empty() ? std::string(kDefaultName) : options.name),
+      publish_partition_(options.publish_partition),
+      listener_(std::make_unique<DiscoveryListener>(*this)) {
   if (domain_id_ > kMaxDomainId) {
     fail("domain id " + std::to_string(domain_id_) + " is out of range [0, " +
          std::to_string(kMaxDomainId) + "]");
@@ -393,12 +460,35 @@ NodeImpl::NodeImpl(const NodeOptions& options)
   // Register the type objects before any participant exists: the generated types do it
   // lazily otherwise, racing Fast DDS's discovery threads that read the registry.
   registerhelmtuneTypes();
-  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain_id_), qos);
+  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain_id_), qos,
+                                             listener_.get(), dds::StatusMask::none());
   if (participant_ == nullptr) {
-    fail("cannot create DomainParticipant '" + name_ + "' on domain " + std::to_string(domain_id_));
+    fail("cannot create DomainParticipant '" + name_ + "' on domain " +
+         std::to_string(domain_id_) +
+         (options.security_dir.empty()
+              ? std::string()
+              : " with the security identity in '" + options.security_dir +
+                    "': a certificate, governance or permissions file that does not verify "
+                    "against its CA, has expired or is not yet valid, or a key that does not "
+                    "match the certificate (Fast DDS's log above says which)"));
   }
-  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+  dds::PublisherQos publisher_qos = dds::PUBLISHER_QOS_DEFAULT;
+  if (!options.publish_partition.empty()) {
+    publisher_qos.partition().push_back(options.publish_partition.c_str());
+  }
+  dds::SubscriberQos subscriber_qos = dds::SUBSCRIBER_QOS_DEFAULT;
+  if (options.subscribe_partitions.empty()) {
+    // Every partition: "*" matches every named one, "" the default partition (a writer
+    // with no partition matches only a reader that lists "" or none).
+    subscriber_qos.partition().push_back("");
+    subscriber_qos.partition().push_back("*");
+  } else {
+    for (const std::string& p : options.subscribe_partitions) {
+      subscriber_qos.partition().push_back(p.c_str());
+    }
+  }
+  publisher_ = participant_->create_publisher(publisher_qos);
+  subscriber_ = participant_->create_subscriber(subscriber_qos);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
     participant_->delete_contained_entities();
     factory->delete_participant(participant_);
@@ -407,9 +497,35 @@ NodeImpl::NodeImpl(const NodeOptions& options)
   }
 }
 
+std::optional<std::string> NodeImpl::writer_partition(const Guid& writer, int wait_ms) {
+  std::unique_lock<std::mutex> lock(writers_mutex_);
+  auto known = [&] { return writer_partitions_.count(writer) != 0; };
+  if (!known() && wait_ms > 0) {
+    writers_changed_.wait_for(lock, std::chrono::milliseconds(wait_ms), known);
+  }
+  auto it = writer_partitions_.find(writer);
+  if (it == writer_partitions_.end()) return std::nullopt;
+  return it->second;
+}
+
+void NodeImpl::add_writer(const Guid& writer, std::string partition) {
+  {
+    std::lock_guard<std::mutex> lock(writers_mutex_);
+    writer_partitions_[writer] = std::move(partition);
+  }
+  writers_changed_.notify_all();
+}
+
+void NodeImpl::remove_writer(const Guid& writer) {
+  std::lock_guard<std::mutex> lock(writers_mutex_);
+  writer_partitions_.erase(writer);
+}
+
 NodeImpl::~NodeImpl() {
   // Writers and readers hold this NodeImpl, so by now only the topics of any failed
-  // constructions and the publisher/subscriber remain.
+  // constructions and the publisher/subscriber remain. Deleting them before the participant
+  // also keeps a secure participant from crashing at exit (Fast DDS 2.9.1).
+  participant_->set_listener(nullptr);
   participant_->delete_contained_entities();
   dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }

@@ -2,8 +2,13 @@
 // topics shared by the node's writers and readers. Private to helmtune_transport.
 #pragma once
 
+#include <array>
+#include <condition_variable>
+#include <cstdint>
 #include <map>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -29,6 +34,16 @@ class NodeImpl {
   const ParticipantSummary& summary() const { return summary_; }
   eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  const std::string& publish_partition() const { return publish_partition_; }
+
+  // The partition a writer publishes in, by its GUID (16 bytes, as in SampleInfo's
+  // publication_handle): the node's own writers, and remote ones as discovery reports them.
+  // A sample can arrive just before its writer's discovery is reported: an unknown writer is
+  // waited for up to `wait_ms`. nullopt if it stays unknown.
+  using Guid = std::array<std::uint8_t, 16>;
+  std::optional<std::string> writer_partition(const Guid& writer, int wait_ms);
+  void add_writer(const Guid& writer, std::string partition);
+  void remove_writer(const Guid& writer);
 
   // The topic `name` carrying `type`, created (and the type registered) on first use.
   // Each acquire_topic must be paired with a release_topic. Throws std::runtime_error if the
@@ -48,8 +63,15 @@ class NodeImpl {
 
   eprosima::fastdds::dds::TypeSupport register_type_locked(MessageType type);
 
+  class DiscoveryListener;
+
   int domain_id_ = 0;
   std::string name_;
+  std::string publish_partition_;
+  std::unique_ptr<DiscoveryListener> listener_;
+  std::mutex writers_mutex_;
+  std::condition_variable writers_changed_;
+  std::map<Guid, std::string> writer_partitions_;
   ParticipantSummary summary_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
@@ -59,5 +81,8 @@ class NodeImpl {
   std::map<MessageType, eprosima::fastdds::dds::TypeSupport> types_;
   std::map<std::string, TopicEntry> topics_;
 };
+
+// The 16 bytes of a GUID: prefix, then entity id (the layout of an InstanceHandle_t).
+NodeImpl::Guid guid_of(const eprosima::fastrtps::rtps::GUID_t& guid);
 
 }  // namespace helmtune::transport::detail

@@ -847,7 +847,7 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   if (top.has("dds")) {
     const Section dds =
         top.section("dds", {"domain_id", "profiles_file", "profile", "transport", "network",
-                            "peers", "interfaces"});
+                            "peers", "interfaces", "security"});
     c.dds.domain_id =
         static_cast<int>(dds.integer_or("domain_id", c.dds.domain_id, kDomainMin, kDomainMax));
     c.dds.profiles_file = dds.string_or("profiles_file", c.dds.profiles_file);
@@ -891,9 +891,17 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
       dds.fail("interfaces",
                "needs dds.transport \"udp\" or \"network\" (or dds.profiles_file)");
     }
+    if (dds.has("security")) {
+      const Section security = dds.section("security", {"directory"});
+      c.dds.security_dir = security.path("directory");
+      if (c.dds.security_dir.empty()) {
+        security.fail("directory", "must name the vehicle's identity directory (helmtune-certs)");
+      }
+    }
   }
   c.dds.network = c.dds.transport == DdsTransport::kNetwork;
   c.dds.profiles_file = resolve(c.dds.profiles_file, source_name);
+  c.dds.security_dir = resolve(c.dds.security_dir, source_name);
   if (top.has("recording")) {
     const Section rec = top.section(
         "recording", {"enabled", "directory", "rotate_mb", "rotate_minutes", "min_free_mb"});
@@ -964,8 +972,9 @@ void apply_overrides(AgentConfig& config, const ConfigOverrides& o) {
   if (o.profile && o.profile->empty()) {
     refuse("--profile", "must be a non-empty profile name", json(*o.profile));
   }
-  std::string profiles_file;
+  std::string profiles_file, security_dir;
   if (o.profiles_file) profiles_file = path("--profiles", *o.profiles_file);
+  if (o.security_dir) security_dir = path("--security", *o.security_dir);
 
   if (o.domain_id) config.dds.domain_id = *o.domain_id;
   DdsConfig& dds = config.dds;
@@ -978,6 +987,7 @@ void apply_overrides(AgentConfig& config, const ConfigOverrides& o) {
     dds.transport = DdsTransport::kLocal;
   }
   if (o.profile) dds.profile = *o.profile;
+  if (o.security_dir) dds.security_dir = security_dir;
   if (o.peers) dds.peers = *o.peers;
   if (o.interfaces) dds.interfaces = *o.interfaces;
   if ((o.peers || o.interfaces) && dds.profiles_file.empty() &&

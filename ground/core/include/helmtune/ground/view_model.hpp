@@ -389,6 +389,7 @@ struct Screen {
   double loss_percent = 0.0;         // telemetry lost over the last 100 expected samples
   bool recording = false;
   bool replay = false;
+  bool read_only = false;  // a viewer: VIEW ONLY in the header
 
   // Heading [deg]: 0-360 display, wrapped signed error
   bool have_telemetry = false;
@@ -466,6 +467,9 @@ struct ViewModelConfig {
   double chart_window_s = 180.0;
   std::size_t max_events = 200;
   bool replay = false;               // commands disabled, the screen says REPLAY
+  // Not empty: this station only watches (a viewer identity), and this says why; every
+  // command key is unavailable with it, and no heartbeat is sent.
+  std::string read_only;
   bool recording = false;
   // The experiment form's prefill (from the agent's configuration file).
   double relay_deg = 25.0, hysteresis_deg = 10.0, time_limit_s = 300.0;

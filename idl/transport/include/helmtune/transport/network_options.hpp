@@ -12,6 +12,7 @@
 //   --interface IF       interface allow-list (name or IPv4 address), repeatable
 //   --profiles FILE      Fast DDS XML profiles file (config/dds/boat.xml, shore.xml)
 //   --profile NAME       participant profile in it
+//   --security DIR       DDS Security identity directory (helmtune-certs, docs/security.md)
 //
 // --peer or --interface without --network or --udp means --udp. With --profiles, the profile
 // sets the transports and timing, and --peer / --interface replace its peers / allow-list.
@@ -34,6 +35,7 @@ struct NetworkCli {
   std::vector<std::string> interfaces;
   std::string profiles_file;
   std::string profile = "helmtune_participant";
+  std::string security_dir;
 };
 
 // Adds the options above to `app` (help group "Network"), storing into `cli`, which must
@@ -78,6 +80,12 @@ inline void add_network_options(CLI::App& app, NetworkCli& cli) {
       ->capture_default_str()
       ->needs(profiles)
       ->group(group);
+  app.add_option("--security", cli.security_dir,
+                 "DDS Security: this identity's directory made by helmtune-certs (CA, "
+                 "certificate, key, governance, permissions); authenticated, access-controlled "
+                 "and encrypted")
+      ->check(CLI::ExistingDirectory)
+      ->group(group);
   network->excludes(udp);
   profiles->excludes(network);
   profiles->excludes(udp);
@@ -90,6 +98,7 @@ inline NodeOptions to_node_options(const NetworkCli& cli) {
   options.profile = cli.profile;
   options.peers = cli.peers;
   options.interfaces = cli.interfaces;
+  options.security_dir = cli.security_dir;
   if (cli.network) {
     options.transport = Transport::Network;
   } else if (cli.udp || !cli.peers.empty() || !cli.interfaces.empty()) {

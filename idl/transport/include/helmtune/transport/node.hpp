@@ -69,6 +69,17 @@ struct NodeOptions {
   // every interface. Needs Transport::Network or Udp; with a profiles file, they replace the
   // allow-list of the profile's UDPv4 transports.
   std::vector<std::string> interfaces;
+  // Partitions. The node's writers publish in `publish_partition` (empty: the default
+  // partition); its readers read `subscribe_partitions` (empty: every partition, the
+  // default one included). The programs set them by role (roles.hpp), which is what the
+  // permissions of DDS Security grant: a vehicle publishes only in "vehicle/<its id>", a
+  // station only in "station/<its name>".
+  std::string publish_partition;
+  std::vector<std::string> subscribe_partitions;
+  // DDS Security: a directory made by helmtune-certs for one identity (security.hpp). Empty:
+  // security off. With it, discovery and every topic are authenticated (PKI-DH), access is
+  // controlled by the signed governance and permissions, and data is encrypted (AES-GCM-GMAC).
+  std::string security_dir;
 };
 
 // What a participant is configured with, for logs and tests.
@@ -80,6 +91,7 @@ struct ParticipantSummary {
   std::vector<std::string> interfaces;  // IPv4 allow-list; empty: every interface
   double lease_duration_s = 0.0;
   double announcement_period_s = 0.0;
+  std::string security;  // "off", or "identity operator (station) of fleet charlie-trials"
 };
 
 // The participant a Node with `options` gets (profile loaded, peers parsed, interface names
@@ -87,7 +99,7 @@ struct ParticipantSummary {
 // value: an unparsable peer, an unknown interface, peers with Transport::Local.
 ParticipantSummary summarize(const NodeOptions& options);
 // One line, e.g. "udp, peers 10.0.0.2, interfaces 10.0.0.1, multicast off, lease 30 s,
-// announcements every 3 s".
+// announcements every 3 s, security off".
 std::string to_string(const ParticipantSummary& summary);
 
 // Owns the DomainParticipant and one Publisher and Subscriber. Writer<T> and Reader<T> are
@@ -106,6 +118,7 @@ class Node {
   int domain_id() const;
   const std::string& name() const;
   const ParticipantSummary& summary() const;
+  const std::string& publish_partition() const;
 
   // For Writer<T> / Reader<T>.
   const std::shared_ptr<detail::NodeImpl>& impl() const { return impl_; }

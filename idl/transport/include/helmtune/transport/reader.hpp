@@ -4,9 +4,12 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "helmtune/transport/detail/endpoint_core.hpp"
@@ -74,6 +77,21 @@ struct FairQueueLimits {
   std::size_t max_instances = 64;  // instances tracked at a time
 };
 
+// Who may have sent a sample: called on the DDS thread with the sample and the partition its
+// writer publishes in (nullopt: a writer discovery has not reported). Returns why the sample
+// is refused, or an empty string to accept it. E.g. the agent's: a command's sender must be
+// the station whose partition ("station/<name>", roles.hpp) it came from, which DDS
+// Security's permissions grant to that station's certificate alone.
+template <typename T>
+using SenderCheck =
+    std::function<std::string(const T& sample, const std::optional<std::string>& writer_partition)>;
+
+// Samples a SenderCheck refused.
+struct SenderRefusals {
+  std::uint64_t count = 0;
+  std::string last;  // the last reason
+};
+
 // FairReader<T>: like Reader<T>, but the samples wait in one bounded FIFO per DDS instance
 // (per key: for commands, per vehicle and sender), and take() serves the instances in turn,
 // so that one flooding sender cannot push out another's samples. A full instance drops its
@@ -89,14 +107,35 @@ class FairReader {
   explicit FairReader(const Node& node, FairQueueLimits limits = {})
       : FairReader(node, std::string(MessageTraits<T>::kTopic), MessageTraits<T>::kQos, limits) {}
   FairReader(const Node& node, std::string topic, Qos qos, FairQueueLimits limits = {})
+      : FairReader(node, std::move(topic), qos, limits, SenderCheck<T>{}) {}
+  // With a check of each sample's sender (SenderCheck); refused samples are not queued and
+  // are counted in refusals().
+  FairReader(const Node& node, FairQueueLimits limits, SenderCheck<T> check)
+      : FairReader(node, std::string(MessageTraits<T>::kTopic), MessageTraits<T>::kQos, limits,
+                   std::move(check)) {}
+  FairReader(const Node& node, std::string topic, Qos qos, FairQueueLimits limits,
+             SenderCheck<T> check)
       : queue_(std::make_shared<detail::FairSampleQueue<T>>(limits.per_instance,
-                                                            limits.max_instances)) {
+                                                            limits.max_instances)),
+        refusals_(std::make_shared<Refusals>()) {
     auto queue = queue_;
+    auto refusals = refusals_;
+    const bool checked = static_cast<bool>(check);
     core_ = std::make_unique<detail::ReaderCore>(
         node.impl(), MessageTraits<T>::kType, std::move(topic), qos,
-        [queue](void* sample, const detail::SampleMeta& meta) {
+        [queue, refusals, check = std::move(check)](void* sample, const detail::SampleMeta& meta) {
+          if (meta.valid && check) {
+            std::string why = check(*static_cast<const T*>(sample), meta.writer_partition);
+            if (!why.empty()) {
+              std::lock_guard<std::mutex> lock(refusals->mutex);
+              ++refusals->counts.count;
+              refusals->counts.last = std::move(why);
+              return;
+            }
+          }
           queue->push(meta.valid ? std::move(*static_cast<T*>(sample)) : T{}, meta);
-        });
+        },
+        checked);
   }
 
   // The next sample in turn, or nullopt. Never blocks.
@@ -110,6 +149,10 @@ class FairReader {
   std::uint64_t dropped() const { return queue_->dropped(); }
   std::size_t instances() const { return queue_->instances(); }
   std::vector<Drops> drops() const { return queue_->drops(); }
+  SenderRefusals refusals() const {
+    std::lock_guard<std::mutex> lock(refusals_->mutex);
+    return refusals_->counts;
+  }
 
   int matched_writers() const { return core_->matched(); }
   bool wait_for_matched(int writers, std::chrono::milliseconds timeout) const {
@@ -119,7 +162,13 @@ class FairReader {
   Qos qos() const { return core_->qos(); }
 
  private:
+  struct Refusals {
+    std::mutex mutex;
+    SenderRefusals counts;
+  };
+
   std::shared_ptr<detail::FairSampleQueue<T>> queue_;
+  std::shared_ptr<Refusals> refusals_;
   std::unique_ptr<detail::ReaderCore> core_;  // destroyed first: stops the sink
 };
 

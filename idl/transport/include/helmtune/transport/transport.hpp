@@ -11,5 +11,7 @@
 #include "helmtune/transport/node.hpp"
 #include "helmtune/transport/qos.hpp"
 #include "helmtune/transport/reader.hpp"
+#include "helmtune/transport/roles.hpp"
+#include "helmtune/transport/security.hpp"
 #include "helmtune/transport/topics.hpp"
 #include "helmtune/transport/writer.hpp"

@@ -126,6 +126,8 @@ struct DdsConfig {
   std::vector<std::string> peers;        // unicast initial peers, "10.0.0.2[:7412]"
   std::vector<std::string> interfaces;   // interface allow-list, names or IPv4 addresses
   bool network = false;                  // transport == kNetwork (the older key dds.network)
+  // dds.security.directory: the vehicle's DDS Security identity (helmtune-certs); empty: off.
+  std::string security_dir;
 };
 
 // The black box (idl/recording): every message published and command received.
@@ -178,6 +180,7 @@ struct ConfigOverrides {
   std::optional<std::vector<std::string>> interfaces;  // --interface
   std::optional<std::string> profiles_file;            // --profiles
   std::optional<std::string> profile;                  // --profile
+  std::optional<std::string> security_dir;             // --security (replaces dds.security)
 };
 
 // Throws ConfigError naming the option, e.g. "--domain must be an integer in [0, 232], got -3".

@@ -52,6 +52,9 @@ struct SampleMeta {
   InstanceKey instance{};
   bool valid = true;          // false: no data, only the instance's state changed
   bool writers_gone = false;  // the instance has no live writer (or was disposed)
+  // The partition its writer publishes in, when the reader asked for it; nullopt if the
+  // writer is unknown (not discovered).
+  std::optional<std::string> writer_partition;
 };
 
 class ReaderCore {
@@ -61,7 +64,7 @@ class ReaderCore {
   using Sink = std::function<void(void* sample, const SampleMeta& meta)>;
 
   ReaderCore(std::shared_ptr<NodeImpl> node, MessageType type, std::string topic, Qos qos,
-             Sink sink);
+             Sink sink, bool with_writer_partition = false);
   ~ReaderCore();
   ReaderCore(const ReaderCore&) = delete;
   ReaderCore& operator=(const ReaderCore&) = delete;
