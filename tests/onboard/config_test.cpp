@@ -429,6 +429,11 @@ TEST_F(ConfigTest, UnrepresentableNumberNamesTheKey) {
       file_ +
           ": dds.domain_id is not a representable number (an integer must fit in "
           "64 bits), got -9223372036854775809");
+  // Followed by more number characters: still the overflow, not nlohmann's exception.
+  EXPECT_EQ(error_for_text(with_literal(text, "\"rate_hz\": 2", "\"rate_hz\": 1e400e")),
+            file_ + ": compass.rate_hz" + dbl + "1e400e");
+  EXPECT_EQ(error_for_text("55555555555556e5555555556e\xff}"),
+            file_ + ": the top-level value" + dbl + "55555555555556e5555555556e");
   // Inside an array, and a number inside a string is only text.
   json j = charlie_json();
   j["simulation"]["compass_outages"] = json::array(

@@ -366,7 +366,9 @@ void prescan(const std::string& text, const std::string& source) {
         double v = 0.0;
         r = std::from_chars(first, last, v);
       }
-      if (r.ec == std::errc::result_out_of_range && r.ptr == last) {
+      // Also when the number is followed by more of these characters ("1e400e"): nlohmann
+      // reads the number before the error after it, and fails on its overflow unnamed.
+      if (r.ec == std::errc::result_out_of_range) {
         std::string token(first, last);
         if (token.size() > 64) token = token.substr(0, 64) + "...";
         throw ConfigError(source + ": " + value_path() + " is not a representable number (" +
