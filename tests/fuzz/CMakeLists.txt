@@ -14,7 +14,7 @@ set(helmtune_fuzz_corpus_dir ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 
 # The libraries each target links.
 set(helmtune_fuzz_config_libs helmtune_agent_core)
-set(helmtune_fuzz_command_libs helmtune_agent_core helmtune_msgs)
+set(helmtune_fuzz_command_libs helmtune_agent_core helmtune_msgs helmtune_transport_address)
 set(helmtune_fuzz_mcap_libs helmtune_mcap)
 set(helmtune_fuzz_nmea_libs helmtune_field)
 # The command target compiles the agent's adapter between DDS messages and commands.
