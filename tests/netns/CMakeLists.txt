@@ -10,7 +10,8 @@ target_compile_definitions(helmtune_netns_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"
                            HELMTUNE_CTL="$<TARGET_FILE:helmtune-ctl>"
-                           HELMTUNE_GROUND="$<TARGET_FILE:helmtune-ground>")
-add_dependencies(helmtune_netns_tests helmtune-agent helmtune-ctl helmtune-ground)
+                           HELMTUNE_GROUND="$<TARGET_FILE:helmtune-ground>"
+                           HELMTUNE_CERTS="$<TARGET_FILE:helmtune-certs>")
+add_dependencies(helmtune_netns_tests helmtune-agent helmtune-ctl helmtune-ground helmtune-certs)
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
              ${CMAKE_CURRENT_SOURCE_DIR}/netns_labels.cmake)

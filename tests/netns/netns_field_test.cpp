@@ -131,7 +131,7 @@ class NetnsExperiment : public NetnsLink {
 // heading hold, the abort, the approved gains and the proposal.
 TEST_F(NetnsExperiment, ApprovalUnderLossThenACutDuringTheNextExperiment) {
   constexpr double kSpeed = 10.0;
-  ASSERT_TRUE(start_agent({std::to_string(static_cast<int>(kSpeed)), write_config()}))
+  ASSERT_TRUE(start_agent({std::to_string(static_cast<int>(kSpeed)), write_config(), {}}))
       << agent_log();
   const ProgramResult heading = ctl({"heading", "90"}, 20.0);
   ASSERT_EQ(heading.status, 0) << heading.out << heading.err;

@@ -101,12 +101,12 @@ bool NetnsLink::start_agent(const AgentRun& run) {
   const std::string config = run.config.empty()
                                  ? std::string(HELMTUNE_SOURCE_DIR) + "/config/charlie.json"
                                  : run.config.string();
-  agent_ = link_->start_in(
-      link_->boat(),
-      {HELMTUNE_AGENT, "--config", config, "--speed", run.speed, "--domain",
-       std::to_string(domain_), "--state-dir", scratch_->file("state").string(), "--no-record",
-       "--udp", "--peer", link_->shore_address(), "--interface", link_->boat_interface()},
-      scratch_->file("agent.log"));
+  std::vector<std::string> argv{
+      HELMTUNE_AGENT, "--config", config, "--speed", run.speed, "--domain",
+      std::to_string(domain_), "--state-dir", scratch_->file("state").string(), "--no-record",
+      "--udp", "--peer", link_->shore_address(), "--interface", link_->boat_interface()};
+  argv.insert(argv.end(), run.extra.begin(), run.extra.end());
+  agent_ = link_->start_in(link_->boat(), argv, scratch_->file("agent.log"));
   if (!agent_.started() ||
       !wait_until([this] { return agent_log().find("dds: udp") != std::string::npos; }, 20.0)) {
     return false;
@@ -128,11 +128,15 @@ ProgramResult NetnsLink::ctl(const std::vector<std::string>& args, double timeou
   return link_->run_in(link_->shore(), argv);
 }
 
-void NetnsLink::start_watcher(const std::string& name, const std::string& topics, bool heartbeat) {
-  std::vector<std::string> argv{HELMTUNE_CTL, "--domain", std::to_string(domain_),
-                                "--udp",      "--peer",   link_->boat_address(),
-                                "watch",      "--topics", topics,
-                                "--duration", "200"};
+void NetnsLink::start_watcher(const std::string& name, const std::string& topics, bool heartbeat,
+                              const std::vector<std::string>& extra) {
+  std::vector<std::string> argv{HELMTUNE_CTL, "--domain", std::to_string(domain_), "--udp",
+                                "--peer",     link_->boat_address()};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  for (const char* a : {"watch", "--topics"}) argv.emplace_back(a);
+  argv.push_back(topics);
+  argv.emplace_back("--duration");
+  argv.emplace_back("200");
   if (heartbeat) argv.push_back("--heartbeat");
   watchers_[name] = link_->start_in(link_->shore(), argv, scratch_->file(name));
 }

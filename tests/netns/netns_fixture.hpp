@@ -50,6 +50,7 @@ class NetnsLink : public ::testing::Test {
   struct AgentRun {
     std::string speed = "1";
     std::filesystem::path config;  // empty: config/charlie.json as shipped
+    std::vector<std::string> extra;  // more arguments
   };
 
   void SetUp() override;
@@ -66,7 +67,8 @@ class NetnsLink : public ::testing::Test {
   test_support::ProgramResult ctl(const std::vector<std::string>& args, double timeout_s) const;
   // helmtune-ctl watch on the shore, its output in the scratch file `name`, stopped in
   // TearDown; with `heartbeat`, it is a ground station to the agent (1 Hz heartbeats).
-  void start_watcher(const std::string& name, const std::string& topics, bool heartbeat);
+  void start_watcher(const std::string& name, const std::string& topics, bool heartbeat,
+                     const std::vector<std::string>& extra = {});
 
   void start_watch() { start_watcher("watch.log", "telemetry", false); }
   std::size_t telemetry_lines() const { return count_lines(log("watch.log"), "telemetry "); }

@@ -6,6 +6,8 @@
 // namespaces cannot be made (not root, no `ip netns`). Label "netns".
 #include <algorithm>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
 #include <optional>
 #include <string>
 
@@ -75,6 +77,78 @@ TEST_F(NetnsLink, StatusAndHeadingAnsweredWithTheBytesTheyCost) {
   EXPECT_LT(rate_hz, 10.0);
   EXPECT_GT(bytes_per_s, 8.0 * 100.0);  // the telemetry crossed the veth, not shared memory
   EXPECT_LT(bytes_per_s, 20000.0);     // a 160 kbit/s radio would carry it
+}
+
+// (a') The same link with DDS Security: the boat with its vehicle identity, the shore's
+// station commands and watches; a shore without a certificate reaches nothing; a viewer
+// watches and may not command. What authentication and encryption cost on the link.
+TEST_F(NetnsLink, SecureBoatAndShoreAndNothingForOthers) {
+  const std::filesystem::path fleet = scratch_->file("fleet.json");
+  std::ofstream(fleet) << R"({"fleet": "netns", "vehicles": ["charlie"],
+                             "stations": ["operator"], "viewers": ["desk"]})";
+  const ProgramResult made = test_support::run_program(
+      {HELMTUNE_CERTS, "create", fleet.string(), scratch_->file("keys").string()});
+  ASSERT_EQ(made.status, 0) << made.out << made.err;
+  auto identity = [&](const std::string& name) {
+    return scratch_->file("keys").string() + "/identities/" + name;
+  };
+  AgentRun secure;
+  secure.extra = {"--security", identity("charlie")};
+  ASSERT_TRUE(start_agent(secure)) << agent_log();
+  EXPECT_NE(agent_log().find("security: identity charlie (vehicle) of fleet netns"),
+            std::string::npos)
+      << agent_log();
+
+  const NetnsPair::Bytes before = link_->boat_bytes();
+  const ProgramResult status = ctl({"--security", identity("operator"), "status"}, 20.0);
+  const NetnsPair::Bytes after = link_->boat_bytes();
+  ASSERT_EQ(status.status, 0) << status.out << status.err;
+  EXPECT_NE(status.out.find("vehicle=charlie"), std::string::npos) << status.out;
+  EXPECT_NE(status.out.find("security=\"identity charlie (vehicle) of fleet netns\""),
+            std::string::npos)
+      << status.out;
+  figure("secure status over udp: answered in " + std::to_string(status.seconds) + " s, " +
+         std::to_string(after.total() - before.total()) + " bytes on the link");
+  const ProgramResult heading = ctl({"--security", identity("operator"), "heading", "90"}, 20.0);
+  ASSERT_EQ(heading.status, 0) << heading.out << heading.err;
+  EXPECT_EQ(heading.out.rfind("ACCEPTED SET_HEADING", 0), 0U) << heading.out;
+  figure("secure heading 90 over udp: accepted in " + std::to_string(heading.seconds) + " s");
+
+  // No certificate: nothing matches within the timeout.
+  const ProgramResult open_status = ctl({"status"}, 8.0);
+  EXPECT_EQ(open_status.status, 2) << open_status.out << open_status.err;  // timeout
+  const ProgramResult open_heading = ctl({"heading", "180"}, 8.0);
+  EXPECT_EQ(open_heading.status, 2) << open_heading.out << open_heading.err;
+  // A viewer reads the status, and may not send.
+  const ProgramResult viewer_status = ctl({"--security", identity("desk"), "status"}, 20.0);
+  EXPECT_EQ(viewer_status.status, 0) << viewer_status.out << viewer_status.err;
+  const ProgramResult viewer_heading =
+      ctl({"--security", identity("desk"), "heading", "180"}, 20.0);
+  EXPECT_EQ(viewer_heading.status, 64);  // usage
+  EXPECT_NE(viewer_heading.err.find("security identity 'desk' in " + identity("desk") +
+                                    " is a viewer; helmtune-ctl, to send, needs a station "
+                                    "identity"),
+            std::string::npos)
+      << viewer_heading.err;
+  // Nothing reached the agent from either.
+  const ProgramResult last = ctl({"--security", identity("operator"), "status"}, 20.0);
+  EXPECT_NE(last.out.find(" refused_sender=0 "), std::string::npos) << last.out;
+
+  // Encrypted telemetry at 8 Hz: bytes per second once the watcher receives.
+  start_watcher("watch-secure.log", "telemetry", false, {"--security", identity("desk")});
+  auto lines_of = [this](const std::string& name) { return count_lines(log(name), "telemetry "); };
+  ASSERT_TRUE(wait_until([&] { return lines_of("watch-secure.log") >= 1; }, 20.0));
+  const std::size_t lines0 = lines_of("watch-secure.log");
+  const NetnsPair::Bytes bytes0 = link_->boat_bytes();
+  const Clock::time_point t0 = Clock::now();
+  ASSERT_TRUE(wait_until([&] { return lines_of("watch-secure.log") >= lines0 + 40; }, 15.0));
+  const double elapsed_s = since_s(t0);
+  const NetnsPair::Bytes bytes1 = link_->boat_bytes();
+  const double bytes_per_s = static_cast<double>(bytes1.total() - bytes0.total()) / elapsed_s;
+  figure("secure telemetry: " +
+         std::to_string(static_cast<double>(lines_of("watch-secure.log") - lines0) / elapsed_s) +
+         " Hz, " + std::to_string(bytes_per_s) + " bytes/s on the link");
+  EXPECT_LT(bytes_per_s, 20000.0);  // a 160 kbit/s radio still carries it
 }
 
 // (b) 20 % of the packets lost each way: heading commands are still answered; then a
