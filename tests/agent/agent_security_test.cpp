@@ -164,6 +164,22 @@ TEST_F(SecureAgent, OnlyTheAuthorisedStationCommandsTheBoat) {
   ASSERT_TRUE(accepted(after)) << agent_log();
   EXPECT_EQ(after->command_id(), op.last_id());
 
+  // The operator's own first command id again (a replayed repeat): answered with the first
+  // reply, not executed again.
+  msg::Command again;
+  again.kind(msg::CMD_SET_HEADING);
+  again.heading_rad(rad(90.0));
+  again.command_id(1);
+  again.stamp_ns(mono_ns());
+  const auto repeated = op.send_as_is(again);
+  ASSERT_TRUE(repeated.has_value()) << agent_log();
+  EXPECT_EQ(repeated->result(), msg::RESULT_ACCEPTED);
+  const std::int64_t answered_ns = mono_ns();
+  const auto still = op.wait_for(
+      op.telemetry_r, [&](auto& t) { return t.stamp_ns() > answered_ns + 500'000'000; }, 5s);
+  ASSERT_TRUE(still.has_value());
+  EXPECT_NEAR(still->reference_rad(), rad(100.0), 1e-9);
+
   // The operator's experiment and approval.
   op.wait_for(op.telemetry_r, [](auto& t) { return t.loop_time_s() > 40.0; }, 10s);
   ASSERT_TRUE(accepted(op.send(msg::CMD_START_EXPERIMENT))) << agent_log();
