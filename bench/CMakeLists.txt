@@ -39,3 +39,11 @@ target_link_libraries(bench_ground_fleet PRIVATE helmtune_ground_app ${CURSES_LI
 target_compile_definitions(bench_ground_fleet PRIVATE
                            HELMTUNE_GROUND="$<TARGET_FILE:helmtune-ground>")
 add_dependencies(bench_ground_fleet helmtune-ground)
+
+# The latency cost of DDS Security: raw Fast DDS and the transport, each with and without it,
+# on a keystore it makes with helmtune-certs. A plain program, not a Google Benchmark.
+add_executable(bench_security security_bench.cpp)
+target_link_libraries(bench_security PRIVATE helmtune_transport helmtune_warnings)
+target_compile_definitions(bench_security PRIVATE
+                           HELMTUNE_CERTS="$<TARGET_FILE:helmtune-certs>")
+add_dependencies(bench_security helmtune-certs)
