@@ -33,6 +33,7 @@ target_include_directories(helmtune_msgs SYSTEM PUBLIC ${helmtune_generated_dir}
 target_link_libraries(helmtune_msgs PUBLIC fastrtps fastcdr)
 set_target_properties(helmtune_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+add_subdirectory(version)
 add_subdirectory(transport)
 add_subdirectory(mcap)
 add_subdirectory(recording)

@@ -4,7 +4,7 @@ add_subdirectory(agent)
 find_package(CLI11 REQUIRED)
 
 add_executable(helmtune-agent agent_main.cpp dds_adapter.cpp)
-target_link_libraries(helmtune-agent PRIVATE helmtune_agent_core helmtune_transport helmtune_network_options
+target_link_libraries(helmtune-agent PRIVATE helmtune_version helmtune_agent_core helmtune_transport helmtune_network_options
                       helmtune_recording CLI11::CLI11
                       helmtune_warnings)
 

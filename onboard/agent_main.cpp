@@ -27,6 +27,7 @@
 #include "helmtune/recording/recorder.hpp"
 #include "helmtune/transport/network_options.hpp"
 #include "helmtune/transport/transport.hpp"
+#include "helmtune/version.hpp"
 
 namespace {
 
@@ -49,7 +50,6 @@ void install_signal_handlers() {
   sigaction(SIGPIPE, &ignore, nullptr);
 }
 
-constexpr const char* kVersion = "0.1.0";
 // A GPS speed older than this is no speed.
 constexpr double kSpeedMaxAgeS = 5.0;
 
@@ -141,6 +141,7 @@ helmtune::transport::SenderCheck<T> station_check() {
 
 int main(int argc, char** argv) {
   CLI::App app{"helmtune-agent: onboard identification and heading control"};
+  app.set_version_flag("--version", helmtune::version_text("helmtune-agent"));
   Options opt;
   int domain = -1;
   std::string vehicle, state_dir, record_dir;
@@ -385,7 +386,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       ro.rotate_seconds = 60.0 * config.recording.rotate_minutes;
       ro.min_free_bytes = static_cast<std::uint64_t>(config.recording.min_free_mb * 1048576.0);
       ro.header = {{"vehicle_id", vid},
-                   {"agent_version", kVersion},
+                   {"agent_version", helmtune::version_id()},
                    {"config_file", opt.config_path},
                    {"config", config.source_text},
                    {"speed_factor", format_speed(speed)}};
@@ -402,7 +403,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     ag::AgentLimits limits_published = sup->limits();
     publish(limits_w, ag::to_msg(limits_published, vid, mono_ns()));
 
-    log_line(0.0, std::string("helmtune-agent ") + kVersion + " vehicle " + vid + " domain " +
+    log_line(0.0, helmtune::version_text("helmtune-agent") + " vehicle " + vid + " domain " +
                       std::to_string(node->domain_id()) +
                       (restored ? ", restored proposal " + std::to_string(restored->proposal_id) +
                                       " gains"
@@ -515,7 +516,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         helmtune::msg::AgentStatus s;
         s.vehicle_id(vid);
         s.stamp_ns(mono_ns());
-        s.version(kVersion);
+        s.version(helmtune::version_id());
         s.uptime_s(wake - wall0);
         s.loop_period_mean_s(stats.mean() * speed);
         s.loop_period_jitter_s(stats.jitter() * speed);

@@ -17,5 +17,5 @@ target_link_libraries(helmtune_ground_app PUBLIC helmtune_ground_core helmtune_t
                       PRIVATE ${CURSES_LIBRARIES} helmtune_warnings)
 
 add_executable(helmtune-ground ground_main.cpp)
-target_link_libraries(helmtune-ground PRIVATE helmtune_ground_app helmtune_network_options CLI11::CLI11
+target_link_libraries(helmtune-ground PRIVATE helmtune_version helmtune_ground_app helmtune_network_options CLI11::CLI11
                       helmtune_warnings)

@@ -23,6 +23,7 @@
 #include "replay.hpp"
 #include "replayer.hpp"
 #include "station.hpp"
+#include "helmtune/version.hpp"
 
 namespace helmtune::ground {
 namespace {
@@ -57,6 +58,7 @@ struct Options {
 int run(int argc, char** argv) {
   Options options;
   CLI::App app{"helmtune-ground: terminal ground station of helmtune-agent"};
+  app.set_version_flag("--version", helmtune::version_text("helmtune-ground"));
   app.add_option("--domain", options.domain,
                  "DDS domain id (default: HELMTUNE_DOMAIN_ID, else 0)")
       ->check(CLI::Range(0, transport::kMaxDomainId));
@@ -137,7 +139,9 @@ int run(int argc, char** argv) {
     ro.directory = options.record_dir;
     ro.vehicle_id = options.vehicle.empty() ? "all" : options.vehicle;
     ro.role = "ground";
-    ro.header = {{"vehicle_id", ro.vehicle_id}, {"sender", config.sender}};
+    ro.header = {{"vehicle_id", ro.vehicle_id},
+                 {"sender", config.sender},
+                 {"station_version", version_id()}};
     try {
       recorder = std::make_unique<recording::Recorder>(ro);
     } catch (const std::exception& e) {

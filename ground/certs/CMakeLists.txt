@@ -13,4 +13,4 @@ target_link_libraries(helmtune_keystore PUBLIC helmtune_certs
                       PRIVATE nlohmann_json::nlohmann_json helmtune_warnings)
 
 add_executable(helmtune-certs main.cpp)
-target_link_libraries(helmtune-certs PRIVATE helmtune_keystore CLI11::CLI11 helmtune_warnings)
+target_link_libraries(helmtune-certs PRIVATE helmtune_version helmtune_keystore CLI11::CLI11 helmtune_warnings)

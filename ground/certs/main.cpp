@@ -10,6 +10,7 @@
 
 #include "helmtune/certs/fleet.hpp"
 #include "helmtune/certs/keystore.hpp"
+#include "helmtune/version.hpp"
 
 namespace {
 
@@ -89,6 +90,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "helmtune-certs: the fleet's DDS Security keystore (CA, identities, governance, "
       "permissions, CRL) from one fleet description"};
+  app.set_version_flag("--version", helmtune::version_text("helmtune-certs"));
   app.require_subcommand(1);
   app.footer(role_table());
   std::string openssl_program = "openssl";

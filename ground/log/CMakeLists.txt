@@ -18,5 +18,5 @@ target_link_libraries(helmtune_log_core PUBLIC helmtune_recording helmtune_commo
                       PRIVATE nlohmann_json::nlohmann_json helmtune_warnings)
 
 add_executable(helmtune-log main.cpp)
-target_link_libraries(helmtune-log PRIVATE helmtune_log_core helmtune_network_options CLI11::CLI11
+target_link_libraries(helmtune-log PRIVATE helmtune_version helmtune_log_core helmtune_network_options CLI11::CLI11
                       helmtune_warnings)

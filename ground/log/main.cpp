@@ -11,6 +11,7 @@
 #include "helmtune/transport/network_options.hpp"
 #include "identify.hpp"
 #include "log_core.hpp"
+#include "helmtune/version.hpp"
 
 namespace {
 
@@ -35,6 +36,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "helmtune-log: inspect, export, plot, replay and identify recorded helmtune "
       "trials (MCAP)"};
+  app.set_version_flag("--version", helmtune::version_text("helmtune-log"));
   app.require_subcommand(1);
 
   std::vector<std::string> info_files;

@@ -9,5 +9,5 @@ target_link_libraries(helmtune_ctl_core PUBLIC helmtune_transport helmtune_netwo
                       PRIVATE nlohmann_json::nlohmann_json helmtune_warnings)
 
 add_executable(helmtune-ctl ctl_main.cpp)
-target_link_libraries(helmtune-ctl PRIVATE helmtune_ctl_core helmtune_transport CLI11::CLI11
+target_link_libraries(helmtune-ctl PRIVATE helmtune_version helmtune_ctl_core helmtune_transport CLI11::CLI11
                       helmtune_warnings)

@@ -16,6 +16,7 @@
 #include "cli.hpp"
 #include "ctl.hpp"
 #include "helmtune/transport/transport.hpp"
+#include "helmtune/version.hpp"
 
 namespace helmtune::ctl {
 namespace {
@@ -407,6 +408,7 @@ int run(Options options) {
 int main(int argc, char** argv) {
   helmtune::ctl::Options options;
   CLI::App app{"", "helmtune-ctl"};
+  app.set_version_flag("--version", helmtune::version_text("helmtune-ctl"));
   helmtune::ctl::configure(app, options);
   try {
     app.parse(argc, argv);

@@ -9,5 +9,5 @@ target_link_libraries(helmtune_vessel_core PUBLIC helmtune_common helmtune_io
                       PRIVATE helmtune_field helmtune_warnings)
 
 add_executable(helmtune-vessel vessel_main.cpp)
-target_link_libraries(helmtune-vessel PRIVATE helmtune_vessel_core helmtune_agent_core
+target_link_libraries(helmtune-vessel PRIVATE helmtune_version helmtune_vessel_core helmtune_agent_core
                       CLI11::CLI11 helmtune_warnings)

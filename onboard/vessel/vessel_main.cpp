@@ -30,6 +30,7 @@
 #include "helmtune/trial.hpp"
 #include "helmtune/vessel/hil_vessel.hpp"
 #include "helmtune/vessel/pty_device.hpp"
+#include "helmtune/version.hpp"
 
 namespace {
 
@@ -359,11 +360,12 @@ int run(const Options& o) {
 
 int main(int argc, char** argv) {
   CLI::App app("helmtune-vessel");
+  app.set_version_flag("--version", helmtune::version_text("helmtune-vessel"));
   Options options;
   configure(app, options);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
+  } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "helmtune-vessel: %s\nRun with --help for the options.\n", e.what());
