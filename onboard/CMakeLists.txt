@@ -3,9 +3,11 @@ add_subdirectory(field)
 add_subdirectory(agent)
 find_package(CLI11 REQUIRED)
 
-add_executable(helmtune-agent agent_main.cpp dds_adapter.cpp)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(libsystemd REQUIRED IMPORTED_TARGET libsystemd)
+add_executable(helmtune-agent agent_main.cpp dds_adapter.cpp service_notify.cpp)
 target_link_libraries(helmtune-agent PRIVATE helmtune_version helmtune_agent_core helmtune_transport helmtune_network_options
-                      helmtune_recording CLI11::CLI11
+                      helmtune_recording CLI11::CLI11 PkgConfig::libsystemd
                       helmtune_warnings)
 
 find_package(nlohmann_json 3.11 REQUIRED)

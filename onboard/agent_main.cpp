@@ -18,6 +18,7 @@
 #include <string>
 
 #include "dds_adapter.hpp"
+#include "service_notify.hpp"
 #include "helmtune/agent/command_gate.hpp"
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
@@ -258,6 +259,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   std::uint64_t save_ticket = 0;
   // Converged experiments are identified (refined fit, designs) on another worker thread.
   ag::TuningWorker tuner;
+  ag::ServiceNotifier service;  // systemd: READY, WATCHDOG, STATUS, STOPPING
   std::optional<ag::TuningJob> tuning_queued;  // waits while an interim look runs
 
   // Publishes and records: the recording holds exactly the CDR that went out.
@@ -411,6 +413,11 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                       ", " + vehicle->describe() + " at " + format_speed(speed) +
                       "x real time");
     log_line(0.0, "dds: " + tp::to_string(node->summary()));
+    service.ready("vehicle " + vid + " on DDS domain " + std::to_string(node->domain_id()));
+    if (service.watchdog_enabled()) {
+      log_line(0.0, "systemd watchdog: fed every step, " +
+                        std::to_string(service.watchdog_period_s()) + " s");
+    }
 
     const double period_s = 1.0 / config.control_rate_hz;
     const double status_every_s = 1.0 / config.status_rate_hz;
@@ -426,6 +433,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       sleep_until(deadline);
       if (g_stop != 0) break;
       const double wake = mono_s();
+      service.step(wake);
       if (k > 0) stats.add_period(wake - last_wake);
       if (wake > deadline + period_s / speed) ++stats.overruns;
       last_wake = wake;
@@ -513,6 +521,10 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       if (in.link_s >= next_status_s) {
         next_status_s = in.link_s + status_every_s;
         const helmtune::Autopilot& ap = sup->autopilot();
+        service.status(std::string(helmtune::to_string(ap.telemetry().mode)) + ", " +
+                       std::to_string(sup->commands().senders_heard_within(
+                           config.safety.ground_link_timeout_s, in.link_s)) +
+                       " ground station(s) heard");
         helmtune::msg::AgentStatus s;
         s.vehicle_id(vid);
         s.stamp_ns(mono_ns());
@@ -606,6 +618,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   std::string why = failure.empty() ? "stopped" : "stopped by an error";
   if (g_stop != 0) why = std::string("stopped by signal ") + strsignal(g_stop);
   if (!failure.empty()) std::fprintf(stderr, "helmtune-agent: %s\n", failure.c_str());
+  service.stopping(why);
   std::string centre_error;
   if (sup) {
     // A save in flight is finished (the saver never drops one) and answered if it completes

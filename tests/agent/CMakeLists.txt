@@ -1,7 +1,9 @@
 # The agent as a separate process on loopback DDS, driven by a test client.
 find_package(nlohmann_json 3.11 REQUIRED)
-helmtune_add_tests(helmtune_agent_process_tests SOURCES agent_process_test.cpp agent_safety_test.cpp
-                   LIBS helmtune_transport helmtune_mcap nlohmann_json::nlohmann_json)
+helmtune_add_tests(helmtune_agent_process_tests
+                   SOURCES agent_process_test.cpp agent_safety_test.cpp agent_service_test.cpp
+                   LIBS helmtune_transport helmtune_mcap helmtune_test_support
+                        nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_agent_process_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"
