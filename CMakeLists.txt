@@ -17,6 +17,7 @@ endif()
 
 # Warnings apply to the project's own targets only (generated DDS code is built without them).
 add_library(helmtune_warnings INTERFACE)
+add_library(helmtune::warnings ALIAS helmtune_warnings)
 target_compile_options(helmtune_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                        -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast)
 if(HELMTUNE_WERROR)

@@ -27,6 +27,7 @@ add_custom_command(
   VERBATIM)
 
 add_library(helmtune_msgs STATIC ${helmtune_generated_sources} ${helmtune_generated_headers})
+add_library(helmtune::msgs ALIAS helmtune_msgs)
 # Generated code: none of the project's warning flags, and SYSTEM so that its headers do not
 # trigger warnings (-Werror) in the targets that include them.
 target_include_directories(helmtune_msgs SYSTEM PUBLIC ${helmtune_generated_dir})

@@ -2,7 +2,7 @@
 function(helmtune_add_tests name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main helmtune_warnings)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main helmtune::warnings)
   if(HELMTUNE_SANITIZE)
     # GCC 12 with the sanitizers reports maybe-uninitialized inside std::regex's std::function
     # members (a false positive of the instrumented optimiser, not our code).
@@ -25,7 +25,7 @@ add_subdirectory(onboard)
 add_subdirectory(field)
 add_subdirectory(agent)
 # tests/agent reaches the library through tests/mcap/mcap_ts.hpp until it includes it itself.
-target_link_libraries(helmtune_agent_process_tests PRIVATE helmtune_test_support)
+target_link_libraries(helmtune_agent_process_tests PRIVATE helmtune::test_support)
 add_subdirectory(ctl)
 add_subdirectory(ground)
 add_subdirectory(ground_e2e)

@@ -10,12 +10,13 @@ find_package(CLI11 REQUIRED)
 # the tests. ncurses stays private: no header here includes it.
 add_library(helmtune_ground_app STATIC dds_adapter.cpp front_end.cpp replay.cpp replayer.cpp
                                        screen_draw.cpp station.cpp terminal.cpp)
+add_library(helmtune::ground_app ALIAS helmtune_ground_app)
 target_include_directories(helmtune_ground_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            PRIVATE ${CURSES_INCLUDE_DIRS})
-target_link_libraries(helmtune_ground_app PUBLIC helmtune_ground_core helmtune_transport
-                      helmtune_recording
-                      PRIVATE ${CURSES_LIBRARIES} helmtune_warnings)
+target_link_libraries(helmtune_ground_app PUBLIC helmtune::ground_core helmtune::transport
+                      helmtune::recording
+                      PRIVATE ${CURSES_LIBRARIES} helmtune::warnings)
 
 add_executable(helmtune-ground ground_main.cpp)
-target_link_libraries(helmtune-ground PRIVATE helmtune_version helmtune_ground_app helmtune_network_options CLI11::CLI11
-                      helmtune_warnings)
+target_link_libraries(helmtune-ground PRIVATE helmtune::version helmtune::ground_app helmtune::network_options CLI11::CLI11
+                      helmtune::warnings)

@@ -1,9 +1,14 @@
 # helmtune_mcap: MCAP log writer and reader (uncompressed chunks), C++20 and POSIX only.
-file(GLOB helmtune_mcap_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+set(helmtune_mcap_sources
+    src/crc32.cpp
+    src/reader.cpp
+    src/records.cpp
+    src/writer.cpp)
 add_library(helmtune_mcap STATIC ${helmtune_mcap_sources})
+add_library(helmtune::mcap ALIAS helmtune_mcap)
 target_include_directories(helmtune_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(helmtune_mcap PRIVATE HELMTUNE_MCAP_VERSION="${PROJECT_VERSION}")
-target_link_libraries(helmtune_mcap PRIVATE helmtune_warnings)
+target_link_libraries(helmtune_mcap PRIVATE helmtune::warnings)
 target_compile_features(helmtune_mcap PUBLIC cxx_std_20)
 set_target_properties(helmtune_mcap PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -9,5 +9,6 @@ add_custom_target(helmtune_version_header
   COMMENT "helmtune version ${PROJECT_VERSION}"
   VERBATIM)
 add_library(helmtune_version INTERFACE)
+add_library(helmtune::version ALIAS helmtune_version)
 target_include_directories(helmtune_version INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/include)
 add_dependencies(helmtune_version helmtune_version_header)

@@ -2,7 +2,7 @@
 find_package(nlohmann_json 3.11 REQUIRED)
 helmtune_add_tests(helmtune_agent_process_tests
                    SOURCES agent_process_test.cpp agent_safety_test.cpp agent_service_test.cpp
-                   LIBS helmtune_transport helmtune_mcap helmtune_test_support
+                   LIBS helmtune::transport helmtune::mcap helmtune::test_support
                         nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_agent_process_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -15,7 +15,7 @@ add_dependencies(helmtune_agent_process_tests helmtune-agent helmtune-log helmtu
 
 # The field chain against helmtune-vessel, in real time (about three minutes): label "hil".
 helmtune_add_tests(helmtune_hil_trial_tests SOURCES hil_trial_test.cpp
-                   LIBS helmtune_transport helmtune_mcap helmtune_test_support helmtune_io
+                   LIBS helmtune::transport helmtune::mcap helmtune::test_support helmtune::io
                         nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_hil_trial_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -28,14 +28,14 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
 
 # The agent's network configuration keys and options (no DDS, no process).
 helmtune_add_tests(helmtune_agent_dds_config_tests SOURCES dds_config_test.cpp
-                   LIBS helmtune_agent_core nlohmann_json::nlohmann_json)
+                   LIBS helmtune::agent_core nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_agent_dds_config_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # DDS Security end to end: a keystore from helmtune-certs, the agent with its vehicle
 # identity, an authorised station beside unauthenticated, posing and read-only ones.
 helmtune_add_tests(helmtune_agent_security_tests SOURCES agent_security_test.cpp
-                   LIBS helmtune_transport helmtune_mcap helmtune_test_support
+                   LIBS helmtune::transport helmtune::mcap helmtune::test_support
                         nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_agent_security_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

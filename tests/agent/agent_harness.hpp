@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "helmtune/mcap/mcap.hpp"
+#include "helmtune/test_support/dds_domain.hpp"
 #include "helmtune/transport/transport.hpp"
 
 namespace helmtune::agent_test {
@@ -34,7 +35,8 @@ using namespace std::chrono_literals;
 constexpr double kPi = 3.14159265358979323846;
 inline double rad(double deg) { return deg * kPi / 180.0; }
 
-inline int test_domain() { return static_cast<int>(getpid() % 90) + 140; }
+// This test process's domain, held for as long as it runs (tests/support).
+inline int test_domain() { return test_support::test_domain(test_support::kAgentDomains); }
 
 // A scratch directory, a config derived from config/charlie.json, and the agent process.
 class AgentFixture : public ::testing::Test {

@@ -1,4 +1,6 @@
 # One executable for every field test file (tests/field/*_test.cpp).
-file(GLOB helmtune_field_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+set(helmtune_field_test_sources
+    nmea_format_test.cpp
+    nmea_test.cpp)
 helmtune_add_tests(helmtune_field_tests SOURCES ${helmtune_field_test_sources}
-                   LIBS helmtune_field)
+                   LIBS helmtune::field)

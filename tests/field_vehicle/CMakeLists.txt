@@ -2,7 +2,7 @@
 # vehicle's config, on socat pty pairs started by each test (ctest label "serial").
 find_package(Threads REQUIRED)
 helmtune_add_tests(helmtune_field_vehicle_tests SOURCES field_devices_test.cpp
-                   LIBS helmtune_agent_core helmtune_io helmtune_field helmtune_test_support
+                   LIBS helmtune::agent_core helmtune::io helmtune::field helmtune::test_support
                         Threads::Threads)
 target_compile_definitions(helmtune_field_vehicle_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -13,10 +13,10 @@ option(HELMTUNE_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 set(helmtune_fuzz_corpus_dir ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 
 # The libraries each target links.
-set(helmtune_fuzz_config_libs helmtune_agent_core)
-set(helmtune_fuzz_command_libs helmtune_agent_core helmtune_msgs helmtune_transport_address)
-set(helmtune_fuzz_mcap_libs helmtune_mcap)
-set(helmtune_fuzz_nmea_libs helmtune_field)
+set(helmtune_fuzz_config_libs helmtune::agent_core)
+set(helmtune_fuzz_command_libs helmtune::agent_core helmtune::msgs helmtune::transport_address)
+set(helmtune_fuzz_mcap_libs helmtune::mcap)
+set(helmtune_fuzz_nmea_libs helmtune::field)
 # The command target compiles the agent's adapter between DDS messages and commands.
 set(helmtune_fuzz_command_sources ${PROJECT_SOURCE_DIR}/onboard/dds_adapter.cpp)
 
@@ -51,12 +51,12 @@ foreach(name config command mcap nmea)
     set_tests_properties(FuzzCorpus.${name} PROPERTIES LABELS fuzz TIMEOUT 300)
   endif()
   target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/onboard)
-  target_link_libraries(${exe} PRIVATE ${helmtune_fuzz_${name}_libs} helmtune_warnings)
+  target_link_libraries(${exe} PRIVATE ${helmtune_fuzz_${name}_libs} helmtune::warnings)
 endforeach()
 
 # The MCAP seed (corpus/mcap/helmtune_small.mcap) as the project's writer makes it; run once
 # by hand to regenerate: fuzz_mcap_seed <file>.
 if(NOT HELMTUNE_FUZZ)
   add_executable(fuzz_mcap_seed mcap_seed_main.cpp)
-  target_link_libraries(fuzz_mcap_seed PRIVATE helmtune_mcap helmtune_warnings)
+  target_link_libraries(fuzz_mcap_seed PRIVATE helmtune::mcap helmtune::warnings)
 endif()

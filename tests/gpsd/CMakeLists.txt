@@ -3,7 +3,7 @@
 # them out.
 find_package(Threads REQUIRED)
 helmtune_add_tests(helmtune_gpsd_tests SOURCES gpsd_test.cpp
-                   LIBS helmtune_gpsd helmtune_test_support Threads::Threads)
+                   LIBS helmtune::gpsd helmtune::test_support Threads::Threads)
 # Runs after the discovered tests are defined, when their names are known.
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
              ${CMAKE_CURRENT_SOURCE_DIR}/gpsd_labels.cmake)

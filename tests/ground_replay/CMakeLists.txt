@@ -5,7 +5,7 @@ set(CURSES_NEED_WIDE TRUE)
 find_package(Curses REQUIRED)
 helmtune_add_tests(helmtune_ground_replay_tests
                    SOURCES replay_test.cpp dds_adapter_test.cpp terminal_test.cpp
-                   LIBS helmtune_ground_app helmtune_test_support)
+                   LIBS helmtune::ground_app helmtune::test_support)
 # terminal_test.cpp names the ncurses key codes.
 target_include_directories(helmtune_ground_replay_tests PRIVATE ${CURSES_INCLUDE_DIRS})
 target_compile_definitions(helmtune_ground_replay_tests PRIVATE

@@ -1,7 +1,7 @@
 # helmtune-log: info, export, report and replay of a synthetic recording.
 helmtune_add_tests(helmtune_log_tests SOURCES log_test.cpp
-                   LIBS helmtune_log_core helmtune_recording helmtune_transport helmtune_common
-                        helmtune_test_support)
+                   LIBS helmtune::log_core helmtune::recording helmtune::transport helmtune::common
+                        helmtune::test_support)
 add_dependencies(helmtune_log_tests helmtune-log)
 target_compile_definitions(helmtune_log_tests PRIVATE HELMTUNE_LOG="$<TARGET_FILE:helmtune-log>")
 
@@ -9,8 +9,8 @@ target_compile_definitions(helmtune_log_tests PRIVATE HELMTUNE_LOG="$<TARGET_FIL
 # MCAP form, bad inputs, and an agent process whose recorded experiment is identified.
 find_package(nlohmann_json 3.11 REQUIRED)
 helmtune_add_tests(helmtune_log_identify_tests SOURCES identify_test.cpp
-                   LIBS helmtune_log_core helmtune_recording helmtune_transport helmtune_common
-                        helmtune_test_support nlohmann_json::nlohmann_json)
+                   LIBS helmtune::log_core helmtune::recording helmtune::transport helmtune::common
+                        helmtune::test_support nlohmann_json::nlohmann_json)
 add_dependencies(helmtune_log_identify_tests helmtune-log helmtune-agent helmtune-ctl)
 target_compile_definitions(helmtune_log_identify_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

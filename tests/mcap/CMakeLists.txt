@@ -2,6 +2,6 @@
 # @mcap/core into tests/mcap/ts/node_modules with npm ci on first use).
 find_package(nlohmann_json 3.11 REQUIRED)
 helmtune_add_tests(helmtune_mcap_tests SOURCES mcap_test.cpp
-                   LIBS helmtune_mcap helmtune_test_support nlohmann_json::nlohmann_json)
+                   LIBS helmtune::mcap helmtune::test_support nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_mcap_tests
                            PRIVATE HELMTUNE_MCAP_TS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/ts")

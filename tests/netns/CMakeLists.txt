@@ -5,7 +5,7 @@
 find_package(nlohmann_json 3.11 REQUIRED)
 helmtune_add_tests(helmtune_netns_tests
                    SOURCES netns_fixture.cpp netns_test.cpp netns_field_test.cpp
-                   LIBS helmtune_test_support nlohmann_json::nlohmann_json)
+                   LIBS helmtune::test_support nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_netns_tests PRIVATE
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"

@@ -242,10 +242,18 @@ TEST(ScratchDir, StartsEmptyWhateverWasLeft) {
   EXPECT_FALSE(fs::exists(path));
 }
 
-TEST(TestDomain, StaysInTheBlockOrTakesTheEnvironment) {
+// Each process holds its id: the same on every call, and locked for as long as the process
+// runs, so another process cannot take it (util-linux flock -n fails on it).
+TEST(TestDomain, StaysInTheBlockIsHeldPerProcessOrTakesTheEnvironment) {
   const int d = test_domain(kGroundE2eDomains);
-  EXPECT_EQ(d, 60 + static_cast<int>(getpid() % 40));
-  EXPECT_EQ(test_domain(kAgentDomains), 140 + static_cast<int>(getpid() % 90));
+  EXPECT_GE(d, 60);
+  EXPECT_LE(d, 99);
+  EXPECT_EQ(test_domain(kGroundE2eDomains), d);
+  const int agent = test_domain(kAgentDomains);
+  EXPECT_GE(agent, 140);
+  EXPECT_LE(agent, 229);
+  const std::string lock = "/tmp/helmtune-test-domain-" + std::to_string(agent) + ".lock";
+  EXPECT_EQ(run("flock -n " + lock + " true").status, 1);
   ASSERT_EQ(setenv("HELMTUNE_CTL_TEST_DOMAIN_ID", "7", 1), 0);
   EXPECT_EQ(test_domain(kCtlDomains), 7);
   ASSERT_EQ(unsetenv("HELMTUNE_CTL_TEST_DOMAIN_ID"), 0);

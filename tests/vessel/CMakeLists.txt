@@ -2,10 +2,10 @@
 # (helmtune_vessel_tests), and the program as a child process on its ptys and UDP
 # (helmtune_vessel_hil_tests, ctest label "hil": ctest -L hil runs them, -LE hil leaves them).
 helmtune_add_tests(helmtune_vessel_tests SOURCES hil_vessel_test.cpp
-                   LIBS helmtune_vessel_core helmtune_field helmtune_io helmtune_test_support)
+                   LIBS helmtune::vessel_core helmtune::field helmtune::io helmtune::test_support)
 
 helmtune_add_tests(helmtune_vessel_hil_tests SOURCES vessel_process_test.cpp
-                   LIBS helmtune_field helmtune_io helmtune_test_support)
+                   LIBS helmtune::field helmtune::io helmtune::test_support)
 target_compile_definitions(helmtune_vessel_hil_tests PRIVATE
                            HELMTUNE_VESSEL="$<TARGET_FILE:helmtune-vessel>"
                            HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,5 +1,7 @@
-// DDS domain ids for test processes: each suite draws from its own block, by pid, so that
-// suites run at the same time never meet; and the cleaning of Fast DDS shared memory.
+// DDS domain ids for test processes: each suite draws from its own block, and each process
+// claims an id of it that no other running process holds (a lock file per id), so that test
+// processes run at the same time (ctest --parallel, two runs at once) never meet; and the
+// cleaning of Fast DDS shared memory.
 #pragma once
 
 namespace helmtune::test_support {
@@ -19,7 +21,7 @@ struct DomainBlock {
 //   100-119  tests/ground_replay
 //   120-129  tests/log           (replay)
 //   130-139  tests/log           (identify: an agent records an experiment)
-//   140-229  tests/agent         (getpid() % 90 + 140, its own formula until it moves here)
+//   140-229  tests/agent
 //   230-232  tests/netns         (agent and client in their own network namespaces)
 inline constexpr DomainBlock kCtlDomains{1, 19, "HELMTUNE_CTL_TEST_DOMAIN_ID"};
 inline constexpr DomainBlock kTransportDomains{20, 40, "HELMTUNE_TEST_DOMAIN_ID"};
@@ -30,7 +32,9 @@ inline constexpr DomainBlock kLogAgentDomains{130, 10};
 inline constexpr DomainBlock kAgentDomains{140, 90};
 inline constexpr DomainBlock kNetnsDomains{230, 3};
 
-// This process's id in `block`: first + getpid() % count, unless `block.env` is set.
+// This process's id in `block` (`block.env`, when set, gives it): the same for every call of
+// the process; the first free one from first + getpid() % count on, held until the process
+// ends (/tmp/helmtune-test-domain-<id>.lock). When all are held, the pid's, with a warning.
 int test_domain(const DomainBlock& block);
 
 // Removes shared-memory segments that crashed Fast DDS processes left behind (fastdds shm
