@@ -10,8 +10,8 @@ target_include_directories(helmtune_identification_table PUBLIC ${CMAKE_CURRENT_
 target_link_libraries(helmtune_identification_table PUBLIC helmtune_common
                       PRIVATE helmtune_warnings)
 
-add_library(helmtune_log_core STATIC log_core.cpp fields.cpp report.cpp replay.cpp experiment.cpp
-                                     identify.cpp)
+add_library(helmtune_log_core STATIC log_core.cpp fields.cpp report.cpp report_math.cpp
+                                     report_svg.cpp replay.cpp experiment.cpp identify.cpp)
 target_include_directories(helmtune_log_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(helmtune_log_core PUBLIC helmtune_recording helmtune_common
                       helmtune_identification_table

@@ -17,3 +17,8 @@ target_compile_definitions(helmtune_log_identify_tests PRIVATE
                            HELMTUNE_LOG="$<TARGET_FILE:helmtune-log>"
                            HELMTUNE_AGENT="$<TARGET_FILE:helmtune-agent>"
                            HELMTUNE_CTL="$<TARGET_FILE:helmtune-ctl>")
+
+# helmtune-log report: unwrap, ticks, thinning, segments and PSD with exact numbers, and the
+# figures of synthetic recordings (a run at 10x speed, five hours under 1 MB per SVG).
+helmtune_add_tests(helmtune_log_report_tests SOURCES report_test.cpp
+                   LIBS helmtune_log_core helmtune_recording helmtune_common helmtune_test_support)

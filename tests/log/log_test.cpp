@@ -400,18 +400,22 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
 TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {
   const fs::path out = dir_->path() / "report";
   const ReportResult result = write_report(*file_, out);
-  for (const char* name :
-       {"heading.svg", "rudder.svg", "relay.svg", "rudder_psd.svg", "index.html"}) {
+  for (const char* name : {"heading.svg", "experiment_1.svg", "hold_EB_01.svg", "hold_KF_01.svg",
+                           "rudder_psd.svg", "index.html"}) {
     ASSERT_TRUE(fs::exists(out / name)) << name;
     EXPECT_GT(fs::file_size(out / name), 500u) << name;
   }
   ASSERT_EQ(result.psd.size(), 2u);
-  const PsdCurve& eb = result.psd[0].estimator == "EB" ? result.psd[0] : result.psd[1];
-  const PsdCurve& kf = result.psd[0].estimator == "KF" ? result.psd[0] : result.psd[1];
+  const PsdCurve& eb = result.psd[0];
+  const PsdCurve& kf = result.psd[1];
   EXPECT_EQ(eb.estimator, "EB");
   EXPECT_EQ(kf.estimator, "KF");
-  EXPECT_NEAR(eb.segment_length_s, 80.0, 1e-9);
-  EXPECT_NEAR(kf.segment_length_s, 90.0, 1e-9);
+  // 10 s after each event left out: EB 10-79.875 s; KF 120-150 is under 32 s, so KF takes
+  // 160.125-199.875 s, after the approval (150.02 s) and the gain change (150.03 s).
+  EXPECT_DOUBLE_EQ(eb.segment_start_s, 10.0);
+  EXPECT_DOUBLE_EQ(eb.segment_length_s, 69.875);
+  EXPECT_DOUBLE_EQ(kf.segment_start_s, 160.125);
+  EXPECT_DOUBLE_EQ(kf.segment_length_s, 39.75);
   EXPECT_EQ(eb.frequency_hz.size(), 65u);
   // White noise of 2 deg at 8 Hz: 4 deg^2 / 4 Hz; the filter passes most of 2..4 Hz.
   EXPECT_GT(eb.upper_band_mean, 0.3);
@@ -422,14 +426,16 @@ TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {
   std::ifstream html_in(out / "index.html");
   const std::string html((std::istreambuf_iterator<char>(html_in)),
                          std::istreambuf_iterator<char>());
-  for (const char* name : {"heading.svg", "rudder.svg", "relay.svg", "rudder_psd.svg"}) {
-    EXPECT_NE(html.find(std::string("src=\"") + name + "\""), std::string::npos) << name;
+  for (const auto& f : result.files) {
+    if (f.extension() != ".svg") continue;
+    EXPECT_NE(html.find("src=\"" + f.filename().string() + "\""), std::string::npos) << f;
   }
   EXPECT_EQ(html.find("http://"), std::string::npos);
-  std::ifstream relay_in(out / "relay.svg");
-  const std::string relay((std::istreambuf_iterator<char>(relay_in)),
-                          std::istreambuf_iterator<char>());
-  EXPECT_NE(relay.find("experiment 1: PHASE_IDENTIFIED, I_r 12.5, k_rr 3.25, tau* 0.75"),
+  std::ifstream exp_in(out / "experiment_1.svg");
+  const std::string exp((std::istreambuf_iterator<char>(exp_in)),
+                        std::istreambuf_iterator<char>());
+  EXPECT_NE(exp.find("Experiment 1 (Fig. 5), " + vehicle() +
+                     ": PHASE_IDENTIFIED; proposal 7: I_r 12.5, k_rr 3.25, tau* 0.75"),
             std::string::npos);
 
   const ts::RunResult r =
