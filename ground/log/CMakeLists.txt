@@ -11,8 +11,8 @@ target_include_directories(helmtune_identification_table PUBLIC ${CMAKE_CURRENT_
 target_link_libraries(helmtune_identification_table PUBLIC helmtune::common
                       PRIVATE helmtune::warnings)
 
-add_library(helmtune_log_core STATIC log_core.cpp fields.cpp report.cpp replay.cpp experiment.cpp
-                                     identify.cpp)
+add_library(helmtune_log_core STATIC log_core.cpp fields.cpp report.cpp report_math.cpp
+                                     report_svg.cpp replay.cpp experiment.cpp identify.cpp)
 add_library(helmtune::log_core ALIAS helmtune_log_core)
 target_include_directories(helmtune_log_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(helmtune_log_core PUBLIC helmtune::recording helmtune::common
