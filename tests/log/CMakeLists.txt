@@ -21,4 +21,4 @@ target_compile_definitions(helmtune_log_identify_tests PRIVATE
 # helmtune-log report: unwrap, ticks, thinning, segments and PSD with exact numbers, and the
 # figures of synthetic recordings (a run at 10x speed, five hours under 1 MB per SVG).
 helmtune_add_tests(helmtune_log_report_tests SOURCES report_test.cpp
-                   LIBS helmtune_log_core helmtune_recording helmtune_common helmtune_test_support)
+                   LIBS helmtune::log_core helmtune::recording helmtune::common helmtune::test_support)
