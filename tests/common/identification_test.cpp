@@ -1,4 +1,4 @@
-// Known answers from the paper: Table 1 and the Bessel model of Section 4 (NOTES.md).
+// Known answers from the paper: Table 1 and the Bessel model of Section 4 (docs/paper-notes.md).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -24,7 +24,7 @@ constexpr Table1Row kTable1[] = {
 };
 
 // SI at the edge: torque [V rad] = C [V deg] in radians; angles in radians. I_r, k_r and k_rr
-// then have the same numbers as the table (NOTES.md: k_rr uses X_m in radians).
+// then have the same numbers as the table (docs/paper-notes.md: k_rr uses X_m in radians).
 OscillationMeasurement from_table(const Table1Row& row, double time_high_fraction = 0.5) {
   OscillationMeasurement m;
   m.relay_torque = deg_to_rad(row.c_deg_v);
@@ -56,7 +56,7 @@ TEST(IdentificationTable1, Row4MatchesTheHandCheckedValues) {
 }
 
 TEST(IdentificationTable1, NominalHysteresisMissesTheTable) {
-  // NOTES.md: x_a* matters; the nominal x_a = 10 deg misses row 4 by several percent.
+  // docs/paper-notes.md: x_a* matters; the nominal x_a = 10 deg misses row 4 by several percent.
   OscillationMeasurement m = from_table(kTable1[3]);
   m.hysteresis_rad = deg_to_rad(10.0);
   const Result<IdentifiedParameters> id = identify(m);
@@ -215,7 +215,7 @@ TEST(DesignBessel, ModelFor045HasThePapersStepFigures) {
 }
 
 TEST(DesignBessel, DelayNormalisedBesselIsNotThePapers) {
-  // NOTES.md: a1 = 1/w would peak at about 6 s.
+  // docs/paper-notes.md: a1 = 1/w would peak at about 6 s.
   const double w = 0.45;
   const DesiredModel m{1.0 / w, 0.4 / (w * w), 1.0 / 15.0 / (w * w * w)};
   EXPECT_LT(model_step_response(m).metrics.first_maximum_s, 8.0);

@@ -239,7 +239,7 @@ TEST(ShippedPlant, RefinedFitIsUnbiasedWhereThePapersDfIsNot) {
   EXPECT_LT(mean(f.paper_k), -0.20);
   EXPECT_GT(mean(f.paper_k), -0.38);
   // DF corrected for the applied torque: the servo's lag is gone; the describing function's
-  // neglect of higher harmonics (NOTES.md) remains, mostly in I_r.
+  // neglect of higher harmonics (docs/paper-notes.md) remains, mostly in I_r.
   EXPECT_LT(mean(f.corrected_i), -0.02);
   EXPECT_GT(mean(f.corrected_i), -0.09);
   EXPECT_LT(std::abs(mean(f.corrected_k)), 0.04);

@@ -13,7 +13,7 @@ struct DesiredModel {
   double a1 = 0.0, a2 = 0.0, a3 = 0.0;
 
   // Third-order Bessel polynomial scaled so that the geometric mean of its poles is
-  // omega (NOTES.md): a3 = 1/w^3, a2 = 2.4329/w^2, a1 = 2.4662/w.
+  // omega (docs/paper-notes.md): a3 = 1/w^3, a2 = 2.4329/w^2, a1 = 2.4662/w.
   static DesiredModel bessel3(double omega_rps);
 };
 
