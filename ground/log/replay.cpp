@@ -90,22 +90,18 @@ void refuse_if_live(const transport::Node& node, const std::string& vehicle_id) 
   transport::Reader<msg::AgentStatus> status(node);
   transport::Reader<msg::Telemetry> telemetry(node);
   const auto deadline = std::chrono::steady_clock::now() + kLiveProbe;
+  auto refuse = [&] {
+    throw std::runtime_error("vehicle '" + vehicle_id + "' is live on DDS domain " +
+                             std::to_string(node.domain_id()) +
+                             ": its recording is not republished under its own id while it "
+                             "runs (replay without --as-recorded)");
+  };
   while (std::chrono::steady_clock::now() < deadline) {
     for (const auto& m : status.take_all()) {
-      if (m.vehicle_id() == vehicle_id) {
-        throw std::runtime_error("vehicle '" + vehicle_id + "' is live on DDS domain " +
-                                 std::to_string(node.domain_id()) +
-                                 ": its recording is not republished under its own id while "
-                                 "it runs (replay without --as-recorded)");
-      }
+      if (m.vehicle_id() == vehicle_id) refuse();
     }
     for (const auto& m : telemetry.take_all()) {
-      if (m.vehicle_id() == vehicle_id) {
-        throw std::runtime_error("vehicle '" + vehicle_id + "' is live on DDS domain " +
-                                 std::to_string(node.domain_id()) +
-                                 ": its recording is not republished under its own id while "
-                                 "it runs (replay without --as-recorded)");
-      }
+      if (m.vehicle_id() == vehicle_id) refuse();
     }
     status.wait_for_data(std::chrono::milliseconds(100));
   }

@@ -348,8 +348,10 @@ TEST_F(AgentFixture, RecordedTrialReportShowsTheKalmanRudderQuieter) {
   ASSERT_TRUE(std::regex_search(text, eb, std::regex(R"(EB ([0-9.eE+-]+) deg\^2/Hz)"))) << text;
   ASSERT_TRUE(std::regex_search(text, kf, std::regex(R"(KF ([0-9.eE+-]+) deg\^2/Hz)"))) << text;
   EXPECT_LT(std::stod(kf[1].str()), 0.5 * std::stod(eb[1].str())) << text;
-  for (const char* f : {"index.html", "heading.svg", "rudder.svg", "relay.svg", "rudder_psd.svg"}) {
-    EXPECT_TRUE(fs::exists(out / f)) << f;
+  // The heading with its rudder panel, each estimator's hold (Figs. 6-7), their PSD (Fig. 8).
+  for (const char* f : {"index.html", "heading.svg", "hold_EB_01.svg", "hold_KF_01.svg",
+                        "rudder_psd.svg"}) {
+    EXPECT_TRUE(fs::exists(out / f)) << f << "\n" << text;
   }
 }
 
