@@ -384,6 +384,17 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       ro.rotate_bytes = static_cast<std::uint64_t>(config.recording.rotate_mb * 1048576.0);
       ro.rotate_seconds = 60.0 * config.recording.rotate_minutes;
       ro.min_free_bytes = static_cast<std::uint64_t>(config.recording.min_free_mb * 1048576.0);
+      switch (config.recording.compression) {
+        case helmtune::agent::RecordingCompression::kNone:
+          ro.compression = helmtune::mcap::Compression::kNone;
+          break;
+        case helmtune::agent::RecordingCompression::kZstd:
+          ro.compression = helmtune::mcap::Compression::kZstd;
+          break;
+        case helmtune::agent::RecordingCompression::kLz4:
+          ro.compression = helmtune::mcap::Compression::kLz4;
+          break;
+      }
       ro.header = {{"vehicle_id", vid},
                    {"agent_version", kVersion},
                    {"config_file", opt.config_path},

@@ -137,6 +137,7 @@ int run(int argc, char** argv) {
     ro.directory = options.record_dir;
     ro.vehicle_id = options.vehicle.empty() ? "all" : options.vehicle;
     ro.role = "ground";
+    ro.compression = mcap::Compression::kZstd;
     ro.header = {{"vehicle_id", ro.vehicle_id}, {"sender", config.sender}};
     try {
       recorder = std::make_unique<recording::Recorder>(ro);

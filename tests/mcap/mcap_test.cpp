@@ -1,5 +1,6 @@
-// helmtune_mcap: round trip, file layout, crash recovery, corruption, seeking, and a cross-check
-// with the official @mcap/core TypeScript library (tests/mcap/ts/read_mcap.mjs).
+// helmtune_mcap: round trip, file layout, crash recovery, corruption, seeking, zstd and lz4
+// chunks, and a cross-check with the official @mcap/core TypeScript library both ways
+// (tests/mcap/ts/read_mcap.mjs, write_mcap.mjs).
 #include <gtest/gtest.h>
 
 #include <array>
@@ -8,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -83,11 +85,13 @@ const mcap::KeyValueMap kEndMetadata{{"reason", "operator"}};
 
 // The sample file: 2 schemas, 3 channels, 100 messages (channel i % 3) in 3 Chunks of 40, 35
 // and 25 messages, 2 Metadata records.
-void write_sample(const fs::path& path, bool fsync = false) {
+void write_sample(const fs::path& path, bool fsync = false,
+                  mcap::Compression compression = mcap::Compression::kNone) {
   mcap::WriterOptions options;
   options.chunk_size = 1 << 20;
   options.flush_interval = std::chrono::hours(1);
   options.fsync = fsync;
+  options.compression = compression;
   mcap::Writer writer;
   writer.open(path, options);
   const std::uint16_t telemetry =
@@ -554,8 +558,9 @@ TEST(McapWriter, ChunksCloseOnSizeAndLogTimeAndAreReadableBeforeClose) {
   TempDir dir;
   const fs::path path = dir.file("live.mcap");
   mcap::WriterOptions options;
-  options.chunk_size = 1000;
+  options.chunk_size = 1000;  // of records before compression
   options.flush_interval = std::chrono::milliseconds(100);
+  options.compression = mcap::Compression::kNone;  // the sizes below are the records' own
   mcap::Writer writer;
   writer.open(path, options);
   const std::uint16_t ch = writer.add_channel("helmtune/telemetry", "cdr", 0);
@@ -592,6 +597,373 @@ TEST(McapWriter, ChunksCloseOnSizeAndLogTimeAndAreReadableBeforeClose) {
   EXPECT_TRUE(reader.used_summary());
   EXPECT_EQ(reader.statistics().message_count, 20u);
   EXPECT_EQ(reader.statistics().chunk_count, 3u);
+}
+
+// ---- Chunk compression ----
+
+std::string compression_name(const ::testing::TestParamInfo<mcap::Compression>& info) {
+  return std::string(mcap::to_string(info.param));
+}
+
+// The string a Chunk of this compression carries.
+std::string spec_string(mcap::Compression c) {
+  return c == mcap::Compression::kNone ? "" : std::string(mcap::to_string(c));
+}
+
+class McapCompression : public ::testing::TestWithParam<mcap::Compression> {};
+
+INSTANTIATE_TEST_SUITE_P(Each, McapCompression,
+                         ::testing::Values(mcap::Compression::kNone, mcap::Compression::kZstd,
+                                           mcap::Compression::kLz4),
+                         compression_name);
+
+TEST(McapCompressionNames, ParseAndPrint) {
+  EXPECT_EQ(mcap::to_string(mcap::Compression::kNone), "none");
+  EXPECT_EQ(mcap::to_string(mcap::Compression::kZstd), "zstd");
+  EXPECT_EQ(mcap::to_string(mcap::Compression::kLz4), "lz4");
+  EXPECT_EQ(mcap::parse_compression("zstd"), mcap::Compression::kZstd);
+  EXPECT_EQ(mcap::parse_compression("lz4"), mcap::Compression::kLz4);
+  EXPECT_EQ(mcap::parse_compression("none"), mcap::Compression::kNone);
+  EXPECT_EQ(mcap::parse_compression(""), std::nullopt);
+  EXPECT_EQ(mcap::parse_compression("ZSTD"), std::nullopt);
+  EXPECT_EQ(mcap::WriterOptions{}.compression, mcap::Compression::kZstd);
+  EXPECT_LE(mcap::WriterOptions{}.zstd_level, 3);
+}
+
+TEST_P(McapCompression, EveryMessageComesBackInBothReadModes) {
+  TempDir dir;
+  const fs::path path = dir.file("sample.mcap");
+  write_sample(path, false, GetParam());
+  for (mcap::ReadMode mode : {mcap::ReadMode::kAuto, mcap::ReadMode::kRecover}) {
+    SCOPED_TRACE(mode == mcap::ReadMode::kAuto ? "kAuto" : "kRecover");
+    mcap::Reader reader;
+    reader.open(path, mode);
+    EXPECT_EQ(reader.used_summary(), mode == mcap::ReadMode::kAuto);
+    EXPECT_EQ(reader.schemas().size(), 2u);
+    EXPECT_EQ(reader.channels().size(), 3u);
+    ASSERT_EQ(reader.metadata().size(), 2u);
+    EXPECT_EQ(reader.metadata()[0].metadata, kSessionMetadata);
+    EXPECT_EQ(reader.statistics().message_count, kMessages);
+    const std::vector<mcap::ChunkInfo> chunks = reader.chunks();
+    ASSERT_EQ(chunks.size(), 3u);
+    const std::array<std::size_t, 3> per_chunk{40, 35, 25};
+    for (std::size_t c = 0; c < chunks.size(); ++c) {
+      EXPECT_EQ(chunks[c].compression, spec_string(GetParam())) << c;
+      std::uint64_t records = 0;
+      for (std::size_t k = 0; k < per_chunk[c]; ++k) {
+        const std::size_t i = (c == 0 ? 0 : c == 1 ? 40 : 75) + k;
+        records += 9 + 22 + payload(i).size();  // Message record: prefix, fields, data
+      }
+      EXPECT_EQ(chunks[c].uncompressed_size, records) << c;
+      if (GetParam() == mcap::Compression::kNone) {
+        EXPECT_EQ(chunks[c].compressed_size, records) << c;
+      } else {
+        EXPECT_LT(chunks[c].compressed_size, records * 3 / 4) << c;
+      }
+    }
+    const std::vector<mcap::Message> messages = reader.read_messages();
+    ASSERT_EQ(messages.size(), kMessages);
+    for (std::size_t i = 0; i < kMessages; ++i) expect_sample_message(messages[i], i);
+    EXPECT_TRUE(reader.warnings().empty()) << all_warnings(reader);
+  }
+}
+
+TEST_P(McapCompression, ChunkRecordCarriesTheCompressionSizeAndCrc) {
+  TempDir dir;
+  const fs::path path = dir.file("sample.mcap");
+  write_sample(path, false, GetParam());
+  const std::string b = read_file(path);
+  mcap::Reader reader;
+  reader.open(path);
+  const mcap::ChunkInfo first = reader.chunks().at(0);
+  // Chunk content: start, end, uncompressed_size, uncompressed_crc, compression, records.
+  const std::size_t at = static_cast<std::size_t>(first.offset) + 9;
+  EXPECT_EQ(b[first.offset], '\x06');
+  EXPECT_EQ(le64(b, at), log_time(0));
+  EXPECT_EQ(le64(b, at + 8), log_time(39));
+  EXPECT_EQ(le64(b, at + 16), first.uncompressed_size);
+  const std::uint32_t name_length = le32(b, at + 28);
+  EXPECT_EQ(b.substr(at + 32, name_length), spec_string(GetParam()));
+  EXPECT_EQ(le64(b, at + 32 + name_length), first.compressed_size);
+  EXPECT_EQ(first.length, 9 + 40 + name_length + first.compressed_size);
+  // The CRC is of the uncompressed records: the first Message record starts with opcode 0x05.
+  std::string records;
+  for (const mcap::Message& m : reader.read_messages(log_time(0), log_time(39))) {
+    std::string content(2 + 4 + 8 + 8, '\0');
+    for (int k = 0; k < 2; ++k) content[k] = static_cast<char>(m.channel_id >> (8 * k));
+    for (int k = 0; k < 4; ++k) content[2 + k] = static_cast<char>(m.sequence >> (8 * k));
+    for (int k = 0; k < 8; ++k) content[6 + k] = static_cast<char>(m.log_time >> (8 * k));
+    for (int k = 0; k < 8; ++k) content[14 + k] = static_cast<char>(m.publish_time >> (8 * k));
+    content.append(m.data.begin(), m.data.end());
+    records += '\x05';
+    for (int k = 0; k < 8; ++k) records += static_cast<char>(content.size() >> (8 * k));
+    records += content;
+  }
+  EXPECT_EQ(records.size(), first.uncompressed_size);
+  EXPECT_EQ(le32(b, at + 24), mcap::crc32(records));
+}
+
+TEST_P(McapCompression, TruncatedAtEvery97thByteReadsTheCompleteChunksOnly) {
+  TempDir dir;
+  const fs::path path = dir.file("sample.mcap");
+  write_sample(path, false, GetParam());
+  const std::string bytes = read_file(path);
+  mcap::Reader full;
+  full.open(path);
+  const std::vector<mcap::ChunkInfo> chunks = full.chunks();
+  ASSERT_EQ(chunks.size(), 3u);
+  std::size_t cuts = 0;
+  for (std::size_t cut = 8; cut < bytes.size(); cut += 97) {
+    check_cut(path, bytes, chunks, cut);
+    ++cuts;
+  }
+  for (std::uint64_t cut = chunks[2].offset; cut <= chunks[2].offset + chunks[2].length; cut += 7) {
+    check_cut(path, bytes, chunks, static_cast<std::size_t>(cut));
+  }
+  EXPECT_GT(cuts, 10u);
+}
+
+TEST_P(McapCompression, GarbageNeverCrashes) {
+  TempDir dir;
+  const fs::path path = dir.file("sample.mcap");
+  write_sample(path, false, GetParam());
+  const std::string clean = read_file(path);
+  mcap::Reader full;
+  full.open(path);
+  const mcap::ChunkInfo middle = full.chunks().at(1);
+  const fs::path bad = dir.file("bad.mcap");
+  std::uint32_t seed = 4242;
+  for (int round = 0; round < 200; ++round) {
+    std::string bytes = clean;
+    for (int k = 0; k < 3; ++k) {
+      // Half the damage inside the middle Chunk's compressed records.
+      seed = seed * 1664525u + 1013904223u;
+      const std::size_t at =
+          round % 2 == 0
+              ? 8 + seed % (bytes.size() - 8)
+              : static_cast<std::size_t>(middle.offset + middle.length - middle.compressed_size +
+                                         seed % middle.compressed_size);
+      seed = seed * 1664525u + 1013904223u;
+      bytes[at] = static_cast<char>(seed >> 24);
+    }
+    write_file(bad, bytes);
+    for (mcap::ReadMode mode : {mcap::ReadMode::kAuto, mcap::ReadMode::kRecover}) {
+      try {
+        mcap::Reader reader;
+        reader.open(bad, mode);
+        const std::vector<mcap::Message> messages = reader.read_messages();
+        EXPECT_LE(messages.size(), kMessages);
+        if (round % 2 == 1 && messages.size() < kMessages) {
+          EXPECT_FALSE(reader.warnings().empty());
+        }
+      } catch (const mcap::Error&) {
+        // A header broken beyond use is a clean error.
+      }
+    }
+  }
+}
+
+// The sample with its middle Chunk changed by `edit` (given the file and the Chunk's offset;
+// it returns the warning it expects): in both read modes exactly that warning, at that offset,
+// and the other two Chunks' 65 messages.
+void expect_middle_chunk_skipped(
+    mcap::Compression compression,
+    const std::function<std::string(std::string&, std::size_t)>& edit) {
+  TempDir dir;
+  const fs::path path = dir.file("sample.mcap");
+  write_sample(path, false, compression);
+  std::string bytes = read_file(path);
+  std::uint64_t bad = 0;
+  {
+    mcap::Reader full;
+    full.open(path);
+    bad = full.chunks().at(1).offset;
+  }
+  const std::string text = edit(bytes, static_cast<std::size_t>(bad));
+  const fs::path corrupt = dir.file("corrupt.mcap");
+  write_file(corrupt, bytes);
+  for (mcap::ReadMode mode : {mcap::ReadMode::kAuto, mcap::ReadMode::kRecover}) {
+    SCOPED_TRACE(mode == mcap::ReadMode::kAuto ? "kAuto" : "kRecover");
+    mcap::Reader reader;
+    reader.open(corrupt, mode);
+    EXPECT_EQ(reader.used_summary(), mode == mcap::ReadMode::kAuto);
+    const std::vector<mcap::Message> messages = reader.read_messages();
+    ASSERT_EQ(messages.size(), 65u) << all_warnings(reader);
+    for (std::size_t i = 0; i < 40; ++i) expect_sample_message(messages[i], i);
+    for (std::size_t i = 40; i < 65; ++i) expect_sample_message(messages[i], i + 35);
+    ASSERT_EQ(reader.warnings().size(), 1u) << all_warnings(reader);
+    EXPECT_EQ(reader.warnings()[0].offset, bad);
+    EXPECT_EQ(reader.warnings()[0].text, text);
+  }
+}
+
+std::string chunk_at(std::size_t offset) { return "Chunk at offset " + std::to_string(offset); }
+
+void set_le(std::string& b, std::size_t at, std::uint64_t v, int n) {
+  for (int k = 0; k < n; ++k) b[at + k] = static_cast<char>((v >> (8 * k)) & 0xFFu);
+}
+
+// Offsets inside a Chunk record (from its opcode byte).
+constexpr std::size_t kSizeField = 9 + 16;
+constexpr std::size_t kCrcField = 9 + 24;
+constexpr std::size_t kNameField = 9 + 28;
+// The first byte of the (compressed) records, after a compression name of `name_length`.
+std::size_t records_field(std::size_t name_length) { return kNameField + 4 + name_length + 8; }
+
+TEST_P(McapCompression, BadCrcSkipsTheChunk) {
+  expect_middle_chunk_skipped(GetParam(), [](std::string& b, std::size_t at) {
+    const std::uint32_t computed = le32(b, at + kCrcField);
+    const std::uint32_t stored = computed ^ 0x00010000u;
+    set_le(b, at + kCrcField, stored, 4);
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "CRC mismatch in Chunk at offset %zu (stored 0x%08X, computed 0x%08X): skipped",
+                  at, stored, computed);
+    return std::string(text);
+  });
+}
+
+TEST_P(McapCompression, UncompressedSizeOneLargerSkipsTheChunk) {
+  const mcap::Compression c = GetParam();
+  expect_middle_chunk_skipped(c, [c](std::string& b, std::size_t at) {
+    const std::uint64_t size = le64(b, at + kSizeField);
+    set_le(b, at + kSizeField, size + 1, 8);
+    const std::string n = std::to_string(size);
+    const std::string n1 = std::to_string(size + 1);
+    if (c == mcap::Compression::kNone) {
+      return chunk_at(at) + " holds " + n + " bytes of records but says " + n1 + ": skipped";
+    }
+    return chunk_at(at) + " (" + spec_string(c) + "): decompresses to " + n + " bytes, not the " +
+           n1 + " of its uncompressed_size: skipped";
+  });
+}
+
+TEST_P(McapCompression, UncompressedSizeOneSmallerSkipsTheChunk) {
+  const mcap::Compression c = GetParam();
+  expect_middle_chunk_skipped(c, [c](std::string& b, std::size_t at) {
+    const std::uint64_t size = le64(b, at + kSizeField);
+    set_le(b, at + kSizeField, size - 1, 8);
+    const std::string n = std::to_string(size);
+    const std::string less = std::to_string(size - 1);
+    switch (c) {
+      case mcap::Compression::kNone:
+        return chunk_at(at) + " holds " + n + " bytes of records but says " + less + ": skipped";
+      case mcap::Compression::kZstd:  // the frame header states the size
+        return chunk_at(at) + " (zstd): decompresses to more than the " + less +
+               " bytes of its uncompressed_size (its zstd frame says " + n + "): skipped";
+      case mcap::Compression::kLz4:  // found while decompressing
+        return chunk_at(at) + " (lz4): decompresses to more than the " + less +
+               " bytes of its uncompressed_size: skipped";
+    }
+    return std::string();
+  });
+}
+
+TEST_P(McapCompression, ADecompressionBombIsRefused) {
+  if (GetParam() == mcap::Compression::kNone) GTEST_SKIP() << "nothing to decompress";
+  const mcap::Compression c = GetParam();
+  expect_middle_chunk_skipped(c, [](std::string& b, std::size_t at) {
+    set_le(b, at + kSizeField, 1ull << 40, 8);  // 1 TiB
+    return chunk_at(at) +
+           " says it holds 1099511627776 bytes uncompressed, more than the limit of 256 MiB: "
+           "skipped";
+  });
+  // The limit itself is allowed: the size is then merely wrong.
+  expect_middle_chunk_skipped(c, [c](std::string& b, std::size_t at) {
+    const std::uint64_t size = le64(b, at + kSizeField);
+    set_le(b, at + kSizeField, mcap::kMaxChunkUncompressedBytes, 8);
+    return chunk_at(at) + " (" + spec_string(c) + "): decompresses to " + std::to_string(size) +
+           " bytes, not the 268435456 of its uncompressed_size: skipped";
+  });
+}
+
+TEST_P(McapCompression, GarbageRecordsSkipTheChunk) {
+  const mcap::Compression c = GetParam();
+  expect_middle_chunk_skipped(c, [c](std::string& b, std::size_t at) {
+    const std::size_t records = at + records_field(spec_string(c).size());
+    for (std::size_t k = 0; k < 4; ++k) b[records + k] = 'G';  // over a frame's magic number
+    switch (c) {
+      case mcap::Compression::kNone: {  // the first Message record's framing: the CRC fails
+        const std::uint32_t stored = le32(b, at + kCrcField);
+        const std::uint32_t computed =
+            mcap::crc32(std::string_view(b).substr(records, le64(b, at + kSizeField)));
+        char text[160];
+        std::snprintf(text, sizeof text,
+                      "CRC mismatch in Chunk at offset %zu (stored 0x%08X, computed 0x%08X): "
+                      "skipped",
+                      at, stored, computed);
+        return std::string(text);
+      }
+      case mcap::Compression::kZstd:
+        return chunk_at(at) + " (zstd): invalid zstd data (no frame header): skipped";
+      case mcap::Compression::kLz4:
+        return chunk_at(at) + " (lz4): invalid lz4 data (ERROR_frameType_unknown): skipped";
+    }
+    return std::string();
+  });
+}
+
+TEST(McapCompressionCorrupt, UnknownCompressionIsNamed) {
+  expect_middle_chunk_skipped(mcap::Compression::kZstd, [](std::string& b, std::size_t at) {
+    b.replace(at + kNameField + 4, 4, "brot");
+    return chunk_at(at) +
+           " uses unknown compression 'brot' (this reader knows zstd and lz4): skipped";
+  });
+}
+
+TEST(McapCompressionCorrupt, FlippedBitsInsideTheZstdDataNeverPassAsGoodRecords) {
+  TempDir dir;
+  const fs::path path = dir.file("sample.mcap");
+  write_sample(path, false, mcap::Compression::kZstd);
+  const std::string clean = read_file(path);
+  mcap::ChunkInfo middle;
+  {
+    mcap::Reader full;
+    full.open(path);
+    middle = full.chunks().at(1);
+  }
+  const std::size_t records = static_cast<std::size_t>(middle.offset) + records_field(4);
+  const fs::path bad = dir.file("bad.mcap");
+  std::size_t skipped = 0;
+  for (std::size_t k = 4; k < middle.compressed_size; k += 5) {
+    std::string bytes = clean;
+    bytes[records + k] ^= 0x04;
+    write_file(bad, bytes);
+    mcap::Reader reader;
+    reader.open(bad);
+    const std::vector<mcap::Message> messages = reader.read_messages();
+    // Either the flip changed nothing that matters (the whole sample reads) or the Chunk is
+    // skipped with one warning naming it; never a message that was not written.
+    if (messages.size() == kMessages) {
+      for (std::size_t i = 0; i < kMessages; ++i) expect_sample_message(messages[i], i);
+      continue;
+    }
+    ASSERT_EQ(messages.size(), 65u) << "flip at " << k << all_warnings(reader);
+    for (std::size_t i = 0; i < 40; ++i) expect_sample_message(messages[i], i);
+    for (std::size_t i = 40; i < 65; ++i) expect_sample_message(messages[i], i + 35);
+    ASSERT_EQ(reader.warnings().size(), 1u) << all_warnings(reader);
+    EXPECT_EQ(reader.warnings()[0].offset, middle.offset);
+    EXPECT_NE(reader.warnings()[0].text.find(chunk_at(static_cast<std::size_t>(middle.offset))),
+              std::string::npos)
+        << reader.warnings()[0].text;
+    ++skipped;
+  }
+  EXPECT_GT(skipped, middle.compressed_size / 10);
+}
+
+TEST(McapCompressionWriter, ZstdLevelOutOfRangeIsAClearError) {
+  TempDir dir;
+  mcap::WriterOptions options;
+  options.zstd_level = 99;
+  mcap::Writer writer;
+  try {
+    writer.open(dir.file("x.mcap"), options);
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("zstd_level must be in ["), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(", 22], got 99"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(writer.is_open());
 }
 
 // ---- Cross-check with @mcap/core (Node.js) ----
@@ -679,6 +1051,147 @@ TEST(McapTs, OfficialMcapCoreReadsOurFiles) {
   expect_view(stream, false);
   EXPECT_EQ(stream.at("data_end"), true);
   EXPECT_EQ(stream.at("footer"), true);
+}
+
+// ---- Compressed files both ways with @mcap/core ----
+
+// @mcap/core and the decompressors that read_mcap.mjs and write_mcap.mjs import. A
+// node_modules installed before the decompressors were added is installed again from the lock
+// file (ensure_mcap_core's npm ci, once its marker is gone).
+std::string ensure_ts_packages(const fs::path& ts_dir) {
+  if (!have_program("node") || !have_program("npm")) {
+    return "node or npm is not installed: this test needs Node.js (>= 18) and npm to run the "
+           "official @mcap/core library";
+  }
+  std::string error = ensure_mcap_core(ts_dir);
+  if (!error.empty()) return error;
+  const fs::path foxglove = ts_dir / "node_modules" / "@foxglove";
+  if (fs::exists(foxglove / "wasm-zstd" / "package.json") &&
+      fs::exists(foxglove / "wasm-lz4" / "package.json")) {
+    return "";
+  }
+  std::error_code ec;
+  fs::remove(ts_dir / "node_modules" / "@mcap" / "core" / "package.json", ec);
+  error = ensure_mcap_core(ts_dir);
+  if (error.empty() && !fs::exists(foxglove / "wasm-zstd" / "package.json")) {
+    error = "npm ci did not install @foxglove/wasm-zstd into " + ts_dir.string();
+  }
+  return error;
+}
+
+std::string to_hex(const std::vector<std::uint8_t>& bytes) {
+  static const char* const kDigits = "0123456789abcdef";
+  std::string out;
+  for (std::uint8_t b : bytes) {
+    out += kDigits[b >> 4];
+    out += kDigits[b & 0xF];
+  }
+  return out;
+}
+
+const std::array<const char*, 3> kSampleTopics{"helmtune/telemetry", "helmtune/command",
+                                               "helmtune/status"};
+
+class McapTsCompression : public McapCompression {};
+
+INSTANTIATE_TEST_SUITE_P(Each, McapTsCompression,
+                         ::testing::Values(mcap::Compression::kNone, mcap::Compression::kZstd,
+                                           mcap::Compression::kLz4),
+                         compression_name);
+
+TEST_P(McapTsCompression, OfficialMcapCoreReadsOurChunksToTheSameBytes) {
+  const fs::path ts_dir = HELMTUNE_MCAP_TS_DIR;
+  ASSERT_EQ(ensure_ts_packages(ts_dir), "");
+  TempDir dir;
+  const fs::path path = dir.file("sample.mcap");
+  write_sample(path, /*fsync=*/true, GetParam());
+  const fs::path err = dir.file("node.err");
+  const auto [status, out] =
+      run("node " + quote((ts_dir / "read_mcap.mjs").string()) + " --messages " +
+          quote(path.string()) + " 2>" + quote(err.string()));
+  ASSERT_EQ(status, 0) << "read_mcap.mjs failed:\n" << read_file(err) << out;
+  nlohmann::json result;
+  ASSERT_NO_THROW(result = nlohmann::json::parse(out)) << out;
+
+  mcap::Reader reader;
+  reader.open(path);
+  ASSERT_EQ(reader.chunks().at(0).compression, spec_string(GetParam()));
+  const std::vector<mcap::Message> ours = reader.read_messages();
+  ASSERT_EQ(ours.size(), kMessages);
+  for (const char* view : {"indexed", "stream"}) {
+    SCOPED_TRACE(view);
+    const nlohmann::json& v = result.at(view);
+    expect_view(v, std::string_view(view) == "indexed");
+    const nlohmann::json& theirs = v.at("messages");
+    ASSERT_EQ(theirs.size(), kMessages);
+    for (std::size_t i = 0; i < kMessages; ++i) {
+      const nlohmann::json& m = theirs[i];
+      EXPECT_EQ(m.at("topic"), kSampleTopics[i % 3]) << i;
+      EXPECT_EQ(m.at("sequence"), ours[i].sequence) << i;
+      EXPECT_EQ(m.at("log_time"), std::to_string(ours[i].log_time)) << i;
+      EXPECT_EQ(m.at("publish_time"), std::to_string(ours[i].publish_time)) << i;
+      EXPECT_EQ(m.at("data_hex"), to_hex(ours[i].data)) << i;
+      EXPECT_EQ(m.at("data_hex"), to_hex(payload(i))) << i;
+    }
+  }
+  EXPECT_EQ(result.at("indexed").at("chunk_indexes"), 3);
+  EXPECT_EQ(result.at("stream").at("footer"), true);
+}
+
+TEST(McapTs, OurReaderReadsMcapCoreWriterFiles) {
+  const fs::path ts_dir = HELMTUNE_MCAP_TS_DIR;
+  ASSERT_EQ(ensure_ts_packages(ts_dir), "");
+  TempDir dir;
+  for (const char* compression : {"zstd", "none"}) {
+    SCOPED_TRACE(compression);
+    const fs::path path = dir.file(std::string("mcap_core_") + compression + ".mcap");
+    const fs::path err = dir.file("node.err");
+    // 500-byte chunks: the 100 messages (about 5 KB of records) fill several.
+    const auto [status, out] =
+        run("node " + quote((ts_dir / "write_mcap.mjs").string()) + " " + quote(path.string()) +
+            " " + compression + " 500 2>" + quote(err.string()));
+    ASSERT_EQ(status, 0) << "write_mcap.mjs failed:\n" << read_file(err) << out;
+    for (mcap::ReadMode mode : {mcap::ReadMode::kAuto, mcap::ReadMode::kRecover}) {
+      SCOPED_TRACE(mode == mcap::ReadMode::kAuto ? "kAuto" : "kRecover");
+      mcap::Reader reader;
+      reader.open(path, mode);
+      EXPECT_EQ(reader.used_summary(), mode == mcap::ReadMode::kAuto);
+      EXPECT_EQ(reader.header().profile, "helmtune");
+      EXPECT_EQ(reader.header().library, "@mcap/core");
+      const std::vector<mcap::ChunkInfo> chunks = reader.chunks();
+      EXPECT_GE(chunks.size(), 5u);
+      for (const mcap::ChunkInfo& c : chunks) {
+        EXPECT_EQ(c.compression, std::string_view(compression) == "none" ? "" : compression);
+      }
+      ASSERT_EQ(reader.schemas().size(), 2u);
+      EXPECT_EQ(reader.schemas().at(1).name, "helmtune::msg::Telemetry");
+      EXPECT_EQ(reader.schemas().at(1).data, kTelemetryIdl);
+      EXPECT_EQ(reader.schemas().at(2).data, kCommandIdl);
+      ASSERT_EQ(reader.channels().size(), 3u);
+      std::map<std::uint16_t, std::string> topic_of;
+      for (const auto& [id, ch] : reader.channels()) topic_of[id] = ch.topic;
+      for (const auto& [id, ch] : reader.channels()) {
+        if (ch.topic == "helmtune/telemetry") {
+          EXPECT_EQ(ch.metadata, kTelemetryChannelMetadata);
+        }
+      }
+      ASSERT_EQ(reader.metadata().size(), 1u);
+      EXPECT_EQ(reader.metadata()[0].name, "session");
+      EXPECT_EQ(reader.metadata()[0].metadata.at("vehicle"), "charlie");
+      EXPECT_EQ(reader.statistics().message_count, kMessages);
+      const std::vector<mcap::Message> messages = reader.read_messages();
+      ASSERT_EQ(messages.size(), kMessages);
+      for (std::size_t i = 0; i < kMessages; ++i) {
+        const mcap::Message& m = messages[i];
+        EXPECT_EQ(topic_of[m.channel_id], kSampleTopics[i % 3]) << i;
+        EXPECT_EQ(m.sequence, i / 3) << i;
+        EXPECT_EQ(m.log_time, log_time(i)) << i;
+        EXPECT_EQ(m.publish_time, log_time(i) - 1000) << i;
+        EXPECT_EQ(m.data, payload(i)) << i;
+      }
+      EXPECT_TRUE(reader.warnings().empty()) << all_warnings(reader);
+    }
+  }
 }
 
 }  // namespace

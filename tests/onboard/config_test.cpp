@@ -167,6 +167,7 @@ TEST_F(ConfigTest, OptionalKeysTakeTheirDefaults) {
   EXPECT_EQ(fs::path(c.recording.directory), dir_ / "logs");
   EXPECT_DOUBLE_EQ(c.recording.rotate_mb, 256.0);
   EXPECT_DOUBLE_EQ(c.recording.min_free_mb, 512.0);
+  EXPECT_EQ(c.recording.compression, RecordingCompression::kZstd);
   EXPECT_DOUBLE_EQ(c.status_rate_hz, defaults.status_rate_hz);
   EXPECT_DOUBLE_EQ(c.safety.ground_link_timeout_s, defaults.safety.ground_link_timeout_s);
   EXPECT_EQ(c.dds.domain_id, defaults.dds.domain_id);
@@ -257,6 +258,28 @@ TEST_F(ConfigTest, OutOfRangeNamesKeyValueAndRange) {
             file_ + ": recording.rotate_mb must be in (0, 1e+06], got 0");
   EXPECT_EQ(error_for([](json& j) { j["recording"]["enabled"] = "yes"; }),
             file_ + ": recording.enabled must be true or false, got \"yes\"");
+  EXPECT_EQ(error_for([](json& j) { j["recording"]["compression"] = "gzip"; }),
+            file_ + ": recording.compression must be \"zstd\" or \"lz4\" or \"none\", got "
+                    "\"gzip\"");
+  EXPECT_EQ(error_for([](json& j) { j["recording"]["compression"] = ""; }),
+            file_ + ": recording.compression must be \"zstd\" or \"lz4\" or \"none\", got \"\"");
+  EXPECT_EQ(error_for([](json& j) { j["recording"]["compression"] = 3; }),
+            file_ + ": recording.compression must be \"zstd\" or \"lz4\" or \"none\", got 3");
+  EXPECT_EQ(error_for([](json& j) { j["recording"]["compresion"] = "lz4"; }),
+            file_ + ": unknown key recording.compresion (expected one of: enabled, directory, "
+                    "rotate_mb, rotate_minutes, min_free_mb, compression)");
+}
+
+TEST_F(ConfigTest, RecordingCompressionIsReadByName) {
+  const std::vector<std::pair<const char*, RecordingCompression>> cases{
+      {"zstd", RecordingCompression::kZstd},
+      {"lz4", RecordingCompression::kLz4},
+      {"none", RecordingCompression::kNone}};
+  for (const auto& [name, expected] : cases) {
+    json j = charlie_json();
+    j["recording"]["compression"] = name;
+    EXPECT_EQ(parse_config(j.dump(), "inline.json").recording.compression, expected) << name;
+  }
 }
 
 TEST_F(ConfigTest, ValidationSectionIsReadAndItsRangesNamed) {

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <regex>
 
@@ -38,6 +40,26 @@ class RecorderTest : public ::testing::Test {
     t.seq(seq);
     t.loop_time_s(0.125 * seq);
     t.heading_rad(0.01 * seq);
+    return t;
+  }
+
+  // Step i of a heading-hold trial at 8 Hz: a slow turn and wave-driven rudder, the rest as
+  // the agent sends it.
+  static msg::Telemetry trial_telemetry(std::uint32_t i) {
+    msg::Telemetry t = telemetry(i);
+    const double s = 0.125 * i;
+    t.stamp_ns(1'765'000'000'000'000'000 + static_cast<std::int64_t>(i) * 125'000'000);
+    t.mode(msg::MODE_HEADING_HOLD);
+    t.estimator(msg::ESTIMATOR_KALMAN);
+    t.reference_rad(0.5);
+    t.heading_rad(0.5 + 0.02 * std::sin(0.01 * s) + 0.01 * std::sin(0.9 * s));
+    t.heading_error_rad(t.reference_rad() - t.heading_rad());
+    t.yaw_rate_rps(0.0002 * std::cos(0.01 * s) + 0.009 * std::cos(0.9 * s));
+    t.rudder_cmd_rad(0.05 * std::sin(0.9 * s + 0.3));
+    t.rudder_max_rad(0.6109);
+    t.compass_age_s(0.05);
+    t.speed_over_ground_mps(-1.0);
+    t.course_over_ground_rad(-1.0);
     return t;
   }
 
@@ -225,42 +247,128 @@ TEST_F(RecorderTest, BelowTheDiskFloorRecordingDoesNotStartOrStops) {
   }
 }
 
+// As if the power went (kill -9, a cut cable) at 60 % of the messages: no summary, no footer,
+// half a record. Every chunk before the cut reads, compressed or not.
 TEST_F(RecorderTest, AFileCutOffStillReadsUpToTheCut) {
-  RecorderOptions o = options();
-  o.chunk_bytes = 2 * 1024;
-  fs::path file;
-  {
+  for (mcap::Compression compression :
+       {mcap::Compression::kNone, mcap::Compression::kZstd, mcap::Compression::kLz4}) {
+    SCOPED_TRACE(std::string(mcap::to_string(compression)));
+    fs::remove_all(dir_);
+    RecorderOptions o = options();
+    o.chunk_bytes = 2 * 1024;
+    o.compression = compression;
+    fs::path file;
+    {
+      Recorder rec(o);
+      for (std::uint32_t i = 0; i < 500; ++i) rec.record(telemetry(i), kT0 + i * 125'000'000ull);
+      rec.close();
+      file = rec.status().files.at(0);
+    }
+    // The schemas (the IDL text per channel) come before the messages and again in the
+    // summary after them: an empty file is both, about half each.
+    const auto size = fs::file_size(file);
+    const auto empty = [&] {
+      RecorderOptions e = o;
+      e.directory = o.directory / "empty";
+      fs::create_directories(e.directory);
+      Recorder rec(e);
+      rec.close();
+      return fs::file_size(rec.status().files.at(0));
+    }();
+    ASSERT_GT(size, empty);
+    {
+      mcap::Reader whole;
+      whole.open(file);
+      ASSERT_GE(whole.chunks().size(), 10u);
+      for (const mcap::ChunkInfo& c : whole.chunks()) {
+        EXPECT_EQ(c.compression,
+                  compression == mcap::Compression::kNone ? "" : mcap::to_string(compression));
+      }
+    }
+    fs::resize_file(file, empty / 2 + (size - empty) * 6 / 10);
+    mcap::Reader r;
+    r.open(file);
+    EXPECT_FALSE(r.used_summary());
+    EXPECT_FALSE(r.warnings().empty());
+    const auto messages = r.read_messages();
+    EXPECT_GT(messages.size(), 200u);
+    EXPECT_LT(messages.size(), 500u);
+    for (std::size_t i = 0; i < messages.size(); ++i) {
+      msg::Telemetry t;
+      ASSERT_TRUE(transport::from_cdr(messages[i].data.data(), messages[i].data.size(), t));
+      EXPECT_EQ(t.seq(), i);  // nothing lost before the cut, nothing invented after it
+      EXPECT_EQ(t, telemetry(static_cast<std::uint32_t>(i)));
+    }
+  }
+}
+
+TEST_F(RecorderTest, ChunksAreZstdByDefaultAndAsAskedOtherwise) {
+  EXPECT_EQ(RecorderOptions{}.compression, mcap::Compression::kZstd);
+  for (mcap::Compression compression :
+       {mcap::Compression::kZstd, mcap::Compression::kLz4, mcap::Compression::kNone}) {
+    SCOPED_TRACE(std::string(mcap::to_string(compression)));
+    fs::remove_all(dir_);
+    RecorderOptions o = options();
+    o.compression = compression;
     Recorder rec(o);
-    for (std::uint32_t i = 0; i < 500; ++i) rec.record(telemetry(i), kT0 + i * 125'000'000ull);
+    for (std::uint32_t i = 0; i < 200; ++i) rec.record(telemetry(i), kT0 + i * 125'000'000ull);
     rec.close();
-    file = rec.status().files.at(0);
+    mcap::Reader reader;
+    reader.open(rec.status().files.at(0));
+    EXPECT_TRUE(reader.used_summary());
+    EXPECT_TRUE(reader.warnings().empty());
+    // 200 messages at 8 Hz; a chunk closes when it spans 1 s of log time, at its 9th message.
+    ASSERT_EQ(reader.chunks().size(), 23u);
+    for (const mcap::ChunkInfo& c : reader.chunks()) {
+      EXPECT_EQ(c.compression,
+                compression == mcap::Compression::kNone ? "" : mcap::to_string(compression));
+    }
+    const std::vector<mcap::Message> messages = reader.read_messages();
+    ASSERT_EQ(messages.size(), 200u);
+    for (std::uint32_t i = 0; i < 200; ++i) {
+      msg::Telemetry t;
+      ASSERT_TRUE(transport::from_cdr(messages[i].data.data(), messages[i].data.size(), t));
+      EXPECT_EQ(t, telemetry(i));
+    }
   }
-  // As if the power went at 60 % of the messages: no summary, no footer, half a record. The
-  // schemas (the IDL text per channel) come before the messages and again in the summary
-  // after them: an empty file is both, about half each.
-  const auto size = fs::file_size(file);
-  const auto empty = [&] {
-    RecorderOptions e = o;
-    e.directory = o.directory / "empty";
-    fs::create_directories(e.directory);
-    Recorder rec(e);
+}
+
+// A quarter of an hour of the agent's telemetry at 8 Hz, as a heading-hold trial fills it
+// (heading, rudder and rates changing every step, the rest steady): what zstd and lz4 save.
+TEST_F(RecorderTest, ZstdShrinksTelemetryThreefoldAndLz4Twofold) {
+  std::map<mcap::Compression, double> message_bytes;
+  for (mcap::Compression compression :
+       {mcap::Compression::kNone, mcap::Compression::kZstd, mcap::Compression::kLz4}) {
+    fs::remove_all(dir_);
+    RecorderOptions o = options();
+    o.compression = compression;
+    o.queue_capacity = 8 * 900;
+    Recorder rec(o);
+    for (std::uint32_t i = 0; i < 8 * 900; ++i) {
+      rec.record(trial_telemetry(i), kT0 + i * 125'000'000ull);
+    }
     rec.close();
-    return fs::file_size(rec.status().files.at(0));
-  }();
-  ASSERT_GT(size, empty);
-  fs::resize_file(file, empty / 2 + (size - empty) * 6 / 10);
-  mcap::Reader r;
-  r.open(file);
-  EXPECT_FALSE(r.used_summary());
-  EXPECT_FALSE(r.warnings().empty());
-  const auto messages = r.read_messages();
-  EXPECT_GT(messages.size(), 200u);
-  EXPECT_LT(messages.size(), 500u);
-  for (std::size_t i = 0; i < messages.size(); ++i) {
-    msg::Telemetry t;
-    ASSERT_TRUE(transport::from_cdr(messages[i].data.data(), messages[i].data.size(), t));
-    EXPECT_EQ(t.seq(), i);  // nothing lost before the cut, nothing invented after it
+    ASSERT_EQ(rec.status().dropped, 0u);
+    const fs::path file = rec.status().files.at(0);
+    mcap::Reader reader;
+    reader.open(file);
+    std::uint64_t stored = 0;
+    for (const mcap::ChunkInfo& c : reader.chunks()) stored += c.length;
+    message_bytes[compression] = static_cast<double>(stored);
+    EXPECT_EQ(reader.statistics().message_count, 8u * 900u);
   }
+  const double zstd_ratio =
+      message_bytes[mcap::Compression::kNone] / message_bytes[mcap::Compression::kZstd];
+  const double lz4_ratio =
+      message_bytes[mcap::Compression::kNone] / message_bytes[mcap::Compression::kLz4];
+  RecordProperty("zstd_ratio", std::to_string(zstd_ratio));
+  RecordProperty("lz4_ratio", std::to_string(lz4_ratio));
+  std::printf("chunks of 15 min: none %.0f B, zstd %.0f B (%.2fx), lz4 %.0f B (%.2fx)\n",
+              message_bytes[mcap::Compression::kNone], message_bytes[mcap::Compression::kZstd],
+              zstd_ratio, message_bytes[mcap::Compression::kLz4], lz4_ratio);
+  EXPECT_GT(zstd_ratio, 3.0);
+  EXPECT_GT(lz4_ratio, 2.0);
+  EXPECT_GT(zstd_ratio, lz4_ratio);
 }
 
 }  // namespace

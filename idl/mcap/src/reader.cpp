@@ -3,8 +3,10 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <new>
 #include <utility>
 
+#include "compression.hpp"
 #include "helmtune/mcap/crc32.hpp"
 #include "helmtune/mcap/mcap.hpp"
 #include "records.hpp"
@@ -24,6 +26,9 @@ struct Block {
   std::uint64_t offset = 0;  // of the record's opcode byte
   std::uint64_t length = 0;  // of the whole record
   bool is_chunk = true;
+  std::string compression;
+  std::uint64_t compressed_size = 0;
+  std::uint64_t uncompressed_size = 0;
 };
 
 // A framed record read from the file.
@@ -220,9 +225,12 @@ struct Reader::State {
     return rec;
   }
 
-  // Spec "Chunk": the uncompressed records of a Chunk record, after checking compression,
-  // size and CRC; nullopt (with a warning) if the Chunk cannot be used.
-  std::optional<std::string_view> chunk_records(std::uint64_t offset, std::string_view content) {
+  // Spec "Chunk": the uncompressed records of a Chunk record (in `storage` if they had to be
+  // decompressed), after checking compression, size and CRC; nullopt (with a warning) if the
+  // Chunk cannot be used.
+  std::optional<std::string_view> chunk_records(std::uint64_t offset, std::string_view content,
+                                                std::string& storage) {
+    const std::string at = "Chunk at offset " + std::to_string(offset);
     try {
       ByteReader r(content);
       r.u64();  // message_start_time
@@ -230,23 +238,42 @@ struct Reader::State {
       const std::uint64_t uncompressed_size = r.u64();
       const std::uint32_t uncompressed_crc = r.u32();
       const std::string_view compression = r.str();
-      const std::string_view records = r.bytes(r.u64());
-      if (!compression.empty()) {
-        warn(offset, "Chunk at offset " + std::to_string(offset) + " uses compression '" +
-                         std::string(compression) + "', which this reader lacks: skipped");
-        return std::nullopt;
-      }
-      if (records.size() != uncompressed_size) {
-        warn(offset, "Chunk at offset " + std::to_string(offset) + " holds " +
-                         std::to_string(records.size()) + " bytes of records but says " +
-                         std::to_string(uncompressed_size) + ": skipped");
+      std::string_view records = r.bytes(r.u64());
+      if (compression.empty()) {
+        if (records.size() != uncompressed_size) {
+          warn(offset, at + " holds " + std::to_string(records.size()) +
+                           " bytes of records but says " + std::to_string(uncompressed_size) +
+                           ": skipped");
+          return std::nullopt;
+        }
+      } else if (compression == "zstd" || compression == "lz4") {
+        if (uncompressed_size > kMaxChunkUncompressedBytes) {
+          warn(offset, at + " says it holds " + std::to_string(uncompressed_size) +
+                           " bytes uncompressed, more than the limit of " +
+                           std::to_string(kMaxChunkUncompressedBytes >> 20) + " MiB: skipped");
+          return std::nullopt;
+        }
+        try {
+          detail::decompress(compression, records, uncompressed_size, storage);
+        } catch (const ParseError& e) {
+          warn(offset, at + " (" + std::string(compression) + "): " + e.what() + ": skipped");
+          return std::nullopt;
+        } catch (const std::bad_alloc&) {
+          warn(offset, at + ": no memory for its " + std::to_string(uncompressed_size) +
+                           " bytes uncompressed: skipped");
+          return std::nullopt;
+        }
+        records = storage;
+      } else {
+        warn(offset, at + " uses unknown compression '" + std::string(compression) +
+                         "' (this reader knows zstd and lz4): skipped");
         return std::nullopt;
       }
       if (uncompressed_crc != 0) {
         const std::uint32_t crc = crc32(records);
         if (crc != uncompressed_crc) {
-          warn(offset, "CRC mismatch in Chunk at offset " + std::to_string(offset) + " (stored 0x" +
-                           hex(uncompressed_crc, 8) + ", computed 0x" + hex(crc, 8) + "): skipped");
+          warn(offset, "CRC mismatch in " + at + " (stored 0x" + hex(uncompressed_crc, 8) +
+                           ", computed 0x" + hex(crc, 8) + "): skipped");
           return std::nullopt;
         }
       }
@@ -407,6 +434,11 @@ struct Reader::State {
               throw ParseError("Chunk at offset " + std::to_string(b.offset) + " of " +
                                std::to_string(chunk_length) + " bytes is outside the data");
             }
+            c.bytes(c.u32());  // message_index_offsets
+            c.u64();           // message_index_length
+            b.compression = c.str();
+            b.compressed_size = c.u64();
+            b.uncompressed_size = c.u64();
             sum_blocks.push_back(b);
             break;
           }
@@ -511,7 +543,7 @@ struct Reader::State {
           case detail::kMessage: {
             const Message m = parse_message(rec->content);
             count_message(stats, m);
-            blocks.push_back(Block{m.log_time, m.log_time, at, rec->length, false});
+            blocks.push_back(Block{m.log_time, m.log_time, at, rec->length, false, {}, 0, 0});
             break;
           }
           case detail::kChunk:
@@ -557,7 +589,8 @@ struct Reader::State {
   }
 
   void scan_chunk(std::uint64_t at, std::uint64_t length, std::string_view content) {
-    const std::optional<std::string_view> records = chunk_records(at, content);
+    std::string storage;
+    const std::optional<std::string_view> records = chunk_records(at, content, storage);
     if (!records) return;
     std::vector<Message> messages;
     std::map<std::uint16_t, Schema> chunk_schemas;
@@ -566,7 +599,14 @@ struct Reader::State {
     for (auto& [id, s] : chunk_schemas) schemas.insert_or_assign(id, std::move(s));
     for (auto& [id, ch] : chunk_channels) channels.insert_or_assign(id, std::move(ch));
     if (messages.empty()) return;
-    Block b{messages.front().log_time, messages.front().log_time, at, length, true};
+    Block b{messages.front().log_time, messages.front().log_time, at, length, true, {}, 0, 0};
+    ByteReader fields(content);
+    fields.u64();  // message_start_time
+    fields.u64();  // message_end_time
+    b.uncompressed_size = fields.u64();
+    fields.u32();  // uncompressed_crc
+    b.compression = fields.str();
+    b.compressed_size = fields.u64();
     for (const Message& m : messages) {
       count_message(stats, m);
       b.start_time = std::min(b.start_time, m.log_time);
@@ -597,7 +637,8 @@ struct Reader::State {
       }
       return out;
     }
-    const std::optional<std::string_view> records = chunk_records(b.offset, rec->content);
+    std::string storage;
+    const std::optional<std::string_view> records = chunk_records(b.offset, rec->content, storage);
     if (records) parse_chunk(b.offset, *records, out, nullptr, nullptr);
     return out;
   }
@@ -676,7 +717,10 @@ std::vector<ChunkInfo> Reader::chunks() const {
   check_open(state_ != nullptr);
   std::vector<ChunkInfo> out;
   for (const Block& b : state_->blocks) {
-    if (b.is_chunk) out.push_back(ChunkInfo{b.offset, b.length, b.start_time, b.end_time});
+    if (b.is_chunk) {
+      out.push_back(ChunkInfo{b.offset, b.length, b.start_time, b.end_time, b.compression,
+                              b.compressed_size, b.uncompressed_size});
+    }
   }
   return out;
 }

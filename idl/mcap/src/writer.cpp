@@ -7,6 +7,7 @@
 #include <limits>
 #include <utility>
 
+#include "compression.hpp"
 #include "helmtune/mcap/crc32.hpp"
 #include "helmtune/mcap/mcap.hpp"
 #include "records.hpp"
@@ -31,7 +32,8 @@ struct ChunkIndexEntry {
   std::uint64_t length = 0;
   std::map<std::uint16_t, std::uint64_t> message_index_offsets;
   std::uint64_t message_index_length = 0;
-  std::uint64_t records_size = 0;
+  std::uint64_t compressed_size = 0;
+  std::uint64_t records_size = 0;  // uncompressed
 };
 
 // Spec "Metadata Index".
@@ -67,8 +69,13 @@ std::string channel_record(const Channel& ch) {
 }  // namespace
 
 struct Writer::State {
+  State(const std::filesystem::path& p, WriterOptions o)
+      : path(p), options(std::move(o)), compressor(options.compression, options.zstd_level) {}
+
   std::filesystem::path path;
   WriterOptions options;
+  detail::Compressor compressor;
+  std::string compressed;  // reused between Chunks
   int fd = -1;
   std::uint64_t offset = 0;
   Crc32 data_crc;  // every byte before Data End, magic and Header included
@@ -122,9 +129,14 @@ struct Writer::State {
     content.u64(chunk_end);
     content.u64(records.size());
     content.u32(crc32(records));
-    content.str("");  // compression: none
-    content.u64(records.size());
-    content.bytes(records);
+    content.str(detail::spec_string(options.compression));
+    std::string_view body = records;
+    if (options.compression != Compression::kNone) {
+      compressor.compress(records, compressed);
+      body = compressed;
+    }
+    content.u64(body.size());
+    content.bytes(body);
     ByteWriter out;
     out.record(detail::kChunk, content.buffer());
 
@@ -133,6 +145,7 @@ struct Writer::State {
     entry.end_time = chunk_end;
     entry.offset = offset;
     entry.length = out.size();
+    entry.compressed_size = body.size();
     entry.records_size = records.size();
     for (auto& [channel_id, index] : chunk_index) {
       std::stable_sort(index.begin(), index.end(),
@@ -185,9 +198,12 @@ Writer& Writer::operator=(Writer&& other) noexcept {
 void Writer::open(const std::filesystem::path& path, WriterOptions options) {
   close();
   if (options.chunk_size == 0) throw std::invalid_argument("mcap::Writer: chunk_size is 0");
-  auto state = std::make_unique<State>();
-  state->path = path;
-  state->options = std::move(options);
+  if (options.compression != Compression::kNone && options.compression != Compression::kZstd &&
+      options.compression != Compression::kLz4) {
+    throw std::invalid_argument("mcap::Writer: unknown compression " +
+                                std::to_string(static_cast<int>(options.compression)));
+  }
+  auto state = std::make_unique<State>(path, std::move(options));  // checks zstd_level
   state->fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (state->fd < 0) state->fail("cannot create");
   ByteWriter header;
@@ -368,8 +384,8 @@ void Writer::close() {
       c.u64(mi_offset);
     }
     c.u64(e.message_index_length);
-    c.str("");
-    c.u64(e.records_size);  // compressed_size
+    c.str(detail::spec_string(s.options.compression));
+    c.u64(e.compressed_size);
     c.u64(e.records_size);  // uncompressed_size
     out.record(detail::kChunkIndex, c.buffer());
   }

@@ -110,6 +110,7 @@ void Recorder::open_file(std::uint64_t time_ns) {
   mcap::WriterOptions w;
   w.chunk_size = options_.chunk_bytes;
   w.flush_interval = options_.flush_interval;
+  w.compression = options_.compression;
   writer_.open(path, w);  // throws naming the path
   channels_.clear();
   sequence_.clear();

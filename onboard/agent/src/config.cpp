@@ -906,7 +906,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   c.dds.security_dir = resolve(c.dds.security_dir, source_name);
   if (top.has("recording")) {
     const Section rec = top.section(
-        "recording", {"enabled", "directory", "rotate_mb", "rotate_minutes", "min_free_mb"});
+        "recording",
+        {"enabled", "directory", "rotate_mb", "rotate_minutes", "min_free_mb", "compression"});
     c.recording.enabled = rec.boolean_or("enabled", c.recording.enabled);
     c.recording.directory = rec.path_or("directory", c.recording.directory);
     c.recording.rotate_mb =
@@ -915,6 +916,11 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
         rec.number_or("rotate_minutes", c.recording.rotate_minutes, open_closed(0.0, 1440.0));
     c.recording.min_free_mb =
         rec.number_or("min_free_mb", c.recording.min_free_mb, closed(0.0, 1e7));
+    c.recording.compression = rec.choice_or<RecordingCompression>(
+        "compression", c.recording.compression,
+        {{"zstd", RecordingCompression::kZstd},
+         {"lz4", RecordingCompression::kLz4},
+         {"none", RecordingCompression::kNone}});
   }
   c.recording.directory = resolve(c.recording.directory, source_name);
   c.source_text = json_text;

@@ -1,9 +1,23 @@
 // Reads an MCAP file with the official @mcap/core library, once with McapIndexedReader (Footer,
 // Summary section, Chunk Indexes) and once with McapStreamReader (every record from the start),
 // and prints one JSON object {indexed: {...}, stream: {...}} for tests/mcap/mcap_test.cpp.
-// Usage: node read_mcap.mjs FILE.mcap   (exit 1 on any error, with the message on stderr)
+// Chunks compressed with zstd or lz4 are decompressed with @foxglove/wasm-zstd and
+// @foxglove/wasm-lz4. With --messages each view also lists every message (topic, sequence,
+// times, data in hex) in the order read.
+// Usage: node read_mcap.mjs [--messages] FILE.mcap   (exit 1 on any error, with the message
+// on stderr)
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
+import decompressLz4 from "@foxglove/wasm-lz4";
+import * as zstd from "@foxglove/wasm-zstd";
 import { open, readFile } from "node:fs/promises";
+
+await zstd.isLoaded;
+await decompressLz4.isLoaded;
+const decompressHandlers = {
+  zstd: (data, size) => zstd.decompress(data, Number(size)),
+  lz4: (data, size) => decompressLz4(data, Number(size)),
+};
+let listMessages = false;
 
 function sortedObject(map) {
   return Object.fromEntries([...map.entries()].sort(([a], [b]) => (a < b ? -1 : a > b ? 1 : 0)));
@@ -36,6 +50,7 @@ class MessageTally {
     this.inLogTimeOrder = true;
     this.last = undefined;
     this.first = undefined;
+    this.messages = [];
   }
   add(topic, message) {
     this.counts[topic] = (this.counts[topic] ?? 0) + 1;
@@ -43,6 +58,15 @@ class MessageTally {
     if (this.last !== undefined && message.logTime < this.last) this.inLogTimeOrder = false;
     if (this.first === undefined) this.first = message.logTime;
     this.last = message.logTime;
+    if (listMessages) {
+      this.messages.push({
+        topic,
+        sequence: message.sequence,
+        log_time: message.logTime.toString(),
+        publish_time: message.publishTime.toString(),
+        data_hex: Buffer.from(message.data).toString("hex"),
+      });
+    }
   }
   toJSON() {
     return {
@@ -51,6 +75,7 @@ class MessageTally {
       in_log_time_order: this.inLogTimeOrder,
       first_log_time: this.first === undefined ? null : this.first.toString(),
       last_log_time: this.last === undefined ? null : this.last.toString(),
+      ...(listMessages ? { messages: this.messages } : {}),
     };
   }
 }
@@ -68,7 +93,7 @@ async function readIndexed(path) {
         return buffer;
       },
     };
-    const reader = await McapIndexedReader.Initialize({ readable });
+    const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
     const tally = new MessageTally();
     for await (const message of reader.readMessages()) {
       tally.add(reader.channelsById.get(message.channelId)?.topic ?? "?", message);
@@ -106,7 +131,7 @@ async function readIndexed(path) {
 }
 
 async function readStream(path) {
-  const reader = new McapStreamReader({ validateCrcs: true });
+  const reader = new McapStreamReader({ validateCrcs: true, decompressHandlers });
   reader.append(await readFile(path));
   let header;
   const schemasById = new Map();
@@ -158,9 +183,14 @@ async function readStream(path) {
   };
 }
 
-const path = process.argv[2];
-if (path === undefined) {
-  process.stderr.write("usage: node read_mcap.mjs FILE.mcap\n");
+const args = process.argv.slice(2);
+if (args[0] === "--messages") {
+  listMessages = true;
+  args.shift();
+}
+const path = args[0];
+if (path === undefined || args.length !== 1) {
+  process.stderr.write("usage: node read_mcap.mjs [--messages] FILE.mcap\n");
   process.exit(64);
 }
 try {

@@ -1,14 +1,18 @@
 // helmtune_mcap: a small MCAP (https://mcap.dev/spec, major version 0) writer and reader.
 //
-// Files written here are uncompressed (Chunk compression ""), chunked, indexed (Message Index
-// records after each Chunk, a Summary section with Schema, Channel, Chunk Index, Metadata
-// Index and Statistics records, a Summary Offset section) and crash-tolerant: Schema and
-// Channel records also go into the Data section before the first Chunk that uses them, every
-// Chunk (with its Message Index records) is written with one write(2) and fsync'ed, so a file
-// cut anywhere is readable up to its last complete Chunk (Reader, ReadMode::kRecover or the
-// automatic fallback of ReadMode::kAuto).
+// Files written here are chunked (each Chunk compressed with zstd by default, lz4 or none),
+// indexed (Message Index records after each Chunk, a Summary section with Schema, Channel,
+// Chunk Index, Metadata Index and Statistics records, a Summary Offset section) and
+// crash-tolerant: Schema and Channel records also go into the Data section before the first
+// Chunk that uses them, every Chunk (with its Message Index records) is written with one
+// write(2) and fsync'ed, so a file cut anywhere is readable up to its last complete Chunk
+// (Reader, ReadMode::kRecover or the automatic fallback of ReadMode::kAuto).
 //
-// Pure C++20 and POSIX (open/write/fsync); no compression library.
+// The reader decompresses zstd and lz4 (frame format) Chunks, checking uncompressed_size and
+// uncompressed_crc; a Chunk that fails a check, claims more than kMaxChunkUncompressedBytes
+// or uses another compression is skipped with a warning naming its offset.
+//
+// C++20 and POSIX (open/write/fsync), libzstd and liblz4.
 #pragma once
 
 #include <chrono>
@@ -90,6 +94,23 @@ struct Statistics {
   std::map<std::uint16_t, std::uint64_t> channel_message_counts;
 };
 
+// Chunk compression. On an hour of 8 Hz telemetry (bench/recording_bench.cpp) zstd makes the
+// file 2.7x smaller for 17 ms more CPU per hour, lz4 2.2x smaller for less CPU than none (fewer
+// bytes to write).
+enum class Compression { kNone, kZstd, kLz4 };
+
+// "none", "zstd", "lz4".
+std::string_view to_string(Compression compression);
+// The inverse of to_string; nullopt for anything else.
+std::optional<Compression> parse_compression(std::string_view name);
+
+// The reader refuses a compressed Chunk that says it holds more than this (a decompression
+// bomb, or a corrupt size).
+inline constexpr std::uint64_t kMaxChunkUncompressedBytes = 256ull << 20;
+
+// Level 3 writes a file 2 % smaller than level 1 for twice the extra CPU (same bench).
+inline constexpr int kDefaultZstdLevel = 1;
+
 // Assign the members you need (GCC 12 warns about designated initializers that leave
 // members out).
 struct WriterOptions {
@@ -101,6 +122,9 @@ struct WriterOptions {
   std::chrono::milliseconds flush_interval{1000};
   // fsync(2) after every Chunk, Metadata and close (off only for tests and benchmarks).
   bool fsync = true;
+  Compression compression = Compression::kZstd;
+  // zstd's level, [ZSTD_minCLevel(), ZSTD_maxCLevel()]; higher is smaller and slower.
+  int zstd_level = kDefaultZstdLevel;
 };
 
 // Writes one MCAP file. Not thread-safe. Methods throw Error on I/O failure (after which the
@@ -142,7 +166,7 @@ class Writer {
 
   // Bytes in the file so far (what a size-based rotation should look at).
   std::uint64_t bytes_written() const;
-  // Bytes of Message records in the open, not yet written Chunk.
+  // Bytes of Message records in the open, not yet written Chunk (before compression).
   std::uint64_t buffered_bytes() const;
 
  private:
@@ -172,6 +196,9 @@ struct ChunkInfo {
   std::uint64_t length = 0;  // of the whole record (Message Index records not included)
   std::uint64_t message_start_time = 0;
   std::uint64_t message_end_time = 0;
+  std::string compression;             // as in the file: "", "zstd", "lz4", ...
+  std::uint64_t compressed_size = 0;   // of the records as stored
+  std::uint64_t uncompressed_size = 0;
 };
 
 class Reader;

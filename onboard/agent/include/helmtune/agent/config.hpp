@@ -130,6 +130,9 @@ struct DdsConfig {
   std::string security_dir;
 };
 
+// How the black box compresses its MCAP chunks ("none", "zstd", "lz4").
+enum class RecordingCompression { kNone, kZstd, kLz4 };
+
 // The black box (idl/recording): every message published and command received.
 struct RecordingConfig {
   bool enabled = true;
@@ -137,6 +140,7 @@ struct RecordingConfig {
   double rotate_mb = 256.0;              // a new file beyond this size
   double rotate_minutes = 60.0;          // or after this long
   double min_free_mb = 512.0;            // stop recording below this free disk space
+  RecordingCompression compression = RecordingCompression::kZstd;
 };
 
 struct AgentConfig {
