@@ -302,8 +302,8 @@ TEST_F(RecorderTest, AFileCutOffStillReadsUpToTheCut) {
   }
 }
 
-TEST_F(RecorderTest, ChunksAreZstdByDefaultAndAsAskedOtherwise) {
-  EXPECT_EQ(RecorderOptions{}.compression, mcap::Compression::kZstd);
+TEST_F(RecorderTest, ChunksAreCompressedAsAskedAndNotByDefault) {
+  EXPECT_EQ(RecorderOptions{}.compression, mcap::Compression::kNone);
   for (mcap::Compression compression :
        {mcap::Compression::kZstd, mcap::Compression::kLz4, mcap::Compression::kNone}) {
     SCOPED_TRACE(std::string(mcap::to_string(compression)));

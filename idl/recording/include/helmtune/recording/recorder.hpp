@@ -1,9 +1,10 @@
 // The black box: every message a program publishes or receives, recorded to MCAP files with
 // the IDL text as schema (encoding omgidl) and the CDR bytes as written on the wire (message
-// encoding cdr), in zstd-compressed chunks by default. Files are named by vehicle, role and
-// UTC start time, rotate at a size or duration, and recording stops with a warning when the
-// disk's free space falls below a floor. The writing happens on a thread of its own: record()
-// only copies the bytes into a bounded queue, so a control loop never waits for the disk.
+// encoding cdr), in chunks compressed as the options say (the agent and the ground station
+// choose zstd). Files are named by vehicle, role and UTC start time, rotate at a size or
+// duration, and recording stops with a warning when the disk's free space falls below a
+// floor. The writing happens on a thread of its own: record() only copies the bytes into a
+// bounded queue, so a control loop never waits for the disk.
 #pragma once
 
 #include <condition_variable>
@@ -35,7 +36,9 @@ struct RecorderOptions {
   mcap::KeyValueMap header;                    // written into every file as metadata "helmtune"
   std::uint64_t chunk_bytes = 64 * 1024;       // an MCAP chunk is closed and flushed at this size
   std::chrono::milliseconds flush_interval{1000};  // or after this long
-  mcap::Compression compression = mcap::Compression::kZstd;  // of each chunk
+  // Of each chunk. None unless asked: a file cut at a fraction of its size then loses that
+  // fraction of its messages, which tests of the log tools rely on.
+  mcap::Compression compression = mcap::Compression::kNone;
 };
 
 struct RecorderStatus {
