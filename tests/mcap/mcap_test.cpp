@@ -859,22 +859,23 @@ TEST_P(McapCompression, UncompressedSizeOneSmallerSkipsTheChunk) {
   });
 }
 
-TEST_P(McapCompression, ADecompressionBombIsRefused) {
-  if (GetParam() == mcap::Compression::kNone) GTEST_SKIP() << "nothing to decompress";
-  const mcap::Compression c = GetParam();
-  expect_middle_chunk_skipped(c, [](std::string& b, std::size_t at) {
-    set_le(b, at + kSizeField, 1ull << 40, 8);  // 1 TiB
-    return chunk_at(at) +
-           " says it holds 1099511627776 bytes uncompressed, more than the limit of 256 MiB: "
-           "skipped";
-  });
-  // The limit itself is allowed: the size is then merely wrong.
-  expect_middle_chunk_skipped(c, [c](std::string& b, std::size_t at) {
-    const std::uint64_t size = le64(b, at + kSizeField);
-    set_le(b, at + kSizeField, mcap::kMaxChunkUncompressedBytes, 8);
-    return chunk_at(at) + " (" + spec_string(c) + "): decompresses to " + std::to_string(size) +
-           " bytes, not the 268435456 of its uncompressed_size: skipped";
-  });
+TEST(McapCompressionCorrupt, ADecompressionBombIsRefused) {
+  for (mcap::Compression c : {mcap::Compression::kZstd, mcap::Compression::kLz4}) {
+    SCOPED_TRACE(spec_string(c));
+    expect_middle_chunk_skipped(c, [](std::string& b, std::size_t at) {
+      set_le(b, at + kSizeField, 1ull << 40, 8);  // 1 TiB
+      return chunk_at(at) +
+             " says it holds 1099511627776 bytes uncompressed, more than the limit of 256 MiB: "
+             "skipped";
+    });
+    // The limit itself is allowed: the size is then merely wrong.
+    expect_middle_chunk_skipped(c, [c](std::string& b, std::size_t at) {
+      const std::uint64_t size = le64(b, at + kSizeField);
+      set_le(b, at + kSizeField, mcap::kMaxChunkUncompressedBytes, 8);
+      return chunk_at(at) + " (" + spec_string(c) + "): decompresses to " + std::to_string(size) +
+             " bytes, not the 268435456 of its uncompressed_size: skipped";
+    });
+  }
 }
 
 TEST_P(McapCompression, GarbageRecordsSkipTheChunk) {
