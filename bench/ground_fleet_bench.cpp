@@ -23,6 +23,7 @@
 #include <ctime>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <numbers>
 #include <regex>
 #include <sstream>
@@ -301,10 +302,19 @@ double process_rss_kib(long pid) {
 // The 16 vehicles' telemetry at 8 Hz (spread over the period), status and identification at
 // 1 Hz, until `stop`.
 void publish_fleet(int domain, const std::atomic<bool>& stop) {
-  const tp::Node node(tp::vehicle_options(domain, "bench-fleet"));
-  tp::Writer<msg::Telemetry> telemetry_w(node);
-  tp::Writer<msg::AgentStatus> status_w(node);
-  tp::Writer<msg::IdentificationStatus> identification_w(node);
+  // One node per vehicle, each in its own partition, as the station takes them.
+  struct Vehicle {
+    explicit Vehicle(const tp::NodeOptions& options)
+        : node(options), telemetry_w(node), status_w(node), identification_w(node) {}
+    tp::Node node;
+    tp::Writer<msg::Telemetry> telemetry_w;
+    tp::Writer<msg::AgentStatus> status_w;
+    tp::Writer<msg::IdentificationStatus> identification_w;
+  };
+  std::vector<std::unique_ptr<Vehicle>> fleet;
+  for (int i = 0; i < kVehicles; ++i) {
+    fleet.push_back(std::make_unique<Vehicle>(tp::vehicle_options(domain, vehicle_id(i))));
+  }
   const auto start = std::chrono::steady_clock::now();
   const auto slot = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(1.0 / (kTelemetryRateHz * kVehicles)));
@@ -315,10 +325,11 @@ void publish_fleet(int domain, const std::atomic<bool>& stop) {
     const auto k = static_cast<std::uint32_t>(n / kVehicles);
     const double t_s = k / kTelemetryRateHz;
     const std::int64_t stamp = mono_ns();
-    telemetry_w.write(telemetry(i, k, t_s, stamp));
+    Vehicle& v = *fleet[static_cast<std::size_t>(i)];
+    v.telemetry_w.write(telemetry(i, k, t_s, stamp));
     if (k % 8 == 0) {
-      status_w.write(status(i, t_s, stamp));
-      if (in_experiment(i)) identification_w.write(identification(i, t_s, stamp));
+      v.status_w.write(status(i, t_s, stamp));
+      if (in_experiment(i)) v.identification_w.write(identification(i, t_s, stamp));
     }
   }
 }

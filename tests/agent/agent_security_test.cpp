@@ -326,6 +326,39 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   }
   EXPECT_EQ(forged_seen, 0);
   EXPECT_GE(real_seen, kHostile / 10 * 9 / 10);  // best effort on loopback: most of 100
+
+  // Another boat, in its own partition, naming this vehicle in its samples: a station takes a
+  // vehicle's messages only from that vehicle's partition (the ground station's check).
+  const tp::Node station_view(secure(tp::station_options(test_domain(), "operator"), "operator"));
+  tp::Reader<msg::Telemetry> checked(
+      station_view, [](const msg::Telemetry& t, const std::optional<std::string>& partition) {
+        return tp::vehicle_refusal(t.vehicle_id(), partition);
+      });
+  const tp::Node other_boat(secure(tp::vehicle_options(test_domain(), "otherboat"), "otherboat"));
+  tp::Writer<msg::Telemetry> posing(other_boat);
+  ASSERT_TRUE(posing.wait_for_matched(1, 20s));
+  ASSERT_TRUE(real.wait_for_matched(2, 20s));
+  for (std::uint32_t i = 0; i < 100; ++i) {
+    msg::Telemetry t;
+    t.vehicle_id(vehicle_);
+    t.seq(i);
+    t.heading_rad(3.0);
+    posing.write(t);
+    t.heading_rad(2.0);
+    real.write(t);
+    std::this_thread::sleep_for(2ms);
+  }
+  int from_vehicle = 0, from_other = 0;
+  const auto until = std::chrono::steady_clock::now() + 3s;
+  while (std::chrono::steady_clock::now() < until && from_vehicle < 90) {
+    checked.wait_for_data(100ms);
+    for (const auto& t : checked.take_all()) (t.heading_rad() == 2.0 ? from_vehicle : from_other)++;
+  }
+  EXPECT_EQ(from_other, 0);
+  EXPECT_GE(from_vehicle, 90);
+  EXPECT_GE(checked.refusals().count, 90U);
+  EXPECT_EQ(checked.refusals().last,
+            "'" + vehicle_ + "' published in partition 'vehicle/otherboat'");
   std::cout << "viewer received " << real_seen << " of " << kHostile / 10
             << " from the vehicle, " << forged_seen << " of " << kHostile << " forged\n";
 }

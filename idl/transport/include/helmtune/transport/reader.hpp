@@ -26,6 +26,21 @@ namespace helmtune::transport {
 //
 // Thread-safe. Movable; a moved-from Reader must not be used. Throws std::runtime_error if
 // the topic or the DataReader cannot be created.
+// Who may have sent a sample: called on the DDS thread with the sample and the partition its
+// writer publishes in (nullopt: a writer discovery has not reported). Returns why the sample
+// is refused, or an empty string to accept it. E.g. the agent's: a command's sender must be
+// the station whose partition ("station/<name>", roles.hpp) it came from, which DDS
+// Security's permissions grant to that station's certificate alone.
+template <typename T>
+using SenderCheck =
+    std::function<std::string(const T& sample, const std::optional<std::string>& writer_partition)>;
+
+// Samples a SenderCheck refused.
+struct SenderRefusals {
+  std::uint64_t count = 0;
+  std::string last;  // the last reason
+};
+
 template <Message T>
 class Reader {
  public:
@@ -36,13 +51,35 @@ class Reader {
       : Reader(node, std::string(MessageTraits<T>::kTopic), MessageTraits<T>::kQos) {}
   Reader(const Node& node, std::string topic, Qos qos,
          std::size_t queue_capacity = kDefaultQueueCapacity)
-      : queue_(std::make_shared<detail::SampleQueue<T>>(queue_capacity)) {
+      : Reader(node, std::move(topic), qos, queue_capacity, SenderCheck<T>{}) {}
+  // With a check of each sample's sender (SenderCheck, below); refused samples are not
+  // queued and are counted in refusals().
+  Reader(const Node& node, SenderCheck<T> check)
+      : Reader(node, std::string(MessageTraits<T>::kTopic), MessageTraits<T>::kQos,
+               kDefaultQueueCapacity, std::move(check)) {}
+  Reader(const Node& node, std::string topic, Qos qos, std::size_t queue_capacity,
+         SenderCheck<T> check)
+      : queue_(std::make_shared<detail::SampleQueue<T>>(queue_capacity)),
+        refusals_(std::make_shared<Refusals>()) {
     auto queue = queue_;  // the sink keeps the queue alive while DDS may still call it
+    auto refusals = refusals_;
+    const bool checked = static_cast<bool>(check);
     core_ = std::make_unique<detail::ReaderCore>(
         node.impl(), MessageTraits<T>::kType, std::move(topic), qos,
-        [queue](void* sample, const detail::SampleMeta& meta) {
-          if (meta.valid) queue->push(std::move(*static_cast<T*>(sample)));
-        });
+        [queue, refusals, check = std::move(check)](void* sample, const detail::SampleMeta& meta) {
+          if (!meta.valid) return;
+          if (check) {
+            std::string why = check(*static_cast<const T*>(sample), meta.writer_partition);
+            if (!why.empty()) {
+              std::lock_guard<std::mutex> lock(refusals->mutex);
+              ++refusals->counts.count;
+              refusals->counts.last = std::move(why);
+              return;
+            }
+          }
+          queue->push(std::move(*static_cast<T*>(sample)));
+        },
+        checked);
   }
 
   // Oldest unread sample, or nullopt. Never blocks.
@@ -65,9 +102,19 @@ class Reader {
 
   const std::string& topic() const { return core_->topic(); }
   Qos qos() const { return core_->qos(); }
+  SenderRefusals refusals() const {
+    std::lock_guard<std::mutex> lock(refusals_->mutex);
+    return refusals_->counts;
+  }
 
  private:
+  struct Refusals {
+    std::mutex mutex;
+    SenderRefusals counts;
+  };
+
   std::shared_ptr<detail::SampleQueue<T>> queue_;
+  std::shared_ptr<Refusals> refusals_;
   std::unique_ptr<detail::ReaderCore> core_;  // destroyed first: stops the sink
 };
 
@@ -75,21 +122,6 @@ class Reader {
 struct FairQueueLimits {
   std::size_t per_instance = 16;   // samples held per instance (per key)
   std::size_t max_instances = 64;  // instances tracked at a time
-};
-
-// Who may have sent a sample: called on the DDS thread with the sample and the partition its
-// writer publishes in (nullopt: a writer discovery has not reported). Returns why the sample
-// is refused, or an empty string to accept it. E.g. the agent's: a command's sender must be
-// the station whose partition ("station/<name>", roles.hpp) it came from, which DDS
-// Security's permissions grant to that station's certificate alone.
-template <typename T>
-using SenderCheck =
-    std::function<std::string(const T& sample, const std::optional<std::string>& writer_partition)>;
-
-// Samples a SenderCheck refused.
-struct SenderRefusals {
-  std::uint64_t count = 0;
-  std::string last;  // the last reason
 };
 
 // FairReader<T>: like Reader<T>, but the samples wait in one bounded FIFO per DDS instance

@@ -44,6 +44,17 @@ inline std::optional<std::string> station_of(std::string_view writer_partition) 
 }
 }  // namespace partition
 
+// A station's check of a vehicle topic's sample: its vehicle_id (the key) must be the
+// vehicle whose partition ("vehicle/<id>") its writer publishes in, which DDS Security grants
+// to that vehicle's certificate alone; so another boat cannot speak for this one. Returns why
+// not, or an empty string.
+inline std::string vehicle_refusal(const std::string& vehicle_id,
+                                   const std::optional<std::string>& writer_partition) {
+  if (!writer_partition) return "'" + vehicle_id + "' from a writer discovery has not reported";
+  if (*writer_partition == partition::vehicle(vehicle_id)) return {};
+  return "'" + vehicle_id + "' published in partition '" + *writer_partition + "'";
+}
+
 // An agent's node: publishes as `vehicle_id`, reads the stations.
 inline void set_vehicle_role(NodeOptions& options, std::string_view vehicle_id) {
   options.publish_partition = partition::vehicle(vehicle_id);
