@@ -435,7 +435,11 @@ TEST_F(GpsdTest, WithTwoDevicesTheFilterKeepsOnlyTheConfiguredOne) {
   ASSERT_TRUE(only_first.connect(&error)) << error;
   ASSERT_TRUE(every_device.connect(&error)) << error;
 
+  // Half a period apart: started together, the two devices' headings would reach gpsd in the
+  // same moment each time, and the newest (the one this client keeps) would always be one of
+  // them.
   Feeder first_feeder(pty_, "HCHDT,123.4,T", 3.0, 77.0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
   Feeder second_feeder(second, "GPHDT,250.0,T", 6.0, 10.0);
   bool first_seen = false;
   bool second_seen = false;
