@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -138,6 +139,15 @@ TEST_F(NetnsExperiment, ApprovalUnderLossThenACutDuringTheNextExperiment) {
   // A ground station on the shore: its heartbeats keep the agent's ground link.
   start_watcher("shore.log", "telemetry,identification,proposal,gains,acks,events", true);
   ASSERT_TRUE(wait_until([this] { return count_lines(shore(), "gains ") >= 1; }, 20.0));
+  // The agent refuses an experiment until the heading is within half the safety band: wait
+  // for the shore to see it settled rather than for a time.
+  ASSERT_TRUE(wait_until(
+      [this] {
+        const std::optional<std::string> err = field(last_line(shore(), "telemetry "), "err");
+        return err && std::fabs(std::stod(*err)) < 5.0;
+      },
+      60.0))
+      << last_line(shore(), "telemetry ");
 
   link_->set_loss(20);
   const ProgramResult experiment = start_experiment({});
@@ -176,8 +186,13 @@ TEST_F(NetnsExperiment, ApprovalUnderLossThenACutDuringTheNextExperiment) {
       },
       15.0))
       << shore();
+  // start_experiment() retries while the agent says the heading has not settled; those
+  // REJECTED answers are the only ones allowed.
   const std::vector<std::string> acks = lines_with(shore(), "ack ");
-  for (const std::string& a : acks) EXPECT_NE(a.find("result=ACCEPTED"), std::string::npos) << a;
+  for (const std::string& a : acks) {
+    if (a.find("let the heading settle first") != std::string::npos) continue;
+    EXPECT_NE(a.find("result=ACCEPTED"), std::string::npos) << a;
+  }
   const ProgramResult status = ctl({"status"}, 30.0);
   ASSERT_EQ(status.status, 0) << status.out << status.err;
   const std::string status_line = last_line(status.out, "status ");
