@@ -155,30 +155,32 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "agent_bench: the agent failed (status %d)\n", status);
     return 1;
   }
-  const double cpu_s = static_cast<double>(usage_agent.ru_utime.tv_sec + usage_agent.ru_stime.tv_sec) +
-                       1e-6 * static_cast<double>(usage_agent.ru_utime.tv_usec + usage_agent.ru_stime.tv_usec);
+  const double cpu_s =
+      static_cast<double>(usage_agent.ru_utime.tv_sec + usage_agent.ru_stime.tv_sec) +
+      1e-6 * static_cast<double>(usage_agent.ru_utime.tv_usec + usage_agent.ru_stime.tv_usec);
   const double wall_s = seconds / speed;
   const std::uint64_t expected = received ? last_seq - first_seq + 1 : 0;
   std::printf("agent over %.0f s of loop time at %gx (%.0f s wall), experiment %s\n", seconds,
               speed, wall_s, experiment_started ? "run" : "NOT started");
-  std::printf("telemetry latency, write to receive: median %.0f us, p90 %.0f us, p99 %.0f us, "
-              "max %.0f us (%llu samples)\n",
-              percentile(latency_us, 0.5), percentile(latency_us, 0.9),
-              percentile(latency_us, 0.99), percentile(latency_us, 1.0),
-              static_cast<unsigned long long>(latency_us.size()));
+  std::printf(
+      "telemetry latency, write to receive: median %.0f us, p90 %.0f us, p99 %.0f us, "
+      "max %.0f us (%llu samples)\n",
+      percentile(latency_us, 0.5), percentile(latency_us, 0.9), percentile(latency_us, 0.99),
+      percentile(latency_us, 1.0), static_cast<unsigned long long>(latency_us.size()));
   std::printf("telemetry received %llu of %llu sent in that span (%.2f %% lost)\n",
               static_cast<unsigned long long>(received), static_cast<unsigned long long>(expected),
-              expected ? 100.0 * static_cast<double>(expected - received) / static_cast<double>(expected)
-                       : 0.0);
+              expected
+                  ? 100.0 * static_cast<double>(expected - received) / static_cast<double>(expected)
+                  : 0.0);
   std::printf("agent CPU %.2f s = %.2f %% of one core; peak resident memory %.1f MiB\n", cpu_s,
               100.0 * cpu_s / wall_s, static_cast<double>(usage_agent.ru_maxrss) / 1024.0);
   if (have_status) {
-    std::printf("agent loop: period mean %.4f s, jitter %.1f us, max %.4f s, overruns %llu, "
-                "CPU per step mean %.1f us, max %.1f us\n",
-                last_status.loop_period_mean_s(), 1e6 * last_status.loop_period_jitter_s(),
-                last_status.loop_period_max_s(),
-                static_cast<unsigned long long>(last_status.overruns()),
-                1e6 * last_status.cpu_per_step_mean_s(), 1e6 * last_status.cpu_per_step_max_s());
+    std::printf(
+        "agent loop: period mean %.4f s, jitter %.1f us, max %.4f s, overruns %llu, "
+        "CPU per step mean %.1f us, max %.1f us\n",
+        last_status.loop_period_mean_s(), 1e6 * last_status.loop_period_jitter_s(),
+        last_status.loop_period_max_s(), static_cast<unsigned long long>(last_status.overruns()),
+        1e6 * last_status.cpu_per_step_mean_s(), 1e6 * last_status.cpu_per_step_max_s());
   }
   return 0;
 }

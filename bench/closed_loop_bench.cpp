@@ -20,8 +20,8 @@ void SimulatedHour(benchmark::State& state, helmtune::EstimatorKind kind) {
     }
     benchmark::DoNotOptimize(trial.autopilot().telemetry().heading_rad);
   }
-  state.counters["sim_s_per_wall_s"] =
-      benchmark::Counter(kHour * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["sim_s_per_wall_s"] = benchmark::Counter(
+      kHour * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["control_steps_per_s"] = benchmark::Counter(
       kHour * 8.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }

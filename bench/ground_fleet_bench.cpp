@@ -140,7 +140,8 @@ msg::AgentEvent agent_event(int i, double t_s, std::int64_t stamp_ns) {
   m.loop_time_s(t_s);
   m.severity(msg::EVENT_INFO);
   m.source("autopilot");
-  m.text("half-period " + std::to_string(static_cast<int>(t_s / 6.0)) + ": 6.0 s, amplitude 17.2 deg");
+  m.text("half-period " + std::to_string(static_cast<int>(t_s / 6.0)) +
+         ": 6.0 s, amplitude 17.2 deg");
   return m;
 }
 
@@ -350,8 +351,8 @@ void StationBinary(benchmark::State& state) {
     const std::string ground = std::string("exec '") + HELMTUNE_GROUND + "' --domain " +
                                std::to_string(domain) + " --sender ground-bench --no-bell " +
                                "2>/dev/null";
-    const bool started = sh(tmux + "new-session -d -s gb -x " + std::to_string(kColumns) +
-                            " -y " + std::to_string(kRows) + " \"" + ground + "\"");
+    const bool started = sh(tmux + "new-session -d -s gb -x " + std::to_string(kColumns) + " -y " +
+                            std::to_string(kRows) + " \"" + ground + "\"");
     const long pid = std::atol(shell_out(tmux + "list-panes -t gb -F '#{pane_pid}'").c_str());
     const long server = std::atol(shell_out(tmux + "display-message -p '#{pid}'").c_str());
     std::this_thread::sleep_for(3s);
@@ -360,7 +361,8 @@ void StationBinary(benchmark::State& state) {
     const auto t0 = std::chrono::steady_clock::now();
     std::this_thread::sleep_for(20s);
     const double cpu1 = process_cpu_s(pid), tmux1 = process_cpu_s(server);
-    const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     rss = process_rss_kib(pid);
     state.SetIterationTime(wall_s);
     // The picker lists every vehicle the station has seen.
@@ -368,8 +370,8 @@ void StationBinary(benchmark::State& state) {
     std::this_thread::sleep_for(500ms);
     const std::string pane = shell_out(tmux + "capture-pane -p -t gb");
     const std::regex row(R"([* ] fleet-\d\d\s+(LINK \w+|NO DATA)\s+\d+\.\ds)");
-    const auto rows = std::distance(std::sregex_iterator(pane.begin(), pane.end(), row),
-                                    std::sregex_iterator());
+    const auto rows =
+        std::distance(std::sregex_iterator(pane.begin(), pane.end(), row), std::sregex_iterator());
     sh(tmux + "kill-server");
     stop = true;
     fleet.join();

@@ -47,8 +47,7 @@ std::vector<Vessel> vessels() {
   using V = helmtune::VesselSimConfig;
   using A = helmtune::AutopilotConfig;
   return {
-      {"charlie", "shipped config: 40 deg/s servo, 2 Hz compass 0.5 deg, waves 0.3",
-       [](V&, A&) {}},
+      {"charlie", "shipped config: 40 deg/s servo, 2 Hz compass 0.5 deg, waves 0.3", [](V&, A&) {}},
       {"ideal", "1000 deg/s servo, 10 Hz compass 0.2 deg, calm",
        [](V& v, A&) {
          v.rudder.rate_rps = deg_to_rad(1000.0);
@@ -176,7 +175,7 @@ struct StepStats {
   Stats omega_ratio, predicted_ratio, predicted_overshoot, ratio, overshoot;
   Stats predicted_rise, rise;  // 10-90 % rise time / G_m's
   int n = 0, failed = 0, in_spec = 0;
-  std::string error;          // the first design error
+  std::string error;               // the first design error
   std::vector<double> t_s, sum_y;  // for the mean response over the seeds
 };
 
@@ -220,8 +219,8 @@ TrueStep true_step(const helmtune::VesselSimConfig& v, const helmtune::Autopilot
     out.t_s.push_back(s.t_s - first.t_s);
     out.y.push_back(s.true_heading_rad + offset);
   }
-  out.metrics =
-      helmtune::step_metrics(out.t_s, helmtune::centred_moving_average(out.y, 17), 0.0, deg_to_rad(30.0));
+  out.metrics = helmtune::step_metrics(out.t_s, helmtune::centred_moving_average(out.y, 17), 0.0,
+                                       deg_to_rad(30.0));
   return out;
 }
 
@@ -254,8 +253,8 @@ void add_step(StepStats& st, bool for_loop, const helmtune::YawModel& model,
       return;
     }
     gains = *g;
-    predicted = helmtune::predict_step(model, gains, a.design, helmtune::EstimatorKind::kKalman,
-                                       setup);
+    predicted =
+        helmtune::predict_step(model, gains, a.design, helmtune::EstimatorKind::kKalman, setup);
   }
   const TrueStep step = true_step(v, a, model, gains);
   const helmtune::StepMetrics& m = step.metrics;
@@ -291,15 +290,15 @@ void print_step_row(const char* model, const char* design, const StepStats& s,
     for (double& x : y) x /= s.n;
     mean = helmtune::step_metrics(s.t_s, y, 0.0, deg_to_rad(30.0));
   }
-  std::printf("| %-12s | %-13s | %3d | %3d | %5.3f | %5.3f | %5.2f | %5.3f | %5.3f | "
-              "%5.3f .. %5.3f | %5.2f | %5.2f .. %5.2f | %5.3f | %3.0f | %5.3f | %5.2f |\n",
-              model, design, s.n, s.failed, s.omega_ratio.median(), s.predicted_ratio.median(),
-              100.0 * s.predicted_overshoot.median(), s.predicted_rise.median(), s.ratio.median(),
-              quantile(s.ratio.v, 0.25), quantile(s.ratio.v, 0.75), 100.0 * s.overshoot.median(),
-              100.0 * quantile(s.overshoot.v, 0.25), 100.0 * quantile(s.overshoot.v, 0.75),
-              s.rise.median(), s.n ? 100.0 * s.in_spec / s.n : NAN,
-              s.n ? mean.first_maximum_s / gm.first_maximum_s : NAN,
-              s.n ? 100.0 * mean.overshoot : NAN);
+  std::printf(
+      "| %-12s | %-13s | %3d | %3d | %5.3f | %5.3f | %5.2f | %5.3f | %5.3f | "
+      "%5.3f .. %5.3f | %5.2f | %5.2f .. %5.2f | %5.3f | %3.0f | %5.3f | %5.2f |\n",
+      model, design, s.n, s.failed, s.omega_ratio.median(), s.predicted_ratio.median(),
+      100.0 * s.predicted_overshoot.median(), s.predicted_rise.median(), s.ratio.median(),
+      quantile(s.ratio.v, 0.25), quantile(s.ratio.v, 0.75), 100.0 * s.overshoot.median(),
+      100.0 * quantile(s.overshoot.v, 0.25), 100.0 * quantile(s.overshoot.v, 0.75), s.rise.median(),
+      s.n ? 100.0 * s.in_spec / s.n : NAN, s.n ? mean.first_maximum_s / gm.first_maximum_s : NAN,
+      s.n ? 100.0 * mean.overshoot : NAN);
 }
 
 void print_row(const char* method, const MethodStats& s, bool intervals) {
@@ -367,15 +366,18 @@ struct ValidationStats {
 
 void print_validation_row(const char* method, const ValidationStats& s) {
   auto pct = [&](int k) { return s.n ? 100.0 * k / s.n : NAN; };
-  std::printf("| %-12s | %3d | %3d | %5.1f | %5.1f | %5.1f | %5.1f | %+5.2f | %+5.2f .. %+5.2f "
-              "| %+5.2f | %+5.2f |\n",
-              method, s.n, s.unmeasured, pct(s.inside), pct(s.out_overshoot), pct(s.out_first_max),
-              pct(s.out_rise), 100.0 * s.overshoot.median(), quantile(s.first_max.v, 0.05),
-              quantile(s.first_max.v, 0.95), s.first_max.median(), s.rise.median());
+  std::printf(
+      "| %-12s | %3d | %3d | %5.1f | %5.1f | %5.1f | %5.1f | %+5.2f | %+5.2f .. %+5.2f "
+      "| %+5.2f | %+5.2f |\n",
+      method, s.n, s.unmeasured, pct(s.inside), pct(s.out_overshoot), pct(s.out_first_max),
+      pct(s.out_rise), 100.0 * s.overshoot.median(), quantile(s.first_max.v, 0.05),
+      quantile(s.first_max.v, 0.95), s.first_max.median(), s.rise.median());
 }
 
 int usage(const char* argv0) {
-  std::fprintf(stderr, "usage: %s [--seeds N] [--vessel NAME] [--list] [--no-steps] [--validation]\n", argv0);
+  std::fprintf(stderr,
+               "usage: %s [--seeds N] [--vessel NAME] [--list] [--no-steps] [--validation]\n",
+               argv0);
   return 2;
 }
 
@@ -405,21 +407,22 @@ int main(int argc, char** argv) {
       return usage(argv[0]);
     }
   }
-  if (!only.empty() && std::none_of(all.begin(), all.end(),
-                                    [&](const Vessel& v) { return v.name == only; })) {
+  if (!only.empty() &&
+      std::none_of(all.begin(), all.end(), [&](const Vessel& v) { return v.name == only; })) {
     std::fprintf(stderr, "helmtune-study: no vessel named '%s' (--list shows them)\n",
                  only.c_str());
     return 2;
   }
 
   const auto t_start = std::chrono::steady_clock::now();
-  std::printf("helmtune-study: %d seeds per vessel. Errors relative to the truth in %%; tau* "
-              "error in %% of the relay torque C.\n"
-              "D(R): the drag k_r + (8/3pi) k_rr R at the oscillation's yaw-rate amplitude R.\n"
-              "Coverage: %% of seeds whose 95 %% interval holds the truth (tau*: the "
-              "configured bias). poor: fits flagged poor. k_r: fits that kept k_r. periods: "
-              "median oscillation periods to convergence.\n\n",
-              seeds);
+  std::printf(
+      "helmtune-study: %d seeds per vessel. Errors relative to the truth in %%; tau* "
+      "error in %% of the relay torque C.\n"
+      "D(R): the drag k_r + (8/3pi) k_rr R at the oscillation's yaw-rate amplitude R.\n"
+      "Coverage: %% of seeds whose 95 %% interval holds the truth (tau*: the "
+      "configured bias). poor: fits flagged poor. k_r: fits that kept k_r. periods: "
+      "median oscillation periods to convergence.\n\n",
+      seeds);
   for (const Vessel& vessel : all) {
     if (!only.empty() && vessel.name != only) continue;
     helmtune::VesselSimConfig v = helmtune::charlie_vessel();
@@ -450,7 +453,8 @@ int main(int argc, char** argv) {
         ++failed;
         continue;
       }
-      const helmtune::IdentificationReport r = helmtune::identify_experiment(e.measurement, e.record);
+      const helmtune::IdentificationReport r =
+          helmtune::identify_experiment(e.measurement, e.record);
       if (!r.paper.ok() || !r.corrected.ok() || !r.refined.ok()) {
         ++failed;
         continue;
@@ -459,7 +463,9 @@ int main(int argc, char** argv) {
       // The drag at the oscillation's yaw-rate amplitude R = omega X: what one relay
       // amplitude determines even when the split between k_r and k_rr is weak.
       const double rate = r.corrected->heading_amplitude_rad * r.corrected->parameters.omega_rps;
-      auto drag_at = [&](double kr, double krr) { return kr + 8.0 / (3.0 * helmtune::kPi) * krr * rate; };
+      auto drag_at = [&](double kr, double krr) {
+        return kr + 8.0 / (3.0 * helmtune::kPi) * krr * rate;
+      };
       const double true_drag_at = drag_at(v.truth.linear_drag, v.truth.quadratic_drag);
       auto add = [&](MethodStats& m, double i, double k, double tau, double kr = 0.0) {
         m.drag_at.add(drag_at(kr, k) / true_drag_at - 1.0);
@@ -474,7 +480,8 @@ int main(int argc, char** argv) {
       add(corrected, cp.inertia, cp.quadratic_drag, cp.bias_torque);
       corrected.periods.add(e.elapsed_s / period);
       const helmtune::RefinedFit& f = *r.refined;
-      add(refined, f.inertia.value, f.quadratic_drag.value, f.bias_torque.value, f.model().linear_drag);
+      add(refined, f.inertia.value, f.quadratic_drag.value, f.bias_torque.value,
+          f.model().linear_drag);
       refined.cover_i += f.inertia.covers(v.truth.inertia);
       refined.cover_k += f.quadratic_drag.covers(v.truth.quadratic_drag);
       refined.cover_tau += f.bias_torque.covers(v.truth.bias_torque);
@@ -482,9 +489,8 @@ int main(int argc, char** argv) {
       refined.kr += f.linear_drag_included;
       refined.periods.add(refined_periods(e, f, cp.model(), period));
       if (validation) {
-        const helmtune::ExperimentTuning t =
-            helmtune::tune_experiment(static_cast<std::uint32_t>(s), e.measurement, e.record,
-                                      tuning_setup);
+        const helmtune::ExperimentTuning t = helmtune::tune_experiment(
+            static_cast<std::uint32_t>(s), e.measurement, e.record, tuning_setup);
         for (int k = 0; k < 3; ++k) {
           const auto m = static_cast<helmtune::ModelMethod>(k);
           if (!t.design(m).available) continue;
@@ -509,8 +515,9 @@ int main(int argc, char** argv) {
                 vessel.name.c_str(), vessel.description.c_str(), v.truth.inertia,
                 v.truth.quadratic_drag, v.truth.linear_drag, 100.0 * v.truth.bias_torque / c,
                 failed ? (", " + std::to_string(failed) + " seeds failed").c_str() : "");
-    std::printf("| method       |   n | I bias |  I sd | k_rr bias | k_rr sd | D(R) bias | D(R) sd "
-                "| tau bias | tau sd | cover I/k/tau %% | poor | k_r | periods |\n");
+    std::printf(
+        "| method       |   n | I bias |  I sd | k_rr bias | k_rr sd | D(R) bias | D(R) sd "
+        "| tau bias | tau sd | cover I/k/tau %% | poor | k_r | periods |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     print_row("DF paper", paper, false);
     print_row("DF corrected", corrected, false);
@@ -518,15 +525,17 @@ int main(int argc, char** argv) {
     std::printf("\n");
     if (validation) {
       const helmtune::ValidationTolerance tol;
-      std::printf("Validation step (30 deg, KF, 60 s) with the gains proposed from each model, "
-                  "judged against its prediction: band over the 95 %% intervals (refined) plus "
-                  "tolerances overshoot +%.0f %%, first max +-%.2f, rise +-%.2f (ratios to "
-                  "G_m), compass smoothed over %.1f s. out: %% of steps outside by that figure; "
-                  "d: measured - predicted (median; first max 5-95 %%). The verdict is overshoot and "
-                  "rise; the first maximum is reported (out fm), not judged.\n\n",
-                  100.0 * tol.overshoot, tol.first_max_ratio, tol.rise_ratio, tol.smoothing_s);
-      std::printf("| model        |   n | n/m | inside %% | out os %% | out fm %% | out rise %% "
-                  "| d os %% | d fm 5..95 %% | d fm | d rise |\n");
+      std::printf(
+          "Validation step (30 deg, KF, 60 s) with the gains proposed from each model, "
+          "judged against its prediction: band over the 95 %% intervals (refined) plus "
+          "tolerances overshoot +%.0f %%, first max +-%.2f, rise +-%.2f (ratios to "
+          "G_m), compass smoothed over %.1f s. out: %% of steps outside by that figure; "
+          "d: measured - predicted (median; first max 5-95 %%). The verdict is overshoot and "
+          "rise; the first maximum is reported (out fm), not judged.\n\n",
+          100.0 * tol.overshoot, tol.first_max_ratio, tol.rise_ratio, tol.smoothing_s);
+      std::printf(
+          "| model        |   n | n/m | inside %% | out os %% | out fm %% | out rise %% "
+          "| d os %% | d fm 5..95 %% | d fm | d rise |\n");
       std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
       print_validation_row("DF paper", validation_stats[0]);
       print_validation_row("DF corrected", validation_stats[1]);
@@ -534,12 +543,14 @@ int main(int argc, char** argv) {
       std::printf("\n");
     }
     if (steps) {
-      std::printf("30 deg step on the true vessel with the proposed gains (KF), against "
-                  "G_m(%.2f rad/s): first maximum %.1f s, overshoot %.2f %%, rise %.1f s\n\n",
-                  a.design.omega_rps, gm.first_maximum_s, 100.0 * gm.overshoot, gm.rise_time_s);
-      std::printf("| model        | design        |   n | err | w_d/w | pred fm | pred os %% "
-                  "| pred rise | fm | fm IQR | os %% | os IQR %% | rise | in spec %% | mean fm "
-                  "| mean os %% |\n");
+      std::printf(
+          "30 deg step on the true vessel with the proposed gains (KF), against "
+          "G_m(%.2f rad/s): first maximum %.1f s, overshoot %.2f %%, rise %.1f s\n\n",
+          a.design.omega_rps, gm.first_maximum_s, 100.0 * gm.overshoot, gm.rise_time_s);
+      std::printf(
+          "| model        | design        |   n | err | w_d/w | pred fm | pred os %% "
+          "| pred rise | fm | fm IQR | os %% | os IQR %% | rise | in spec %% | mean fm "
+          "| mean os %% |\n");
       std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
       const char* names[4] = {"DF paper", "DF corrected", "refined", "truth"};
       for (int k = 0; k < 4; ++k) {
@@ -559,7 +570,8 @@ int main(int argc, char** argv) {
     }
     std::fflush(stdout);
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   std::printf("(%.0f s)\n", wall);
   return 0;
 }

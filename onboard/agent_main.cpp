@@ -9,16 +9,15 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <cstring>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <ctime>
 #include <memory>
 #include <optional>
 #include <string>
 
 #include "dds_adapter.hpp"
-#include "service_notify.hpp"
 #include "helmtune/agent/command_gate.hpp"
 #include "helmtune/agent/config.hpp"
 #include "helmtune/agent/gains_store.hpp"
@@ -29,6 +28,7 @@
 #include "helmtune/transport/network_options.hpp"
 #include "helmtune/transport/transport.hpp"
 #include "helmtune/version.hpp"
+#include "service_notify.hpp"
 
 namespace {
 
@@ -243,23 +243,23 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   std::optional<tp::FairReader<helmtune::msg::Command>> command_r;
   std::optional<tp::FairReader<helmtune::msg::Heartbeat>> heartbeat_r;
   std::uint64_t commands_dropped = 0;   // the reader's count at the last step
-  std::uint64_t drops_unreported = 0;  // dropped since the last warning
+  std::uint64_t drops_unreported = 0;   // dropped since the last warning
   std::uint64_t refusals_reported = 0;  // commands and heartbeats refused, warned of
   std::uint32_t seq = 0;
   std::uint32_t experiment_recorded = 0;  // the last experiment whose record is in the black box
   double loop_t = 0.0;
   std::string failure;  // why the loop ended early, if it did
   std::string standing_warning;
-  std::optional<ag::GroundTrack> track;         // the vehicle's GPS, fresh, this step
-  std::optional<double> rudder_measured_rad;    // the rudder sensor's, this step
-  std::string rudder_error;          // the last failed rudder command, reported once
+  std::optional<ag::GroundTrack> track;       // the vehicle's GPS, fresh, this step
+  std::optional<double> rudder_measured_rad;  // the rudder sensor's, this step
+  std::string rudder_error;                   // the last failed rudder command, reported once
   // Approvals are written on a worker thread; its result comes back into a later step.
   // Declared before the loop's scope so that a stop can wait for a save in flight.
   std::optional<ag::AsyncGainsSaver> saver;
   std::uint64_t save_ticket = 0;
   // Converged experiments are identified (refined fit, designs) on another worker thread.
   ag::TuningWorker tuner;
-  ag::ServiceNotifier service;  // systemd: READY, WATCHDOG, STATUS, STOPPING
+  ag::ServiceNotifier service;                 // systemd: READY, WATCHDOG, STATUS, STOPPING
   std::optional<ag::TuningJob> tuning_queued;  // waits while an interim look runs
 
   // Publishes and records: the recording holds exactly the CDR that went out.
@@ -275,18 +275,17 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   };
   // The downlink's telemetry stride (config telemetry_rate_hz); seq numbers every step.
   const std::uint64_t telemetry_stride = std::max<std::uint64_t>(
-      1, static_cast<std::uint64_t>(std::llround(config.control_rate_hz /
-                                                 (config.telemetry_rate_hz > 0.0
-                                                      ? config.telemetry_rate_hz
-                                                      : config.control_rate_hz))));
+      1, static_cast<std::uint64_t>(std::llround(
+             config.control_rate_hz / (config.telemetry_rate_hz > 0.0 ? config.telemetry_rate_hz
+                                                                      : config.control_rate_hz))));
   // What a step gave out, except the rudder: published, recorded, logged.
   auto publish_step = [&](const ag::StepOutput& out) {
     const helmtune::Autopilot& ap = sup->autopilot();
     for (const ag::CommandReply& r : out.replies) {
       publish(ack_w, ag::to_msg(r, vid, mono_ns()));
-      log_line(ap.telemetry().time_s,
-               std::string(to_string(r.kind)) + " from " + r.sender + ": " +
-                   to_string(r.result) + (r.reason.empty() ? "" : ": " + r.reason));
+      log_line(ap.telemetry().time_s, std::string(to_string(r.kind)) + " from " + r.sender + ": " +
+                                          to_string(r.result) +
+                                          (r.reason.empty() ? "" : ": " + r.reason));
     }
     for (const ag::SupervisorEvent& e : out.events) report(e);
     helmtune::msg::Telemetry tm = ag::to_msg(ap, vid, mono_ns(), seq++);
@@ -301,8 +300,8 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     // Every step's telemetry goes to the black box; the link gets every stride-th, and each
     // step that answered a command or had an event, so the station sees changes at once.
     if (recorder) recorder->record(tm, unix_ns());
-    if (telemetry_w && (tm.seq() % telemetry_stride == 0 || !out.replies.empty() ||
-                        !out.events.empty())) {
+    if (telemetry_w &&
+        (tm.seq() % telemetry_stride == 0 || !out.replies.empty() || !out.events.empty())) {
       telemetry_w->write(tm);
     }
     if (out.identification_progressed) {
@@ -313,8 +312,8 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         try {
           recorder->record(ag::experiment_msg(ap, vid, mono_ns()), unix_ns());
         } catch (const std::exception& e) {
-          log_line(ap.telemetry().time_s, std::string("warning: experiment not recorded: ") +
-                                              e.what());
+          log_line(ap.telemetry().time_s,
+                   std::string("warning: experiment not recorded: ") + e.what());
         }
       }
     }
@@ -359,9 +358,15 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                        tp::SecurityRole::Vehicle, vid, "helmtune-agent");
     }
     switch (config.dds.transport) {
-      case ag::DdsTransport::kLocal: node_options.transport = tp::Transport::Local; break;
-      case ag::DdsTransport::kNetwork: node_options.transport = tp::Transport::Network; break;
-      case ag::DdsTransport::kUdp: node_options.transport = tp::Transport::Udp; break;
+      case ag::DdsTransport::kLocal:
+        node_options.transport = tp::Transport::Local;
+        break;
+      case ag::DdsTransport::kNetwork:
+        node_options.transport = tp::Transport::Network;
+        break;
+      case ag::DdsTransport::kUdp:
+        node_options.transport = tp::Transport::Udp;
+        break;
     }
     node.emplace(node_options);
     telemetry_w.emplace(*node);
@@ -421,8 +426,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                       (restored ? ", restored proposal " + std::to_string(restored->proposal_id) +
                                       " gains"
                                 : ", configured gains") +
-                      ", " + vehicle->describe() + " at " + format_speed(speed) +
-                      "x real time");
+                      ", " + vehicle->describe() + " at " + format_speed(speed) + "x real time");
     log_line(0.0, "dds: " + tp::to_string(node->summary()));
     service.ready("vehicle " + vid + " on DDS domain " + std::to_string(node->domain_id()));
     if (service.watchdog_enabled()) {
@@ -548,9 +552,8 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         s.cpu_per_step_mean_s(stats.n ? stats.cpu_sum / static_cast<double>(stats.n) : 0.0);
         s.cpu_per_step_max_s(stats.cpu_max);
         s.compass_healthy(ap.compass_healthy());
-        s.compass_age_s(std::isfinite(ap.telemetry().compass_age_s)
-                            ? ap.telemetry().compass_age_s
-                            : -1.0);
+        s.compass_age_s(std::isfinite(ap.telemetry().compass_age_s) ? ap.telemetry().compass_age_s
+                                                                    : -1.0);
         s.simulated(vehicle->simulated());
         s.speed_factor(speed);
         if (recorder) {

@@ -1,6 +1,5 @@
 #include "dds_adapter.hpp"
 
-
 #include <algorithm>
 #include <cmath>
 
@@ -15,13 +14,16 @@ bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
     return false;
   }
   const auto est = static_cast<std::uint32_t>(in.estimator());
-  if (in.kind() == msg::CMD_SET_ESTIMATOR && est > static_cast<std::uint32_t>(msg::ESTIMATOR_KALMAN)) {
+  if (in.kind() == msg::CMD_SET_ESTIMATOR &&
+      est > static_cast<std::uint32_t>(msg::ESTIMATOR_KALMAN)) {
     error = "unknown estimator " + std::to_string(est) + " (EB or KF)";
     return false;
   }
   const auto method = static_cast<std::uint32_t>(in.model_method());
-  if (in.kind() == msg::CMD_CHOOSE_MODEL && method > static_cast<std::uint32_t>(msg::METHOD_REFINED)) {
-    error = "unknown model method " + std::to_string(method) + " (paper DF, corrected DF or refined)";
+  if (in.kind() == msg::CMD_CHOOSE_MODEL &&
+      method > static_cast<std::uint32_t>(msg::METHOD_REFINED)) {
+    error =
+        "unknown model method " + std::to_string(method) + " (paper DF, corrected DF or refined)";
     return false;
   }
   if (in.sender().empty()) {
@@ -69,9 +71,15 @@ msg::CommandAck to_msg(const CommandReply& r, const std::string& vehicle_id,
   a.command_id(r.command_id);
   a.kind(static_cast<msg::CommandKind>(static_cast<std::uint32_t>(r.kind)));
   switch (r.result) {
-    case CommandResult::kAccepted: a.result(msg::RESULT_ACCEPTED); break;
-    case CommandResult::kRejected: a.result(msg::RESULT_REJECTED); break;
-    case CommandResult::kExpired: a.result(msg::RESULT_EXPIRED); break;
+    case CommandResult::kAccepted:
+      a.result(msg::RESULT_ACCEPTED);
+      break;
+    case CommandResult::kRejected:
+      a.result(msg::RESULT_REJECTED);
+      break;
+    case CommandResult::kExpired:
+      a.result(msg::RESULT_EXPIRED);
+      break;
   }
   a.reason(r.reason);
   a.stamp_ns(stamp_ns);
@@ -101,9 +109,15 @@ msg::AgentEvent to_msg(const SupervisorEvent& e, const std::string& vehicle_id,
   m.stamp_ns(stamp_ns);
   m.loop_time_s(e.time_s);
   switch (e.severity) {
-    case AutopilotEvent::Severity::kInfo: m.severity(msg::EVENT_INFO); break;
-    case AutopilotEvent::Severity::kWarning: m.severity(msg::EVENT_WARNING); break;
-    case AutopilotEvent::Severity::kError: m.severity(msg::EVENT_ERROR); break;
+    case AutopilotEvent::Severity::kInfo:
+      m.severity(msg::EVENT_INFO);
+      break;
+    case AutopilotEvent::Severity::kWarning:
+      m.severity(msg::EVENT_WARNING);
+      break;
+    case AutopilotEvent::Severity::kError:
+      m.severity(msg::EVENT_ERROR);
+      break;
   }
   m.source(e.source);
   m.text(e.text);
@@ -114,20 +128,28 @@ namespace {
 
 msg::Mode mode_msg(Mode m) {
   switch (m) {
-    case Mode::kIdle: return msg::MODE_IDLE;
-    case Mode::kManual: return msg::MODE_MANUAL;
-    case Mode::kHeadingHold: return msg::MODE_HEADING_HOLD;
-    case Mode::kSelfOscillation: return msg::MODE_SELF_OSCILLATION;
-    case Mode::kFailsafe: return msg::MODE_FAILSAFE;
+    case Mode::kIdle:
+      return msg::MODE_IDLE;
+    case Mode::kManual:
+      return msg::MODE_MANUAL;
+    case Mode::kHeadingHold:
+      return msg::MODE_HEADING_HOLD;
+    case Mode::kSelfOscillation:
+      return msg::MODE_SELF_OSCILLATION;
+    case Mode::kFailsafe:
+      return msg::MODE_FAILSAFE;
   }
   return msg::MODE_IDLE;
 }
 
 msg::IdentificationPhase phase_msg(const MonitorProgress& p) {
   switch (p.phase) {
-    case MonitorPhase::kIdle: return msg::PHASE_NOT_STARTED;
-    case MonitorPhase::kCollecting: return msg::PHASE_COLLECTING;
-    case MonitorPhase::kConverged: return msg::PHASE_IDENTIFIED;
+    case MonitorPhase::kIdle:
+      return msg::PHASE_NOT_STARTED;
+    case MonitorPhase::kCollecting:
+      return msg::PHASE_COLLECTING;
+    case MonitorPhase::kConverged:
+      return msg::PHASE_IDENTIFIED;
     case MonitorPhase::kFailed:
       return p.failure == MonitorFailure::kAborted ? msg::PHASE_ABORTED : msg::PHASE_FAILED;
   }
@@ -271,11 +293,21 @@ msg::StepValidation validation_msg(const std::optional<ValidationRecord>& v) {
   }
   m.validation_id(v->validation_id);
   switch (v->state) {
-    case ValidationState::kRunning: m.state(msg::VALIDATION_RUNNING); break;
-    case ValidationState::kInside: m.state(msg::VALIDATION_INSIDE); break;
-    case ValidationState::kOutside: m.state(msg::VALIDATION_OUTSIDE); break;
-    case ValidationState::kAborted: m.state(msg::VALIDATION_ABORTED); break;
-    case ValidationState::kUnmeasured: m.state(msg::VALIDATION_UNMEASURED); break;
+    case ValidationState::kRunning:
+      m.state(msg::VALIDATION_RUNNING);
+      break;
+    case ValidationState::kInside:
+      m.state(msg::VALIDATION_INSIDE);
+      break;
+    case ValidationState::kOutside:
+      m.state(msg::VALIDATION_OUTSIDE);
+      break;
+    case ValidationState::kAborted:
+      m.state(msg::VALIDATION_ABORTED);
+      break;
+    case ValidationState::kUnmeasured:
+      m.state(msg::VALIDATION_UNMEASURED);
+      break;
   }
   m.estimator(v->estimator == EstimatorKind::kKalman ? msg::ESTIMATOR_KALMAN
                                                      : msg::ESTIMATOR_EULER_BACKWARD);
@@ -335,10 +367,18 @@ msg::GainsProposal to_msg(const ProposalRecord& r, const std::string& vehicle_id
   m.predicted_settling_s(now.metrics.settling_time_s);
   switch (r.state) {
     case ProposalState::kPending:
-    case ProposalState::kApproving: m.state(msg::PROPOSAL_PENDING); break;
-    case ProposalState::kApproved: m.state(msg::PROPOSAL_APPROVED); break;
-    case ProposalState::kRejected: m.state(msg::PROPOSAL_REJECTED); break;
-    case ProposalState::kSuperseded: m.state(msg::PROPOSAL_SUPERSEDED); break;
+    case ProposalState::kApproving:
+      m.state(msg::PROPOSAL_PENDING);
+      break;
+    case ProposalState::kApproved:
+      m.state(msg::PROPOSAL_APPROVED);
+      break;
+    case ProposalState::kRejected:
+      m.state(msg::PROPOSAL_REJECTED);
+      break;
+    case ProposalState::kSuperseded:
+      m.state(msg::PROPOSAL_SUPERSEDED);
+      break;
   }
   m.stamp_ns(stamp_ns);
   m.paper_df(model_msg(t.candidate(ModelMethod::kPaperDf), t.design(ModelMethod::kPaperDf)));
@@ -439,8 +479,8 @@ msg::ExperimentData experiment_msg(const Autopilot& ap, const std::string& vehic
     d.compass_stamp_s().push_back(rec.compass()[i].stamp_s);
     d.compass_heading_rad().push_back(rec.compass()[i].heading_rad);
   }
-  for (auto* v : {&d.step_time_s(), &d.step_command_rad(), &d.step_applied_rad(),
-                  &d.step_propeller_n2()}) {
+  for (auto* v :
+       {&d.step_time_s(), &d.step_command_rad(), &d.step_applied_rad(), &d.step_propeller_n2()}) {
     v->reserve(ns);
   }
   d.step_applied_reported().reserve(ns);
@@ -461,8 +501,7 @@ std::string sender_refusal(const std::string& sender,
   if (!writer_partition) return "from " + name + " by a writer discovery has not reported";
   const std::optional<std::string> station = transport::partition::station_of(*writer_partition);
   if (!station) {
-    return "from " + name + " published in partition '" + *writer_partition +
-           "', not a station's";
+    return "from " + name + " published in partition '" + *writer_partition + "', not a station's";
   }
   if (*station != sender) return "sent as " + name + " by station '" + *station + "'";
   return {};

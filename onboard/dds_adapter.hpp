@@ -46,8 +46,7 @@ msg::GainsProposal to_msg(const ProposalRecord& p, const std::string& vehicle_id
 msg::ActiveGains to_msg(const ActiveGainsRecord& a, const std::string& vehicle_id,
                         std::int64_t since_ns, const std::optional<ValidationRecord>& validation);
 msg::GainsSet to_msg(const HeadingGains& g);
-msg::AgentLimits to_msg(const AgentLimits& l, const std::string& vehicle_id,
-                        std::int64_t stamp_ns);
+msg::AgentLimits to_msg(const AgentLimits& l, const std::string& vehicle_id, std::int64_t stamp_ns);
 
 // True once the last experiment has ended (converged, failed or aborted).
 bool experiment_ended(const Autopilot& ap);

@@ -21,9 +21,7 @@ void ServiceNotifier::step(double now_s) {
   sd_notify(0, "WATCHDOG=1");
 }
 
-void ServiceNotifier::status(const std::string& text) {
-  sd_notify(0, ("STATUS=" + text).c_str());
-}
+void ServiceNotifier::status(const std::string& text) { sd_notify(0, ("STATUS=" + text).c_str()); }
 
 void ServiceNotifier::stopping(const std::string& status) {
   sd_notify(0, ("STOPPING=1\nSTATUS=" + status).c_str());

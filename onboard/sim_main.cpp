@@ -99,13 +99,13 @@ class ConfigReader {
     return node->get<double>();
   }
   // The same, required to lie in [lo, hi] (lo excluded when `lo_open`).
-  double number_in(const std::string& dotted, bool required, double fallback, double lo,
-                   double hi, bool lo_open = false) const {
+  double number_in(const std::string& dotted, bool required, double fallback, double lo, double hi,
+                   bool lo_open = false) const {
     const double v = number(dotted, required, fallback);
     if (!(lo_open ? v > lo : v >= lo) || !(v <= hi)) {
       std::ostringstream msg;
-      msg << "config " << path_ << ": " << dotted << " must be in " << (lo_open ? "(" : "[")
-          << lo << ", " << hi << "], got " << v;
+      msg << "config " << path_ << ": " << dotted << " must be in " << (lo_open ? "(" : "[") << lo
+          << ", " << hi << "], got " << v;
       throw std::runtime_error(msg.str());
     }
     return v;
@@ -156,10 +156,10 @@ void load_config(const std::string& path, helmtune::VesselSimConfig& v,
   a.compass_delay_s = v.compass.delay_s;
   a.compass_rate_hz = v.compass.rate_hz;  // the expected oscillation (refusals, no-switch check)
   a.compass_noise_std_rad = std::max(v.compass.noise_std_rad, deg_to_rad(0.05));
-  a.experiment.relay_rudder_rad =
-      deg_to_rad(c.number("experiment.relay_deg", false, rad_to_deg(a.experiment.relay_rudder_rad)));
-  a.experiment.hysteresis_rad =
-      deg_to_rad(c.number("experiment.hysteresis_deg", false, rad_to_deg(a.experiment.hysteresis_rad)));
+  a.experiment.relay_rudder_rad = deg_to_rad(
+      c.number("experiment.relay_deg", false, rad_to_deg(a.experiment.relay_rudder_rad)));
+  a.experiment.hysteresis_rad = deg_to_rad(
+      c.number("experiment.hysteresis_deg", false, rad_to_deg(a.experiment.hysteresis_rad)));
   if (c.has("prior_model")) {
     a.prior_model.inertia = c.number("prior_model.inertia_v_rad_s2", true);
     a.prior_model.quadratic_drag = c.number("prior_model.quadratic_drag_v_rad_s2", true);
@@ -180,10 +180,11 @@ void print_report(const helmtune::IdentificationReport& r, const helmtune::YawMo
                   double relay_torque) {
   auto pct = [](double est, double ref) { return ref != 0.0 ? 100.0 * (est / ref - 1.0) : 0.0; };
   auto line = [&](const char* name, double i, double k, double kr, double tau) {
-    std::printf("  %-13s I_r=%7.1f (%+6.1f%%)  k_rr=%7.1f (%+6.1f%%)  k_r=%6.1f  tau*=%6.3f "
-                "(%+.2f%% of C)\n",
-                name, i, pct(i, truth.inertia), k, pct(k, truth.quadratic_drag), kr, tau,
-                100.0 * (tau - truth.bias_torque) / relay_torque);
+    std::printf(
+        "  %-13s I_r=%7.1f (%+6.1f%%)  k_rr=%7.1f (%+6.1f%%)  k_r=%6.1f  tau*=%6.3f "
+        "(%+.2f%% of C)\n",
+        name, i, pct(i, truth.inertia), k, pct(k, truth.quadratic_drag), kr, tau,
+        100.0 * (tau - truth.bias_torque) / relay_torque);
   };
   std::printf("identification of the recorded experiment (errors against the simulated truth):\n");
   if (r.paper.ok()) {
@@ -202,17 +203,18 @@ void print_report(const helmtune::IdentificationReport& r, const helmtune::YawMo
   const helmtune::RefinedFit& f = *r.refined;
   const helmtune::YawModel m = f.model();
   line("refined", m.inertia, m.quadratic_drag, m.linear_drag, m.bias_torque);
-  std::printf("  refined 95%%: I_r [%.1f, %.1f]  k_rr [%.1f, %.1f]  tau* [%.3f, %.3f]; k_r %s "
-              "(tested: [%.1f, %.1f], SSR -%.1f%%)\n",
-              f.inertia.lower95, f.inertia.upper95, f.quadratic_drag.lower95,
-              f.quadratic_drag.upper95, f.bias_torque.lower95, f.bias_torque.upper95,
-              f.linear_drag_included ? "kept" : "left out", f.linear_drag.lower95,
-              f.linear_drag.upper95, 100.0 * f.linear_drag_ssr_drop);
-  std::printf("  fit: %d samples, rms %.2f deg, NRMSE %.3f, Ljung-Box Q %.0f (5%% limit %.0f), "
-              "%d iterations%s%s\n",
-              f.quality.samples, rad_to_deg(f.quality.rms_residual_rad), f.quality.nrmse,
-              f.quality.ljung_box_q, f.quality.ljung_box_critical, f.iterations,
-              f.poor ? "; POOR: " : "", f.poor ? f.warning.c_str() : "");
+  std::printf(
+      "  refined 95%%: I_r [%.1f, %.1f]  k_rr [%.1f, %.1f]  tau* [%.3f, %.3f]; k_r %s "
+      "(tested: [%.1f, %.1f], SSR -%.1f%%)\n",
+      f.inertia.lower95, f.inertia.upper95, f.quadratic_drag.lower95, f.quadratic_drag.upper95,
+      f.bias_torque.lower95, f.bias_torque.upper95, f.linear_drag_included ? "kept" : "left out",
+      f.linear_drag.lower95, f.linear_drag.upper95, 100.0 * f.linear_drag_ssr_drop);
+  std::printf(
+      "  fit: %d samples, rms %.2f deg, NRMSE %.3f, Ljung-Box Q %.0f (5%% limit %.0f), "
+      "%d iterations%s%s\n",
+      f.quality.samples, rad_to_deg(f.quality.rms_residual_rad), f.quality.nrmse,
+      f.quality.ljung_box_q, f.quality.ljung_box_critical, f.iterations, f.poor ? "; POOR: " : "",
+      f.poor ? f.warning.c_str() : "");
 }
 
 }  // namespace
@@ -252,13 +254,14 @@ int main(int argc, char** argv) {
   try {
     helmtune::SimulatedTrial trial(vessel, config);
     auto& ap = trial.autopilot();
-    std::printf("helmtune simulated trial (vessel: I_r=%.1f, k_rr=%.1f, k_r=%.1f, bias %.0f%% "
-                "of relay torque, servo %.0f deg/s, compass %.1f Hz delay %.2f s, seed %llu)\n",
-                vessel.truth.inertia, vessel.truth.quadratic_drag, vessel.truth.linear_drag,
-                100.0 * vessel.truth.bias_torque /
-                    (vessel.propeller_n2 * config.experiment.relay_rudder_rad),
-                rad_to_deg(vessel.rudder.rate_rps), vessel.compass.rate_hz, vessel.compass.delay_s,
-                static_cast<unsigned long long>(vessel.seed));
+    std::printf(
+        "helmtune simulated trial (vessel: I_r=%.1f, k_rr=%.1f, k_r=%.1f, bias %.0f%% "
+        "of relay torque, servo %.0f deg/s, compass %.1f Hz delay %.2f s, seed %llu)\n",
+        vessel.truth.inertia, vessel.truth.quadratic_drag, vessel.truth.linear_drag,
+        100.0 * vessel.truth.bias_torque /
+            (vessel.propeller_n2 * config.experiment.relay_rudder_rad),
+        rad_to_deg(vessel.rudder.rate_rps), vessel.compass.rate_hz, vessel.compass.delay_s,
+        static_cast<unsigned long long>(vessel.seed));
 
     trial.run_for(1.0);
     ap.set_heading(deg_to_rad(90.0));
@@ -278,11 +281,11 @@ int main(int argc, char** argv) {
           const auto& p = ap.experiment_progress();
           if (ap.experiment_progressed() && p.half_periods != last) {
             last = p.half_periods;
-            std::printf("  t=%6.1f s half-period %2d  window %d/%d  spreads: amplitude %4.1f%% "
-                        "period %4.1f%% x_a* %4.1f%% (threshold %.0f%%)\n",
-                        p.elapsed_s, p.half_periods, p.collected, p.required,
-                        100 * p.spread_amplitude, 100 * p.spread_period,
-                        100 * p.spread_hysteresis, 100 * p.threshold);
+            std::printf(
+                "  t=%6.1f s half-period %2d  window %d/%d  spreads: amplitude %4.1f%% "
+                "period %4.1f%% x_a* %4.1f%% (threshold %.0f%%)\n",
+                p.elapsed_s, p.half_periods, p.collected, p.required, 100 * p.spread_amplitude,
+                100 * p.spread_period, 100 * p.spread_hysteresis, 100 * p.threshold);
           }
           return ap.mode() != helmtune::Mode::kSelfOscillation;
         },
@@ -296,22 +299,23 @@ int main(int argc, char** argv) {
     const auto& m = proposal->measurement;
     const auto& id = proposal->identified;
     std::printf("measured: X_m=%.2f deg X_0=%.2f deg x_a*=%.2f deg T_H=%.2f s T_L=%.2f s\n",
-                rad_to_deg(m.amplitude_rad), rad_to_deg(m.offset_rad),
-                rad_to_deg(m.hysteresis_rad), m.time_high_s, m.time_low_s);
-    std::printf("identified: I_r=%.1f (truth %.1f, %+.1f%%)  k_rr=%.1f (truth %.1f, %+.1f%%)  "
-                "tau*=%.3f (truth %.3f)  k_r=%.1f\n",
-                id.inertia, vessel.truth.inertia,
-                100 * (id.inertia / vessel.truth.inertia - 1), id.quadratic_drag,
-                vessel.truth.quadratic_drag,
-                100 * (id.quadratic_drag / vessel.truth.quadratic_drag - 1), id.bias_torque,
-                vessel.truth.bias_torque, id.linear_drag);
+                rad_to_deg(m.amplitude_rad), rad_to_deg(m.offset_rad), rad_to_deg(m.hysteresis_rad),
+                m.time_high_s, m.time_low_s);
+    std::printf(
+        "identified: I_r=%.1f (truth %.1f, %+.1f%%)  k_rr=%.1f (truth %.1f, %+.1f%%)  "
+        "tau*=%.3f (truth %.3f)  k_r=%.1f\n",
+        id.inertia, vessel.truth.inertia, 100 * (id.inertia / vessel.truth.inertia - 1),
+        id.quadratic_drag, vessel.truth.quadratic_drag,
+        100 * (id.quadratic_drag / vessel.truth.quadratic_drag - 1), id.bias_torque,
+        vessel.truth.bias_torque, id.linear_drag);
     print_report(helmtune::identify_experiment(m, ap.experiment_record()), vessel.truth,
                  m.relay_torque);
     const auto& g = proposal->gains;
-    std::printf("proposed gains: K_I=%.2f K_P=%.2f K_D=%.2f |r| limit %.2f rad/s "
-                "(predicted overshoot %.2f%%, first maximum %.1f s)\n",
-                g.k_i, g.k_p, g.k_d, g.yaw_rate_limit_rps, 100 * proposal->predicted.overshoot,
-                proposal->predicted.first_maximum_s);
+    std::printf(
+        "proposed gains: K_I=%.2f K_P=%.2f K_D=%.2f |r| limit %.2f rad/s "
+        "(predicted overshoot %.2f%%, first maximum %.1f s)\n",
+        g.k_i, g.k_p, g.k_d, g.yaw_rate_limit_rps, 100 * proposal->predicted.overshoot,
+        proposal->predicted.first_maximum_s);
 
     trial.run_for(20.0);
     std::printf("approving the proposal of experiment %u\n", proposal->experiment_id);
@@ -325,11 +329,11 @@ int main(int argc, char** argv) {
       ap.set_estimator(kind);
       trial.run_for(20.0);
       const StepFigures f = heading_step(trial, 30.0, 80.0);
-      std::printf("30 deg step, %s: overshoot %.2f%%, first maximum %.1f s, settling (2%%) "
-                  "%.1f s, rudder activity %.2f deg/s\n",
-                  helmtune::to_string(kind), 100 * f.metrics.overshoot,
-                  f.metrics.first_maximum_s, f.metrics.settling_time_s,
-                  f.rudder_mean_abs_rate_dps);
+      std::printf(
+          "30 deg step, %s: overshoot %.2f%%, first maximum %.1f s, settling (2%%) "
+          "%.1f s, rudder activity %.2f deg/s\n",
+          helmtune::to_string(kind), 100 * f.metrics.overshoot, f.metrics.first_maximum_s,
+          f.metrics.settling_time_s, f.rudder_mean_abs_rate_dps);
     }
     print_events(ap);
   } catch (const std::exception& e) {

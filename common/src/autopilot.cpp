@@ -20,23 +20,25 @@ std::string format_deg(double rad) {
   return s.str();
 }
 
-
 }  // namespace
 
 const char* to_string(Mode mode) {
   switch (mode) {
-    case Mode::kIdle: return "IDLE";
-    case Mode::kManual: return "MANUAL";
-    case Mode::kHeadingHold: return "HEADING_HOLD";
-    case Mode::kSelfOscillation: return "SELF_OSCILLATION";
-    case Mode::kFailsafe: return "FAILSAFE";
+    case Mode::kIdle:
+      return "IDLE";
+    case Mode::kManual:
+      return "MANUAL";
+    case Mode::kHeadingHold:
+      return "HEADING_HOLD";
+    case Mode::kSelfOscillation:
+      return "SELF_OSCILLATION";
+    case Mode::kFailsafe:
+      return "FAILSAFE";
   }
   return "?";
 }
 
-const char* to_string(EstimatorKind kind) {
-  return kind == EstimatorKind::kKalman ? "KF" : "EB";
-}
+const char* to_string(EstimatorKind kind) { return kind == EstimatorKind::kKalman ? "KF" : "EB"; }
 
 void ExperimentParams::validate(double rudder_max_rad) const {
   auto fail = [](const char* name, double v_deg, const std::string& allowed) {
@@ -61,7 +63,8 @@ void AutopilotConfig::validate() const {
     msg << "autopilot: " << name << " must be " << allowed << ", got " << v;
     throw std::invalid_argument(msg.str());
   };
-  if (!(std::isfinite(propeller_n2) && propeller_n2 > 0.0)) fail("propeller_n2", propeller_n2, "> 0");
+  if (!(std::isfinite(propeller_n2) && propeller_n2 > 0.0))
+    fail("propeller_n2", propeller_n2, "> 0");
   if (!(rudder_max_rad > 0.0 && rudder_max_rad < kPi / 2)) {
     fail("rudder_max_rad", rudder_max_rad, "in (0, pi/2)");
   }
@@ -190,8 +193,8 @@ void Autopilot::update_telemetry(const HeadingEstimate& est) {
                           : 0.0;
   t.estimator = estimator_kind_;
   t.compass_valid = have_compass_;
-  t.compass_age_s = have_compass_ ? now_s_ - last_compass_stamp_s_
-                                  : std::numeric_limits<double>::infinity();
+  t.compass_age_s =
+      have_compass_ ? now_s_ - last_compass_stamp_s_ : std::numeric_limits<double>::infinity();
 }
 
 double Autopilot::safe_stop(const std::string& why) {
@@ -250,8 +253,8 @@ void Autopilot::finish_experiment() {
   experiment_progressed_ = true;
   const OscillationMeasurement m = monitor_.measurement();
   const Result<IdentifiedParameters> id = identify(m);
-  Result<HeadingGains> gains = id.ok() ? design_gains(*id, config_.design)
-                                       : Result<HeadingGains>(Error{id.error()});
+  Result<HeadingGains> gains =
+      id.ok() ? design_gains(*id, config_.design) : Result<HeadingGains>(Error{id.error()});
   if (!gains.ok()) {
     monitor_.abort(MonitorFailure::kInconsistent, gains.error());
     event(AutopilotEvent::Severity::kWarning,
@@ -363,8 +366,8 @@ std::string Autopilot::start_experiment(const ExperimentParams& params) {
   monitor_.start(torque, e, relay_->state(), expected.ok() ? expected->half_period_s : 0.0);
   ++experiment_id_;
   experiment_progressed_ = true;
-  change_mode(Mode::kSelfOscillation, "experiment " + std::to_string(experiment_id_) +
-                                          " about " + format_deg(reference_rad_));
+  change_mode(Mode::kSelfOscillation, "experiment " + std::to_string(experiment_id_) + " about " +
+                                          format_deg(reference_rad_));
   if (!expected.ok()) {
     event(AutopilotEvent::Severity::kWarning, expected.error() +
                                                   ": the no-switch check of experiment " +

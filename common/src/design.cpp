@@ -21,8 +21,8 @@ void HeadingGains::validate() const {
   auto check = [](double v, const char* name, bool positive) {
     if (!std::isfinite(v) || (positive ? v <= 0.0 : v < 0.0)) {
       std::ostringstream msg;
-      msg << "gains: " << name << " must be finite and " << (positive ? "> 0" : ">= 0")
-          << ", got " << v;
+      msg << "gains: " << name << " must be finite and " << (positive ? "> 0" : ">= 0") << ", got "
+          << v;
       throw std::invalid_argument(msg.str());
     }
   };
@@ -74,18 +74,18 @@ Result<HeadingGains> design_gains(const IdentifiedParameters& id, const DesignOp
 
   const DesiredModel m = DesiredModel::bessel3(o.omega_rps);
   HeadingGains g;
-  g.k_i = id.inertia / m.a3;                 // eq. (8)
-  g.k_p = m.a1 / m.a3 * id.inertia;          // eq. (9)
-  g.k_d = m.a2 / m.a3 * id.inertia;          // eq. (10), before - k_rr |r|
+  g.k_i = id.inertia / m.a3;         // eq. (8)
+  g.k_p = m.a1 / m.a3 * id.inertia;  // eq. (9)
+  g.k_d = m.a2 / m.a3 * id.inertia;  // eq. (10), before - k_rr |r|
   g.drag_compensation = id.quadratic_drag;
   g.bias_torque = id.bias_torque;
-  g.yaw_rate_limit_rps = id.quadratic_drag > 0.0
-                             ? derivative_limit(m, id.inertia, id.quadratic_drag,
-                                                o.inertia_margin, o.drag_margin)
-                             : std::numeric_limits<double>::max();
+  g.yaw_rate_limit_rps =
+      id.quadratic_drag > 0.0
+          ? derivative_limit(m, id.inertia, id.quadratic_drag, o.inertia_margin, o.drag_margin)
+          : std::numeric_limits<double>::max();
   if (!(g.yaw_rate_limit_rps > 0.0)) {
     return make_error("design: the derivative-channel limit of eq. (12) is not positive (",
-                 g.yaw_rate_limit_rps, " rad/s); choose a lower model frequency");
+                      g.yaw_rate_limit_rps, " rad/s); choose a lower model frequency");
   }
   return g;
 }

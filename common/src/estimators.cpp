@@ -13,8 +13,7 @@ void EulerBackwardEstimator::reset() {
   last_stamp_s_ = 0.0;
 }
 
-HeadingEstimate EulerBackwardEstimator::update(const CompassSample* sample, double,
-                                               double) {
+HeadingEstimate EulerBackwardEstimator::update(const CompassSample* sample, double, double) {
   if (sample == nullptr || !std::isfinite(sample->heading_rad)) return est_;
   if (est_.valid) {
     const double ts = sample->stamp_s - last_stamp_s_;
@@ -63,7 +62,8 @@ void KalmanYawEstimator::predict(double applied_torque, double dt_s) {
   x_(1) = r + accel * dt_s;
 
   Eigen::Matrix2d f;
-  f << 1.0, dt_s, 0.0, 1.0 - (2.0 * m.quadratic_drag * std::abs(r) + m.linear_drag) * dt_s / m.inertia;
+  f << 1.0, dt_s, 0.0,
+      1.0 - (2.0 * m.quadratic_drag * std::abs(r) + m.linear_drag) * dt_s / m.inertia;
   const double sigma_a = config_.torque_noise_std / m.inertia;  // [rad/s^2]
   Eigen::Vector2d g(0.5 * dt_s * dt_s, dt_s);
   p_ = f * p_ * f.transpose() + sigma_a * sigma_a * g * g.transpose();

@@ -60,8 +60,8 @@ double HeadingController::saturate_torque(double torque_n) {
   return std::clamp(torque_n, lo, hi);
 }
 
-double HeadingController::update(double reference_rad, double heading_rad,
-                                 double yaw_rate_rps, double dt_s) {
+double HeadingController::update(double reference_rad, double heading_rad, double yaw_rate_rps,
+                                 double dt_s) {
   if (dt_s < 0.0) ++status_.rejected_steps;
   if (!(dt_s > 0.0) || !std::isfinite(reference_rad) || !std::isfinite(heading_rad) ||
       !std::isfinite(yaw_rate_rps)) {

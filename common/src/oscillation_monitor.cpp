@@ -35,8 +35,6 @@ struct Spreads {
   }
 };
 
-
-
 }  // namespace
 
 void MonitorConfig::validate() const {
@@ -183,8 +181,7 @@ bool OscillationMonitor::update(double relay_input_rad, int relay_state, double 
   bool recorded = false;
   if (relay_state != state_) {
     const double extreme = fitted_extreme(state_, current_extreme_rad_, current_duration_s_);
-    HalfPeriod hp{state_, current_duration_s_, extreme, relay_input_rad,
-                  current_rate_sq_integral_};
+    HalfPeriod hp{state_, current_duration_s_, extreme, relay_input_rad, current_rate_sq_integral_};
     state_ = relay_state;
     current_duration_s_ = 0.0;
     current_extreme_rad_ = relay_input_rad;

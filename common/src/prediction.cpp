@@ -23,8 +23,6 @@ void require(bool ok, const char* name, double value, const char* allowed) {
   }
 }
 
-
-
 // G_m's step figures, sampled finely enough for any omega.
 StepMetrics desired_metrics(double omega_rps) {
   const double first_max_guess_s = 6.62 / omega_rps;  // the Bessel's 14.7 s at 0.45 rad/s

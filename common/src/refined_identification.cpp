@@ -18,9 +18,9 @@ namespace {
 // fraction) on that grid, with headings unwrapped.
 struct Prepared {
   std::vector<double> t, u, u_mid;
-  std::vector<double> obs_t, obs_y;   // measurement time stamp - delay, unwrapped heading
-  std::vector<std::size_t> obs_k;     // t[k] <= obs_t < t[k+1]
-  std::vector<double> relay_torque;   // |C| per step, to scale the bias
+  std::vector<double> obs_t, obs_y;  // measurement time stamp - delay, unwrapped heading
+  std::vector<std::size_t> obs_k;    // t[k] <= obs_t < t[k+1]
+  std::vector<double> relay_torque;  // |C| per step, to scale the bias
 };
 
 // The applied rudder at `t` within step k: between two reported angles, linear; otherwise
@@ -79,7 +79,7 @@ Result<Prepared> prepare(const ExperimentRecord& rec, double max_step_s, double 
   }
   if (p.obs_t.size() < 12) {
     return make_error("refined identification: only ", p.obs_t.size(),
-                 " compass samples inside the record; at least 12 are needed");
+                      " compass samples inside the record; at least 12 are needed");
   }
   return p;
 }
@@ -119,8 +119,7 @@ bool simulate(const Prepared& p, const Params& q, Eigen::VectorXd& yhat) {
     while (j < nobs && p.obs_k[j] == k) {
       const double s = (p.obs_t[j] - p.t[k]) / h;
       const double s2 = s * s, s3 = s2 * s;
-      yhat[static_cast<Eigen::Index>(j)] = (2 * s3 - 3 * s2 + 1) * psi +
-                                           (s3 - 2 * s2 + s) * h * r +
+      yhat[static_cast<Eigen::Index>(j)] = (2 * s3 - 3 * s2 + 1) * psi + (s3 - 2 * s2 + s) * h * r +
                                            (-2 * s3 + 3 * s2) * psi1 + (s3 - s2) * h * r1;
       ++j;
     }
@@ -242,7 +241,8 @@ double chi2_95(int dof) {
 // F(1, dof) 95 % point: the square of Student's t 97.5 % point (Cornish-Fisher expansion).
 double f_crit_1(double dof) {
   const double z = 1.95996, z3 = z * z * z, z5 = z3 * z * z;
-  const double t = z + (z3 + z) / (4.0 * dof) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * dof * dof);
+  const double t =
+      z + (z3 + z) / (4.0 * dof) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * dof * dof);
   return t * t;
 }
 
@@ -285,11 +285,10 @@ Covariance hac_covariance(const LmResult& lm, const Prepared& p, Eigen::Index la
   q.critical_value = 1.96 + 2.9694 * b + 0.4160 * b * b - 0.5324 * b * b * b;
   double rho_sum = 0.0;
   for (Eigen::Index l = 1; l <= lags; ++l) {
-    rho_sum += (1.0 - static_cast<double>(l) / static_cast<double>(lags + 1)) *
-               autocorrelation(lm.e, l);
+    rho_sum +=
+        (1.0 - static_cast<double>(l) / static_cast<double>(lags + 1)) * autocorrelation(lm.e, l);
   }
-  q.effective_samples =
-      static_cast<double>(n) / std::max(1.0, 1.0 + 2.0 * rho_sum);
+  q.effective_samples = static_cast<double>(n) / std::max(1.0, 1.0 + 2.0 * rho_sum);
 
   const Eigen::MatrixXd g = lm.jac.array().colwise() * lm.e.array();  // rows g_t^T
   Eigen::MatrixXd s = g.transpose() * g;
@@ -324,8 +323,8 @@ Eigen::Index samples_per_period(const ExperimentRecord& rec, const Prepared& p) 
   }
   const auto n = static_cast<Eigen::Index>(p.obs_t.size());
   if (switches.size() < 3) return n / 4;
-  const double period = 2.0 * (switches.back() - switches.front()) /
-                        static_cast<double>(switches.size() - 1);
+  const double period =
+      2.0 * (switches.back() - switches.front()) / static_cast<double>(switches.size() - 1);
   const double rate = static_cast<double>(n - 1) / (p.obs_t.back() - p.obs_t.front());
   return static_cast<Eigen::Index>(std::lround(period * rate));
 }
@@ -341,8 +340,8 @@ Result<HarmonicIdentification> identify_harmonic(const ExperimentRecord& record)
   }
   if (switches.size() < 4) {
     return make_error("harmonic identification: ", switches.size(),
-                 " relay switches recorded; at least 4 (one whole period after the first two "
-                 "half-periods) are needed");
+                      " relay switches recorded; at least 4 (one whole period after the first two "
+                      "half-periods) are needed");
   }
   // From the second switch to the last that closes a whole number of periods: the first
   // half-period starts wherever the vessel was, and the second still carries its transient.
@@ -394,7 +393,7 @@ Result<HarmonicIdentification> identify_harmonic(const ExperimentRecord& record)
   const Eigen::Index ncol = 2 + 2 * kHarmonics;
   if (static_cast<Eigen::Index>(ts.size()) < 2 * ncol) {
     return make_error("harmonic identification: only ", ts.size(),
-                 " compass samples in the whole periods; at least ", 2 * ncol, " are needed");
+                      " compass samples in the whole periods; at least ", 2 * ncol, " are needed");
   }
   Eigen::MatrixXd basis(static_cast<Eigen::Index>(ts.size()), ncol);
   Eigen::VectorXd yv(basis.rows());
@@ -446,7 +445,7 @@ Result<HarmonicIdentification> identify_harmonic(const ExperimentRecord& record)
   p.bias_torque_eq4 = -u_mean;
   if (!(p.inertia > 0.0) || !std::isfinite(p.quadratic_drag)) {
     return make_error("harmonic identification: the torque and heading harmonics give I_r = ",
-                 p.inertia, "; the oscillation is not that of eq. (1)");
+                      p.inertia, "; the oscillation is not that of eq. (1)");
   }
   out.periods = periods;
   out.window_start_s = t0;
@@ -463,7 +462,7 @@ Result<RefinedFit> fit_yaw_model(const ExperimentRecord& record, const YawModel&
   if (!(std::isfinite(start.inertia) && start.inertia > 0.0 &&
         std::isfinite(start.quadratic_drag) && std::isfinite(start.bias_torque))) {
     return make_error("refined identification: the starting model needs a finite I_r > 0, got I_r=",
-                 start.inertia, " k_rr=", start.quadratic_drag);
+                      start.inertia, " k_rr=", start.quadratic_drag);
   }
   Result<Prepared> prepared = prepare(record, options.max_step_s, options.start_s, options.end_s);
   if (!prepared.ok()) return Error{prepared.error()};
@@ -479,8 +478,8 @@ Result<RefinedFit> fit_yaw_model(const ExperimentRecord& record, const YawModel&
 
   Eigen::VectorXd x0(5), scale(5);
   x0 << start.inertia, std::max(start.quadratic_drag, 0.0), start.bias_torque, psi0, r0;
-  scale << start.inertia, std::max(start.quadratic_drag, 0.1 * start.inertia), torque_scale,
-      1.0, 0.1;
+  scale << start.inertia, std::max(start.quadratic_drag, 0.1 * start.inertia), torque_scale, 1.0,
+      0.1;
   const LmResult base = levenberg_marquardt(p, x0, scale, options.max_iterations);
   if (!std::isfinite(base.ssr)) {
     return make_error("refined identification: the starting model's simulation diverged");
@@ -530,10 +529,10 @@ Result<RefinedFit> fit_yaw_model(const ExperimentRecord& record, const YawModel&
 
   std::ostringstream why;
   const double rel_i = 1.96 * fit.inertia.std_error / std::abs(fit.inertia.value);
-  const double rel_k = 1.96 * fit.quadratic_drag.std_error /
-                       std::max(std::abs(fit.quadratic_drag.value), 1e-12);
-  if (!fit.converged) why << "the fit did not converge in " << options.max_iterations
-                          << " iterations; ";
+  const double rel_k =
+      1.96 * fit.quadratic_drag.std_error / std::max(std::abs(fit.quadratic_drag.value), 1e-12);
+  if (!fit.converged)
+    why << "the fit did not converge in " << options.max_iterations << " iterations; ";
   if (fit.quality.nrmse > options.poor_nrmse) {
     why << "NRMSE " << fit.quality.nrmse << " above " << options.poor_nrmse
         << ": the model does not follow the heading; ";

@@ -25,8 +25,8 @@ void SimulatedTrial::step() {
   if (recording_) {
     const AutopilotTelemetry& t = autopilot_.telemetry();
     record_.push_back({vessel_.time_s(), vessel_.true_heading_unwrapped_rad(), t.heading_rad,
-                       t.reference_rad, rudder, vessel_.true_yaw_rate_rps(), t.yaw_rate_rps,
-                       t.mode, t.relay_state});
+                       t.reference_rad, rudder, vessel_.true_yaw_rate_rps(), t.yaw_rate_rps, t.mode,
+                       t.relay_state});
   }
 }
 

@@ -57,8 +57,8 @@ PredictedStep nominal(const ModelStepResponse& gm) {
 }
 
 // The simulated step, with its band over the candidate's intervals when it has them.
-PredictedStep simulated(const StepPrediction& s, const ModelCandidate& c,
-                        const HeadingGains& gains, const TuningSetup& setup) {
+PredictedStep simulated(const StepPrediction& s, const ModelCandidate& c, const HeadingGains& gains,
+                        const TuningSetup& setup) {
   PredictedStep p;
   p.stable = s.stable;
   p.metrics = s.metrics;
@@ -82,11 +82,11 @@ PredictedStep simulated(const StepPrediction& s, const ModelCandidate& c,
   return p;
 }
 
-PredictedStep predict(const ModelCandidate& c, const HeadingGains& gains,
-                      EstimatorKind estimator, const TuningSetup& setup) {
+PredictedStep predict(const ModelCandidate& c, const HeadingGains& gains, EstimatorKind estimator,
+                      const TuningSetup& setup) {
   try {
-    return simulated(predict_step(c.model(), gains, setup.design, estimator, *setup.loop), c,
-                     gains, setup);
+    return simulated(predict_step(c.model(), gains, setup.design, estimator, *setup.loop), c, gains,
+                     setup);
   } catch (const std::invalid_argument& e) {
     PredictedStep p;
     p.warning = std::string("no prediction: ") + e.what();
@@ -104,7 +104,8 @@ CandidateDesign design_from(const ModelCandidate& c, const TuningSetup& setup) {
   const YawModel model = c.model();
   std::string loop_error;
   if (setup.loop) {
-    const Result<LoopDesign> loop = design_for_loop(model, setup.design, *setup.loop, setup.estimator);
+    const Result<LoopDesign> loop =
+        design_for_loop(model, setup.design, *setup.loop, setup.estimator);
     if (loop.ok()) {
       d.available = true;
       d.gains = loop->gains;
@@ -143,9 +144,12 @@ CandidateDesign design_from(const ModelCandidate& c, const TuningSetup& setup) {
 
 const char* to_string(ModelMethod method) {
   switch (method) {
-    case ModelMethod::kPaperDf: return "paper DF";
-    case ModelMethod::kCorrectedDf: return "corrected DF";
-    case ModelMethod::kRefined: return "refined";
+    case ModelMethod::kPaperDf:
+      return "paper DF";
+    case ModelMethod::kCorrectedDf:
+      return "corrected DF";
+    case ModelMethod::kRefined:
+      return "refined";
   }
   return "?";
 }
@@ -172,9 +176,10 @@ ExperimentTuning tune_experiment(std::uint32_t experiment_id,
   t.omega_rps = period > 0.0 ? 2.0 * kPi / period : 0.0;
   const IdentificationReport r = identify_experiment(measurement, record, setup.fit);
   t.candidates[0] = from_df(ModelMethod::kPaperDf, r.paper);
-  t.candidates[1] = from_df(ModelMethod::kCorrectedDf,
-                            r.corrected.ok() ? Result<IdentifiedParameters>(r.corrected->parameters)
-                                             : Result<IdentifiedParameters>(Error{r.corrected.error()}));
+  t.candidates[1] =
+      from_df(ModelMethod::kCorrectedDf,
+              r.corrected.ok() ? Result<IdentifiedParameters>(r.corrected->parameters)
+                               : Result<IdentifiedParameters>(Error{r.corrected.error()}));
   t.candidates[2] = from_fit(r.refined);
   if (r.refined.ok()) {
     t.quality = r.refined->quality;

@@ -53,14 +53,17 @@ void ValidationSetup::validate() const {
           "G_m's first maximum must be positive [s]", gm_first_maximum_s);
   require(std::isfinite(gm_rise_time_s) && gm_rise_time_s > 0.0,
           "G_m's rise time must be positive [s]", gm_rise_time_s);
-  require(std::isfinite(duration_s) && duration_s >= 1.5 * gm_first_maximum_s && duration_s <= 600.0,
-          "the duration must be 1.5 G_m first maxima to 600 s", duration_s);
+  require(
+      std::isfinite(duration_s) && duration_s >= 1.5 * gm_first_maximum_s && duration_s <= 600.0,
+      "the duration must be 1.5 G_m first maxima to 600 s", duration_s);
 }
 
 ValidationStep::ValidationStep(const ValidationSetup& setup) : setup_(setup) {
   setup_.validate();
-  const auto n = static_cast<std::size_t>(
-      std::ceil((setup_.duration_s + setup_.tolerance.smoothing_s + 2.0) * setup_.compass_rate_hz)) + 8;
+  const auto n =
+      static_cast<std::size_t>(std::ceil((setup_.duration_s + setup_.tolerance.smoothing_s + 2.0) *
+                                         setup_.compass_rate_hz)) +
+      8;
   t_s_.reserve(n);
   y_rad_.reserve(n);
 }
@@ -80,7 +83,8 @@ StepValidationResult ValidationStep::judge() const {
   const ValidationSetup& s = setup_;
   const PredictedStep& p = s.predicted;
   // Smoothing over `smoothing_s`: an odd number of samples.
-  const auto half = static_cast<std::size_t>(std::floor(0.5 * s.tolerance.smoothing_s * s.compass_rate_hz));
+  const auto half =
+      static_cast<std::size_t>(std::floor(0.5 * s.tolerance.smoothing_s * s.compass_rate_hz));
   const std::vector<double> smooth = centred_moving_average(y_rad_, 2 * half + 1);
   std::vector<double> t, y;
   for (std::size_t i = 0; i < t_s_.size(); ++i) {
@@ -88,7 +92,8 @@ StepValidationResult ValidationStep::judge() const {
     t.push_back(t_s_[i]);
     y.push_back(smooth[i]);
   }
-  const std::size_t needed = static_cast<std::size_t>(std::ceil(0.5 * s.duration_s * s.compass_rate_hz));
+  const std::size_t needed =
+      static_cast<std::size_t>(std::ceil(0.5 * s.duration_s * s.compass_rate_hz));
   if (t.size() < std::max<std::size_t>(needed, 4)) {
     r.error = "only " + std::to_string(t.size()) + " compass samples after the step (" +
               std::to_string(needed) + " needed)";
@@ -133,8 +138,13 @@ StepValidationResult ValidationStep::judge() const {
   } else {
     out << "OUTSIDE the band (";
     const char* sep = "";
-    if (!r.overshoot.inside) { out << sep << "overshoot"; sep = ", "; }
-    if (!r.rise_ratio.inside) { out << sep << "rise"; }
+    if (!r.overshoot.inside) {
+      out << sep << "overshoot";
+      sep = ", ";
+    }
+    if (!r.rise_ratio.inside) {
+      out << sep << "rise";
+    }
     out << ")";
   }
   r.summary = out.str();

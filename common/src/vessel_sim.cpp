@@ -39,11 +39,10 @@ void VesselSimConfig::validate() const {
           wave.torque_std, ">= 0");
   require(std::isfinite(wave.correlation_time_s) && wave.correlation_time_s > 0.0,
           "wave.correlation_time_s", wave.correlation_time_s, "> 0");
-  require(std::isfinite(integration_step_s) && integration_step_s > 0.0 &&
-              integration_step_s <= 0.1,
-          "integration_step_s", integration_step_s, "in (0, 0.1]");
-  require(std::isfinite(initial_heading_rad), "initial_heading_rad", initial_heading_rad,
-          "finite");
+  require(
+      std::isfinite(integration_step_s) && integration_step_s > 0.0 && integration_step_s <= 0.1,
+      "integration_step_s", integration_step_s, "in (0, 0.1]");
+  require(std::isfinite(initial_heading_rad), "initial_heading_rad", initial_heading_rad, "finite");
   require(std::isfinite(initial_yaw_rate_rps), "initial_yaw_rate_rps", initial_yaw_rate_rps,
           "finite");
   for (const CompassOutage& o : compass_outages) {
@@ -60,9 +59,9 @@ SimulatedVessel::SimulatedVessel(const VesselSimConfig& config)
   psi_rad_ = config_.initial_heading_rad;
   r_rps_ = config_.initial_yaw_rate_rps;
   wave_torque_ = config_.wave.torque_std * normal_(rng_);
-  const auto capacity = static_cast<std::size_t>(
-      std::ceil(config_.compass.delay_s / config_.integration_step_s) +
-      std::ceil(config_.compass.delay_s * config_.compass.rate_hz) + 4.0);
+  const auto capacity =
+      static_cast<std::size_t>(std::ceil(config_.compass.delay_s / config_.integration_step_s) +
+                               std::ceil(config_.compass.delay_s * config_.compass.rate_hz) + 4.0);
   hist_t_.assign(capacity, 0.0);
   hist_psi_.assign(capacity, 0.0);
   hist_t_[0] = 0.0;
@@ -95,8 +94,7 @@ void SimulatedVessel::integrate_step(double h_s) {
   const double max_move = config_.rudder.rate_rps * h_s;
   const double before = rudder_rad_;
   rudder_rad_ += std::clamp(rudder_cmd_rad_ - rudder_rad_, -max_move, max_move);
-  const double torque =
-      config_.propeller_n2 * 0.5 * (before + rudder_rad_) + wave_torque_;
+  const double torque = config_.propeller_n2 * 0.5 * (before + rudder_rad_) + wave_torque_;
 
   // RK4 on (psi, r) with eq. (1); the bias torque is inside the model.
   const YawModel& m = config_.truth;
@@ -115,8 +113,8 @@ void SimulatedVessel::integrate_step(double h_s) {
   // Exact discretisation of the first-order Gauss-Markov wave torque.
   if (config_.wave.torque_std > 0.0) {
     const double phi = std::exp(-h_s / config_.wave.correlation_time_s);
-    wave_torque_ = phi * wave_torque_ +
-                   config_.wave.torque_std * std::sqrt(1.0 - phi * phi) * normal_(rng_);
+    wave_torque_ =
+        phi * wave_torque_ + config_.wave.torque_std * std::sqrt(1.0 - phi * phi) * normal_(rng_);
   }
 
   hist_head_ = (hist_head_ + 1) % hist_t_.size();

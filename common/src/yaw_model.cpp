@@ -14,8 +14,8 @@ void YawModel::validate() const {
     }
   };
   require(std::isfinite(inertia) && inertia > 0.0, "inertia", inertia, "finite and > 0");
-  require(std::isfinite(quadratic_drag) && quadratic_drag >= 0.0, "quadratic_drag",
-          quadratic_drag, "finite and >= 0");
+  require(std::isfinite(quadratic_drag) && quadratic_drag >= 0.0, "quadratic_drag", quadratic_drag,
+          "finite and >= 0");
   require(std::isfinite(linear_drag) && linear_drag >= 0.0, "linear_drag", linear_drag,
           "finite and >= 0");
   require(std::isfinite(bias_torque), "bias_torque", bias_torque, "finite");

@@ -11,15 +11,15 @@
 
 namespace helmtune::ground {
 
-Mode from_msg(msg::Mode m);                          // unknown: kFailsafe
-RelayState from_msg(msg::RelayState s);              // unknown: kOff
-Estimator from_msg(msg::Estimator e);                // unknown: kKalman
-Phase from_msg(msg::IdentificationPhase p);          // unknown: kFailed
-ProposalState from_msg(msg::ProposalState s);        // unknown: kSuperseded
-CommandKind from_msg(msg::CommandKind k);            // unknown: kIdle
-AckResult from_msg(msg::CommandResult r);            // unknown: kRejected
-EventLevel from_msg(msg::EventSeverity s);           // unknown: kError
-ModelMethod from_msg(msg::ModelMethod m);            // unknown: kPaperDf
+Mode from_msg(msg::Mode m);                    // unknown: kFailsafe
+RelayState from_msg(msg::RelayState s);        // unknown: kOff
+Estimator from_msg(msg::Estimator e);          // unknown: kKalman
+Phase from_msg(msg::IdentificationPhase p);    // unknown: kFailed
+ProposalState from_msg(msg::ProposalState s);  // unknown: kSuperseded
+CommandKind from_msg(msg::CommandKind k);      // unknown: kIdle
+AckResult from_msg(msg::CommandResult r);      // unknown: kRejected
+EventLevel from_msg(msg::EventSeverity s);     // unknown: kError
+ModelMethod from_msg(msg::ModelMethod m);      // unknown: kPaperDf
 msg::CommandKind to_msg(CommandKind k);
 msg::Estimator to_msg(Estimator e);
 msg::ModelMethod to_msg(ModelMethod m);

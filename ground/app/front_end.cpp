@@ -14,9 +14,7 @@ extern "C" void on_signal(int /*signal*/) { g_stop.store(true); }
 
 }  // namespace
 
-double mono_s() {
-  return std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
-}
+double mono_s() { return std::chrono::duration<double>(Clock::now().time_since_epoch()).count(); }
 
 std::int64_t mono_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())

@@ -7,7 +7,6 @@
 #include <ctime>
 #include <string>
 
-
 namespace helmtune::ground {
 
 using Clock = std::chrono::steady_clock;
@@ -32,6 +31,5 @@ bool stop_requested();
 // Moves `next_frame` one frame period on and sleeps until then; when behind (suspended) the
 // next frame starts now, so that no burst of frames follows.
 void wait_for_next_frame(Clock::time_point& next_frame);
-
 
 }  // namespace helmtune::ground

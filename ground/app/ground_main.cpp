@@ -20,10 +20,10 @@
 #include "helmtune/recording/recorder.hpp"
 #include "helmtune/transport/network_options.hpp"
 #include "helmtune/transport/transport.hpp"
+#include "helmtune/version.hpp"
 #include "replay.hpp"
 #include "replayer.hpp"
 #include "station.hpp"
-#include "helmtune/version.hpp"
 
 namespace helmtune::ground {
 namespace {
@@ -39,8 +39,7 @@ std::uint64_t random_session() {
 std::string default_sender() {
   char host[256] = {};
   if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
-  return "ground-" + std::string(host[0] != '\0' ? host : "host") + "-" +
-         std::to_string(getpid());
+  return "ground-" + std::string(host[0] != '\0' ? host : "host") + "-" + std::to_string(getpid());
 }
 
 struct Options {
@@ -59,8 +58,7 @@ int run(int argc, char** argv) {
   Options options;
   CLI::App app{"helmtune-ground: terminal ground station of helmtune-agent"};
   app.set_version_flag("--version", helmtune::version_text("helmtune-ground"));
-  app.add_option("--domain", options.domain,
-                 "DDS domain id (default: HELMTUNE_DOMAIN_ID, else 0)")
+  app.add_option("--domain", options.domain, "DDS domain id (default: HELMTUNE_DOMAIN_ID, else 0)")
       ->check(CLI::Range(0, transport::kMaxDomainId));
   app.add_option("--vehicle", options.vehicle, "vehicle to show first (default: the first seen)");
   app.add_option("--sender", options.sender,

@@ -120,8 +120,8 @@ std::vector<ReplayIndexEntry> build_index(const std::vector<ReplayMessage>& mess
       if (it == experiments.end()) {
         e.mark = collecting;
       } else {
-        e.mark = collecting && (it->second.first != s->experiment_id ||
-                                it->second.second != Phase::kCollecting);
+        e.mark = collecting &&
+                 (it->second.first != s->experiment_id || it->second.second != Phase::kCollecting);
       }
       experiments[m.vehicle] = {s->experiment_id, s->phase};
     }
@@ -145,8 +145,7 @@ std::vector<ReplayIndexEntry> build_index(const std::vector<ReplayMessage>& mess
   return index;
 }
 
-ReplayController::ReplayController(std::vector<ReplayIndexEntry> index)
-    : index_(std::move(index)) {
+ReplayController::ReplayController(std::vector<ReplayIndexEntry> index) : index_(std::move(index)) {
   if (!index_.empty()) {
     start_ns_ = index_.front().log_time_ns;
     end_ns_ = std::max(start_ns_, index_.back().log_time_ns);
@@ -229,7 +228,10 @@ std::string ReplayController::timeline(int width) const {
   char speed_text[16];
   std::snprintf(speed_text, sizeof speed_text, "x%g", speed());
   std::string text = "REPLAY " + duration_text(at) + " / " + duration_text(span) + "  " +
-                     speed_text + (at_end() ? "  END" : paused_ ? "  PAUSED" : "");
+                     speed_text +
+                     (at_end()  ? "  END"
+                      : paused_ ? "  PAUSED"
+                                : "");
   const int bar = width - static_cast<int>(text.size()) - 4;
   if (bar >= 10) {
     const double fraction = span > 0.0 ? at / span : 1.0;

@@ -26,8 +26,8 @@ struct RecordedCommand {
 struct ReplayMessage {
   std::uint64_t log_time_ns = 0;
   std::string vehicle;
-  std::variant<std::monostate, Telemetry, Identification, Proposal, ActiveGains, Ack,
-               AgentStatus, AgentEvent, AgentLimits, RecordedCommand>
+  std::variant<std::monostate, Telemetry, Identification, Proposal, ActiveGains, Ack, AgentStatus,
+               AgentEvent, AgentLimits, RecordedCommand>
       payload;
 };
 

@@ -22,8 +22,8 @@ class Terminal;
 struct StationOptions {
   int domain_id = 0;
   transport::NodeOptions network;  // transport, peers, interfaces, profiles (not the domain)
-  std::string vehicle;  // shown first; empty: the first seen
-  bool bell = true;     // beep (or flash) on each new alarm
+  std::string vehicle;             // shown first; empty: the first seen
+  bool bell = true;                // beep (or flash) on each new alarm
 };
 
 class Station {

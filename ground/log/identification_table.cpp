@@ -85,7 +85,8 @@ std::vector<MethodGains> design_from(const IdentificationReport& r,
     if (loop) {
       if (const Result<YawModel> model = method_model(r, m); model.ok()) {
         const Result<LoopDesign> d = design_for_loop(*model, design, *loop);
-        g.gains = d.ok() ? Result<HeadingGains>(d->gains) : design_gains_for_lag(*model, design, 0.0);
+        g.gains =
+            d.ok() ? Result<HeadingGains>(d->gains) : design_gains_for_lag(*model, design, 0.0);
       } else {
         g.gains = Error{"no model: " + model.error()};
       }
@@ -187,11 +188,11 @@ std::string format_identification(const IdentificationReport& r,
                   g6(design.omega_rps).c_str(), g6(design.inertia_margin).c_str(),
                   g6(design.drag_margin).c_str());
     if (loop) {
-      out += format(",\n  for the loop as recorded (KF, servo %s deg/s, compass %s Hz delayed %s s,"
-                    " control period %s s), as the agent proposes them",
-                    g6(rad_to_deg(loop->actuator.rudder_rate_rps)).c_str(),
-                    g6(loop->compass_rate_hz).c_str(), g6(loop->actuator.compass_delay_s).c_str(),
-                    g6(loop->control_period_s).c_str());
+      out += format(
+          ",\n  for the loop as recorded (KF, servo %s deg/s, compass %s Hz delayed %s s,"
+          " control period %s s), as the agent proposes them",
+          g6(rad_to_deg(loop->actuator.rudder_rate_rps)).c_str(), g6(loop->compass_rate_hz).c_str(),
+          g6(loop->actuator.compass_delay_s).c_str(), g6(loop->control_period_s).c_str());
     }
     out += ":\n";
     out += format("%-14s %10s %10s %10s %10s %10s %10s\n", "method", "K_I", "K_P", "K_D",

@@ -1,5 +1,5 @@
-#include <algorithm>
 #include "identify.hpp"
+#include <algorithm>
 
 #include <cmath>
 #include <cstdio>

@@ -9,9 +9,9 @@
 
 #include "experiment.hpp"
 #include "helmtune/transport/network_options.hpp"
+#include "helmtune/version.hpp"
 #include "identify.hpp"
 #include "log_core.hpp"
-#include "helmtune/version.hpp"
 
 namespace {
 

@@ -194,9 +194,9 @@ std::uint64_t replay(const std::filesystem::path& path, const ReplayOptions& opt
       VehicleOut& out = vehicle_out(*recorded_id);
       const double offset_s =
           static_cast<double>(m->log_time - std::min(m->log_time, log0)) * 1e-9 / options.rate;
-      const Clock::time_point due = wall0 + waited +
-                                    std::chrono::duration_cast<Clock::duration>(
-                                        std::chrono::duration<double>(offset_s));
+      const Clock::time_point due =
+          wall0 + waited +
+          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(offset_s));
       while (Clock::now() < due) {
         if (stopped(stop)) return written;
         std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(100)));

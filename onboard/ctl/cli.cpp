@@ -102,19 +102,21 @@ void configure(CLI::App& app, Options& options) {
       ->required()
       ->check(CLI::IsMember({"paper", "corrected", "refined"}, CLI::ignore_case));
 
-  command_subcommand(app, options, "revert",
-                     "Return to the gains in force before the last approval (REVERT_GAINS); "
-                     "repeated, it walks back through the last 10 approvals to the configured gains",
-                     msg::CMD_REVERT_GAINS);
+  command_subcommand(
+      app, options, "revert",
+      "Return to the gains in force before the last approval (REVERT_GAINS); "
+      "repeated, it walks back through the last 10 approvals to the configured gains",
+      msg::CMD_REVERT_GAINS);
 
   CLI::App* validate = command_subcommand(
       app, options, "validate",
       "Step the heading on the approved gains and judge the step against their prediction "
       "(VALIDATE_STEP); the verdict shows in `status` and in the events",
       msg::CMD_VALIDATE_STEP);
-  validate->add_option("--step", options.validate_step_deg,
-                       "Signed step [deg]: the agent's validation.step_deg, negative to port; "
-                       "0 = that step to starboard")
+  validate
+      ->add_option("--step", options.validate_step_deg,
+                   "Signed step [deg]: the agent's validation.step_deg, negative to port; "
+                   "0 = that step to starboard")
       ->capture_default_str();
 
   CLI::App* estimator =
@@ -157,8 +159,9 @@ void configure(CLI::App& app, Options& options) {
   status->callback([&options] { options.action = Action::kStatus; });
 
   CLI::App* limits = app.add_subcommand(
-      "limits", "Print what the agent accepts: experiment defaults and ranges, rudder limit, "
-                "link-loss rules");
+      "limits",
+      "Print what the agent accepts: experiment defaults and ranges, rudder limit, "
+      "link-loss rules");
   limits->add_flag("--json", options.json, "One JSON object per line");
   limits->callback([&options] { options.action = Action::kLimits; });
 }

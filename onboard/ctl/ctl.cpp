@@ -804,8 +804,11 @@ json prediction_json(const msg::StepPrediction& p) {
 }
 
 json figure_json(const msg::ValidationFigure& f) {
-  return json{{"measured", f.measured()}, {"predicted", f.predicted()}, {"low", f.low()},
-              {"high", f.high()},         {"inside", f.inside()}};
+  return json{{"measured", f.measured()},
+              {"predicted", f.predicted()},
+              {"low", f.low()},
+              {"high", f.high()},
+              {"inside", f.inside()}};
 }
 
 json validation_json(const msg::StepValidation& v) {

@@ -73,11 +73,11 @@ std::string_view to_string(msg::Estimator estimator);   // "EULER_BACKWARD", "KA
 std::string_view short_name(msg::Estimator estimator);  // "EB", "KF"
 std::string_view to_string(msg::IdentificationPhase phase);
 std::string_view to_string(msg::ProposalState state);
-std::string_view to_string(msg::ValidationState state);   // "RUNNING", "INSIDE", ...
+std::string_view to_string(msg::ValidationState state);  // "RUNNING", "INSIDE", ...
 std::string_view to_string(msg::CommandKind kind);
 std::string_view to_string(msg::CommandResult result);
 std::string_view to_string(msg::EventSeverity severity);  // "INFO", "WARNING", "ERROR"
-std::string_view to_string(msg::ModelMethod method);  // "PAPER_DF", "CORRECTED_DF", "REFINED"
+std::string_view to_string(msg::ModelMethod method);      // "PAPER_DF", "CORRECTED_DF", "REFINED"
 
 // The command-line verdict on an ack: "ACCEPTED SET_HEADING id=7" or
 // "REJECTED SET_HEADING id=7: value out of range" (an accepted ack's detail follows ": " too).

@@ -28,9 +28,9 @@
 
 #include "helmtune/agent/config.hpp"
 #include "helmtune/trial.hpp"
+#include "helmtune/version.hpp"
 #include "helmtune/vessel/hil_vessel.hpp"
 #include "helmtune/vessel/pty_device.hpp"
-#include "helmtune/version.hpp"
 
 namespace {
 

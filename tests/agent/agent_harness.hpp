@@ -77,9 +77,8 @@ class AgentFixture : public ::testing::Test {
     log_ = (dir_ / "agent.log").string();
     const std::string domain = std::to_string(test_domain());  // before fork: the pid changes
     const std::string spd = std::to_string(speed);
-    std::vector<std::string> args = {HELMTUNE_AGENT, "--config", cfg,     "--speed",
-                                     spd,            "--domain", domain,  "--vehicle",
-                                     vehicle_};
+    std::vector<std::string> args = {HELMTUNE_AGENT, "--config", cfg,         "--speed", spd,
+                                     "--domain",     domain,     "--vehicle", vehicle_};
     args.insert(args.end(), extra.begin(), extra.end());
     pid_ = fork();
     ASSERT_GE(pid_, 0);
@@ -296,7 +295,6 @@ inline ::testing::AssertionResult accepted(const std::optional<msg::CommandAck>&
   }
   return ::testing::AssertionSuccess();
 }
-
 
 // Every message of type T on `topic` in the agent's recordings under `dir`, in log order.
 template <class T>

@@ -25,8 +25,8 @@
 #include <vector>
 
 #include "helmtune/mcap/mcap.hpp"
-#include "mcap_ts.hpp"
 #include "helmtune/transport/transport.hpp"
+#include "mcap_ts.hpp"
 
 #include "agent_harness.hpp"
 
@@ -45,13 +45,15 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   start_agent(40.0);
   Client client(vehicle_);
   ASSERT_TRUE(client.wait_matched()) << agent_log();
-  const auto initial = client.wait_for(client.gains_r, [](auto&) { return true; }, 10s);
+  const auto initial = client.wait_for(
+      client.gains_r, [](auto&) { return true; }, 10s);
   ASSERT_TRUE(initial.has_value()) << agent_log();
   EXPECT_EQ(initial->source_proposal_id(), 0u);
 
   ASSERT_TRUE(accepted(client.heading(90.0))) << agent_log();
   // About 20 s of simulated time to settle, then the experiment.
-  client.wait_for(client.telemetry_r, [](auto& t) { return t.loop_time_s() > 25.0; }, 10s);
+  client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.loop_time_s() > 25.0; }, 10s);
   // Commands land on whatever loop step the wall clock gives, so the noise each run sees
   // differs; ten consistent measurements (instead of five) keep one run's scatter inside
   // the bounds.
@@ -118,16 +120,20 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   // tests assert the verdicts on fixed seeds, helmtune-study --validation the rates.)
   EXPECT_TRUE(proposal->predicted_kf().band_available()) << proposal->predicted_kf().band_warning();
   EXPECT_TRUE(proposal->predicted_kf().band_from_intervals());
-  EXPECT_LE(proposal->predicted_kf().first_max_ratio_low(), proposal->predicted_kf().first_max_ratio());
-  EXPECT_GE(proposal->predicted_kf().first_max_ratio_high(), proposal->predicted_kf().first_max_ratio());
+  EXPECT_LE(proposal->predicted_kf().first_max_ratio_low(),
+            proposal->predicted_kf().first_max_ratio());
+  EXPECT_GE(proposal->predicted_kf().first_max_ratio_high(),
+            proposal->predicted_kf().first_max_ratio());
   msg::Command validate;
   validate.kind(msg::CMD_VALIDATE_STEP);
   // From a settled hold on the new gains (the agent refuses before: validation.settle_s).
   const double now_s = hold->loop_time_s();
-  client.wait_for(client.telemetry_r, [&](auto& t) { return t.loop_time_s() > now_s + 40.0; }, 10s);
+  client.wait_for(
+      client.telemetry_r, [&](auto& t) { return t.loop_time_s() > now_s + 40.0; }, 10s);
   ASSERT_TRUE(accepted(client.send(validate))) << agent_log();
   const auto running_v = client.wait_for(
-      client.gains_r, [](auto& g) { return g.validation().state() == msg::VALIDATION_RUNNING; }, 5s);
+      client.gains_r, [](auto& g) { return g.validation().state() == msg::VALIDATION_RUNNING; },
+      5s);
   ASSERT_TRUE(running_v.has_value()) << agent_log();
   EXPECT_EQ(running_v->source_proposal_id(), id);
   EXPECT_NEAR(running_v->validation().step_rad(), rad(30.0), 1e-9);
@@ -194,9 +200,9 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   EXPECT_EQ(commands.size(), 6u);  // heading, start, wrong approve, approve, reject, validate
   EXPECT_EQ(acks, commands);
   // Pending, then pending while the approved gains are saved, then approved.
-  EXPECT_EQ(proposal_states, (std::vector<msg::ProposalState>{
-                                 msg::PROPOSAL_PENDING, msg::PROPOSAL_PENDING,
-                                 msg::PROPOSAL_APPROVED}));
+  EXPECT_EQ(proposal_states,
+            (std::vector<msg::ProposalState>{msg::PROPOSAL_PENDING, msg::PROPOSAL_PENDING,
+                                             msg::PROPOSAL_APPROVED}));
   EXPECT_GT(telemetry, 400u);
   EXPECT_EQ(gaps, 0u);
 
@@ -223,7 +229,8 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   }
   start_agent(40.0);
   Client late(vehicle_, "late-ground");
-  const auto restored = late.wait_for(late.gains_r, [](auto&) { return true; }, 10s);
+  const auto restored = late.wait_for(
+      late.gains_r, [](auto&) { return true; }, 10s);
   ASSERT_TRUE(restored.has_value()) << agent_log();
   EXPECT_EQ(restored->source_proposal_id(), id);
   EXPECT_DOUBLE_EQ(restored->gains().k_i(), proposal->gains().k_i());
@@ -247,7 +254,8 @@ TEST_F(AgentFixture, ExperimentProposalApprovalAndRestart) {
   EXPECT_EQ(stop_agent(SIGTERM), 0) << agent_log();
   start_agent(40.0);
   Client after(vehicle_, "after-ground");
-  const auto kept = after.wait_for(after.gains_r, [](auto&) { return true; }, 10s);
+  const auto kept = after.wait_for(
+      after.gains_r, [](auto&) { return true; }, 10s);
   ASSERT_TRUE(kept.has_value()) << agent_log();
   EXPECT_EQ(kept->source_proposal_id(), 0u);
   EXPECT_DOUBLE_EQ(kept->gains().k_i(), 18.225);
@@ -284,9 +292,10 @@ TEST_F(AgentFixture, ThinnedTelemetryOnTheLinkAndEveryStepInTheRecording) {
     if (step != 4u) ++off_stride;
   }
   EXPECT_LE(off_stride, 8u);
-  std::printf("telemetry on the link at telemetry_rate_hz 2: %.2f Hz over %.0f s, %zu of %zu "
-              "steps off the stride of 4\n",
-              rate_hz, span_s, off_stride, seen.size() - 1);
+  std::printf(
+      "telemetry on the link at telemetry_rate_hz 2: %.2f Hz over %.0f s, %zu of %zu "
+      "steps off the stride of 4\n",
+      rate_hz, span_s, off_stride, seen.size() - 1);
   ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
 
   std::vector<fs::path> files;
@@ -349,8 +358,8 @@ TEST_F(AgentFixture, RecordedTrialReportShowsTheKalmanRudderQuieter) {
   ASSERT_TRUE(std::regex_search(text, kf, std::regex(R"(KF ([0-9.eE+-]+) deg\^2/Hz)"))) << text;
   EXPECT_LT(std::stod(kf[1].str()), 0.5 * std::stod(eb[1].str())) << text;
   // The heading with its rudder panel, each estimator's hold (Figs. 6-7), their PSD (Fig. 8).
-  for (const char* f : {"index.html", "heading.svg", "hold_EB_01.svg", "hold_KF_01.svg",
-                        "rudder_psd.svg"}) {
+  for (const char* f :
+       {"index.html", "heading.svg", "hold_EB_01.svg", "hold_KF_01.svg", "rudder_psd.svg"}) {
     EXPECT_TRUE(fs::exists(out / f)) << f << "\n" << text;
   }
 }
@@ -398,7 +407,8 @@ TEST_F(AgentFixture, KilledGroundStationMakesTheExperimentAbort) {
   const auto aborted = client.wait_for(
       client.ident_r, [](auto& s) { return s.phase() == msg::PHASE_ABORTED; }, 10s, false);
   ASSERT_TRUE(aborted.has_value()) << agent_log();
-  const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GT(waited, 1.5);
   EXPECT_LT(waited, 5.0);
   EXPECT_NE(aborted->reason().find("no ground station heard"), std::string::npos)
@@ -536,7 +546,9 @@ TEST_F(AgentFixture, CommandOlderThanTheAgeLimitIsExpired) {
   EXPECT_EQ(ack->result(), msg::RESULT_EXPIRED) << ack->reason();
   EXPECT_NE(ack->reason().find("beyond the limit of 3 s"), std::string::npos) << ack->reason();
   // Telemetry well after the refusal still holds the first heading.
-  const double after = client.wait_for(client.telemetry_r, [](auto&) { return true; }, 5s)
+  const double after = client
+                           .wait_for(
+                               client.telemetry_r, [](auto&) { return true; }, 5s)
                            .value_or(msg::Telemetry{})
                            .loop_time_s();
   const auto t = client.wait_for(
@@ -560,11 +572,15 @@ TEST_F(AgentFixture, LimitsReachALateStationAndAreRecorded) {
   start_agent(40.0);
   Client client(vehicle_);
   ASSERT_TRUE(client.wait_matched()) << agent_log();
-  ASSERT_TRUE(client.wait_for(client.telemetry_r, [](auto&) { return true; }, 10s).has_value());
+  ASSERT_TRUE(client
+                  .wait_for(
+                      client.telemetry_r, [](auto&) { return true; }, 10s)
+                  .has_value());
 
   const tp::Node late(tp::station_options(test_domain(), "late-station"));
   tp::Reader<msg::AgentLimits> limits_r(late);
-  const auto limits = client.wait_for(limits_r, [](auto&) { return true; }, 10s);
+  const auto limits = client.wait_for(
+      limits_r, [](auto&) { return true; }, 10s);
   ASSERT_TRUE(limits.has_value()) << agent_log();
   EXPECT_NEAR(limits->rudder_max_rad(), rad(35.0), 1e-12);
   EXPECT_NEAR(limits->safety_band_rad(), rad(60.0), 1e-12);

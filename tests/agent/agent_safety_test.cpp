@@ -29,8 +29,8 @@ class AgentSafety : public AgentFixture {
     c.rudder_rad(rad(deg));
     ASSERT_TRUE(accepted(client.send(c))) << agent_log();
     const auto t = client.wait_for(
-        client.telemetry_r,
-        [&](auto& m) { return std::abs(m.rudder_cmd_rad() - rad(deg)) < 1e-9; }, 5s);
+        client.telemetry_r, [&](auto& m) { return std::abs(m.rudder_cmd_rad() - rad(deg)) < 1e-9; },
+        5s);
     ASSERT_TRUE(t.has_value()) << agent_log();
   }
 
@@ -151,15 +151,16 @@ TEST_F(AgentSafety, LostGroundLinkInManualHoldsTheHeading) {
   EXPECT_TRUE(steering.has_value());
 }
 
-
 // An experiment to its proposal on a fresh agent; returns the proposal.
 std::optional<msg::GainsProposal> run_experiment(Client& client, const std::string& log) {
   if (!client.wait_matched()) return std::nullopt;
   if (!accepted(client.heading(90.0))) return std::nullopt;
-  client.wait_for(client.telemetry_r, [](auto& t) { return t.loop_time_s() > 20.0; }, 10s);
+  client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.loop_time_s() > 20.0; }, 10s);
   for (int i = 0; i < 20; ++i) {  // until the heading has settled enough to start
     if (accepted(client.send(msg::CMD_START_EXPERIMENT))) break;
-    client.wait_for(client.telemetry_r, [](auto&) { return false; }, 200ms);
+    client.wait_for(
+        client.telemetry_r, [](auto&) { return false; }, 200ms);
   }
   auto p = client.wait_for(
       client.proposal_r, [](auto& m) { return m.state() == msg::PROPOSAL_PENDING; }, 30s);
@@ -192,7 +193,8 @@ TEST_F(AgentSafety, AnAcknowledgedApprovalSurvivesKillNine) {
     pid_ = -1;
     start_agent(40.0);
     Client late(vehicle_, "late-ground-" + std::to_string(trial));
-    const auto g = late.wait_for(late.gains_r, [](auto&) { return true; }, 10s);
+    const auto g = late.wait_for(
+        late.gains_r, [](auto&) { return true; }, 10s);
     ASSERT_TRUE(g.has_value()) << agent_log();
     EXPECT_EQ(g->source_proposal_id(), id);
     EXPECT_DOUBLE_EQ(g->gains().k_i(), k_i);
@@ -227,7 +229,8 @@ TEST_F(AgentSafety, ApprovalOnAFullDiskIsRefusedAndTheOldGainsKept) {
   EXPECT_EQ(ack->result(), msg::RESULT_REJECTED);
   EXPECT_NE(ack->reason().find("No space left on device"), std::string::npos) << ack->reason();
   EXPECT_NE(ack->reason().find("old gains kept"), std::string::npos) << ack->reason();
-  const auto gains = client.wait_for(client.gains_r, [](auto&) { return true; }, 5s);
+  const auto gains = client.wait_for(
+      client.gains_r, [](auto&) { return true; }, 5s);
   ASSERT_TRUE(gains.has_value());
   EXPECT_EQ(gains->source_proposal_id(), 0u);
   std::vector<std::string> left;  // nothing but the filler: no gains file, no temporary file
@@ -238,7 +241,6 @@ TEST_F(AgentSafety, ApprovalOnAFullDiskIsRefusedAndTheOldGainsKept) {
   EXPECT_TRUE(accepted(client.decide(msg::CMD_APPROVE_PROPOSAL, p->proposal_id())));
   EXPECT_TRUE(fs::exists(state / "approved_gains.json"));
 }
-
 
 // What a save cut short by a crash left behind is removed at start and reported.
 TEST_F(AgentSafety, LeftoversOfAnInterruptedSaveAreCleanedAndReported) {
@@ -254,7 +256,6 @@ TEST_F(AgentSafety, LeftoversOfAnInterruptedSaveAreCleanedAndReported) {
             std::string::npos)
       << agent_log();
 }
-
 
 // A compass outage (simulation.compass_outages) in heading hold: FAILSAFE with the rudder
 // centred within 1 s of the stale limit, and it stays there until the operator acts.
@@ -272,8 +273,7 @@ TEST_F(AgentSafety, CompassOutageCentresTheRudderWithinASecondOfTheStaleLimit) {
   EXPECT_GT(failsafe->loop_time_s(), 31.5);
   EXPECT_LE(failsafe->loop_time_s(), 32.5);
   EXPECT_DOUBLE_EQ(failsafe->rudder_cmd_rad(), 0.0);
-  EXPECT_NE(agent_log().find("compass stale for more than 2 s: rudder centred"),
-            std::string::npos)
+  EXPECT_NE(agent_log().find("compass stale for more than 2 s: rudder centred"), std::string::npos)
       << agent_log();
   // The compass is back at 50 s; the boat stays centred until told otherwise.
   const auto later = client.wait_for(
@@ -283,7 +283,6 @@ TEST_F(AgentSafety, CompassOutageCentresTheRudderWithinASecondOfTheStaleLimit) {
   EXPECT_DOUBLE_EQ(later->rudder_cmd_rad(), 0.0);
   EXPECT_TRUE(accepted(client.heading(60.0)));
 }
-
 
 // A command from a sender whose name is too long to answer (the ack is keyed on it) is
 // refused without an answer; the agent carries on (such a name once ended its loop).

@@ -46,12 +46,13 @@ class SecureAgent : public AgentFixture {
     fs::create_directories(*keys_);
     const std::string vehicle = "itest" + std::to_string(getpid());  // the fixture's vehicle_
     const fs::path fleet = *keys_ / "fleet.json";
-    std::ofstream(fleet) << nlohmann::json{{"fleet", "security-test"},
-                                           {"vehicles", {vehicle, "otherboat"}},
-                                           {"stations", {"operator", "ctl"}},
-                                           {"viewers", {"desk"}},
-                                           {"replays", {"desk-replay"}}}
-                                .dump(2);
+    std::ofstream(fleet) << nlohmann::json{
+        {"fleet", "security-test"},
+        {"vehicles", {vehicle, "otherboat"}},
+        {"stations", {"operator", "ctl"}},
+        {"viewers", {"desk"}},
+        {"replays",
+         {"desk-replay"}}}.dump(2);
     const ts::ProgramResult made =
         ts::run_program({HELMTUNE_CERTS, "create", fleet.string(), (*keys_ / "fleet").string()});
     ASSERT_EQ(made.status, 0) << made.out << made.err;
@@ -181,12 +182,14 @@ TEST_F(SecureAgent, OnlyTheAuthorisedStationCommandsTheBoat) {
   EXPECT_NEAR(still->reference_rad(), rad(100.0), 1e-9);
 
   // The operator's experiment and approval.
-  op.wait_for(op.telemetry_r, [](auto& t) { return t.loop_time_s() > 40.0; }, 10s);
+  op.wait_for(
+      op.telemetry_r, [](auto& t) { return t.loop_time_s() > 40.0; }, 10s);
   ASSERT_TRUE(accepted(op.send(msg::CMD_START_EXPERIMENT))) << agent_log();
   const auto proposal = op.wait_for(
       op.proposal_r, [](auto& p) { return p.state() == msg::PROPOSAL_PENDING; }, 40s);
   ASSERT_TRUE(proposal.has_value()) << agent_log();
-  op.wait_for(op.telemetry_r, [](auto& t) { return t.mode() == msg::MODE_HEADING_HOLD; }, 5s);
+  op.wait_for(
+      op.telemetry_r, [](auto& t) { return t.mode() == msg::MODE_HEADING_HOLD; }, 5s);
   ASSERT_TRUE(accepted(op.decide(msg::CMD_APPROVE_PROPOSAL, proposal->proposal_id())));
   const auto active = op.wait_for(
       op.gains_r, [&](auto& g) { return g.source_proposal_id() == proposal->proposal_id(); }, 5s);
@@ -212,10 +215,9 @@ TEST_F(SecureAgent, OnlyTheAuthorisedStationCommandsTheBoat) {
     senders.insert(c.sender());
   }
   EXPECT_EQ(senders, std::set<std::string>{"operator"});  // the refused are not recorded
-  std::cout << "applied: operator's heading, experiment, approval; refused: " << kHostile
-            << " of " << kHostile << " unauthenticated (never matched), "
-            << status->commands_refused_sender() << " of " << kHostile
-            << " posing as operator, viewer: no writer\n";
+  std::cout << "applied: operator's heading, experiment, approval; refused: " << kHostile << " of "
+            << kHostile << " unauthenticated (never matched), " << status->commands_refused_sender()
+            << " of " << kHostile << " posing as operator, viewer: no writer\n";
   EXPECT_NE(agent_log().find("commands/heartbeats refused: sent as 'operator' by station 'ctl'"),
             std::string::npos)
       << agent_log();
@@ -236,8 +238,7 @@ TEST_F(SecureAgent, TamperedExpiredOrWrongIdentityIsRefusedAtStart) {
   config_["dds"]["security"]["directory"] = tampered.string();
   start_agent(40.0, write_config(config_, "tampered.json"));
   EXPECT_EQ(wait_exit(20s), 1);
-  EXPECT_NE(agent_log().find("cannot create DomainParticipant"), std::string::npos)
-      << agent_log();
+  EXPECT_NE(agent_log().find("cannot create DomainParticipant"), std::string::npos) << agent_log();
   EXPECT_NE(agent_log().find(tampered.string()), std::string::npos) << agent_log();
 
   // Expired: the same grant, validity ended in 2020, signed by the fleet CA itself.
@@ -252,9 +253,9 @@ TEST_F(SecureAgent, TamperedExpiredOrWrongIdentityIsRefusedAtStart) {
               "<not_before>2019-01-01T00:00:00</not_before><not_after>2020-01-01T00:00:00");
   std::ofstream(expired / "permissions.xml") << xml;
   const ts::ProgramResult signed_ = ts::run_program(
-      {"openssl", "smime", "-sign", "-text", "-in", (expired / "permissions.xml").string(),
-       "-out", (expired / "permissions.p7s").string(), "-signer",
-       (ca_dir() / "ca.cert.pem").string(), "-inkey", (ca_dir() / "ca.key.pem").string()});
+      {"openssl", "smime", "-sign", "-text", "-in", (expired / "permissions.xml").string(), "-out",
+       (expired / "permissions.p7s").string(), "-signer", (ca_dir() / "ca.cert.pem").string(),
+       "-inkey", (ca_dir() / "ca.key.pem").string()});
   ASSERT_EQ(signed_.status, 0) << signed_.err;
   {
     tp::NodeOptions o = tp::vehicle_options(test_domain(), vehicle_);
@@ -359,8 +360,8 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   EXPECT_GE(checked.refusals().count, 90U);
   EXPECT_EQ(checked.refusals().last,
             "'" + vehicle_ + "' published in partition 'vehicle/otherboat'");
-  std::cout << "viewer received " << real_seen << " of " << kHostile / 10
-            << " from the vehicle, " << forged_seen << " of " << kHostile << " forged\n";
+  std::cout << "viewer received " << real_seen << " of " << kHostile / 10 << " from the vehicle, "
+            << forged_seen << " of " << kHostile << " forged\n";
 }
 
 }  // namespace

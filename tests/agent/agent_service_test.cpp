@@ -32,8 +32,8 @@ class NotifySocket {
     address.sun_family = AF_UNIX;
     std::strncpy(address.sun_path, path.c_str(), sizeof address.sun_path - 1);
     fs::remove(path);
-    bound_ = fd_ >= 0 &&
-             bind(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0;
+    bound_ =
+        fd_ >= 0 && bind(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof address) == 0;
     timeval timeout{0, 100000};
     setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
   }
@@ -55,8 +55,8 @@ class NotifySocket {
     while (std::chrono::steady_clock::now() < end) {
       const ssize_t n = recv(fd_, buffer, sizeof buffer, 0);
       if (n > 0) {
-        out.push_back({std::string(buffer, static_cast<std::size_t>(n)),
-                       std::chrono::steady_clock::now()});
+        out.push_back(
+            {std::string(buffer, static_cast<std::size_t>(n)), std::chrono::steady_clock::now()});
       }
     }
     return out;
@@ -81,8 +81,8 @@ TEST_F(AgentFixture, NotifiesSystemdReadyWatchdogAndStopping) {
 
   const auto messages = notify.receive(4000ms);
   ASSERT_FALSE(messages.empty()) << agent_log();
-  EXPECT_EQ(messages.front().text.rfind("READY=1\nSTATUS=vehicle " + vehicle_ + " on DDS domain ", 0),
-            0U)
+  EXPECT_EQ(
+      messages.front().text.rfind("READY=1\nSTATUS=vehicle " + vehicle_ + " on DDS domain ", 0), 0U)
       << messages.front().text;
   std::vector<std::chrono::steady_clock::time_point> beats;
   int statuses = 0;
@@ -120,10 +120,10 @@ TEST(AgentServiceUnit, VerifiesAndIsHardened) {
   text << in.rdbuf();
   const std::string shipped = text.str();
   ASSERT_NE(shipped.find("ExecStart=/usr/bin/helmtune-agent "), std::string::npos);
-  for (const char* line : {"Type=notify", "WatchdogSec=5", "Restart=on-failure", "User=helmtune",
-                           "SupplementaryGroups=dialout", "StateDirectory=helmtune",
-                           "LogsDirectory=helmtune", "ProtectSystem=strict",
-                           "NoNewPrivileges=yes", "DeviceAllow=char-ttyUSB rw"}) {
+  for (const char* line :
+       {"Type=notify", "WatchdogSec=5", "Restart=on-failure", "User=helmtune",
+        "SupplementaryGroups=dialout", "StateDirectory=helmtune", "LogsDirectory=helmtune",
+        "ProtectSystem=strict", "NoNewPrivileges=yes", "DeviceAllow=char-ttyUSB rw"}) {
     EXPECT_NE(shipped.find(std::string("\n") + line + "\n"), std::string::npos) << line;
   }
   const fs::path dir = fs::temp_directory_path() / ("helmtune-unit-" + std::to_string(getpid()));
@@ -131,15 +131,17 @@ TEST(AgentServiceUnit, VerifiesAndIsHardened) {
   const fs::path local = dir / "helmtune-agent.service";
   std::ofstream(local) << std::regex_replace(shipped, std::regex("/usr/bin/helmtune-agent"),
                                              HELMTUNE_AGENT);
-  const auto verify = helmtune::test_support::run_program({"systemd-analyze", "verify", local.string()});
+  const auto verify =
+      helmtune::test_support::run_program({"systemd-analyze", "verify", local.string()});
   EXPECT_EQ(verify.status, 0) << verify.out << verify.err;
   EXPECT_EQ(verify.err, "") << verify.err;
   const auto security = helmtune::test_support::run_program(
       {"systemd-analyze", "security", "--offline=true", "--no-pager", local.string()});
   const std::smatch score = [&] {
     std::smatch m;
-    std::regex_search(security.out, m, std::regex("Overall exposure level for "
-                                                  "helmtune-agent.service: ([0-9.]+) (\\w+)"));
+    std::regex_search(security.out, m,
+                      std::regex("Overall exposure level for "
+                                 "helmtune-agent.service: ([0-9.]+) (\\w+)"));
     return m;
   }();
   ASSERT_EQ(score.size(), 3U) << security.out << security.err;

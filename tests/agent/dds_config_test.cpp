@@ -69,31 +69,36 @@ TEST(AgentDdsConfig, NetworkTrueIsTransportNetwork) {
   EXPECT_EQ(load({{"network", true}}).dds.transport, DdsTransport::kNetwork);
   EXPECT_EQ(load({{"network", false}}).dds.transport, DdsTransport::kLocal);
   EXPECT_EQ(load_error({{"network", true}, {"transport", "udp"}}),
-            kSource + ": dds.network is the older form of dds.transport \"network\"; give only "
-                      "dds.transport, got true");
+            kSource +
+                ": dds.network is the older form of dds.transport \"network\"; give only "
+                "dds.transport, got true");
 }
 
 TEST(AgentDdsConfig, BadValuesNameTheKey) {
   EXPECT_EQ(load_error({{"transport", "wifi"}}),
             kSource + ": dds.transport must be \"local\" or \"network\" or \"udp\", got \"wifi\"");
   EXPECT_EQ(load_error({{"transport", "udp"}, {"peers", {"10.0.0.2", "10.0.0.2:0"}}}),
-            kSource + ": dds.peers[1] must be a unicast IPv4 address with an optional port in "
-                      "[1, 65535] (\"10.0.0.2\" or \"10.0.0.2:7412\"), got \"10.0.0.2:0\"");
+            kSource +
+                ": dds.peers[1] must be a unicast IPv4 address with an optional port in "
+                "[1, 65535] (\"10.0.0.2\" or \"10.0.0.2:7412\"), got \"10.0.0.2:0\"");
   EXPECT_EQ(load_error({{"transport", "udp"}, {"peers", "10.0.0.2"}}),
             kSource + ": dds.peers must be an array of at most 16 strings, got \"10.0.0.2\"");
   EXPECT_EQ(load_error({{"transport", "udp"}, {"interfaces", {"wlan 0"}}}),
-            kSource + ": dds.interfaces[0] must be an IPv4 address or an interface name (1 to 15 "
-                      "characters, no '/', ':' or spaces), got \"wlan 0\"");
-  EXPECT_EQ(load_error({{"transport", "udp"}, {"interfaces", {7}}}).find(
-                kSource + ": dds.interfaces[0] must be an IPv4 address"),
+            kSource +
+                ": dds.interfaces[0] must be an IPv4 address or an interface name (1 to 15 "
+                "characters, no '/', ':' or spaces), got \"wlan 0\"");
+  EXPECT_EQ(load_error({{"transport", "udp"}, {"interfaces", {7}}})
+                .find(kSource + ": dds.interfaces[0] must be an IPv4 address"),
             0U);
   EXPECT_EQ(load_error({{"peers", {"10.0.0.2"}}}),
-            kSource + ": dds.peers needs dds.transport \"udp\" or \"network\" (or "
-                      "dds.profiles_file), got [\"10.0.0.2\"]");
+            kSource +
+                ": dds.peers needs dds.transport \"udp\" or \"network\" (or "
+                "dds.profiles_file), got [\"10.0.0.2\"]");
   EXPECT_EQ(load_error({{"interfaces", {"wlan0"}}}).find(kSource + ": dds.interfaces needs"), 0U);
   EXPECT_EQ(load_error({{"transport", "udp"}, {"profiles_file", "dds/boat.xml"}}),
-            kSource + ": dds.transport must be left out with dds.profiles_file: the profile sets "
-                      "the transports, got \"udp\"");
+            kSource +
+                ": dds.transport must be left out with dds.profiles_file: the profile sets "
+                "the transports, got \"udp\"");
   EXPECT_EQ(load_error({{"profile", ""}}),
             kSource + ": dds.profile must be a non-empty profile name, got \"\"");
   EXPECT_NE(load_error({{"peer", {"10.0.0.2"}}}).find("unknown key dds.peer (expected one of"),
@@ -108,8 +113,8 @@ TEST(AgentDdsConfig, SecurityDirectoryIsRelativeToTheFile) {
                    "/etc/helmtune/charlie.json");
   EXPECT_EQ(c.dds.security_dir, "/etc/helmtune/keys/charlie");
   EXPECT_TRUE(load(json::object()).dds.security_dir.empty());
-  EXPECT_EQ(load_error({{"security", {{"directory", ""}}}}).find(
-                kSource + ": dds.security.directory must"),
+  EXPECT_EQ(load_error({{"security", {{"directory", ""}}}})
+                .find(kSource + ": dds.security.directory must"),
             0U)
       << load_error({{"security", {{"directory", ""}}}});
   EXPECT_NE(load_error({{"security", {{"dir", "keys"}}}})
@@ -124,9 +129,8 @@ TEST(AgentDdsConfig, SecurityDirectoryIsRelativeToTheFile) {
 }
 
 TEST(AgentDdsConfig, ProfilesFileTakesPeersAndInterfaces) {
-  const AgentConfig c = load({{"profiles_file", "dds/boat.xml"},
-                              {"profile", "helmtune_boat"},
-                              {"peers", {"10.0.0.2"}}});
+  const AgentConfig c = load(
+      {{"profiles_file", "dds/boat.xml"}, {"profile", "helmtune_boat"}, {"peers", {"10.0.0.2"}}});
   EXPECT_EQ(c.dds.transport, DdsTransport::kLocal);  // the profile decides
   EXPECT_EQ(c.dds.peers, Strings{"10.0.0.2"});
   EXPECT_EQ(c.dds.profiles_file, "dds/boat.xml");  // relative to the file's directory ("")

@@ -50,10 +50,10 @@ TEST_F(AgentFixture, HilTrialOnTheVesselProcessMatchesTheSimulation) {
         {"feedback_counts_per_deg", 8}}},
       {"speed_band_mps", 0.5}};
   const std::string cfg = write_config(config_);
-  ChildProcess vessel({HELMTUNE_VESSEL, "--config", cfg, "--nmea-pty", compass.string(),
-                       "--maestro-pty", maestro.string(), "--feedback-channel", "5",
-                       "--us-per-deg", "14", "--sog-kn", "3.0"},
-                      dir_ / "vessel.log");
+  ChildProcess vessel(
+      {HELMTUNE_VESSEL, "--config", cfg, "--nmea-pty", compass.string(), "--maestro-pty",
+       maestro.string(), "--feedback-channel", "5", "--us-per-deg", "14", "--sog-kn", "3.0"},
+      dir_ / "vessel.log");
   for (int i = 0; i < 200 && !(fs::exists(compass) && fs::exists(maestro)); ++i) {
     std::this_thread::sleep_for(20ms);
   }
@@ -85,9 +85,9 @@ TEST_F(AgentFixture, HilTrialOnTheVesselProcessMatchesTheSimulation) {
   EXPECT_EQ(held->mode(), msg::MODE_HEADING_HOLD);
   EXPECT_NEAR(held->speed_over_ground_mps(), 3.0 * 1852.0 / 3600.0, 0.01);
   // Dead-reckoned along the true heading: the course is the heading, within its wander.
-  EXPECT_LT(std::abs(std::remainder(held->course_over_ground_rad() - held->heading_rad(),
-                                    2.0 * M_PI)),
-            rad(5.0));
+  EXPECT_LT(
+      std::abs(std::remainder(held->course_over_ground_rad() - held->heading_rad(), 2.0 * M_PI)),
+      rad(5.0));
   ASSERT_TRUE(held->rudder_measured());
   // The sensor reads the rudder the servo reached: within a few degrees of the command.
   EXPECT_NEAR(held->rudder_measured_rad(), held->rudder_cmd_rad(), rad(5.0));
@@ -109,7 +109,9 @@ TEST_F(AgentFixture, HilTrialOnTheVesselProcessMatchesTheSimulation) {
   ASSERT_TRUE(accepted(client.decide(msg::CMD_APPROVE_PROPOSAL, proposal->proposal_id())))
       << agent_log();
   client.telemetry_r.take_all();  // samples queued while the experiment ran
-  const double approved_s = client.wait_for(client.telemetry_r, [](auto&) { return true; }, 2s)
+  const double approved_s = client
+                                .wait_for(
+                                    client.telemetry_r, [](auto&) { return true; }, 2s)
                                 ->loop_time_s();
   client.wait_for(
       client.telemetry_r, [&](auto& t) { return t.loop_time_s() > approved_s + 25.0; }, 35s);
@@ -157,9 +159,9 @@ TEST_F(AgentFixture, UnpluggedCompassFailsSafeAndRecoversWithoutARestart) {
       {"heading", {{"source", "nmea_serial"}, {"device", compass.a()}, {"retry_s", 0.2}}},
       {"rudder", {{"actuator", "maestro"}, {"device", maestro.string()}}}};
   const std::string cfg = write_config(config_);
-  ChildProcess vessel({HELMTUNE_VESSEL, "--config", cfg, "--maestro-pty", maestro.string(),
-                       "--us-per-deg", "14"},
-                      dir_ / "vessel.log");
+  ChildProcess vessel(
+      {HELMTUNE_VESSEL, "--config", cfg, "--maestro-pty", maestro.string(), "--us-per-deg", "14"},
+      dir_ / "vessel.log");
   for (int i = 0; i < 200 && !fs::exists(maestro); ++i) std::this_thread::sleep_for(20ms);
   start_agent(1.0, cfg);
   Client client(vehicle_);

@@ -5,8 +5,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <string>
 #include <cstdio>
+#include <string>
 
 #include "helmtune/analysis.hpp"
 #include "helmtune/angles.hpp"
@@ -62,7 +62,6 @@ TEST_P(ClosedLoopSeeds, ExperimentIdentifiesTheVesselWithinBounds) {
   EXPECT_EQ(trial.autopilot().mode(), Mode::kHeadingHold);
   EXPECT_DOUBLE_EQ(trial.autopilot().active_gains().k_i, charlie_autopilot().initial_gains.k_i);
 }
-
 
 struct StepRecord {
   StepMetrics metrics;
@@ -166,8 +165,8 @@ TEST(ClosedLoop, TunedStepMatchesTheBesselModelAndKalmanQuietsTheRudder) {
   RecordProperty("median_overshoot_kf", std::to_string(median(overshoot_kf)));
   RecordProperty("median_overshoot_eb", std::to_string(median(overshoot_eb)));
   std::printf("median overshoot KF %.2f %% EB %.2f %%; first max / G_m KF %.3f EB %.3f\n",
-              100 * median(overshoot_kf), 100 * median(overshoot_eb),
-              median(first_max_ratio_kf), median(first_max_ratio_eb));
+              100 * median(overshoot_kf), 100 * median(overshoot_eb), median(first_max_ratio_kf),
+              median(first_max_ratio_eb));
 }
 
 INSTANTIATE_TEST_SUITE_P(Seeds, ClosedLoopSeeds, ::testing::Values(1, 2, 3, 4, 5, 6));

@@ -229,10 +229,10 @@ TEST(DesignGains, EquationsEightToTenFromRow4) {
   const Result<HeadingGains> g = design_gains(id, DesignOptions{});
   ASSERT_TRUE(g.ok()) << g.error();
   const DesiredModel m = DesiredModel::bessel3(0.45);
-  EXPECT_NEAR(g->k_i, id.inertia / m.a3, 1e-9);           // 26.02
+  EXPECT_NEAR(g->k_i, id.inertia / m.a3, 1e-9);  // 26.02
   EXPECT_NEAR(g->k_i, 26.017, 1e-3);
-  EXPECT_NEAR(g->k_p, m.a1 / m.a3 * id.inertia, 1e-9);    // 142.6
-  EXPECT_NEAR(g->k_d, m.a2 / m.a3 * id.inertia, 1e-9);    // 312.6
+  EXPECT_NEAR(g->k_p, m.a1 / m.a3 * id.inertia, 1e-9);  // 142.6
+  EXPECT_NEAR(g->k_d, m.a2 / m.a3 * id.inertia, 1e-9);  // 312.6
   EXPECT_DOUBLE_EQ(g->drag_compensation, 1140.4);
   EXPECT_DOUBLE_EQ(g->bias_torque, 0.5);
   // Eq. (12), simplified form of the paper.

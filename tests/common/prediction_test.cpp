@@ -491,8 +491,10 @@ TEST(Prediction, BandOverTheIntervalsHoldsTheNominalStepAndWidensWithThem) {
     EXPECT_LE(b->overshoot_lo, nominal.metrics.overshoot);
     EXPECT_GE(b->overshoot_hi, nominal.metrics.overshoot);
   }
-  EXPECT_GT(wide.overshoot_hi - wide.overshoot_lo, 2.0 * (narrow.overshoot_hi - narrow.overshoot_lo));
-  EXPECT_GT(wide.rise_ratio_hi - wide.rise_ratio_lo, 2.0 * (narrow.rise_ratio_hi - narrow.rise_ratio_lo));
+  EXPECT_GT(wide.overshoot_hi - wide.overshoot_lo,
+            2.0 * (narrow.overshoot_hi - narrow.overshoot_lo));
+  EXPECT_GT(wide.rise_ratio_hi - wide.rise_ratio_lo,
+            2.0 * (narrow.rise_ratio_hi - narrow.rise_ratio_lo));
   const StepBand alone = band_of(nominal);
   EXPECT_FALSE(alone.from_intervals);
   EXPECT_DOUBLE_EQ(alone.first_max_ratio_lo, nominal.first_max_ratio);

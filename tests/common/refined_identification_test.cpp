@@ -220,8 +220,9 @@ SeedFigures run_seeds(VesselSimConfig v, int seeds, const FitOptions& options = 
     f.cover_i += fit.inertia.covers(v.truth.inertia);
     f.cover_k += fit.quadratic_drag.covers(v.truth.quadratic_drag);
     f.cover_tau += fit.bias_torque.covers(e.experiment_bias);
-    f.worst_tau_error = std::max(f.worst_tau_error, std::abs(fit.bias_torque.value - v.truth.bias_torque) /
-                                                        e.proposal.measurement.relay_torque);
+    f.worst_tau_error =
+        std::max(f.worst_tau_error, std::abs(fit.bias_torque.value - v.truth.bias_torque) /
+                                        e.proposal.measurement.relay_torque);
     f.worst_nrmse = std::max(f.worst_nrmse, fit.quality.nrmse);
   }
   return f;

@@ -128,7 +128,7 @@ TEST(OscillationMonitor, ConvergesOnARegularOscillationAndMeasuresIt) {
   EXPECT_NEAR(m.amplitude_rad, amp, 0.003);
   EXPECT_NEAR(m.offset_rad, 0.0, 0.003);
   EXPECT_NEAR(m.time_high_s + m.time_low_s, period, 0.13);
-  EXPECT_GT(m.hysteresis_rad, xa);          // sampled switching is late: x_a* > x_a
+  EXPECT_GT(m.hysteresis_rad, xa);  // sampled switching is late: x_a* > x_a
   EXPECT_LT(m.hysteresis_rad, xa + 0.07);
 }
 

@@ -260,7 +260,8 @@ TEST(CtlFormat, ProposalTableShowsTheThreeEstimatesWithIntervalsAndPredictions) 
        {"proposal 7 (vehicle charlie, experiment 3, PENDING): gains from the REFINED model",
         "REFINED * [95 %]", "345.5", "271.2", "286 [281.5, 290.5]", "K_I", "34.55",
         "CORRECTED_DF: k_rr must be > 0", "NRMSE 0.031, residuals coloured, 41 effective of 109",
-        "KF: overshoot 1.20 %, first max 15.1 s (1.03 x G_m)", "EB: UNSTABLE; EB loop limit-cycles"}) {
+        "KF: overshoot 1.20 %, first max 15.1 s (1.03 x G_m)",
+        "EB: UNSTABLE; EB loop limit-cycles"}) {
     EXPECT_NE(t.find(part), std::string::npos) << part << " in\n" << t;
   }
   // The corrected DF has no gains: its K_I cell is a dash, not a number.
@@ -586,7 +587,6 @@ TEST(CtlFormat, AgentEventLineAndJson) {
 namespace ts = helmtune::test_support;
 
 int test_domain() { return ts::test_domain(ts::kCtlDomains); }
-
 
 using RunResult = ts::ProgramResult;
 
@@ -921,8 +921,8 @@ TEST(CtlProcess, StatusShowsStatusAndLatchedGains) {
 
 TEST(CtlProcess, LimitsPrintsTheLatchedLimitsOfTheVehicle) {
   FakeAgent agent("testboat");
-  const std::vector<std::string> where = {"--domain", std::to_string(test_domain()), "--vehicle",
-                                          "testboat", "--timeout", "5"};
+  const std::vector<std::string> where = {
+      "--domain", std::to_string(test_domain()), "--vehicle", "testboat", "--timeout", "5"};
   std::vector<std::string> args = {"limits"};
   args.insert(args.end(), where.begin(), where.end());
   const RunResult line = run_ctl(args);

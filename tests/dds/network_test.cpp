@@ -110,8 +110,8 @@ TEST(TransportSummary, PeersTurnMulticastOffAndInterfaceNamesResolve) {
 TEST(TransportSummary, BadPeersAndInterfacesThrowNamingTheValue) {
   EXPECT_TRUE(contains(error_of([] { summarize(options_of(Transport::Udp, {"10.0.0.2:99999"})); }),
                        "peer '10.0.0.2:99999' must be a unicast IPv4 address"));
-  EXPECT_TRUE(contains(error_of([] { Node node(options_of(Transport::Udp, {"boat"})); }),
-                       "peer 'boat'"));
+  EXPECT_TRUE(
+      contains(error_of([] { Node node(options_of(Transport::Udp, {"boat"})); }), "peer 'boat'"));
   const std::string unknown =
       error_of([] { summarize(options_of(Transport::Udp, {}, {"nosuchif0"})); });
   EXPECT_TRUE(contains(unknown, "no network interface 'nosuchif0' with an IPv4 address"))
@@ -260,8 +260,8 @@ TEST(NetworkOptions, DefaultIsThisMachineOnly) {
 }
 
 TEST(NetworkOptions, UdpPeersAndInterfacesFillTheNodeOptions) {
-  const Parsed p = parse({"--udp", "--peer", "10.0.0.2", "--peer", "10.0.0.3:7412",
-                          "--interface", "wlan0", "--interface", "10.0.0.1"});
+  const Parsed p = parse({"--udp", "--peer", "10.0.0.2", "--peer", "10.0.0.3:7412", "--interface",
+                          "wlan0", "--interface", "10.0.0.1"});
   ASSERT_EQ(p.error, "");
   const NodeOptions o = to_node_options(p.cli);
   EXPECT_EQ(o.transport, Transport::Udp);

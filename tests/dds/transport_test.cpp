@@ -552,13 +552,12 @@ TEST(TransportRoles, PartitionsSeparateRolesAndNameTheWriter) {
   const Node plain(test_domain(), "plain");  // default partition, reads every partition
   std::vector<std::string> partitions;
   std::mutex mutex;
-  FairReader<msg::Command> commands(agent, FairQueueLimits{},
-                                    [&](const msg::Command&, const std::optional<std::string>& p) {
-                                      std::lock_guard<std::mutex> lock(mutex);
-                                      partitions.push_back(p.value_or("unknown"));
-                                      return p == "station/operator" ? std::string()
-                                                                     : std::string("refused");
-                                    });
+  FairReader<msg::Command> commands(
+      agent, FairQueueLimits{}, [&](const msg::Command&, const std::optional<std::string>& p) {
+        std::lock_guard<std::mutex> lock(mutex);
+        partitions.push_back(p.value_or("unknown"));
+        return p == "station/operator" ? std::string() : std::string("refused");
+      });
   Writer<msg::Command> from_operator(operator_node);
   Writer<msg::Command> from_plain(plain);
   Reader<msg::Telemetry> everything(plain);
@@ -598,8 +597,8 @@ TEST(TransportRoles, PartitionsSeparateRolesAndNameTheWriter) {
 
 // A security directory that is missing a file is named with the file, before DDS.
 TEST(TransportSecurity, IncompleteIdentityDirectoryThrowsNamingTheFile) {
-  const std::string dir = std::filesystem::temp_directory_path() /
-                          ("helmtune-sec-" + std::to_string(getpid()));
+  const std::string dir =
+      std::filesystem::temp_directory_path() / ("helmtune-sec-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   NodeOptions options;
   options.domain_id = test_domain();

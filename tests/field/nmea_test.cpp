@@ -149,9 +149,7 @@ TEST(LineFramer, ADollarStartsANewLineAfterNoise) {
   EXPECT_EQ(framer.last_discard(), "line cut off by a new '$' at column 9 discarded: '$HEHDT,2'");
 }
 
-TEST(LineFramer, RejectsAZeroLineLength) {
-  EXPECT_THROW(LineFramer(0), std::invalid_argument);
-}
+TEST(LineFramer, RejectsAZeroLineLength) { EXPECT_THROW(LineFramer(0), std::invalid_argument); }
 
 // ---- Checksums --------------------------------------------------------------------------------
 
@@ -254,14 +252,11 @@ TEST(NmeaHdg, DeviationAndVariationEastPositive) {
     const char* body;
     double expected_deg;
   };
-  for (const Case& c : {Case{"$HCHDG,100.0,2.0,W,5.0,E", 103.0},
-                        Case{"$HCHDG,100.0,2.0,E,5.0,E", 107.0},
-                        Case{"$HCHDG,100.0,2.0,E,5.0,W", 97.0},
-                        Case{"$HCHDG,100.0,2.0,W,5.0,W", 93.0},
-                        Case{"$HCHDG,358.0,1.0,E,5.0,E", 4.0},
-                        Case{"$HCHDG,2.0,1.0,W,5.0,W", 356.0},
-                        Case{"$HCHDG,357.0,0.0,E,3.0,E", 0.0},
-                        Case{"$HEHDG,311.2,1.7,W,0.0,E", 309.5}}) {
+  for (const Case& c :
+       {Case{"$HCHDG,100.0,2.0,W,5.0,E", 103.0}, Case{"$HCHDG,100.0,2.0,E,5.0,E", 107.0},
+        Case{"$HCHDG,100.0,2.0,E,5.0,W", 97.0}, Case{"$HCHDG,100.0,2.0,W,5.0,W", 93.0},
+        Case{"$HCHDG,358.0,1.0,E,5.0,E", 4.0}, Case{"$HCHDG,2.0,1.0,W,5.0,W", 356.0},
+        Case{"$HCHDG,357.0,0.0,E,3.0,E", 0.0}, Case{"$HEHDG,311.2,1.7,W,0.0,E", 309.5}}) {
     const auto s = parse_as<HdgSentence>(with_checksum(c.body));
     EXPECT_NEAR(s.heading_deg_true, c.expected_deg, kTol) << c.body;
     EXPECT_GE(s.heading_deg_true, 0.0);
@@ -329,8 +324,8 @@ TEST(NmeaHdm, TrueIsMagneticPlusDeclination) {
   EXPECT_NEAR(s.heading_deg_magnetic, 311.4, kTol);
   EXPECT_NEAR(s.heading_deg_true, 307.4, kTol);
   EXPECT_FALSE(s.magnetic_only);
-  EXPECT_NEAR(parse_as<HdmSentence>("$HEHDM,311.40,M*18", declination(50.0)).heading_deg_true,
-              1.4, kTol);
+  EXPECT_NEAR(parse_as<HdmSentence>("$HEHDM,311.40,M*18", declination(50.0)).heading_deg_true, 1.4,
+              kTol);
   const auto magnetic = parse_as<HdmSentence>("$HEHDM,311.40,M*18");
   EXPECT_NEAR(magnetic.heading_deg_true, 311.4, kTol);
   EXPECT_TRUE(magnetic.magnetic_only);
@@ -374,8 +369,8 @@ TEST(NmeaRmc, PositionSpeedCourseTimeAndMode) {
 }
 
 TEST(NmeaRmc, BeforeNmea23WithoutModeAndSouthWest) {
-  const auto s = parse_as<RmcSentence>(
-      "$GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W*6A");
+  const auto s =
+      parse_as<RmcSentence>("$GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W*6A");
   EXPECT_NEAR(*s.utc_time_of_day_s, 12 * 3600 + 35 * 60 + 19, kTol);
   EXPECT_NEAR(s.latitude_deg, 48.0 + 7.038 / 60.0, 1e-12);
   EXPECT_NEAR(s.longitude_deg, 11.0 + 31.0 / 60.0, 1e-12);
@@ -426,16 +421,14 @@ TEST(NmeaRmc, BadFieldsAreNamed) {
             "RMC: field 1 '126019' is not a time of day");
   EXPECT_EQ(parse_error(with_checksum("$GPRMC,12:35,A,4807.038,N,01131.000,E" + tail)).text,
             "RMC: field 1 '12:35' is not a time hhmmss");
-  EXPECT_EQ(parse_error(with_checksum("$GPRMC,123519,A,4807.038,N,01131.000,E,fast,084.4,,,"))
-                .text,
+  EXPECT_EQ(parse_error(with_checksum("$GPRMC,123519,A,4807.038,N,01131.000,E,fast,084.4,,,")).text,
             "RMC: field 7 'fast' is not a number");
   EXPECT_EQ(parse_error(with_checksum("$GPRMC,123519,A,4807.038,N,01131.000,E,1,2,3")).text,
             "RMC: 9 fields, expected 11 to 13");
-  EXPECT_EQ(parse_error(with_checksum("$GPRMC,123519,A,4807.038,N,01131.000,E" + tail + ",A,S,X"))
-                .text,
-            "RMC: 14 fields, expected 11 to 13");
-  EXPECT_EQ(parse_error(with_checksum("$GPRMC,123519,A,4807.038,N,01131.000,E" + tail + ",Q"))
-                .text,
+  EXPECT_EQ(
+      parse_error(with_checksum("$GPRMC,123519,A,4807.038,N,01131.000,E" + tail + ",A,S,X")).text,
+      "RMC: 14 fields, expected 11 to 13");
+  EXPECT_EQ(parse_error(with_checksum("$GPRMC,123519,A,4807.038,N,01131.000,E" + tail + ",Q")).text,
             "RMC: field 12 'Q' must be A, D, E, F, M, N, P, R or S");
 }
 
@@ -579,8 +572,9 @@ TEST(NmeaDecoder, ABurstOfSentencesInOneFeed) {
 }
 
 TEST(NmeaDecoder, ASentenceSplitByteByByte) {
-  const std::string stream = "$GNRMC,113616.00,A,4724.5248557,N,00937.1063064,E,0.01,11.43,100406,"
-                             "11.43,E,D*1C\r\n$HETHS,316.70,E*1A\r";
+  const std::string stream =
+      "$GNRMC,113616.00,A,4724.5248557,N,00937.1063064,E,0.01,11.43,100406,"
+      "11.43,E,D*1C\r\n$HETHS,316.70,E*1A\r";
   NmeaDecoder decoder;
   std::vector<Sentence> sentences;
   for (const char c : stream) {
@@ -609,14 +603,15 @@ TEST(NmeaDecoder, CountsEveryKindOnceAndQuotesTheLastError) {
   ParseOptions options;
   options.require_checksum = true;
   NmeaDecoder decoder(options, 82);
-  const std::string stream = "$HETHS,316.70,E*1A\r\n"                    // ok
-                             "$HEHDG,311.2,1.7,W,0.0,E*50\r\n"           // bad checksum
-                             "$HEHDT,87.5,T\r\n"                         // missing checksum
-                             + with_checksum("$HCHDG,abc,,,,") + "\r\n"  // unparsable
-                             + with_checksum("$GPGGA,1,2") + "\r\n"      // unsupported
-                             + with_checksum("$HETHS,316.70,V") + "\r\n"  // invalid
-                             + "$" + std::string(100, 'A') + "\r\n"       // overlong
-                             + std::string("\x07\x08zz\r\n");             // garbage
+  const std::string stream =
+      "$HETHS,316.70,E*1A\r\n"                     // ok
+      "$HEHDG,311.2,1.7,W,0.0,E*50\r\n"            // bad checksum
+      "$HEHDT,87.5,T\r\n"                          // missing checksum
+      + with_checksum("$HCHDG,abc,,,,") + "\r\n"   // unparsable
+      + with_checksum("$GPGGA,1,2") + "\r\n"       // unsupported
+      + with_checksum("$HETHS,316.70,V") + "\r\n"  // invalid
+      + "$" + std::string(100, 'A') + "\r\n"       // overlong
+      + std::string("\x07\x08zz\r\n");             // garbage
   const std::vector<Sentence> sentences = decoder.feed(stream);
   EXPECT_EQ(sentences.size(), 1u);
   const NmeaCounters& c = decoder.counters();
@@ -644,8 +639,8 @@ TEST(NmeaDecoder, LastErrorKeepsTheOrderOfTheStream) {
   NmeaDecoder decoder;
   // A discarded line before a bad sentence: the sentence is the last problem.
   decoder.feed("zz\r\n" + with_checksum("$HETHS,1.0,V") + "\r\n");
-  EXPECT_EQ(decoder.counters().last_error, "THS: mode V, data not valid in '" +
-                                               with_checksum("$HETHS,1.0,V") + "'");
+  EXPECT_EQ(decoder.counters().last_error,
+            "THS: mode V, data not valid in '" + with_checksum("$HETHS,1.0,V") + "'");
   // A bad sentence before a discarded line: the discarded line is.
   decoder.feed(with_checksum("$HETHS,1.0,V") + "\r\nzz\r\n");
   EXPECT_EQ(decoder.counters().last_error, "line not starting with '$' or '!' discarded: 'zz'");
@@ -765,9 +760,12 @@ TEST(NmeaDecoderFuzz, NmeaLikeNoiseWithSentencesInIt) {
   std::uniform_int_distribution<std::size_t> pick(0, alphabet.size() - 1);
   std::uniform_int_distribution<int> sentence_every(20, 200);
   const std::vector<std::string> valid = {
-      "$HETHS,316.70,E*1A", "$HEHDM,311.40,M*18", "$GPVTG,054.7,T,034.4,M,005.5,N,010.2,K*48",
+      "$HETHS,316.70,E*1A",
+      "$HEHDM,311.40,M*18",
+      "$GPVTG,054.7,T,034.4,M,005.5,N,010.2,K*48",
       "$GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W*6A",
-      with_checksum("$IIRPM,S,1,1200.5,-12.5,A"), with_checksum("$HCHDG,100.0,2.0,W,5.0,E")};
+      with_checksum("$IIRPM,S,1,1200.5,-12.5,A"),
+      with_checksum("$HCHDG,100.0,2.0,W,5.0,E")};
   std::string bytes;
   std::uint64_t inserted = 0;
   while (bytes.size() < 200 * 1024) {

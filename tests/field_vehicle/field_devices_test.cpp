@@ -76,7 +76,8 @@ TEST_F(FieldDevices, NmeaStreamGivesHeadingSpeedAndRpmStampedOnArrival) {
   io::SerialPort other(pair_.b(), 4800);
   ASSERT_TRUE(eventually([&] { return stream.status().connected; }, 3s));
   const double before = clock_.now_s();
-  write(other, sentence("HEHDT,123.4,T") + sentence("GPRMC,120000.00,A,4500.000,N,01400.000,E,3.0,77.0,201226,,,A") +
+  write(other, sentence("HEHDT,123.4,T") +
+                   sentence("GPRMC,120000.00,A,4500.000,N,01400.000,E,3.0,77.0,201226,,,A") +
                    sentence("ERRPM,S,1,1500.0,10.0,A"));
   ASSERT_TRUE(eventually([&] { return stream.latest_rpm().has_value(); }, 2s));
   const double after = clock_.now_s();
@@ -160,7 +161,8 @@ TEST_F(FieldDevices, UnpluggedCompassIsReopenedAndItsHeadingResumes) {
 
 TEST_F(FieldDevices, AMissingCompassIsWaitedForAndNamed) {
   NmeaStream stream(serial_source(dir_.file("no-such-tty").string()), clock_);
-  ASSERT_TRUE(eventually([&] { return stream.status().last_error.find("waiting for the device") == 0; }, 2s));
+  ASSERT_TRUE(eventually(
+      [&] { return stream.status().last_error.find("waiting for the device") == 0; }, 2s));
   const DeviceStatus s = stream.status();
   EXPECT_FALSE(s.connected);
   EXPECT_NE(s.last_error.find("no-such-tty"), std::string::npos) << s.last_error;
@@ -216,13 +218,15 @@ TEST_F(FieldDevices, MaestroRudderSendsPulsesAtTheServoRateAndReadsTheRudderSens
   // The potentiometer at +10 deg: 512 + 8 * 10 counts.
   far.with([](auto& e) { return e.feed(io::maestro::encode_set_target(1, 592)); });
   rudder.command_rudder(deg_to_rad(10.0));
-  EXPECT_TRUE(eventually([&] { return far.with([](auto& e) { return e.target_qus(0); }) == 6800; }, 2s));
+  EXPECT_TRUE(
+      eventually([&] { return far.with([](auto& e) { return e.target_qus(0); }) == 6800; }, 2s));
   EXPECT_NEAR(rad_to_deg(rudder.last_command_rad()), 10.0, 1e-12);
   ASSERT_TRUE(eventually([&] { return rudder.measured_rad().has_value(); }, 2s));
   EXPECT_NEAR(rad_to_deg(*rudder.measured_rad()), 10.0, 0.01);
   // Beyond the rudder limit and the pulse range: clamped.
   rudder.command_rudder(deg_to_rad(80.0));
-  EXPECT_TRUE(eventually([&] { return far.with([](auto& e) { return e.target_qus(0); }) == 8000; }, 2s));
+  EXPECT_TRUE(
+      eventually([&] { return far.with([](auto& e) { return e.target_qus(0); }) == 8000; }, 2s));
   EXPECT_DOUBLE_EQ(MaestroRudder::pulse_us(m, deg_to_rad(-30.0)), 1000.0);
   m.sign = -1;
   EXPECT_DOUBLE_EQ(MaestroRudder::pulse_us(m, deg_to_rad(10.0)), 1300.0);
@@ -313,9 +317,10 @@ TEST(FieldConfig, AFieldVehicleNeedsNoSimulationAndEachKeyIsChecked) {
   EXPECT_EQ(error_of(j),
             "boat.json: missing required key simulation (needed while vehicle.heading.source is "
             "\"sim\")");
-  j["vehicle"] = {{"heading", {{"source", "nmea_serial"}, {"device", "/dev/ttyUSB0"}, {"baud", 4800}}},
-                  {"rudder", {{"actuator", "maestro"}, {"device", "/dev/ttyACM0"}, {"channel", 0}}},
-                  {"speed_band_mps", 0.3}};
+  j["vehicle"] = {
+      {"heading", {{"source", "nmea_serial"}, {"device", "/dev/ttyUSB0"}, {"baud", 4800}}},
+      {"rudder", {{"actuator", "maestro"}, {"device", "/dev/ttyACM0"}, {"channel", 0}}},
+      {"speed_band_mps", 0.3}};
   const AgentConfig c = parse_config(j.dump(), "boat.json");
   EXPECT_FALSE(c.vehicle.simulated());
   EXPECT_EQ(c.vehicle.heading.serial.device, "/dev/ttyUSB0");
@@ -328,8 +333,9 @@ TEST(FieldConfig, AFieldVehicleNeedsNoSimulationAndEachKeyIsChecked) {
       << error_of(bad);
   bad = j;
   bad["vehicle"]["heading"]["port"] = 10110;
-  EXPECT_NE(error_of(bad).find("vehicle.heading.port is only for vehicle.heading.source \"nmea_udp\""),
-            std::string::npos)
+  EXPECT_NE(
+      error_of(bad).find("vehicle.heading.port is only for vehicle.heading.source \"nmea_udp\""),
+      std::string::npos)
       << error_of(bad);
   bad = j;
   bad["vehicle"]["heading"]["source"] = "nmea";
@@ -350,7 +356,8 @@ TEST(FieldConfig, AFieldVehicleNeedsNoSimulationAndEachKeyIsChecked) {
       << error_of(bad);
   bad = j;
   bad["vehicle"]["propeller"] = {{"source", "nmea_rpm"}};
-  EXPECT_NE(error_of(bad).find("vehicle.propeller.n2_per_rpm2"), std::string::npos) << error_of(bad);
+  EXPECT_NE(error_of(bad).find("vehicle.propeller.n2_per_rpm2"), std::string::npos)
+      << error_of(bad);
   bad["vehicle"]["heading"] = {{"source", "gpsd"}};
   bad["vehicle"]["propeller"]["n2_per_rpm2"] = 1.6e-5;
   EXPECT_NE(error_of(bad).find("needs an NMEA heading source"), std::string::npos) << error_of(bad);

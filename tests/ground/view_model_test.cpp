@@ -565,7 +565,10 @@ TEST_F(ViewModelTest, HeadingFormRefusesValuesOutsideACompassCircle) {
 
 TEST_F(ViewModelTest, HeadingFormSendsRadians) {
   const std::pair<const char*, double> cases[] = {
-      {"90", kPi / 2.0}, {"0", 0.0}, {"359.9", 359.9 * kDeg}, {"12.5", 12.5 * kDeg},
+      {"90", kPi / 2.0},
+      {"0", 0.0},
+      {"359.9", 359.9 * kDeg},
+      {"12.5", 12.5 * kDeg},
   };
   for (const auto& [text, rad] : cases) {
     EXPECT_TRUE(vm_.on_key('h', 1.0).empty());
@@ -926,7 +929,8 @@ TEST_F(ViewModelTest, ValidationStepAsksFirstAndAnOutsideVerdictOffersRevert) {
   EXPECT_FALSE(s.offer_revert);
 
   g.validation.state = ValidationState::kOutside;
-  g.validation.summary = "overshoot 9.1 % (predicted 0.2 %, band 0.0..4.4 %): OUTSIDE the band (overshoot)";
+  g.validation.summary =
+      "overshoot 9.1 % (predicted 0.2 %, band 0.0..4.4 %): OUTSIDE the band (overshoot)";
   vm_.on_active_gains("usv1", g, 62.0);
   s = vm_.screen(62.0);
   EXPECT_EQ(s.validation, "VALIDATION OUTSIDE the band: u reverts");
@@ -1892,7 +1896,8 @@ namespace trust {
 void stream(ViewModel& vm, const std::vector<double>& headings_deg, double reference_deg,
             Mode mode = Mode::kHeadingHold, double t0 = 0.0, std::uint32_t seq0 = 1) {
   for (std::size_t i = 0; i < headings_deg.size(); ++i) {
-    Telemetry t = make_telemetry(headings_deg[i], reference_deg, seq0 + static_cast<std::uint32_t>(i), mode);
+    Telemetry t =
+        make_telemetry(headings_deg[i], reference_deg, seq0 + static_cast<std::uint32_t>(i), mode);
     t.relay_hysteresis_rad = 10.0 * kDeg;
     vm.on_telemetry("usv1", t, t0 + 0.125 * static_cast<double>(i));
   }
@@ -2178,19 +2183,22 @@ TEST(ViewModelReplay, RecordedCommandsAndEveryStationsAcksAreEvents) {
   c.heading_rad = 45.0 * kDeg;
   vm.on_recorded_command("usv1", "ground-deck-12", c, 1.0);
   vm.on_recorded_command("usv1", "ground-deck-12", c, 1.5);  // a resend, recorded too
-  vm.on_ack("usv1", {4, "ground-deck-12", 99, CommandKind::kSetHeading, AckResult::kRejected,
-                     "mode is IDLE"},
-            1.1);
-  vm.on_ack("usv1", {4, "ground-deck-12", 99, CommandKind::kSetHeading, AckResult::kRejected,
-                     "mode is IDLE"},
-            1.6);  // the answer to the resend
+  vm.on_ack(
+      "usv1",
+      {4, "ground-deck-12", 99, CommandKind::kSetHeading, AckResult::kRejected, "mode is IDLE"},
+      1.1);
+  vm.on_ack(
+      "usv1",
+      {4, "ground-deck-12", 99, CommandKind::kSetHeading, AckResult::kRejected, "mode is IDLE"},
+      1.6);  // the answer to the resend
   const Screen s = vm.screen(1.7);
   EXPECT_EQ(std::count_if(s.events.begin(), s.events.end(),
                           [](const Event& e) { return e.text.find("(#4)") != std::string::npos; }),
             2);
   const Event* sent = find_event(s, "ground-deck-12 sent SET_HEADING 45.0 deg (#4)");
   ASSERT_NE(sent, nullptr);
-  const Event* ack = find_event(s, "agent rejected SET_HEADING of ground-deck-12 (#4): mode is IDLE");
+  const Event* ack =
+      find_event(s, "agent rejected SET_HEADING of ground-deck-12 (#4): mode is IDLE");
   ASSERT_NE(ack, nullptr);
   EXPECT_EQ(ack->severity, Severity::kWarning);
 }
@@ -2215,7 +2223,7 @@ TEST(ViewModelAlarms, AnAgentThatLeftIsStoppedNotJustLateAndComesBack) {
   EXPECT_TRUE(s.stale);
   EXPECT_EQ(s.stale_reason, "AGENT STOPPED");
   EXPECT_TRUE(has_event(s, "agent stopped: its telemetry writer left"));
-  vm.heartbeats(5.0);   // where the station's time passes: no link-lost event on top
+  vm.heartbeats(5.0);  // where the station's time passes: no link-lost event on top
   s = vm.screen(5.0);  // still that, not LINK LOST
   ASSERT_EQ(s.alarms.size(), 1U);
   EXPECT_EQ(s.alarms[0].name, "AGENT STOPPED");
@@ -2245,8 +2253,8 @@ TEST_F(ViewModelTest, ACommandGivenUpIsNotDeliveredAndALostLinkWarnsFirst) {
   ASSERT_NE(e, nullptr);
   EXPECT_EQ(e->severity, Severity::kWarning);
   // A late ack after that is not shown as an answer to a pending command.
-  vm_.on_ack("usv1", {cmds[0].command_id, "ground", 1, CommandKind::kIdle, AckResult::kAccepted, ""},
-             6.5);
+  vm_.on_ack("usv1",
+             {cmds[0].command_id, "ground", 1, CommandKind::kIdle, AckResult::kAccepted, ""}, 6.5);
   EXPECT_FALSE(has_event(vm_.screen(6.5), "agent accepted IDLE"));
   // The link is LOST (last telemetry at 0 s): a command key says so before anything is sent.
   vm_.on_key('h', 7.0);
@@ -2327,8 +2335,9 @@ TEST_F(ViewModelTest, TheExperimentFormIsCheckedAgainstTheAgentsLimitsAndNamesTh
   EXPECT_DOUBLE_EQ(cmds[0].time_limit_s, 120.0);
 
   // The agent refuses (its own reason): 'e' brings back what was typed, with the reason.
-  vm_.on_ack("usv1", {cmds[0].command_id, "ground", 1, CommandKind::kStartExperiment,
-                      AckResult::kRejected, "heading error 40 deg is more than half the band"},
+  vm_.on_ack("usv1",
+             {cmds[0].command_id, "ground", 1, CommandKind::kStartExperiment, AckResult::kRejected,
+              "heading error 40 deg is more than half the band"},
              1.2);
   EXPECT_TRUE(has_event(vm_.screen(1.2), "e opens the form with the values typed"));
   vm_.on_key('e', 1.3);
@@ -2345,9 +2354,10 @@ TEST_F(ViewModelTest, TheExperimentFormIsCheckedAgainstTheAgentsLimitsAndNamesTh
   EXPECT_EQ(vm_.screen(1.4).prompt.find("the agent refused"), std::string::npos);
   const auto again = vm_.on_key(kKeyEnter, 1.4);
   ASSERT_EQ(again.size(), 1U);
-  vm_.on_ack("usv1", {again[0].command_id, "ground", 1, CommandKind::kStartExperiment,
-                      AckResult::kAccepted, ""},
-             1.5);
+  vm_.on_ack(
+      "usv1",
+      {again[0].command_id, "ground", 1, CommandKind::kStartExperiment, AckResult::kAccepted, ""},
+      1.5);
   vm_.on_key('e', 1.6);
   EXPECT_EQ(vm_.screen(1.6).form[0].text, "25");  // the agent's default again
 }

@@ -109,12 +109,11 @@ class GroundFleet : public ::testing::Test {
     const std::string config = (dir_ / "agent.json").string();
     std::ofstream(config) << shipped.dump(2);
     for (const std::string& v : kVehicles) {
-      agents_.emplace_back(
-          std::vector<std::string>{HELMTUNE_AGENT, "--config", config, "--speed", "20",
-                                   "--domain", domain_, "--vehicle", v, "--state-dir",
-                                   (dir_ / v / "state").string(), "--record-dir",
-                                   (dir_ / v / "logs").string()},
-          dir_ / (v + ".log"));
+      agents_.emplace_back(std::vector<std::string>{HELMTUNE_AGENT, "--config", config, "--speed",
+                                                    "20", "--domain", domain_, "--vehicle", v,
+                                                    "--state-dir", (dir_ / v / "state").string(),
+                                                    "--record-dir", (dir_ / v / "logs").string()},
+                           dir_ / (v + ".log"));
       ASSERT_TRUE(agents_.back().started()) << v;
     }
   }
@@ -128,8 +127,8 @@ class GroundFleet : public ::testing::Test {
   }
 
   ts::ProgramResult ctl(const std::string& vehicle, const std::vector<std::string>& args) {
-    std::vector<std::string> argv = {HELMTUNE_CTL, "--domain", domain_, "--vehicle", vehicle,
-                                     "--timeout", "5"};
+    std::vector<std::string> argv = {HELMTUNE_CTL, "--domain",  domain_, "--vehicle",
+                                     vehicle,      "--timeout", "5"};
     argv.insert(argv.end(), args.begin(), args.end());
     return ts::run_program(argv);
   }
@@ -263,8 +262,8 @@ TEST_F(GroundFleet, HeartbeatKeepsAnExperimentRunningWhileAnotherVehicleIsShown)
   // The station's own view of usv-a from usv-b's screen: link OK, the experiment's mode or
   // heading hold after it.
   tmux_.keys("v");
-  const auto picker = tmux_.wait_for(
-      [](const std::string& s) { return picker_rows(s).size() == 3; }, 5s);
+  const auto picker =
+      tmux_.wait_for([](const std::string& s) { return picker_rows(s).size() == 3; }, 5s);
   ASSERT_TRUE(picker);
   const auto now_rows = picker_rows(*picker);
   EXPECT_TRUE(now_rows.at("usv-b").current);

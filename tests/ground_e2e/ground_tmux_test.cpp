@@ -32,9 +32,9 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace ts = helmtune::test_support;
-using ts::quote;
 using helmtune::ground_e2e::has_line_with;
 using helmtune::ground_e2e::lines_of;
+using ts::quote;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
 

@@ -178,16 +178,16 @@ TEST(ReplayIndex, MarksModeChangesPerVehicleAndExperimentStarts) {
   using hg::Mode;
   using hg::Phase;
   const std::vector<hg::ReplayMessage> messages = {
-      telemetry_message(0, "v1", Mode::kIdle),                 // first: no change
-      telemetry_message(1, "v2", Mode::kHeadingHold),          // first of v2
+      telemetry_message(0, "v1", Mode::kIdle),         // first: no change
+      telemetry_message(1, "v2", Mode::kHeadingHold),  // first of v2
       telemetry_message(2, "v1", Mode::kIdle),
-      telemetry_message(3, "v1", Mode::kHeadingHold),          // mark
-      identification_message(4, 1, Phase::kCollecting),        // mark: experiment 1 starts
+      telemetry_message(3, "v1", Mode::kHeadingHold),    // mark
+      identification_message(4, 1, Phase::kCollecting),  // mark: experiment 1 starts
       identification_message(5, 1, Phase::kCollecting),
       telemetry_message(6, "v2", Mode::kHeadingHold),
       identification_message(7, 1, Phase::kIdentified),
-      identification_message(8, 2, Phase::kCollecting),        // mark: experiment 2
-      {at(9), "v1", std::monostate{}},                         // a command
+      identification_message(8, 2, Phase::kCollecting),  // mark: experiment 2
+      {at(9), "v1", std::monostate{}},                   // a command
   };
   const std::vector<hg::ReplayIndexEntry> index = hg::build_index(messages);
   ASSERT_EQ(index.size(), messages.size());
@@ -206,7 +206,7 @@ TEST(ReplayIndex, AnExperimentStartAndItsModeChangeInOneStepAreOneMark) {
   // time; only the start and the same step's telemetry are one.
   const std::vector<hg::ReplayMessage> messages = {
       telemetry_message(0, "v1", Mode::kIdle),
-      telemetry_message(0.05, "v1", Mode::kHeadingHold),      // mark
+      telemetry_message(0.05, "v1", Mode::kHeadingHold),  // mark
       telemetry_message(0.10, "v1", Mode::kHeadingHold),
       identification_message(0.15, 1, Phase::kCollecting),    // published first
       telemetry_message(0.16, "v1", Mode::kSelfOscillation),  // the same step's telemetry

@@ -20,11 +20,11 @@
 
 #include "helmtune/io/maestro.hpp"
 #include "helmtune/io/serial_port.hpp"
+#include "helmtune/test_support/errors.hpp"
 #include "helmtune/test_support/process.hpp"
 #include "helmtune/test_support/pty_pair.hpp"
 #include "helmtune/test_support/scratch_dir.hpp"
 #include "helmtune/test_support/shell.hpp"
-#include "helmtune/test_support/errors.hpp"
 
 namespace helmtune::io {
 namespace {

@@ -2,9 +2,9 @@
 // on bad and truncated files, and replay onto a live DDS reader.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <signal.h>
 #include <unistd.h>
+#include <algorithm>
 
 #include <atomic>
 #include <chrono>
@@ -308,10 +308,9 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   EXPECT_EQ(result.files.size(), 11u);
   EXPECT_EQ(result.rows, 1819u);
   EXPECT_TRUE(result.warnings.empty());
-  for (const char* name :
-       {"telemetry.csv", "identification.csv", "proposal.csv", "active_gains.csv", "command.csv",
-        "command_ack.csv", "agent_status.csv", "heartbeat.csv", "event.csv",
-        "experiment_data.csv", "limits.csv"}) {
+  for (const char* name : {"telemetry.csv", "identification.csv", "proposal.csv",
+                           "active_gains.csv", "command.csv", "command_ack.csv", "agent_status.csv",
+                           "heartbeat.csv", "event.csv", "experiment_data.csv", "limits.csv"}) {
     EXPECT_TRUE(fs::exists(out / name)) << name;
   }
   const std::vector<std::string> lines = read_lines(out / "telemetry.csv");
@@ -376,14 +375,14 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   const std::vector<std::string> limits = read_lines(out / "limits.csv");
   ASSERT_EQ(limits.size(), 2u);
   const std::vector<std::string> limits_expected = {
-      "log_time_ns",         "vehicle_id",           "stamp_ns",
-      "rudder_max_rad",      "safety_band_rad",      "relay_default_rad",
-      "relay_min_rad",       "relay_max_rad",        "hysteresis_default_rad",
-      "hysteresis_min_rad",  "hysteresis_max_rad",   "half_periods_default",
-      "half_periods_min",    "half_periods_max",     "time_limit_default_s",
-      "time_limit_min_s",    "time_limit_max_s",     "validation_step_rad",
+      "log_time_ns",           "vehicle_id",         "stamp_ns",
+      "rudder_max_rad",        "safety_band_rad",    "relay_default_rad",
+      "relay_min_rad",         "relay_max_rad",      "hysteresis_default_rad",
+      "hysteresis_min_rad",    "hysteresis_max_rad", "half_periods_default",
+      "half_periods_min",      "half_periods_max",   "time_limit_default_s",
+      "time_limit_min_s",      "time_limit_max_s",   "validation_step_rad",
       "ground_link_timeout_s", "manual_link_loss",   "heading_hold_link_loss",
-      "control_rate_hz",     "compass_stale_s",      "command_max_age_s",
+      "control_rate_hz",       "compass_stale_s",    "command_max_age_s",
       "telemetry_rate_hz"};
   EXPECT_EQ(split_csv_line(limits[0]), limits_expected);
   const std::vector<std::string> l = split_csv_line(limits[1]);
@@ -432,8 +431,7 @@ TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {
   }
   EXPECT_EQ(html.find("http://"), std::string::npos);
   std::ifstream exp_in(out / "experiment_1.svg");
-  const std::string exp((std::istreambuf_iterator<char>(exp_in)),
-                        std::istreambuf_iterator<char>());
+  const std::string exp((std::istreambuf_iterator<char>(exp_in)), std::istreambuf_iterator<char>());
   EXPECT_NE(exp.find("Experiment 1 (Fig. 5), " + vehicle() +
                      ": PHASE_IDENTIFIED; proposal 7: I_r 12.5, k_rr 3.25, tau* 0.75"),
             std::string::npos);
@@ -492,15 +490,14 @@ TEST_F(LogTest, ReplayAsRecordedIsRefusedWhileTheVehicleIsLive) {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
   });
-  const ts::ProgramResult r = ts::run_program({HELMTUNE_LOG, "replay", file_->string(),
-                                               "--domain", std::to_string(domain),
-                                               "--as-recorded"});
+  const ts::ProgramResult r = ts::run_program({HELMTUNE_LOG, "replay", file_->string(), "--domain",
+                                               std::to_string(domain), "--as-recorded"});
   stop = true;
   beating.join();
   EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.err.find("vehicle '" + vehicle() + "' is live on DDS domain " +
-                       std::to_string(domain)),
-            std::string::npos)
+  EXPECT_NE(
+      r.err.find("vehicle '" + vehicle() + "' is live on DDS domain " + std::to_string(domain)),
+      std::string::npos)
       << r.out << r.err;
 }
 

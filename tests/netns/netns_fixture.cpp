@@ -101,10 +101,21 @@ bool NetnsLink::start_agent(const AgentRun& run) {
   const std::string config = run.config.empty()
                                  ? std::string(HELMTUNE_SOURCE_DIR) + "/config/charlie.json"
                                  : run.config.string();
-  std::vector<std::string> argv{
-      HELMTUNE_AGENT, "--config", config, "--speed", run.speed, "--domain",
-      std::to_string(domain_), "--state-dir", scratch_->file("state").string(), "--no-record",
-      "--udp", "--peer", link_->shore_address(), "--interface", link_->boat_interface()};
+  std::vector<std::string> argv{HELMTUNE_AGENT,
+                                "--config",
+                                config,
+                                "--speed",
+                                run.speed,
+                                "--domain",
+                                std::to_string(domain_),
+                                "--state-dir",
+                                scratch_->file("state").string(),
+                                "--no-record",
+                                "--udp",
+                                "--peer",
+                                link_->shore_address(),
+                                "--interface",
+                                link_->boat_interface()};
   argv.insert(argv.end(), run.extra.begin(), run.extra.end());
   agent_ = link_->start_in(link_->boat(), argv, scratch_->file("agent.log"));
   if (!agent_.started() ||
@@ -130,8 +141,8 @@ ProgramResult NetnsLink::ctl(const std::vector<std::string>& args, double timeou
 
 void NetnsLink::start_watcher(const std::string& name, const std::string& topics, bool heartbeat,
                               const std::vector<std::string>& extra) {
-  std::vector<std::string> argv{HELMTUNE_CTL, "--domain", std::to_string(domain_), "--udp",
-                                "--peer",     link_->boat_address()};
+  std::vector<std::string> argv{HELMTUNE_CTL, "--domain", std::to_string(domain_),
+                                "--udp",      "--peer",   link_->boat_address()};
   argv.insert(argv.end(), extra.begin(), extra.end());
   for (const char* a : {"watch", "--topics"}) argv.emplace_back(a);
   argv.push_back(topics);

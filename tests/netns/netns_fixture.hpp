@@ -49,7 +49,7 @@ class NetnsLink : public ::testing::Test {
  protected:
   struct AgentRun {
     std::string speed = "1";
-    std::filesystem::path config;  // empty: config/charlie.json as shipped
+    std::filesystem::path config;    // empty: config/charlie.json as shipped
     std::vector<std::string> extra;  // more arguments
   };
 

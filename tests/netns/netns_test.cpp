@@ -42,7 +42,7 @@ TEST_F(NetnsLink, StatusAndHeadingAnsweredWithTheBytesTheyCost) {
          std::to_string(after.sent - before.sent) + ", received " +
          std::to_string(after.received - before.received) + ")");
   EXPECT_LT(status.seconds, 10.0);
-  EXPECT_GT(join_bytes, 2000U);     // discovery and the samples did cross the veth
+  EXPECT_GT(join_bytes, 2000U);    // discovery and the samples did cross the veth
   EXPECT_LT(join_bytes, 400000U);  // generous: a join must not cost a slow radio minutes
 
   const ProgramResult heading = ctl({"heading", "90"}, 20.0);
@@ -54,9 +54,8 @@ TEST_F(NetnsLink, StatusAndHeadingAnsweredWithTheBytesTheyCost) {
   const ProgramResult profiled = link_->run_in(
       link_->shore(), {HELMTUNE_CTL, "--domain", std::to_string(domain_), "--profiles",
                        std::string(HELMTUNE_SOURCE_DIR) + "/config/dds/shore.xml", "--profile",
-                       "helmtune_shore", "--peer",
-                       link_->boat_address(), "--interface", link_->shore_interface(),
-                       "--timeout", "20", "status"});
+                       "helmtune_shore", "--peer", link_->boat_address(), "--interface",
+                       link_->shore_interface(), "--timeout", "20", "status"});
   EXPECT_EQ(profiled.status, 0) << profiled.out << profiled.err;
 
   // Telemetry at 8 Hz: bytes per second once the watcher receives.
@@ -76,7 +75,7 @@ TEST_F(NetnsLink, StatusAndHeadingAnsweredWithTheBytesTheyCost) {
   EXPECT_GT(rate_hz, 6.0);
   EXPECT_LT(rate_hz, 10.0);
   EXPECT_GT(bytes_per_s, 8.0 * 100.0);  // the telemetry crossed the veth, not shared memory
-  EXPECT_LT(bytes_per_s, 20000.0);     // a 160 kbit/s radio would carry it
+  EXPECT_LT(bytes_per_s, 20000.0);      // a 160 kbit/s radio would carry it
 }
 
 // (a') The same link with DDS Security: the boat with its vehicle identity, the shore's

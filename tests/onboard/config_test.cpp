@@ -214,8 +214,9 @@ TEST_F(ConfigTest, MissingKeyNamesTheDottedPath) {
 
 TEST_F(ConfigTest, MissingSectionNamesIt) {
   const std::string e = error_for([](json& j) { j.erase("simulation"); });
-  EXPECT_EQ(e, file_ + ": missing required key simulation (needed while vehicle.heading.source "
-                       "is \"sim\")");
+  EXPECT_EQ(e, file_ +
+                   ": missing required key simulation (needed while vehicle.heading.source "
+                   "is \"sim\")");
   const std::string nested =
       error_for([](json& j) { j["simulation"]["truth"].erase("inertia_v_rad_s2"); });
   EXPECT_EQ(nested, file_ + ": missing required key simulation.truth.inertia_v_rad_s2");
@@ -259,15 +260,17 @@ TEST_F(ConfigTest, OutOfRangeNamesKeyValueAndRange) {
   EXPECT_EQ(error_for([](json& j) { j["recording"]["enabled"] = "yes"; }),
             file_ + ": recording.enabled must be true or false, got \"yes\"");
   EXPECT_EQ(error_for([](json& j) { j["recording"]["compression"] = "gzip"; }),
-            file_ + ": recording.compression must be \"zstd\" or \"lz4\" or \"none\", got "
-                    "\"gzip\"");
+            file_ +
+                ": recording.compression must be \"zstd\" or \"lz4\" or \"none\", got "
+                "\"gzip\"");
   EXPECT_EQ(error_for([](json& j) { j["recording"]["compression"] = ""; }),
             file_ + ": recording.compression must be \"zstd\" or \"lz4\" or \"none\", got \"\"");
   EXPECT_EQ(error_for([](json& j) { j["recording"]["compression"] = 3; }),
             file_ + ": recording.compression must be \"zstd\" or \"lz4\" or \"none\", got 3");
   EXPECT_EQ(error_for([](json& j) { j["recording"]["compresion"] = "lz4"; }),
-            file_ + ": unknown key recording.compresion (expected one of: enabled, directory, "
-                    "rotate_mb, rotate_minutes, min_free_mb, compression)");
+            file_ +
+                ": unknown key recording.compresion (expected one of: enabled, directory, "
+                "rotate_mb, rotate_minutes, min_free_mb, compression)");
 }
 
 TEST_F(ConfigTest, RecordingCompressionIsReadByName) {
@@ -295,12 +298,13 @@ TEST_F(ConfigTest, ValidationSectionIsReadAndItsRangesNamed) {
   EXPECT_EQ(error_for([](json& j) { j["validation"]["overshoot_tolerance"] = 1.5; }),
             file_ + ": validation.overshoot_tolerance must be in [0, 1), got 1.5");
   // G_m's first maximum at 0.45 rad/s is 14.7 s: 20 s is below 1.5 of them.
-  EXPECT_NE(error_for([](json& j) { j["validation"]["duration_s"] = 20; })
-                .find("validation.duration_s must be at least 1.5 times G_m's first maximum"),
+  EXPECT_NE(error_for([](json& j) {
+              j["validation"]["duration_s"] = 20;
+            }).find("validation.duration_s must be at least 1.5 times G_m's first maximum"),
             std::string::npos);
-  EXPECT_NE(error_for([](json& j) { j["validation"]["steps"] = 2; })
-                .find("unknown key validation.steps"),
-            std::string::npos);
+  EXPECT_NE(
+      error_for([](json& j) { j["validation"]["steps"] = 2; }).find("unknown key validation.steps"),
+      std::string::npos);
 }
 
 TEST_F(ConfigTest, NonIntegerCountIsRefused) {
@@ -948,15 +952,12 @@ TEST_F(ConfigTest, KalmanFilterStaysFiniteAtEveryCornerOfTheAllowedBox) {
 // Design settings that would make every design fail are refused at load, naming the key;
 // just inside the bound a design succeeds.
 TEST_F(ConfigTest, DesignSettingsThatCanNeverDesignAreRefused) {
-  const std::string zero_drag =
-      error_for([](json& j) { j["design"]["drag_margin"] = 0; });
-  EXPECT_NE(zero_drag.find("design.drag_margin must be in (0, 1)"), std::string::npos)
-      << zero_drag;
+  const std::string zero_drag = error_for([](json& j) { j["design"]["drag_margin"] = 0; });
+  EXPECT_NE(zero_drag.find("design.drag_margin must be in (0, 1)"), std::string::npos) << zero_drag;
   const std::string fast = error_for([](json& j) { j["design"]["omega_rad_s"] = 10; });
   EXPECT_NE(fast.find("design.omega_rad_s must be in (0, 10)"), std::string::npos) << fast;
   const std::string margin = error_for([](json& j) { j["design"]["inertia_margin"] = 0.8334; });
-  EXPECT_NE(margin.find("design.inertia_margin must be in [0, 0.83"), std::string::npos)
-      << margin;
+  EXPECT_NE(margin.find("design.inertia_margin must be in [0, 0.83"), std::string::npos) << margin;
   json ok = charlie_json();
   ok["design"]["inertia_margin"] = 0.8333;
   write(ok.dump());

@@ -170,9 +170,9 @@ class Harness {
   std::vector<StoredGains> disk;  // the store: current last
   int reverts = 0;
   std::vector<std::string> events;
-  std::string actuator_fault;         // the vehicle's rudder fault, passed in each step
-  std::optional<double> speed_mps;    // the vehicle's GPS speed, passed in each step
-  bool rudder_sensor = false;         // pass the vessel's true rudder as measured
+  std::string actuator_fault;       // the vehicle's rudder fault, passed in each step
+  std::optional<double> speed_mps;  // the vehicle's GPS speed, passed in each step
+  bool rudder_sensor = false;       // pass the vessel's true rudder as measured
 };
 
 TEST(Supervisor, ModeTransitionsFromIdle) {
@@ -401,7 +401,6 @@ TEST(Supervisor, RestartComesBackOnTheRestoredGains) {
   EXPECT_EQ(h.sup.proposal()->proposal_id, 8u);  // ids never repeat across restarts
 }
 
-
 // The ack of an approval comes only with the gains on disk, in the step they switch.
 TEST(Supervisor, ApprovalIsAnsweredAndAppliedOnlyOnceTheGainsAreSaved) {
   Harness h;
@@ -500,8 +499,9 @@ TEST(Supervisor, LostLinkInManualHoldsTheCurrentHeading) {
   h.run(1.0);
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
   EXPECT_TRUE(h.sup.ground_link_lost());
-  EXPECT_TRUE(h.has_event("ground link lost (no ground station heard for 10 s): MANUAL -> "
-                          "HEADING_HOLD on"));
+  EXPECT_TRUE(
+      h.has_event("ground link lost (no ground station heard for 10 s): MANUAL -> "
+                  "HEADING_HOLD on"));
   // The boat stops turning: the reference is the heading at the loss, and the heading
   // settles near it instead of circling.
   const double reference = h.sup.autopilot().telemetry().reference_rad;
@@ -627,7 +627,8 @@ TEST(Supervisor, RevertWalksBackToTheConfiguredGains) {
   const CommandReply failed = h.send(CommandKind::kRevert);
   EXPECT_FALSE(failed.accepted());
   EXPECT_NE(failed.reason.find("gains not reverted, current gains kept: No space left"),
-            std::string::npos) << failed.reason;
+            std::string::npos)
+      << failed.reason;
   EXPECT_DOUBLE_EQ(h.sup.active_gains().gains.k_i, in_force.k_i);
 }
 
@@ -657,7 +658,8 @@ TEST(Supervisor, ProposalCarriesThreeEstimatesAndIsDesignedFromTheRefinedFit) {
   EXPECT_GT(p.tuning.quality.samples, 50);
   EXPECT_LT(p.tuning.quality.nrmse, 0.15);
   // Designed against the predicted loop: the configured servo, compass and control rate.
-  const LoopSetup loop = loop_setup(c.autopilot, c.autopilot.compass_rate_hz, 1.0 / c.control_rate_hz);
+  const LoopSetup loop =
+      loop_setup(c.autopilot, c.autopilot.compass_rate_hz, 1.0 / c.control_rate_hz);
   const LoopDesign expected = design_for_loop(refined.model(), c.autopilot.design, loop).value();
   EXPECT_DOUBLE_EQ(p.design().gains.k_i, expected.gains.k_i);
   EXPECT_DOUBLE_EQ(p.design().gains.k_d, expected.gains.k_d);
@@ -764,9 +766,9 @@ TEST(Supervisor, IntervalRuleEndsTheExperimentBeforeTheConsistencyRule) {
       EXPECT_TRUE(h.has_event("ended early: 95 % intervals"));
     }
     // The end is reported (published as IDENTIFIED, recorded), whichever rule ended it.
-    EXPECT_EQ(std::count(h.progress_phases.begin(), h.progress_phases.end(),
-                         MonitorPhase::kConverged),
-              1);
+    EXPECT_EQ(
+        std::count(h.progress_phases.begin(), h.progress_phases.end(), MonitorPhase::kConverged),
+        1);
     return h.sup.proposal() ? h.sup.proposal()->model().model() : YawModel{};
   };
   int hp_int = 0, hp_cons = 0, looks_int = 0, looks_cons = 0;
@@ -807,7 +809,8 @@ TEST(Supervisor, AnEstimatorSwitchPredictedUnstableIsRefused) {
   const CommandReply r = h.send(eb);
   EXPECT_FALSE(r.accepted());
   EXPECT_NE(r.reason.find("predicted loop with EB and the active gains is unstable"),
-            std::string::npos) << r.reason;
+            std::string::npos)
+      << r.reason;
   EXPECT_EQ(h.sup.autopilot().telemetry().estimator, EstimatorKind::kKalman);
 }
 
@@ -1023,7 +1026,8 @@ TEST(Supervisor, AbortEndsManualRudderAndAValidationStepOnTheCurrentHeading) {
   const CommandReply r = h.send(CommandKind::kAbort);
   ASSERT_TRUE(r.accepted()) << r.reason;
   EXPECT_EQ(h.sup.autopilot().mode(), Mode::kHeadingHold);
-  EXPECT_LT(std::abs(heading_error(h.sup.autopilot().reference_rad(), turning_at)), deg_to_rad(2.0));
+  EXPECT_LT(std::abs(heading_error(h.sup.autopilot().reference_rad(), turning_at)),
+            deg_to_rad(2.0));
   EXPECT_TRUE(h.has_event("manual rudder aborted by ground-1: holding"));
   h.run(20.0);
   EXPECT_LT(std::abs(rad_to_deg(h.sup.autopilot().telemetry().rudder_cmd_rad)), 10.0);

@@ -59,7 +59,7 @@ TEST(RudderCentring, AFailingActuatorDoesNotThrowFromTheGuard) {
   {
     const RudderCentring centring(servo);
     servo.fail = true;
-  }  // must not terminate
+  }                                                               // must not terminate
   EXPECT_DOUBLE_EQ(servo.last_command_rad(), deg_to_rad(-25.0));  // and says it is not centred
 }
 

@@ -113,8 +113,7 @@ TEST_F(Packages, DependsNamesOnlyDebianPackages) {
     for (std::string item; std::getline(in, item, ',');) {
       const std::size_t start = item.find_first_not_of(' ');
       const std::string name = item.substr(start, item.find_first_of(" (", start) - start);
-      const ts::ProgramResult q =
-          ts::run_program({"dpkg-query", "-W", "-f=${Status}", name});
+      const ts::ProgramResult q = ts::run_program({"dpkg-query", "-W", "-f=${Status}", name});
       EXPECT_EQ(q.out, "install ok installed") << package << " depends on '" << name << "'";
       ++checked;
     }
@@ -130,11 +129,10 @@ TEST_F(Packages, DependsNamesOnlyDebianPackages) {
 TEST_F(Packages, AgentCarriesItsServiceAndThePackagesShareNoFile) {
   const std::set<std::string> agent = files("helmtune-agent");
   const std::set<std::string> ground = files("helmtune-ground");
-  for (const char* path : {"./usr/bin/helmtune-agent",
-                           "./usr/lib/systemd/system/helmtune-agent.service",
-                           "./usr/share/helmtune/agent/charlie.json",
-                           "./usr/share/helmtune/agent/dds/boat.xml",
-                           "./usr/share/doc/helmtune-agent/security.md"}) {
+  for (const char* path :
+       {"./usr/bin/helmtune-agent", "./usr/lib/systemd/system/helmtune-agent.service",
+        "./usr/share/helmtune/agent/charlie.json", "./usr/share/helmtune/agent/dds/boat.xml",
+        "./usr/share/doc/helmtune-agent/security.md"}) {
     EXPECT_EQ(agent.count(path), 1U) << path;
   }
   for (const char* path : {"./usr/bin/helmtune-ground", "./usr/bin/helmtune-ctl",
@@ -145,9 +143,9 @@ TEST_F(Packages, AgentCarriesItsServiceAndThePackagesShareNoFile) {
   for (const std::string& path : agent) EXPECT_EQ(ground.count(path), 0U) << path;
 
   const fs::path control = *dir_ / "control";
-  ASSERT_EQ(ts::run_program({"dpkg-deb", "-e", deb("helmtune-agent").string(), control.string()})
-                .status,
-            0);
+  ASSERT_EQ(
+      ts::run_program({"dpkg-deb", "-e", deb("helmtune-agent").string(), control.string()}).status,
+      0);
   for (const char* script : {"postinst", "prerm", "postrm"}) {
     const fs::path p = control / script;
     ASSERT_TRUE(fs::exists(p)) << script;

@@ -105,8 +105,9 @@ TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
     EXPECT_EQ(schema.data, idl_text());
   }
   ASSERT_EQ(channel_of.size(), 11u);
-  EXPECT_EQ(reader.schemas().at(reader.channels().at(channel_of["helmtune/telemetry"]).schema_id).name,
-            "helmtune::msg::Telemetry");
+  EXPECT_EQ(
+      reader.schemas().at(reader.channels().at(channel_of["helmtune/telemetry"]).schema_id).name,
+      "helmtune::msg::Telemetry");
   const std::uint16_t limits_channel = channel_of["helmtune/limits"];
   EXPECT_EQ(reader.schemas().at(reader.channels().at(limits_channel).schema_id).name,
             "helmtune::msg::AgentLimits");

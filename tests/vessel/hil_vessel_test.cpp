@@ -22,9 +22,9 @@
 #include "helmtune/field/nmea_format.hpp"
 #include "helmtune/io/maestro.hpp"
 #include "helmtune/io/serial_port.hpp"
+#include "helmtune/test_support/errors.hpp"
 #include "helmtune/test_support/scratch_dir.hpp"
 #include "helmtune/vessel/pty_device.hpp"
-#include "helmtune/test_support/errors.hpp"
 
 namespace helmtune::vessel {
 namespace {

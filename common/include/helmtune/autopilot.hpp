@@ -31,30 +31,30 @@ const char* to_string(Mode mode);
 const char* to_string(EstimatorKind kind);
 
 struct ExperimentParams {
-  double relay_rudder_rad = 0.436;    // relay output as a rudder angle (25 deg); C = n^2 delta
-  double hysteresis_rad = 0.175;      // x_a (10 deg)
+  double relay_rudder_rad = 0.436;  // relay output as a rudder angle (25 deg); C = n^2 delta
+  double hysteresis_rad = 0.175;    // x_a (10 deg)
   MonitorConfig monitor;
 
   void validate(double rudder_max_rad) const;  // throws std::invalid_argument
 };
 
 struct AutopilotConfig {
-  double propeller_n2 = 36.0;         // n^2 [V]
-  double rudder_max_rad = 0.611;      // 35 deg
+  double propeller_n2 = 36.0;          // n^2 [V]
+  double rudder_max_rad = 0.611;       // 35 deg
   double rudder_rate_rps = 0.6981317;  // servo slew limit (40 deg/s), for the experiment record
-  double compass_delay_s = 0.0;       // compass latency, for the experiment record
-  double compass_rate_hz = 2.0;       // compass sample rate, for the expected oscillation
-  double compass_stale_s = 2.0;       // older than this: failsafe
-  double max_step_s = 0.5;            // dt between steps is clamped to [0, max_step_s]
+  double compass_delay_s = 0.0;        // compass latency, for the experiment record
+  double compass_rate_hz = 2.0;        // compass sample rate, for the expected oscillation
+  double compass_stale_s = 2.0;        // older than this: failsafe
+  double max_step_s = 0.5;             // dt between steps is clamped to [0, max_step_s]
   EstimatorKind estimator = EstimatorKind::kKalman;
   double compass_noise_std_rad = 0.0087;
-  double torque_noise_std = 3.0;      // KF process noise: unmodelled torque [V rad]
+  double torque_noise_std = 3.0;                  // KF process noise: unmodelled torque [V rad]
   YawModel prior_model{285.5, 1140.0, 0.0, 0.0};  // for the KF until gains are approved
-  HeadingGains initial_gains;         // used until an approval
-  ExperimentParams experiment;        // defaults for start_experiment()
+  HeadingGains initial_gains;                     // used until an approval
+  ExperimentParams experiment;                    // defaults for start_experiment()
   DesignOptions design;
 
-  void validate() const;              // throws std::invalid_argument naming the field
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 struct Proposal {
@@ -63,7 +63,7 @@ struct Proposal {
   IdentifiedParameters identified;
   HeadingGains gains;
   double design_omega_rps = 0.0;
-  StepMetrics predicted;              // of G_m
+  StepMetrics predicted;  // of G_m
 };
 
 struct AutopilotEvent {
@@ -76,15 +76,15 @@ struct AutopilotEvent {
 struct AutopilotTelemetry {
   double time_s = 0.0;
   Mode mode = Mode::kIdle;
-  double heading_rad = 0.0;           // estimate [0, 2 pi)
+  double heading_rad = 0.0;  // estimate [0, 2 pi)
   double reference_rad = 0.0;
   double heading_error_rad = 0.0;
   double yaw_rate_rps = 0.0;
   double rudder_cmd_rad = 0.0;
-  int relay_state = 0;                // +1 / -1, 0 when off
+  int relay_state = 0;  // +1 / -1, 0 when off
   double relay_input_rad = 0.0;
   EstimatorKind estimator = EstimatorKind::kKalman;
-  double compass_age_s = 0.0;         // infinite before the first sample
+  double compass_age_s = 0.0;  // infinite before the first sample
   bool compass_valid = false;
 };
 
@@ -105,7 +105,7 @@ class Autopilot {
 
   // Commands. Each either applies completely and returns an empty string, or changes
   // nothing and returns the reason it was refused.
-  std::string set_heading(double reference_rad);      // enters heading hold
+  std::string set_heading(double reference_rad);  // enters heading hold
   // Also refused, with the numbers, when it cannot work: a hysteresis below 3 x the compass
   // noise, an oscillation the active model expects at or beyond the safety band, or a relay
   // torque C whose margin over the model's |bias| is below monitor.max_bias_fraction.

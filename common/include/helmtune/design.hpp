@@ -19,12 +19,12 @@ struct DesiredModel {
 
 // Gains of the I-PD of eqs. (5) and (13), torque units [V rad].
 struct HeadingGains {
-  double k_i = 0.0;                  // [V rad / (rad s)]
-  double k_p = 0.0;                  // [V rad / rad]
-  double k_d = 0.0;                  // [V rad / (rad/s)], before drag compensation
-  double drag_compensation = 0.0;    // k_rr used in K_D* = K_D - k_rr |r|
-  double yaw_rate_limit_rps = 0.0;   // derivative-channel limit, eq. (12)
-  double bias_torque = 0.0;          // tau*, compensated in the output
+  double k_i = 0.0;                 // [V rad / (rad s)]
+  double k_p = 0.0;                 // [V rad / rad]
+  double k_d = 0.0;                 // [V rad / (rad/s)], before drag compensation
+  double drag_compensation = 0.0;   // k_rr used in K_D* = K_D - k_rr |r|
+  double yaw_rate_limit_rps = 0.0;  // derivative-channel limit, eq. (12)
+  double bias_torque = 0.0;         // tau*, compensated in the output
 
   // Throws std::invalid_argument naming the field.
   void validate() const;
@@ -39,13 +39,12 @@ double derivative_limit_exact(const DesiredModel& m, double identified_inertia,
 // The bounded form under stated margins: identified inertia at most `inertia_margin` low
 // and identified drag at most `drag_margin` high. With 10 % and 20 % this is the paper's
 //   |r| < 2/3 (I_r / k_rr) (9 a1 a2 - 10 a3) / (a1 a3).
-double derivative_limit(const DesiredModel& m, double identified_inertia,
-                        double identified_drag, double inertia_margin = 0.10,
-                        double drag_margin = 0.20);
+double derivative_limit(const DesiredModel& m, double identified_inertia, double identified_drag,
+                        double inertia_margin = 0.10, double drag_margin = 0.20);
 
 struct DesignOptions {
-  double omega_rps = 0.45;           // Bessel characteristic frequency (Section 4)
-  double inertia_margin = 0.10;      // for eq. (12)
+  double omega_rps = 0.45;       // Bessel characteristic frequency (Section 4)
+  double inertia_margin = 0.10;  // for eq. (12)
   double drag_margin = 0.20;
 };
 

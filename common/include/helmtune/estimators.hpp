@@ -10,9 +10,9 @@
 namespace helmtune {
 
 struct HeadingEstimate {
-  double heading_rad = 0.0;   // [0, 2 pi)
+  double heading_rad = 0.0;  // [0, 2 pi)
   double yaw_rate_rps = 0.0;
-  bool valid = false;         // false until the first compass sample
+  bool valid = false;  // false until the first compass sample
 };
 
 class YawRateEstimator {
@@ -30,8 +30,7 @@ class YawRateEstimator {
 class EulerBackwardEstimator final : public YawRateEstimator {
  public:
   void reset() override;
-  HeadingEstimate update(const CompassSample* sample, double applied_torque,
-                         double dt_s) override;
+  HeadingEstimate update(const CompassSample* sample, double applied_torque, double dt_s) override;
   const HeadingEstimate& estimate() const override { return est_; }
 
  private:
@@ -40,12 +39,12 @@ class EulerBackwardEstimator final : public YawRateEstimator {
 };
 
 struct KalmanConfig {
-  YawModel model;                        // identified (or prior) I_r, k_rr, tau*
-  double compass_noise_std_rad = 0.0087; // R = sigma^2 (0.5 deg)
-  double torque_noise_std = 1.0;         // unmodelled torque, white [V rad]
+  YawModel model;                         // identified (or prior) I_r, k_rr, tau*
+  double compass_noise_std_rad = 0.0087;  // R = sigma^2 (0.5 deg)
+  double torque_noise_std = 1.0;          // unmodelled torque, white [V rad]
   double initial_yaw_rate_std_rps = 0.1;
 
-  void validate() const;                 // throws std::invalid_argument naming the field
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 // KF on x = [psi, r]: eq. (1) linearised about the current yaw-rate estimate, predicted every
@@ -57,8 +56,7 @@ class KalmanYawEstimator final : public YawRateEstimator {
   explicit KalmanYawEstimator(const KalmanConfig& config);
   void set_model(const YawModel& model);  // keeps the state
   void reset() override;
-  HeadingEstimate update(const CompassSample* sample, double applied_torque,
-                         double dt_s) override;
+  HeadingEstimate update(const CompassSample* sample, double applied_torque, double dt_s) override;
   const HeadingEstimate& estimate() const override { return est_; }
 
   void predict(double applied_torque, double dt_s);

@@ -17,25 +17,25 @@ namespace helmtune {
 
 // The part of the plant between the relay and the heading that the identifier models.
 struct ActuatorModel {
-  double rudder_max_rad = 0.611;      // servo saturation (35 deg)
+  double rudder_max_rad = 0.611;       // servo saturation (35 deg)
   double rudder_rate_rps = 0.6981317;  // servo slew-rate limit (40 deg/s)
-  double compass_delay_s = 0.0;       // heading measured at stamp - delay
+  double compass_delay_s = 0.0;        // heading measured at stamp - delay
 
-  void validate() const;              // throws std::invalid_argument naming the field
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 struct RecordedCompass {
   double stamp_s = 0.0;
-  double heading_rad = 0.0;           // as delivered, [0, 2 pi)
+  double heading_rad = 0.0;  // as delivered, [0, 2 pi)
 };
 
 // One control step: `command_rad` is held from `t_s` to the next step.
 struct RecordedStep {
   double t_s = 0.0;
   double command_rad = 0.0;
-  double applied_rad = 0.0;           // the rudder at t_s: reported, or the servo model's
-  bool applied_reported = false;      // true when the actuator reported it
-  double propeller_n2 = 0.0;          // n^2 [V] in force during the step
+  double applied_rad = 0.0;       // the rudder at t_s: reported, or the servo model's
+  bool applied_reported = false;  // true when the actuator reported it
+  double propeller_n2 = 0.0;      // n^2 [V] in force during the step
 };
 
 class ExperimentRecord {

@@ -13,12 +13,12 @@
 namespace helmtune {
 
 struct HeadingControllerStatus {
-  double torque_n = 0.0;          // tau_N [V rad]
-  double error_rad = 0.0;         // e(k), wrapped
-  double kd_star = 0.0;           // K_D*(k)
-  double rudder_rad = 0.0;        // last output
+  double torque_n = 0.0;    // tau_N [V rad]
+  double error_rad = 0.0;   // e(k), wrapped
+  double kd_star = 0.0;     // K_D*(k)
+  double rudder_rad = 0.0;  // last output
   bool saturated = false;
-  std::uint64_t held_steps = 0;   // steps that held the output (NaN input, dt <= 0)
+  std::uint64_t held_steps = 0;      // steps that held the output (NaN input, dt <= 0)
   std::uint64_t rejected_steps = 0;  // steps with dt < 0
 };
 

@@ -11,25 +11,25 @@ namespace helmtune {
 
 // What a converged experiment measured (SI: rad, s, torque [V rad]).
 struct OscillationMeasurement {
-  double relay_torque = 0.0;      // C = n^2 delta_relay
-  double hysteresis_rad = 0.0;    // x_a*, measured at the switching instants
-  double amplitude_rad = 0.0;     // X_m, half the swing between high and low peaks
-  double offset_rad = 0.0;        // X_0, mean of the high and low peaks
-  double time_high_s = 0.0;       // T_H, mean duration with the relay at +C
-  double time_low_s = 0.0;        // T_L, mean duration with the relay at -C
-  double mean_rate_sq = 0.0;      // <r|r|> over whole periods [rad^2/s^2]
+  double relay_torque = 0.0;    // C = n^2 delta_relay
+  double hysteresis_rad = 0.0;  // x_a*, measured at the switching instants
+  double amplitude_rad = 0.0;   // X_m, half the swing between high and low peaks
+  double offset_rad = 0.0;      // X_0, mean of the high and low peaks
+  double time_high_s = 0.0;     // T_H, mean duration with the relay at +C
+  double time_low_s = 0.0;      // T_L, mean duration with the relay at -C
+  double mean_rate_sq = 0.0;    // <r|r|> over whole periods [rad^2/s^2]
 };
 
 struct IdentifiedParameters {
-  double inertia = 0.0;           // I_r, eq. (2)
-  double quadratic_drag = 0.0;    // k_rr, eq. (3)
-  double linear_drag = 0.0;       // k_r, eq. (14): the linear model's drag, for comparison
-  double bias_torque = 0.0;       // tau*, eq. (4) with the drag balance, as a disturbance in (1)
-  double bias_torque_eq4 = 0.0;   // tau* of eq. (4) alone
-  double omega_rps = 0.0;         // 2 pi / T
-  double period_s = 0.0;          // T = T_H + T_L
-  double describing_p = 0.0;      // P_N(X_m)
-  double describing_q = 0.0;      // Q_N(X_m)
+  double inertia = 0.0;          // I_r, eq. (2)
+  double quadratic_drag = 0.0;   // k_rr, eq. (3)
+  double linear_drag = 0.0;      // k_r, eq. (14): the linear model's drag, for comparison
+  double bias_torque = 0.0;      // tau*, eq. (4) with the drag balance, as a disturbance in (1)
+  double bias_torque_eq4 = 0.0;  // tau* of eq. (4) alone
+  double omega_rps = 0.0;        // 2 pi / T
+  double period_s = 0.0;         // T = T_H + T_L
+  double describing_p = 0.0;     // P_N(X_m)
+  double describing_q = 0.0;     // Q_N(X_m)
 
   YawModel model() const { return {inertia, quadratic_drag, 0.0, bias_torque}; }
 };
@@ -49,10 +49,10 @@ Result<IdentifiedParameters> identify(const OscillationMeasurement& m);
 // sample (the switch lands on the first sample past x_a) and the servo's slew. With no delay
 // it is the exact inverse of identify() on a symmetric oscillation.
 struct PredictedOscillation {
-  double amplitude_rad = 0.0;     // X_m
+  double amplitude_rad = 0.0;  // X_m
   double omega_rps = 0.0;
-  double period_s = 0.0;          // T = 2 pi / omega
-  double half_period_s = 0.0;     // T / 2, without bias
+  double period_s = 0.0;       // T = 2 pi / omega
+  double half_period_s = 0.0;  // T / 2, without bias
 };
 
 // Errors when an argument is not finite and > 0 (delay: >= 0) or no steady oscillation

@@ -30,10 +30,10 @@
 namespace helmtune {
 
 struct MonitorConfig {
-  int required = 5;                 // N consistent measurements
+  int required = 5;                   // N consistent measurements
   double max_relative_spread = 0.10;  // relative standard deviation threshold
-  double time_limit_s = 300.0;      // the experiment gives up after this
-  double safety_band_rad = 1.05;    // |relay input| beyond this aborts (60 deg)
+  double time_limit_s = 300.0;        // the experiment gives up after this
+  double safety_band_rad = 1.05;      // |relay input| beyond this aborts (60 deg)
   // Gives up after this many periods of the measured T (0: off), but never before
   // (N + 1) / 2 + 1 of them: an N raised by a command still leaves one period to spare.
   double time_limit_periods = 8.0;
@@ -45,7 +45,7 @@ struct MonitorConfig {
   // also refuses an experiment whose model's bias is already beyond it.
   double max_bias_fraction = 0.8;
 
-  void validate() const;            // throws std::invalid_argument naming the field
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 enum class MonitorPhase { kIdle, kCollecting, kConverged, kFailed };
@@ -60,27 +60,27 @@ enum class MonitorFailure {
 };
 
 struct HalfPeriod {
-  int polarity = 0;                 // relay state during it: +1 / -1
+  int polarity = 0;  // relay state during it: +1 / -1
   double duration_s = 0.0;
-  double extreme_rad = 0.0;         // max input when high, min input when low
-  double switch_input_rad = 0.0;    // input when it ended
-  double rate_sq_integral = 0.0;    // integral of r|r| dt over it [rad^2/s], from the samples
+  double extreme_rad = 0.0;       // max input when high, min input when low
+  double switch_input_rad = 0.0;  // input when it ended
+  double rate_sq_integral = 0.0;  // integral of r|r| dt over it [rad^2/s], from the samples
 };
 
 struct MonitorProgress {
   MonitorPhase phase = MonitorPhase::kIdle;
   MonitorFailure failure = MonitorFailure::kNone;
-  std::string reason;               // empty unless failed
-  int half_periods = 0;             // recorded since the start (discarded one excluded)
-  int collected = 0;                // measurements in the window, 0..required
-  int consistent = 0;               // the newest of them that are consistent together
+  std::string reason;    // empty unless failed
+  int half_periods = 0;  // recorded since the start (discarded one excluded)
+  int collected = 0;     // measurements in the window, 0..required
+  int consistent = 0;    // the newest of them that are consistent together
   int required = 0;
-  double spread_amplitude = 0.0;    // relative standard deviations over the window
+  double spread_amplitude = 0.0;  // relative standard deviations over the window
   double spread_period = 0.0;
   double spread_hysteresis = 0.0;
   double threshold = 0.0;
   double elapsed_s = 0.0;
-  double time_limit_s = 0.0;        // the limit in force: time_limit_s, or fewer periods of T
+  double time_limit_s = 0.0;            // the limit in force: time_limit_s, or fewer periods of T
   double expected_half_period_s = 0.0;  // given at start; 0 when unknown
 };
 

@@ -21,16 +21,16 @@ namespace helmtune {
 
 // What a prediction assumes besides the yaw model: the loop as it runs on the boat.
 struct LoopSetup {
-  double propeller_n2 = 36.0;            // n^2 [V]
-  ActuatorModel actuator;                // servo saturation and rate, compass delay
+  double propeller_n2 = 36.0;  // n^2 [V]
+  ActuatorModel actuator;      // servo saturation and rate, compass delay
   double compass_rate_hz = 2.0;
-  double compass_noise_std_rad = 0.0087; // KF tuning; the prediction itself is noise-free
-  double torque_noise_std = 3.0;         // KF process-noise tuning [V rad]
+  double compass_noise_std_rad = 0.0087;  // KF tuning; the prediction itself is noise-free
+  double torque_noise_std = 3.0;          // KF process-noise tuning [V rad]
   double control_period_s = 0.125;
-  double step_rad = 0.5236;              // the step predicted (30 deg)
-  double duration_s = 90.0;              // record after the step; at least 6 G_m first maxima
+  double step_rad = 0.5236;  // the step predicted (30 deg)
+  double duration_s = 90.0;  // record after the step; at least 6 G_m first maxima
 
-  void validate() const;                 // throws std::invalid_argument naming the field
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 // Built from the agent's configuration pieces (n^2, servo, compass delay, KF tuning).
@@ -39,13 +39,13 @@ LoopSetup loop_setup(const AutopilotConfig& autopilot, double compass_rate_hz,
 
 struct StepPrediction {
   EstimatorKind estimator = EstimatorKind::kKalman;
-  bool stable = false;                   // settles to the reference within the record
-  StepMetrics metrics;                   // of the true heading (overshoot, first max, settling)
-  double first_max_ratio = 0.0;          // first-max time / G_m(design.omega_rps)'s
-  double rise_ratio = 0.0;               // 10-90 % rise time / G_m's
-  double gm_first_maximum_s = 0.0;       // G_m's first-max time
-  double max_rudder_rate_rps = 0.0;      // largest commanded rudder rate (servo: setup's rate)
-  std::string warning;                   // empty, or why the loop is unstable or far off G_m
+  bool stable = false;               // settles to the reference within the record
+  StepMetrics metrics;               // of the true heading (overshoot, first max, settling)
+  double first_max_ratio = 0.0;      // first-max time / G_m(design.omega_rps)'s
+  double rise_ratio = 0.0;           // 10-90 % rise time / G_m's
+  double gm_first_maximum_s = 0.0;   // G_m's first-max time
+  double max_rudder_rate_rps = 0.0;  // largest commanded rudder rate (servo: setup's rate)
+  std::string warning;               // empty, or why the loop is unstable or far off G_m
 };
 
 // The step of the closed loop: the model as the plant (no noise, no waves), the setup's
@@ -81,12 +81,12 @@ struct ModelBounds {
 // intervals: the range over the nominal prediction and the four corners of `bounds`
 // (predict_step_on, the controller on the nominal model). Ratios are to G_m's.
 struct StepBand {
-  bool available = false;        // every plant gave a stable prediction
-  bool from_intervals = false;   // false: the nominal prediction alone (no intervals)
+  bool available = false;       // every plant gave a stable prediction
+  bool from_intervals = false;  // false: the nominal prediction alone (no intervals)
   double overshoot_lo = 0.0, overshoot_hi = 0.0;
   double first_max_ratio_lo = 0.0, first_max_ratio_hi = 0.0;
   double rise_ratio_lo = 0.0, rise_ratio_hi = 0.0;
-  std::string warning;           // which corner was unstable, when !available
+  std::string warning;  // which corner was unstable, when !available
 };
 StepBand band_of(const StepPrediction& nominal);  // the nominal prediction alone
 StepBand predict_step_band(const YawModel& model, const ModelBounds& bounds,
@@ -106,13 +106,13 @@ Result<HeadingGains> design_gains_for_lag(const YawModel& model, const DesignOpt
                                           double lag_s);
 
 struct LoopDesign {
-  HeadingGains gains;                    // the gains to propose
-  double design_omega_rps = 0.0;         // the Bessel frequency eqs. (8)-(10) were evaluated at
-  double target_omega_rps = 0.0;         // the G_m the operator asked for (DesignOptions::omega_rps)
-  double design_lag_s = 0.0;             // T of design_gains_for_lag(); 0: the paper's design
-  StepMetrics desired;                   // G_m(target)'s step figures
-  StepPrediction eb, kf;                 // predicted with these gains
-  int predictions = 0;                   // predict_step() calls the search made
+  HeadingGains gains;             // the gains to propose
+  double design_omega_rps = 0.0;  // the Bessel frequency eqs. (8)-(10) were evaluated at
+  double target_omega_rps = 0.0;  // the G_m the operator asked for (DesignOptions::omega_rps)
+  double design_lag_s = 0.0;      // T of design_gains_for_lag(); 0: the paper's design
+  StepMetrics desired;            // G_m(target)'s step figures
+  StepPrediction eb, kf;          // predicted with these gains
+  int predictions = 0;            // predict_step() calls the search made
 };
 
 // Gains whose predicted loop with the `target` estimator matches G_m(options.omega_rps):

@@ -37,34 +37,34 @@
 namespace helmtune {
 
 struct HarmonicIdentification {
-  IdentifiedParameters parameters;    // inertia, quadratic_drag, linear_drag, bias_torque
-  double periods = 0.0;               // whole periods in the window
-  double window_start_s = 0.0;        // from a relay switch ...
-  double window_end_s = 0.0;          // ... to the switch whole periods later
-  double heading_amplitude_rad = 0.0; // |Psi|, delay removed
-  double torque_amplitude = 0.0;      // |U| [V rad]
-  double torque_phase_rad = 0.0;      // arg(U / Psi): pi for the ideal relay without hysteresis
-  double delay_phase_rad = 0.0;       // omega * compass delay, removed from Psi
+  IdentifiedParameters parameters;     // inertia, quadratic_drag, linear_drag, bias_torque
+  double periods = 0.0;                // whole periods in the window
+  double window_start_s = 0.0;         // from a relay switch ...
+  double window_end_s = 0.0;           // ... to the switch whole periods later
+  double heading_amplitude_rad = 0.0;  // |Psi|, delay removed
+  double torque_amplitude = 0.0;       // |U| [V rad]
+  double torque_phase_rad = 0.0;       // arg(U / Psi): pi for the ideal relay without hysteresis
+  double delay_phase_rad = 0.0;        // omega * compass delay, removed from Psi
 };
 
 // Errors name what is missing (too few switches, samples, a degenerate heading harmonic).
 Result<HarmonicIdentification> identify_harmonic(const ExperimentRecord& record);
 
 struct FitOptions {
-  bool try_linear_drag = true;        // fit k_r too and keep it by the stated test
+  bool try_linear_drag = true;             // fit k_r too and keep it by the stated test
   double linear_drag_min_ssr_drop = 0.10;  // the relative fall in SSR k_r must give
-  double max_step_s = 0.025;          // RK4 step
+  double max_step_s = 0.025;               // RK4 step
   int max_iterations = 60;
-  double poor_nrmse = 0.15;           // a fit worse than this is reported as poor
+  double poor_nrmse = 0.15;              // a fit worse than this is reported as poor
   double poor_relative_interval = 0.25;  // or an I_r or k_rr half-interval wider than this
-  int hac_lags = 0;                   // Newey-West bandwidth; 0: one oscillation period
-  double start_s = -1e300;            // fit only the record in [start_s, end_s]
+  int hac_lags = 0;                      // Newey-West bandwidth; 0: one oscillation period
+  double start_s = -1e300;               // fit only the record in [start_s, end_s]
   double end_s = 1e300;
 };
 
 struct Estimate {
   double value = 0.0;
-  double std_error = 0.0;             // HAC
+  double std_error = 0.0;  // HAC
   double lower95 = 0.0;
   double upper95 = 0.0;
   bool covers(double truth) const { return lower95 <= truth && truth <= upper95; }
@@ -73,15 +73,15 @@ struct Estimate {
 struct FitQuality {
   int samples = 0;
   double rms_residual_rad = 0.0;
-  double nrmse = 0.0;                 // rms residual / standard deviation of the heading
+  double nrmse = 0.0;  // rms residual / standard deviation of the heading
   double lag1_autocorrelation = 0.0;
-  double ljung_box_q = 0.0;           // over ljung_box_lags lags
+  double ljung_box_q = 0.0;  // over ljung_box_lags lags
   int ljung_box_lags = 0;
-  double ljung_box_critical = 0.0;    // chi^2 95 % point for those lags
-  bool residuals_white = false;       // q below the critical value
-  double effective_samples = 0.0;     // N / (1 + 2 sum of Bartlett-weighted autocorrelations)
-  int hac_lags = 0;                   // Newey-West bandwidth
-  double critical_value = 1.96;       // of the 95 % intervals: fixed-b, for that bandwidth
+  double ljung_box_critical = 0.0;  // chi^2 95 % point for those lags
+  bool residuals_white = false;     // q below the critical value
+  double effective_samples = 0.0;   // N / (1 + 2 sum of Bartlett-weighted autocorrelations)
+  int hac_lags = 0;                 // Newey-West bandwidth
+  double critical_value = 1.96;     // of the 95 % intervals: fixed-b, for that bandwidth
 };
 
 struct RefinedFit {
@@ -93,8 +93,8 @@ struct RefinedFit {
   FitQuality quality;
   int iterations = 0;
   bool converged = false;
-  bool poor = false;                  // converged badly or too loosely: do not use unchecked
-  std::string warning;                // why it is poor or the residuals are coloured
+  bool poor = false;    // converged badly or too loosely: do not use unchecked
+  std::string warning;  // why it is poor or the residuals are coloured
 
   YawModel model() const {
     return {inertia.value, quadratic_drag.value, linear_drag_included ? linear_drag.value : 0.0,

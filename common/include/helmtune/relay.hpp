@@ -14,7 +14,7 @@ class Relay {
   // Returns the output after this input; `switched()` tells whether it changed.
   double update(double input);
 
-  int state() const { return state_; }     // +1 high, -1 low
+  int state() const { return state_; }  // +1 high, -1 low
   bool switched() const { return switched_; }
   double output() const { return output_; }
   double hysteresis() const { return hysteresis_; }

@@ -12,12 +12,12 @@ namespace helmtune {
 
 struct TrialSample {
   double t_s = 0.0;
-  double true_heading_rad = 0.0;    // unwrapped
-  double heading_rad = 0.0;         // estimate, [0, 2 pi)
+  double true_heading_rad = 0.0;  // unwrapped
+  double heading_rad = 0.0;       // estimate, [0, 2 pi)
   double reference_rad = 0.0;
   double rudder_cmd_rad = 0.0;
   double true_yaw_rate_rps = 0.0;
-  double yaw_rate_rps = 0.0;        // estimate
+  double yaw_rate_rps = 0.0;  // estimate
   Mode mode = Mode::kIdle;
   int relay_state = 0;
 };
@@ -27,7 +27,7 @@ class SimulatedTrial {
   SimulatedTrial(const VesselSimConfig& vessel, const AutopilotConfig& autopilot,
                  double control_period_s = 0.125);
 
-  void step();                      // one control period
+  void step();  // one control period
   void run_for(double duration_s);
   // Steps until `done()` or `max_s` of simulated time; returns whether `done()` held.
   bool run_until(const std::function<bool()>& done, double max_s);

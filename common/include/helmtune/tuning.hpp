@@ -29,7 +29,7 @@ const char* to_string(ModelMethod method);  // "paper DF", "corrected DF", "refi
 struct ModelCandidate {
   ModelMethod method = ModelMethod::kPaperDf;
   bool available = false;
-  std::string error;                 // why not, when unavailable
+  std::string error;  // why not, when unavailable
   Estimate inertia, quadratic_drag, linear_drag, bias_torque;
   bool intervals = false;
 
@@ -45,9 +45,9 @@ struct ModelCandidate {
 struct PredictedStep {
   bool stable = false;
   StepMetrics metrics;
-  double first_max_ratio = 0.0;      // first-max time / G_m's
-  double rise_ratio = 0.0;           // 10-90 % rise time / G_m's
-  bool nominal = true;               // G_m's figures, not a simulation of the loop
+  double first_max_ratio = 0.0;  // first-max time / G_m's
+  double rise_ratio = 0.0;       // 10-90 % rise time / G_m's
+  bool nominal = true;           // G_m's figures, not a simulation of the loop
   std::string warning;
   StepBand band;
 };
@@ -57,8 +57,8 @@ struct CandidateDesign {
   bool available = false;
   std::string error;
   HeadingGains gains;
-  double design_omega_rps = 0.0;     // the Bessel frequency eqs. (8)-(10) used
-  double design_lag_s = 0.0;         // the plant lag designed for (design_for_loop)
+  double design_omega_rps = 0.0;  // the Bessel frequency eqs. (8)-(10) used
+  double design_lag_s = 0.0;      // the plant lag designed for (design_for_loop)
   PredictedStep euler_backward, kalman;
   const PredictedStep& predicted(EstimatorKind e) const {
     return e == EstimatorKind::kKalman ? kalman : euler_backward;
@@ -68,7 +68,7 @@ struct CandidateDesign {
 struct TuningSetup {
   DesignOptions design;
   FitOptions fit;
-  bool designs = true;               // false: identify only (e.g. a look at a running experiment)
+  bool designs = true;  // false: identify only (e.g. a look at a running experiment)
   // The loop as it runs on the boat. Given: gains by design_for_loop() for `estimator` (the
   // paper's design when that fails, said in the warning) and both estimators' steps
   // predicted by predict_step(). Not given: the paper's design and G_m's figures.
@@ -79,7 +79,7 @@ struct TuningSetup {
 struct ExperimentTuning {
   std::uint32_t experiment_id = 0;
   OscillationMeasurement measurement;
-  double omega_rps = 0.0;            // 2 pi / T of the oscillation
+  double omega_rps = 0.0;  // 2 pi / T of the oscillation
   std::array<ModelCandidate, kModelMethods> candidates;
   std::array<CandidateDesign, kModelMethods> designs;
   // The refined fit's quality; meaningful when candidates[kRefined] is available.

@@ -22,38 +22,38 @@ struct ValidationTolerance {
   double rise_ratio = 0.15;       // added to both sides of the band [ratio to G_m's]
   double smoothing_s = 2.0;       // centred moving average of the compass headings
 
-  void validate() const;          // throws std::invalid_argument naming the field
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 struct ValidationFigure {
   double measured = 0.0;
   double predicted = 0.0;
-  double lo = 0.0, hi = 0.0;      // the band with its tolerance
+  double lo = 0.0, hi = 0.0;  // the band with its tolerance
   bool inside = false;
 };
 
 struct StepValidationResult {
-  bool measured = false;          // false: too few samples or no step seen; see `error`
+  bool measured = false;  // false: too few samples or no step seen; see `error`
   std::string error;
-  StepMetrics metrics;            // of the smoothed compass heading, from the step command
-  ValidationFigure overshoot;     // fraction of the step
+  StepMetrics metrics;         // of the smoothed compass heading, from the step command
+  ValidationFigure overshoot;  // fraction of the step
   ValidationFigure first_max_ratio, rise_ratio;  // to G_m's
-  bool inside = false;            // overshoot and rise inside (the first maximum is reported)
-  std::string summary;            // one line for the operator
+  bool inside = false;  // overshoot and rise inside (the first maximum is reported)
+  std::string summary;  // one line for the operator
 };
 
 struct ValidationSetup {
-  double start_s = 0.0;           // loop time the reference stepped
-  double from_rad = 0.0;          // the reference before the step
-  double step_rad = 0.0;          // signed
-  double duration_s = 60.0;       // measured after the step
-  double compass_delay_s = 0.0;   // a sample stamped t measured the heading at t - delay
+  double start_s = 0.0;          // loop time the reference stepped
+  double from_rad = 0.0;         // the reference before the step
+  double step_rad = 0.0;         // signed
+  double duration_s = 60.0;      // measured after the step
+  double compass_delay_s = 0.0;  // a sample stamped t measured the heading at t - delay
   double compass_rate_hz = 2.0;
   double gm_first_maximum_s = 0.0, gm_rise_time_s = 0.0;  // G_m's
-  PredictedStep predicted;        // with the estimator in use
+  PredictedStep predicted;                                // with the estimator in use
   ValidationTolerance tolerance;
 
-  void validate() const;          // throws std::invalid_argument naming the field
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 // Collects the compass samples of one validation step and judges them.

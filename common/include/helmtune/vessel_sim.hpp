@@ -14,21 +14,21 @@
 namespace helmtune {
 
 struct CompassConfig {
-  double rate_hz = 2.0;                 // KVH Azimuth Gyrotrac on Charlie: 2 Hz
-  double noise_std_rad = 0.0;           // white Gaussian noise
-  double quantisation_rad = 0.0;        // 0: none
-  double delay_s = 0.0;                 // measurement-to-delivery latency
+  double rate_hz = 2.0;           // KVH Azimuth Gyrotrac on Charlie: 2 Hz
+  double noise_std_rad = 0.0;     // white Gaussian noise
+  double quantisation_rad = 0.0;  // 0: none
+  double delay_s = 0.0;           // measurement-to-delivery latency
 };
 
 struct RudderServoConfig {
-  double max_rad = 0.61;                // saturation, symmetric (35 deg)
-  double rate_rps = 0.70;               // slew-rate limit (40 deg/s)
+  double max_rad = 0.61;   // saturation, symmetric (35 deg)
+  double rate_rps = 0.70;  // slew-rate limit (40 deg/s)
 };
 
 // First-order Gauss-Markov torque: a coloured disturbance with the given standard
 // deviation and correlation time.
 struct WaveConfig {
-  double torque_std = 0.0;              // [V rad]
+  double torque_std = 0.0;  // [V rad]
   double correlation_time_s = 2.0;
 };
 
@@ -40,18 +40,18 @@ struct CompassOutage {
 };
 
 struct VesselSimConfig {
-  YawModel truth;                       // includes the constant bias torque
-  double propeller_n2 = 36.0;           // n^2 [V], constant (Section 1.1)
+  YawModel truth;              // includes the constant bias torque
+  double propeller_n2 = 36.0;  // n^2 [V], constant (Section 1.1)
   CompassConfig compass;
   RudderServoConfig rudder;
   WaveConfig wave;
-  double integration_step_s = 0.025;    // RK4 step
+  double integration_step_s = 0.025;  // RK4 step
   double initial_heading_rad = 0.0;
   double initial_yaw_rate_rps = 0.0;
   std::uint64_t seed = 1;
   std::vector<CompassOutage> compass_outages;  // no compass samples inside these
 
-  void validate() const;                // throws std::invalid_argument naming the field
+  void validate() const;  // throws std::invalid_argument naming the field
 };
 
 class SimulatedVessel {
@@ -65,7 +65,7 @@ class SimulatedVessel {
 
   double time_s() const { return t_s_; }
   const CompassSample& compass() const { return compass_; }
-  double true_heading_rad() const;      // [0, 2 pi)
+  double true_heading_rad() const;  // [0, 2 pi)
   double true_heading_unwrapped_rad() const { return psi_rad_; }
   double true_yaw_rate_rps() const { return r_rps_; }
   double rudder_rad() const { return rudder_rad_; }

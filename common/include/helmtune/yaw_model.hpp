@@ -18,8 +18,8 @@ struct YawModel {
 
   // Yaw acceleration [rad/s^2] for yaw rate r and total applied torque (n^2 delta + extra).
   double yaw_acceleration(double yaw_rate_rps, double torque) const {
-    const double drag = quadratic_drag * yaw_rate_rps * std::abs(yaw_rate_rps) +
-                        linear_drag * yaw_rate_rps;
+    const double drag =
+        quadratic_drag * yaw_rate_rps * std::abs(yaw_rate_rps) + linear_drag * yaw_rate_rps;
     return (torque + bias_torque - drag) / inertia;
   }
 

@@ -30,18 +30,26 @@ struct MainKey {
 // The main keys that send a command.
 bool sends_command(int key) {
   switch (key) {
-    case 'h': case 'e': case 'x': case 'i': case 'm': case 'f':
-    case 'a': case 'r': case 'c': case 's': case 'u':
+    case 'h':
+    case 'e':
+    case 'x':
+    case 'i':
+    case 'm':
+    case 'f':
+    case 'a':
+    case 'r':
+    case 'c':
+    case 's':
+    case 'u':
       return true;
     default:
       return false;
   }
 }
 constexpr MainKey kMainKeys[] = {
-    {'h', "heading"}, {'e', "experiment"}, {'x', "ABORT"},    {'i', "idle"},
-    {'m', "manual"},  {'f', "estimator"},  {'a', "approve"},  {'r', "reject"},
-    {'c', "model"},   {'s', "validate"},   {'u', "revert"},   {'v', "vehicle"},
-    {'l', "log"}, {'?', "help"},    {'q', "quit"},
+    {'h', "heading"},   {'e', "experiment"}, {'x', "ABORT"},  {'i', "idle"},  {'m', "manual"},
+    {'f', "estimator"}, {'a', "approve"},    {'r', "reject"}, {'c', "model"}, {'s', "validate"},
+    {'u', "revert"},    {'v', "vehicle"},    {'l', "log"},    {'?', "help"},  {'q', "quit"},
 };
 constexpr const char* kReplayFooter =
     "REPLAY  space pause  . step  < > 10 s  [ ] 60 s  n next mark  + - speed  "
@@ -530,8 +538,8 @@ void ViewModel::count_seq(VehicleState& v, std::uint32_t seq) {
       std::uint32_t stride = 1;
       if (v.limits && v.limits->telemetry_rate_hz > 0.0 && v.limits->control_rate_hz > 0.0 &&
           !config_.replay) {
-        stride = static_cast<std::uint32_t>(std::max(
-            1L, std::lround(v.limits->control_rate_hz / v.limits->telemetry_rate_hz)));
+        stride = static_cast<std::uint32_t>(
+            std::max(1L, std::lround(v.limits->control_rate_hz / v.limits->telemetry_rate_hz)));
       }
       const std::size_t missed = std::min<std::size_t>(
           (static_cast<std::uint32_t>(seq - v.telemetry.seq) - 1U) / stride, kLossWindow);
@@ -572,8 +580,7 @@ void ViewModel::on_telemetry(const std::string& vehicle, const Telemetry& t, dou
   if (v.heading_chart.empty()) {
     v.unwrapped_heading_deg = rad_to_deg(wrap_2pi(t.heading_rad));
   } else {
-    v.unwrapped_heading_deg +=
-        rad_to_deg(heading_error(t.heading_rad, v.telemetry.heading_rad));
+    v.unwrapped_heading_deg += rad_to_deg(heading_error(t.heading_rad, v.telemetry.heading_rad));
   }
   const double band_deg =
       t.mode == Mode::kSelfOscillation ? rad_to_deg(std::abs(t.relay_hysteresis_rad)) : 0.0;
@@ -746,7 +753,7 @@ void ViewModel::on_ack(const std::string& vehicle, const Ack& a, double now_s) {
                        std::to_string(a.command_id) + ")";
     if (!a.reason.empty()) text += ": " + a.reason;
     add_event(now_s,
-              accepted ? Severity::kGood
+              accepted                        ? Severity::kGood
               : a.kind == CommandKind::kAbort ? Severity::kAlarm
                                               : Severity::kWarning,
               std::move(text));
@@ -837,8 +844,7 @@ void ViewModel::on_limits(const std::string& vehicle, const AgentLimits& l, doub
 
 // ---- Events ------------------------------------------------------------------------------
 
-void ViewModel::add_event(double now_s, Severity severity, std::string text,
-                          std::string fold_key) {
+void ViewModel::add_event(double now_s, Severity severity, std::string text, std::string fold_key) {
   if (fold_key.empty()) fold_key = text;
   std::optional<double> agent_t;
   if (const VehicleState* v = current_state()) agent_t = agent_time(*v, now_s);
@@ -1199,13 +1205,13 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
                   "manual rudder: no telemetry yet, the rudder limit is unknown");
         return {};
       }
-      open_form(Overlay::kManualForm,
-                current_ + ": manual rudder [deg], within +/-" +
-                    fixed(rad_to_deg(v->limits ? v->limits->rudder_max_rad
-                                               : v->telemetry.rudder_max_rad),
-                          1) +
-                    " (Enter sends, Esc cancels)",
-                {{"rudder [deg]", "", true}});
+      open_form(
+          Overlay::kManualForm,
+          current_ + ": manual rudder [deg], within +/-" +
+              fixed(rad_to_deg(v->limits ? v->limits->rudder_max_rad : v->telemetry.rudder_max_rad),
+                    1) +
+              " (Enter sends, Esc cancels)",
+          {{"rudder [deg]", "", true}});
       return {};
     case 'x':
       c.kind = CommandKind::kAbort;
@@ -1229,14 +1235,14 @@ std::vector<CommandOut> ViewModel::main_key(int key, double now_s) {
       c.estimator = v->telemetry.estimator == Estimator::kKalman ? Estimator::kEulerBackward
                                                                  : Estimator::kKalman;
       if (v->telemetry.mode == Mode::kHeadingHold || v->telemetry.mode == Mode::kSelfOscillation) {
-        ask_before(c, std::string("estimator switch to ") + to_string(c.estimator),
-                   to_string(c.estimator),
-                   current_ + ": switch the yaw-rate estimator " + to_string(v->telemetry.estimator) +
-                       " -> " + to_string(c.estimator) + " in " + to_string(v->telemetry.mode) +
-                       (v->telemetry.mode == Mode::kSelfOscillation
-                            ? " (the relay goes on; heading hold after it uses the new one)"
-                            : ": the loop's yaw rate changes now") +
-                       ". Send? (y: send, any other key: cancel)");
+        ask_before(
+            c, std::string("estimator switch to ") + to_string(c.estimator), to_string(c.estimator),
+            current_ + ": switch the yaw-rate estimator " + to_string(v->telemetry.estimator) +
+                " -> " + to_string(c.estimator) + " in " + to_string(v->telemetry.mode) +
+                (v->telemetry.mode == Mode::kSelfOscillation
+                     ? " (the relay goes on; heading hold after it uses the new one)"
+                     : ": the loop's yaw rate changes now") +
+                ". Send? (y: send, any other key: cancel)");
         return {};
       }
       return send(c, std::string("estimator switch to ") + to_string(c.estimator),
@@ -1275,7 +1281,8 @@ std::vector<CommandOut> ViewModel::confirm_command_key(int key, double now_s) {
   close_overlay();
   if (!asked) return {};
   if (key != 'y') {
-    add_event(now_s, Severity::kNormal, prefix(asked->command.vehicle_id) + asked->what + " cancelled");
+    add_event(now_s, Severity::kNormal,
+              prefix(asked->command.vehicle_id) + asked->what + " cancelled");
     return {};
   }
   return send(std::move(asked->command), std::move(asked->what), std::move(asked->detail), now_s);
@@ -1306,8 +1313,9 @@ std::string ViewModel::unavailable(int key) const {
           }
         }
         return std::string("abort: nothing to abort in ") + to_string(mode) +
-               (others.empty() ? "" : " on " + current_ + "; an experiment runs on " + others +
-                                          " (v picks it)");
+               (others.empty()
+                    ? ""
+                    : " on " + current_ + "; an experiment runs on " + others + " (v picks it)");
       }
       break;
     case 'a':
@@ -1363,7 +1371,8 @@ std::vector<CommandOut> ViewModel::validate_key(int key, double now_s) {
 void ViewModel::open_revert(double now_s) {
   const VehicleState* v = current_state();
   if (v == nullptr || !v->have_active_gains) {
-    add_event(now_s, Severity::kWarning, "revert: the gains in force are not known yet: nothing sent");
+    add_event(now_s, Severity::kWarning,
+              "revert: the gains in force are not known yet: nothing sent");
     return;
   }
   if (v->active_gains.source_proposal_id == 0) {
@@ -1775,8 +1784,8 @@ std::vector<CommandOut> ViewModel::submit_form(double now_s) {
                             ") (3 x the compass noise, the safety band)");
     }
     if (!(*values[3] >= lim->time_limit_min_s && *values[3] <= lim->time_limit_max_s)) {
-      return outside(3, "[" + general(lim->time_limit_min_s) + ", " +
-                            general(lim->time_limit_max_s) + "] s");
+      return outside(
+          3, "[" + general(lim->time_limit_min_s) + ", " + general(lim->time_limit_max_s) + "] s");
     }
   }
   c.kind = CommandKind::kStartExperiment;
@@ -2027,7 +2036,8 @@ Screen ViewModel::screen(double now_s) const {
     s.status = v->status;
     s.limits = v->limits;
     if (v->status) {
-      for (const std::string& d : v->status->devices) s.devices += (s.devices.empty() ? "" : " | ") + d;
+      for (const std::string& d : v->status->devices)
+        s.devices += (s.devices.empty() ? "" : " | ") + d;
     }
     s.agent_events.assign(v->agent_events.begin(), v->agent_events.end());
     if (v->alert) {
@@ -2103,9 +2113,10 @@ Screen ViewModel::screen(double now_s) const {
         vs.superseded != vs.proposal->proposal_id) {
       row.proposal_waiting = vs.proposal->proposal_id;
     }
-    row.severity = std::max({link_severity(row.link),
-                             vs.have_telemetry ? mode_severity(vs.telemetry.mode) : Severity::kNormal,
-                             row.proposal_waiting != 0 ? Severity::kWarning : Severity::kNormal});
+    row.severity =
+        std::max({link_severity(row.link),
+                  vs.have_telemetry ? mode_severity(vs.telemetry.mode) : Severity::kNormal,
+                  row.proposal_waiting != 0 ? Severity::kWarning : Severity::kNormal});
     if (vs.agent_gone) row.severity = Severity::kAlarm;
     s.vehicles.push_back(std::move(row));
     ++index;
@@ -2127,9 +2138,9 @@ Screen ViewModel::screen(double now_s) const {
         break;
       }
       for (const MainKey& k : kMainKeys) {
-        KeyHint hint{std::string(1, static_cast<char>(k.key)), k.label,
-                     unavailable(k.key).empty()};
-        if (hint.available) s.footer += (s.footer.empty() ? "" : "  ") + hint.key + " " + hint.label;
+        KeyHint hint{std::string(1, static_cast<char>(k.key)), k.label, unavailable(k.key).empty()};
+        if (hint.available)
+          s.footer += (s.footer.empty() ? "" : "  ") + hint.key + " " + hint.label;
         s.keys.push_back(std::move(hint));
       }
       break;

@@ -20,10 +20,12 @@ constexpr TypeInfo info() {
 }
 
 constexpr TypeInfo kTypes[] = {
-    info<msg::Telemetry>(),   info<msg::IdentificationStatus>(), info<msg::GainsProposal>(),
-    info<msg::ActiveGains>(), info<msg::Command>(),              info<msg::CommandAck>(),
-    info<msg::AgentStatus>(), info<msg::Heartbeat>(),              info<msg::AgentEvent>(),
-    info<msg::ExperimentData>(), info<msg::AgentLimits>(),
+    info<msg::Telemetry>(),     info<msg::IdentificationStatus>(),
+    info<msg::GainsProposal>(), info<msg::ActiveGains>(),
+    info<msg::Command>(),       info<msg::CommandAck>(),
+    info<msg::AgentStatus>(),   info<msg::Heartbeat>(),
+    info<msg::AgentEvent>(),    info<msg::ExperimentData>(),
+    info<msg::AgentLimits>(),
 };
 
 constexpr std::uint64_t kSpaceCheckEveryNs = 1'000'000'000;
@@ -46,10 +48,10 @@ Recorder::Recorder(RecorderOptions options) : options_(std::move(options)) {
     throw std::runtime_error("recording: cannot create " + options_.directory.string() + ": " +
                              ec.message());
   }
-  const auto now = static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(
-          std::chrono::system_clock::now().time_since_epoch())
-          .count());
+  const auto now =
+      static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                     std::chrono::system_clock::now().time_since_epoch())
+                                     .count());
   if (!disk_has_room()) {
     throw std::runtime_error("recording: " + status_.warning);
   }
@@ -117,8 +119,8 @@ void Recorder::open_file(std::uint64_t time_ns) {
   for (const TypeInfo& t : kTypes) {
     const std::uint16_t schema =
         writer_.add_schema(transport::type_name(t.type), "omgidl", idl_text());
-    channels_[t.type] = writer_.add_channel(
-        t.topic, "cdr", schema, {{"qos", std::string(transport::to_string(t.qos))}});
+    channels_[t.type] = writer_.add_channel(t.topic, "cdr", schema,
+                                            {{"qos", std::string(transport::to_string(t.qos))}});
   }
   writer_.write_metadata("helmtune", options_.header);
   file_start_ns_ = time_ns;
@@ -154,15 +156,15 @@ void Recorder::write(const Item& item) {
   }
   if (file_start_ns_ == 0) file_start_ns_ = item.time_ns;
   const bool too_big = writer_.bytes_written() + writer_.buffered_bytes() >= options_.rotate_bytes;
-  const bool too_old = item.time_ns > file_start_ns_ &&
-                       static_cast<double>(item.time_ns - file_start_ns_) * 1e-9 >=
-                           options_.rotate_seconds;
+  const bool too_old =
+      item.time_ns > file_start_ns_ &&
+      static_cast<double>(item.time_ns - file_start_ns_) * 1e-9 >= options_.rotate_seconds;
   if (too_big || too_old) {
     writer_.close();
     open_file(item.time_ns);
   }
-  writer_.write_message(channels_.at(item.type), sequence_[item.type]++, item.time_ns,
-                        item.time_ns, item.cdr);
+  writer_.write_message(channels_.at(item.type), sequence_[item.type]++, item.time_ns, item.time_ns,
+                        item.cdr);
   std::lock_guard<std::mutex> lock(mutex_);
   ++status_.messages;
 }

@@ -91,8 +91,8 @@ bool from_cdr(const std::uint8_t* data, std::size_t size, T& out) {
   }
 }
 
-#define HELMTUNE_CDR_INSTANTIATE(T)                                   \
-  template std::vector<std::uint8_t> to_cdr<T>(const T&);             \
+#define HELMTUNE_CDR_INSTANTIATE(T)                       \
+  template std::vector<std::uint8_t> to_cdr<T>(const T&); \
   template bool from_cdr<T>(const std::uint8_t*, std::size_t, T&);
 HELMTUNE_CDR_INSTANTIATE(msg::Telemetry)
 HELMTUNE_CDR_INSTANTIATE(msg::IdentificationStatus)

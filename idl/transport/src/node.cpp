@@ -4,11 +4,11 @@
 #include <netinet/in.h>
 
 #include <algorithm>
-#include <chrono>
 #include <charconv>
-#include <cstring>
+#include <chrono>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -21,8 +21,8 @@
 
 #include <fastdds/rtps/common/Locator.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
@@ -115,8 +115,8 @@ std::vector<std::string> resolve_interfaces(const std::vector<std::string>& entr
     if (found == 0) {
       fail(std::string(is_address ? "no network interface has the address '"
                                   : "no network interface '") +
-           entry + (is_address ? "'" : "' with an IPv4 address") + " (this machine has: " +
-           have() + ")");
+           entry + (is_address ? "'" : "' with an IPv4 address") + " (this machine has: " + have() +
+           ")");
     }
   }
   return out;
@@ -196,8 +196,7 @@ double seconds_of(const eprosima::fastrtps::Duration_t& duration) {
 }
 
 // The participant QoS of `options` (the profile loaded when there is one), and its summary.
-dds::DomainParticipantQos participant_qos(const NodeOptions& options,
-                                          ParticipantSummary& summary) {
+dds::DomainParticipantQos participant_qos(const NodeOptions& options, ParticipantSummary& summary) {
   namespace rtps = eprosima::fastdds::rtps;
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos = dds::PARTICIPANT_QOS_DEFAULT;
@@ -342,8 +341,8 @@ std::string to_string(const ParticipantSummary& summary) {
   std::string text = summary.transport;
   text += summary.shared_memory ? ", shared memory" : ", no shared memory";
   if (!summary.peers.empty()) text += ", peers " + list(summary.peers);
-  text += summary.interfaces.empty() ? ", every interface"
-                                     : ", interfaces " + list(summary.interfaces);
+  text +=
+      summary.interfaces.empty() ? ", every interface" : ", interfaces " + list(summary.interfaces);
   text += summary.multicast_discovery ? ", multicast discovery" : ", no multicast";
   text += ", lease " + seconds_text(summary.lease_duration_s) + ", announcements every " +
           seconds_text(summary.announcement_period_s);
@@ -463,8 +462,7 @@ NodeImpl::NodeImpl(const NodeOptions& options)
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain_id_), qos,
                                              listener_.get(), dds::StatusMask::none());
   if (participant_ == nullptr) {
-    fail("cannot create DomainParticipant '" + name_ + "' on domain " +
-         std::to_string(domain_id_) +
+    fail("cannot create DomainParticipant '" + name_ + "' on domain " + std::to_string(domain_id_) +
          (options.security_dir.empty()
               ? std::string()
               : " with the security identity in '" + options.security_dir +

@@ -36,8 +36,7 @@ const char* to_string(SecurityRole role) {
 }
 
 std::vector<std::string> security_files() {
-  return {"ca.cert.pem", "cert.pem", "key.pem", "governance.p7s", "permissions.p7s",
-          kIdentityFile};
+  return {"ca.cert.pem", "cert.pem", "key.pem", "governance.p7s", "permissions.p7s", kIdentityFile};
 }
 
 SecurityIdentity load_security_identity(const std::string& directory) {
@@ -96,9 +95,8 @@ void require_role(const SecurityIdentity& identity, SecurityRole role, const std
   if (role_ok && name_ok) return;
   std::string want = std::string("a ") + to_string(role) + " identity";
   if (!name.empty()) want += " named '" + name + "'";
-  throw std::runtime_error("security identity '" + identity.name + "' in " +
-                           identity.directory + " is a " + to_string(identity.role) +
-                           "; " + program + " needs " + want);
+  throw std::runtime_error("security identity '" + identity.name + "' in " + identity.directory +
+                           " is a " + to_string(identity.role) + "; " + program + " needs " + want);
 }
 
 }  // namespace helmtune::transport

@@ -33,26 +33,40 @@ bool same_bits(const T& a, const T& b) {
 
 const char* to_string(CommandKind kind) {
   switch (kind) {
-    case CommandKind::kSetHeading: return "SET_HEADING";
-    case CommandKind::kStartExperiment: return "START_EXPERIMENT";
-    case CommandKind::kAbort: return "ABORT";
-    case CommandKind::kApprove: return "APPROVE_PROPOSAL";
-    case CommandKind::kReject: return "REJECT_PROPOSAL";
-    case CommandKind::kSetEstimator: return "SET_ESTIMATOR";
-    case CommandKind::kManualRudder: return "MANUAL_RUDDER";
-    case CommandKind::kIdle: return "IDLE";
-    case CommandKind::kChooseModel: return "CHOOSE_MODEL";
-    case CommandKind::kRevert: return "REVERT_GAINS";
-    case CommandKind::kValidateStep: return "VALIDATE_STEP";
+    case CommandKind::kSetHeading:
+      return "SET_HEADING";
+    case CommandKind::kStartExperiment:
+      return "START_EXPERIMENT";
+    case CommandKind::kAbort:
+      return "ABORT";
+    case CommandKind::kApprove:
+      return "APPROVE_PROPOSAL";
+    case CommandKind::kReject:
+      return "REJECT_PROPOSAL";
+    case CommandKind::kSetEstimator:
+      return "SET_ESTIMATOR";
+    case CommandKind::kManualRudder:
+      return "MANUAL_RUDDER";
+    case CommandKind::kIdle:
+      return "IDLE";
+    case CommandKind::kChooseModel:
+      return "CHOOSE_MODEL";
+    case CommandKind::kRevert:
+      return "REVERT_GAINS";
+    case CommandKind::kValidateStep:
+      return "VALIDATE_STEP";
   }
   return "?";
 }
 
 const char* to_string(CommandResult result) {
   switch (result) {
-    case CommandResult::kAccepted: return "accepted";
-    case CommandResult::kRejected: return "rejected";
-    case CommandResult::kExpired: return "expired";
+    case CommandResult::kAccepted:
+      return "accepted";
+    case CommandResult::kRejected:
+      return "rejected";
+    case CommandResult::kExpired:
+      return "expired";
   }
   return "?";
 }

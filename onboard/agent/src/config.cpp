@@ -488,36 +488,48 @@ std::string resolve(const std::string& path, const std::string& source) {
 
 const char* to_string(DdsTransport transport) {
   switch (transport) {
-    case DdsTransport::kLocal: return "local";
-    case DdsTransport::kNetwork: return "network";
-    case DdsTransport::kUdp: return "udp";
+    case DdsTransport::kLocal:
+      return "local";
+    case DdsTransport::kNetwork:
+      return "network";
+    case DdsTransport::kUdp:
+      return "udp";
   }
   return "?";
 }
 
 const char* to_string(EndRule rule) {
   switch (rule) {
-    case EndRule::kConsistency: return "consistency";
-    case EndRule::kIntervals: return "intervals";
+    case EndRule::kConsistency:
+      return "consistency";
+    case EndRule::kIntervals:
+      return "intervals";
   }
   return "?";
 }
 
 const char* to_string(LinkLossAction action) {
   switch (action) {
-    case LinkLossAction::kContinue: return "continue";
-    case LinkLossAction::kHeadingHold: return "heading_hold";
-    case LinkLossAction::kIdle: return "idle";
+    case LinkLossAction::kContinue:
+      return "continue";
+    case LinkLossAction::kHeadingHold:
+      return "heading_hold";
+    case LinkLossAction::kIdle:
+      return "idle";
   }
   return "?";
 }
 
 const char* to_string(HeadingSourceKind kind) {
   switch (kind) {
-    case HeadingSourceKind::kSim: return "sim";
-    case HeadingSourceKind::kNmeaSerial: return "nmea_serial";
-    case HeadingSourceKind::kNmeaUdp: return "nmea_udp";
-    case HeadingSourceKind::kGpsd: return "gpsd";
+    case HeadingSourceKind::kSim:
+      return "sim";
+    case HeadingSourceKind::kNmeaSerial:
+      return "nmea_serial";
+    case HeadingSourceKind::kNmeaUdp:
+      return "nmea_udp";
+    case HeadingSourceKind::kGpsd:
+      return "gpsd";
   }
   return "?";
 }
@@ -542,16 +554,18 @@ SerialPortConfig read_serial(const Section& s, const SerialPortConfig& defaults)
 // vehicle: {heading: {...}, propeller: {...}, rudder: {...}, speed_band_mps}
 void read_vehicle(const Section& top, VehicleConfig& vc, double rudder_max_rad,
                   const std::string& source_name) {
-  const Section vehicle = top.section("vehicle", {"heading", "propeller", "rudder", "speed_band_mps"});
+  const Section vehicle =
+      top.section("vehicle", {"heading", "propeller", "rudder", "speed_band_mps"});
   if (vehicle.has("heading")) {
     const Section h = vehicle.section(
         "heading", {"source", "device", "baud", "bind_address", "port", "source_address",
                     "require_checksum", "declination_deg", "gpsd_host", "gpsd_port", "retry_s"});
     HeadingSourceConfig& hc = vc.heading;
-    hc.kind = h.choice<HeadingSourceKind>("source", {{"sim", HeadingSourceKind::kSim},
-                                                     {"nmea_serial", HeadingSourceKind::kNmeaSerial},
-                                                     {"nmea_udp", HeadingSourceKind::kNmeaUdp},
-                                                     {"gpsd", HeadingSourceKind::kGpsd}});
+    hc.kind =
+        h.choice<HeadingSourceKind>("source", {{"sim", HeadingSourceKind::kSim},
+                                               {"nmea_serial", HeadingSourceKind::kNmeaSerial},
+                                               {"nmea_udp", HeadingSourceKind::kNmeaUdp},
+                                               {"gpsd", HeadingSourceKind::kGpsd}});
     // Each key belongs to its source: a key of another source is a mistake worth naming.
     auto only_for = [&](const char* key, std::initializer_list<HeadingSourceKind> kinds,
                         const char* sources) {
@@ -588,33 +602,37 @@ void read_vehicle(const Section& top, VehicleConfig& vc, double rudder_max_rad,
     const Section p = vehicle.section("propeller", {"source", "n2_per_rpm2", "stale_s"});
     PropellerSourceConfig& pc = vc.propeller;
     pc.kind = p.choice<PropellerSourceKind>(
-        "source", {{"config", PropellerSourceKind::kConfig}, {"nmea_rpm", PropellerSourceKind::kNmeaRpm}});
+        "source",
+        {{"config", PropellerSourceKind::kConfig}, {"nmea_rpm", PropellerSourceKind::kNmeaRpm}});
     if (pc.kind == PropellerSourceKind::kNmeaRpm) {
       pc.n2_per_rpm2 = p.number("n2_per_rpm2", open_closed(0.0, 1e3));
       pc.stale_s = p.number_or("stale_s", pc.stale_s, closed(0.5, 600.0));
       if (vc.heading.kind != HeadingSourceKind::kNmeaSerial &&
           vc.heading.kind != HeadingSourceKind::kNmeaUdp) {
-        p.fail("source", "\"nmea_rpm\" needs an NMEA heading source (vehicle.heading.source "
-                         "\"nmea_serial\" or \"nmea_udp\"): RPM arrives on the same stream");
+        p.fail("source",
+               "\"nmea_rpm\" needs an NMEA heading source (vehicle.heading.source "
+               "\"nmea_serial\" or \"nmea_udp\"): RPM arrives on the same stream");
       }
     } else if (p.has("n2_per_rpm2")) {
       p.fail("n2_per_rpm2", "is only for vehicle.propeller.source \"nmea_rpm\"");
     }
   }
   if (vehicle.has("rudder")) {
-    const Section r = vehicle.section(
-        "rudder", {"actuator", "device", "baud", "channel", "centre_us", "us_per_deg", "sign",
-                   "min_us", "max_us", "feedback_channel", "feedback_centre_counts",
-                   "feedback_counts_per_deg"});
+    const Section r =
+        vehicle.section("rudder", {"actuator", "device", "baud", "channel", "centre_us",
+                                   "us_per_deg", "sign", "min_us", "max_us", "feedback_channel",
+                                   "feedback_centre_counts", "feedback_counts_per_deg"});
     vc.rudder = r.choice<RudderActuatorKind>(
         "actuator", {{"sim", RudderActuatorKind::kSim}, {"maestro", RudderActuatorKind::kMaestro}});
     MaestroConfig& m = vc.maestro;
     m.serial = read_serial(r, m.serial);
     m.channel = static_cast<int>(r.integer_or("channel", m.channel, 0, 23));
     m.min_us = r.number_or("min_us", m.min_us, closed(400.0, 2600.0));
-    m.max_us = r.number_or("max_us", m.max_us, between(m.min_us, false, 2600.0, true, "rudder.min_us"));
-    m.centre_us = r.number_or("centre_us", m.centre_us, between(m.min_us, false, m.max_us, false,
-                                                               "vehicle.rudder.min_us .. max_us"));
+    m.max_us =
+        r.number_or("max_us", m.max_us, between(m.min_us, false, 2600.0, true, "rudder.min_us"));
+    m.centre_us =
+        r.number_or("centre_us", m.centre_us,
+                    between(m.min_us, false, m.max_us, false, "vehicle.rudder.min_us .. max_us"));
     m.us_per_deg = r.number_or("us_per_deg", m.us_per_deg, open_closed(0.0, 200.0));
     m.sign = static_cast<int>(r.integer_or("sign", m.sign, -1, 1));
     if (m.sign == 0) r.fail("sign", "must be 1 or -1");
@@ -623,12 +641,14 @@ void read_vehicle(const Section& top, VehicleConfig& vc, double rudder_max_rad,
     const double reach_us = m.us_per_deg * rad_to_deg(rudder_max_rad);
     if (m.centre_us - reach_us < m.min_us - 1e-9 || m.centre_us + reach_us > m.max_us + 1e-9) {
       std::ostringstream msg;
-      msg << source_name << ": vehicle.rudder pulses centre_us +- us_per_deg * rudder.max_deg = "
-          << m.centre_us << " +- " << reach_us << " us must lie in [min_us, max_us] = ["
-          << m.min_us << ", " << m.max_us << "]";
+      msg << source_name
+          << ": vehicle.rudder pulses centre_us +- us_per_deg * rudder.max_deg = " << m.centre_us
+          << " +- " << reach_us << " us must lie in [min_us, max_us] = [" << m.min_us << ", "
+          << m.max_us << "]";
       throw ConfigError(msg.str());
     }
-    m.feedback_channel = static_cast<int>(r.integer_or("feedback_channel", m.feedback_channel, -1, 23));
+    m.feedback_channel =
+        static_cast<int>(r.integer_or("feedback_channel", m.feedback_channel, -1, 23));
     if (m.feedback_channel == m.channel) {
       r.fail("feedback_channel", "must differ from vehicle.rudder.channel (the servo output)");
     }
@@ -642,12 +662,13 @@ void read_vehicle(const Section& top, VehicleConfig& vc, double rudder_max_rad,
   }
   vc.speed_band_mps = vehicle.number_or("speed_band_mps", vc.speed_band_mps, closed(0.0, 20.0));
   if (vc.simulated() != (vc.rudder == RudderActuatorKind::kSim)) {
-    throw ConfigError(source_name + ": vehicle " + (vc.simulated()
-                            ? "has vehicle.rudder.actuator \"maestro\" with the simulated heading: "
-                              "the simulated vessel is steered as a whole (use the HIL vessel, "
-                              "helmtune-vessel, to drive a Maestro)"
-                            : "has a real heading source with vehicle.rudder.actuator \"sim\": a "
-                              "field vehicle needs its rudder (\"maestro\")"));
+    throw ConfigError(source_name + ": vehicle " +
+                      (vc.simulated()
+                           ? "has vehicle.rudder.actuator \"maestro\" with the simulated heading: "
+                             "the simulated vessel is steered as a whole (use the HIL vessel, "
+                             "helmtune-vessel, to drive a Maestro)"
+                           : "has a real heading source with vehicle.rudder.actuator \"sim\": a "
+                             "field vehicle needs its rudder (\"maestro\")"));
   }
 }
 
@@ -660,12 +681,11 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
     throw ConfigError(source_name + ": the top level must be a JSON object, got " +
                       std::string(root.type_name()));
   }
-  const Section top(root, "", &source_name,
-                    {"vehicle_id", "control_rate_hz", "status_rate_hz", "telemetry_rate_hz",
-                     "state_dir",
-                     "propeller_n2_v", "rudder", "compass", "estimator", "experiment", "design",
-                     "prior_model", "initial_gains", "simulation", "safety", "dds", "recording",
-                     "validation", "vehicle"});
+  const Section top(
+      root, "", &source_name,
+      {"vehicle_id", "control_rate_hz", "status_rate_hz", "telemetry_rate_hz", "state_dir",
+       "propeller_n2_v", "rudder", "compass", "estimator", "experiment", "design", "prior_model",
+       "initial_gains", "simulation", "safety", "dds", "recording", "validation", "vehicle"});
   AgentConfig c;
   AutopilotConfig& a = c.autopilot;
   VesselSimConfig& v = c.simulation;
@@ -711,11 +731,11 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
                                                          "the full rudder torque, propeller_n2_v "
                                                          "times rudder.max_deg in rad"));
 
-  const Section experiment = top.section(
-      "experiment", {"relay_deg", "hysteresis_deg", "consistent_measurements",
-                     "max_relative_spread", "time_limit_s", "safety_band_deg", "time_limit_periods",
-                     "stall_half_periods", "max_time_ratio", "max_bias_fraction", "end_rule",
-                     "interval_target"});
+  const Section experiment =
+      top.section("experiment",
+                  {"relay_deg", "hysteresis_deg", "consistent_measurements", "max_relative_spread",
+                   "time_limit_s", "safety_band_deg", "time_limit_periods", "stall_half_periods",
+                   "max_time_ratio", "max_bias_fraction", "end_rule", "interval_target"});
   MonitorConfig& monitor = a.experiment.monitor;
   const double safety_band_deg = experiment.number("safety_band_deg", open_closed(0.0, 180.0));
   monitor.safety_band_rad = deg_to_rad(safety_band_deg);
@@ -725,13 +745,12 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
       "hysteresis_deg", open(0.0, safety_band_deg, "experiment.safety_band_deg")));
   monitor.required = static_cast<int>(experiment.integer("consistent_measurements", 2, 50));
   monitor.max_relative_spread = experiment.number("max_relative_spread", open(0.0, 1.0));
-  monitor.time_limit_s =
-      experiment.number("time_limit_s", closed(kTimeLimitMinS, kTimeLimitMaxS));
+  monitor.time_limit_s = experiment.number("time_limit_s", closed(kTimeLimitMinS, kTimeLimitMaxS));
   c.identification.end_rule = experiment.choice_or<EndRule>(
       "end_rule", c.identification.end_rule,
       {{"intervals", EndRule::kIntervals}, {"consistency", EndRule::kConsistency}});
-  c.identification.interval_target = experiment.number_or(
-      "interval_target", c.identification.interval_target, closed(0.001, 0.5));
+  c.identification.interval_target =
+      experiment.number_or("interval_target", c.identification.interval_target, closed(0.001, 0.5));
   // N + 1 half-periods after the discarded first one, and a period to spare: the least the
   // monitor keeps in force.
   monitor.time_limit_periods =
@@ -772,7 +791,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
 
   if (top.has("vehicle")) read_vehicle(top, c.vehicle, a.rudder_max_rad, source_name);
   if (c.vehicle.simulated() && !top.has("simulation")) {
-    throw ConfigError(source_name + ": missing required key simulation (needed while "
+    throw ConfigError(source_name +
+                      ": missing required key simulation (needed while "
                       "vehicle.heading.source is \"sim\")");
   }
   if (top.has("simulation")) {
@@ -817,13 +837,12 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
         safety.number_or("command_max_age_s", c.safety.command_max_age_s, open_closed(0.0, 600.0));
   }
   if (top.has("validation")) {
-    const Section val = top.section(
-        "validation", {"step_deg", "duration_s", "settle_s",
-                       "overshoot_tolerance", "first_max_tolerance", "rise_tolerance",
-                       "smoothing_s"});
+    const Section val =
+        top.section("validation", {"step_deg", "duration_s", "settle_s", "overshoot_tolerance",
+                                   "first_max_tolerance", "rise_tolerance", "smoothing_s"});
     ValidationConfig& vc = c.validation;
-    vc.step_rad = deg_to_rad(
-        val.number_or("step_deg", rad_to_deg(vc.step_rad), open_closed(0.0, 90.0)));
+    vc.step_rad =
+        deg_to_rad(val.number_or("step_deg", rad_to_deg(vc.step_rad), open_closed(0.0, 90.0)));
     vc.duration_s = val.number_or("duration_s", vc.duration_s, closed(10.0, 600.0));
     vc.settle_s = val.number_or("settle_s", vc.settle_s, closed(0.0, 600.0));
     ValidationTolerance& t = vc.tolerance;
@@ -847,9 +866,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
     }
   }
   if (top.has("dds")) {
-    const Section dds =
-        top.section("dds", {"domain_id", "profiles_file", "profile", "transport", "network",
-                            "peers", "interfaces", "security"});
+    const Section dds = top.section("dds", {"domain_id", "profiles_file", "profile", "transport",
+                                            "network", "peers", "interfaces", "security"});
     c.dds.domain_id =
         static_cast<int>(dds.integer_or("domain_id", c.dds.domain_id, kDomainMin, kDomainMax));
     c.dds.profiles_file = dds.string_or("profiles_file", c.dds.profiles_file);
@@ -864,8 +882,9 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
     // dds.network is the older form of dds.transport "network".
     if (dds.has("network")) {
       if (dds.has("transport")) {
-        dds.fail("network", "is the older form of dds.transport \"network\"; give only "
-                            "dds.transport");
+        dds.fail("network",
+                 "is the older form of dds.transport \"network\"; give only "
+                 "dds.transport");
       }
       if (dds.boolean_or("network", false)) c.dds.transport = DdsTransport::kNetwork;
     }
@@ -890,8 +909,7 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
       dds.fail("peers", "needs dds.transport \"udp\" or \"network\" (or dds.profiles_file)");
     }
     if (code_local && !c.dds.interfaces.empty()) {
-      dds.fail("interfaces",
-               "needs dds.transport \"udp\" or \"network\" (or dds.profiles_file)");
+      dds.fail("interfaces", "needs dds.transport \"udp\" or \"network\" (or dds.profiles_file)");
     }
     if (dds.has("security")) {
       const Section security = dds.section("security", {"directory"});
@@ -905,9 +923,8 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   c.dds.profiles_file = resolve(c.dds.profiles_file, source_name);
   c.dds.security_dir = resolve(c.dds.security_dir, source_name);
   if (top.has("recording")) {
-    const Section rec = top.section(
-        "recording",
-        {"enabled", "directory", "rotate_mb", "rotate_minutes", "min_free_mb", "compression"});
+    const Section rec = top.section("recording", {"enabled", "directory", "rotate_mb",
+                                                  "rotate_minutes", "min_free_mb", "compression"});
     c.recording.enabled = rec.boolean_or("enabled", c.recording.enabled);
     c.recording.directory = rec.path_or("directory", c.recording.directory);
     c.recording.rotate_mb =
@@ -916,11 +933,11 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
         rec.number_or("rotate_minutes", c.recording.rotate_minutes, open_closed(0.0, 1440.0));
     c.recording.min_free_mb =
         rec.number_or("min_free_mb", c.recording.min_free_mb, closed(0.0, 1e7));
-    c.recording.compression = rec.choice_or<RecordingCompression>(
-        "compression", c.recording.compression,
-        {{"zstd", RecordingCompression::kZstd},
-         {"lz4", RecordingCompression::kLz4},
-         {"none", RecordingCompression::kNone}});
+    c.recording.compression =
+        rec.choice_or<RecordingCompression>("compression", c.recording.compression,
+                                            {{"zstd", RecordingCompression::kZstd},
+                                             {"lz4", RecordingCompression::kLz4},
+                                             {"none", RecordingCompression::kNone}});
   }
   c.recording.directory = resolve(c.recording.directory, source_name);
   c.source_text = json_text;
@@ -958,7 +975,7 @@ void apply_overrides(AgentConfig& config, const ConfigOverrides& o) {
   if (o.record_dir) record_dir = path("--record-dir", *o.record_dir);
 
   const auto addresses = [&refuse](const char* option, const std::vector<std::string>& list,
-                                  auto&& valid, const char* rule) {
+                                   auto&& valid, const char* rule) {
     if (list.size() > kMaxDdsAddresses) {
       refuse(option, "may be given at most " + std::to_string(kMaxDdsAddresses) + " times",
              json(list.size()));
@@ -968,14 +985,16 @@ void apply_overrides(AgentConfig& config, const ConfigOverrides& o) {
     }
   };
   if (o.peers) {
-    addresses("--peer", *o.peers,
-              [](const std::string& p) { return transport::parse_peer(p).has_value(); },
-              transport::kPeerRule);
+    addresses(
+        "--peer", *o.peers,
+        [](const std::string& p) { return transport::parse_peer(p).has_value(); },
+        transport::kPeerRule);
   }
   if (o.interfaces) {
-    addresses("--interface", *o.interfaces,
-              [](const std::string& i) { return transport::valid_interface(i); },
-              transport::kInterfaceRule);
+    addresses(
+        "--interface", *o.interfaces,
+        [](const std::string& i) { return transport::valid_interface(i); },
+        transport::kInterfaceRule);
   }
   if (o.profile && o.profile->empty()) {
     refuse("--profile", "must be a non-empty profile name", json(*o.profile));

@@ -17,8 +17,8 @@
 namespace helmtune::agent {
 namespace {
 
-constexpr int kReadTimeoutMs = 100;   // how often a reader looks at its stop flag
-constexpr int kWriteTimeoutMs = 50;   // a Maestro command that cannot go out in this is lost
+constexpr int kReadTimeoutMs = 100;  // how often a reader looks at its stop flag
+constexpr int kWriteTimeoutMs = 50;  // a Maestro command that cannot go out in this is lost
 constexpr int kReplyTimeoutMs = 50;
 
 std::string source_name(const HeadingSourceConfig& c) {
@@ -158,15 +158,18 @@ void NmeaStream::run() {
     const std::vector<field::Sentence> sentences = decoder.feed(bytes);
     auto track = [&](const std::optional<double>& sog_mps, const std::optional<double>& cog_deg) {
       if (!sog_mps) return;
-      speed_ = SpeedSample{{*sog_mps, cog_deg ? std::optional<double>(wrap_2pi(deg_to_rad(*cog_deg)))
-                                               : std::nullopt},
-                           stamp};
+      speed_ =
+          SpeedSample{{*sog_mps, cog_deg ? std::optional<double>(wrap_2pi(deg_to_rad(*cog_deg)))
+                                         : std::nullopt},
+                      stamp};
     };
     const field::NmeaCounters& k = decoder.counters();
     std::lock_guard<std::mutex> lock(mutex_);
     status_.connected = true;
-    if (!k.last_error.empty()) status_.last_error = k.last_error;
-    else if (k.ok > 0) status_.last_error.clear();
+    if (!k.last_error.empty())
+      status_.last_error = k.last_error;
+    else if (k.ok > 0)
+      status_.last_error.clear();
     for (const field::Sentence& s : sentences) {
       if (const std::optional<field::HeadingFix> h = field::heading_of(s)) {
         // A magnetic heading with no declination to make it true is never taken as true.
@@ -260,10 +263,9 @@ MaestroRudder::MaestroRudder(const MaestroConfig& config, double rudder_max_rad,
   // the Maestro never slews slower than the servo the identification assumes (which would
   // add a lag it does not model), and asks at most one unit more of it.
   const double us_per_s = config_.us_per_deg * rad_to_deg(rudder_rate_rps);
-  speed_units_ =
-      std::clamp(static_cast<int>(std::ceil(us_per_s * 4.0 / 100.0 - 1e-9)), 1, 3000);
-  status_.name = "rudder maestro " + config_.serial.device + " channel " +
-                 std::to_string(config_.channel);
+  speed_units_ = std::clamp(static_cast<int>(std::ceil(us_per_s * 4.0 / 100.0 - 1e-9)), 1, 3000);
+  status_.name =
+      "rudder maestro " + config_.serial.device + " channel " + std::to_string(config_.channel);
   status_.last_error = "not connected yet";
   thread_ = std::thread([this] { run(); });
 }
@@ -357,8 +359,10 @@ void MaestroRudder::run() {
       if (config_.feedback_channel >= 0) {
         // Input channels answer 0..1023 counts through Get Position (in quarter-us units the
         // client reads back as counts / 4).
-        const double counts = 4.0 * client.get_position_us(config_.feedback_channel, kReplyTimeoutMs);
-        const double deg = (counts - config_.feedback_centre_counts) / config_.feedback_counts_per_deg;
+        const double counts =
+            4.0 * client.get_position_us(config_.feedback_channel, kReplyTimeoutMs);
+        const double deg =
+            (counts - config_.feedback_centre_counts) / config_.feedback_counts_per_deg;
         std::lock_guard<std::mutex> lock(mutex_);
         measured_rad_ = deg_to_rad(deg);
       }

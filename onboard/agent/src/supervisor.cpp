@@ -37,22 +37,32 @@ std::string deg(double rad) {
 
 const char* to_string(ProposalState state) {
   switch (state) {
-    case ProposalState::kPending: return "pending";
-    case ProposalState::kApproving: return "being approved";
-    case ProposalState::kApproved: return "approved";
-    case ProposalState::kRejected: return "rejected";
-    case ProposalState::kSuperseded: return "superseded";
+    case ProposalState::kPending:
+      return "pending";
+    case ProposalState::kApproving:
+      return "being approved";
+    case ProposalState::kApproved:
+      return "approved";
+    case ProposalState::kRejected:
+      return "rejected";
+    case ProposalState::kSuperseded:
+      return "superseded";
   }
   return "?";
 }
 
 const char* to_string(ValidationState state) {
   switch (state) {
-    case ValidationState::kRunning: return "running";
-    case ValidationState::kInside: return "inside the band";
-    case ValidationState::kOutside: return "outside the band";
-    case ValidationState::kAborted: return "aborted";
-    case ValidationState::kUnmeasured: return "not measured";
+    case ValidationState::kRunning:
+      return "running";
+    case ValidationState::kInside:
+      return "inside the band";
+    case ValidationState::kOutside:
+      return "outside the band";
+    case ValidationState::kAborted:
+      return "aborted";
+    case ValidationState::kUnmeasured:
+      return "not measured";
   }
   return "?";
 }
@@ -86,8 +96,8 @@ std::optional<CommandReply> Supervisor::handle(const CommandRequest& c, double l
     case CommandGate::Admission::kExpired:
     case CommandGate::Admission::kConflict:
       event(out, AutopilotEvent::Severity::kWarning, "command",
-            std::string(to_string(c.kind)) + " from " + c.sender + " " +
-                to_string(g.reply.result) + ": " + g.reply.reason);
+            std::string(to_string(c.kind)) + " from " + c.sender + " " + to_string(g.reply.result) +
+                ": " + g.reply.reason);
       return g.reply;
     case CommandGate::Admission::kExecute:
       break;
@@ -108,7 +118,8 @@ std::optional<CommandReply> Supervisor::handle(const CommandRequest& c, double l
 }
 
 std::string Supervisor::execute(const CommandRequest& c, StepOutput& out) {
-  const bool steers = c.kind == CommandKind::kSetHeading || c.kind == CommandKind::kStartExperiment ||
+  const bool steers = c.kind == CommandKind::kSetHeading ||
+                      c.kind == CommandKind::kStartExperiment ||
                       c.kind == CommandKind::kManualRudder || c.kind == CommandKind::kValidateStep;
   if (steers && !actuator_fault_.empty()) return "the rudder cannot steer: " + actuator_fault_;
   switch (c.kind) {
@@ -127,8 +138,7 @@ std::string Supervisor::execute(const CommandRequest& c, StepOutput& out) {
       auto pick = [](double v, double& into, const char* name) -> std::string {
         if (!std::isfinite(v) || v < 0.0) {
           std::ostringstream s;
-          s << "value out of range: " << name << " must be > 0 (0 = configured default), got "
-            << v;
+          s << "value out of range: " << name << " must be > 0 (0 = configured default), got " << v;
           return s.str();
         }
         if (v > 0.0) into = v;
@@ -364,7 +374,8 @@ void Supervisor::adopt_tuning(ExperimentTuning tuning, StepOutput& out) {
 }
 
 // The interval end rule: at each half-period of a running experiment, once it has two
-// periods after the discarded first half-period, the record so far is fitted on the worker (one look at a time, k_r not tried).
+// periods after the discarded first half-period, the record so far is fitted on the worker (one
+// look at a time, k_r not tried).
 void Supervisor::ask_interim(StepOutput& out) {
   if (config_.identification.end_rule != EndRule::kIntervals || interim_ != 0 ||
       out.tuning_to_run || autopilot_.mode() != Mode::kSelfOscillation ||
@@ -385,7 +396,8 @@ void Supervisor::ask_interim(StepOutput& out) {
 // Ends the experiment when the 95 % intervals of I_r and k_rr are within the target.
 void Supervisor::judge_interim(const ExperimentTuning& t, StepOutput& out) {
   interim_ = 0;
-  if (autopilot_.mode() != Mode::kSelfOscillation || t.experiment_id != autopilot_.experiment_id()) {
+  if (autopilot_.mode() != Mode::kSelfOscillation ||
+      t.experiment_id != autopilot_.experiment_id()) {
     return;  // the experiment ended meanwhile
   }
   const ModelCandidate& r = t.candidate(ModelMethod::kRefined);
@@ -464,8 +476,9 @@ std::string Supervisor::abort(const CommandRequest& c, StepOutput& out) {
     case Mode::kFailsafe:
       break;
   }
-  return std::string("nothing to abort: no experiment, manual rudder or validation step is "
-                     "running (mode ") +
+  return std::string(
+             "nothing to abort: no experiment, manual rudder or validation step is "
+             "running (mode ") +
          to_string(autopilot_.mode()) + ")";
 }
 
@@ -489,9 +502,8 @@ std::string Supervisor::start_validation(const CommandRequest& c, StepOutput& ou
   if (settled_s < config_.validation.settle_s) {
     const AutopilotTelemetry& t = autopilot_.telemetry();
     return "the boat is not settled on its heading (error " + deg(t.heading_error_rad) +
-           ", within +-" + deg(0.1 * config_.validation.step_rad) + " for " +
-           fixed(settled_s, 1) + " of " + fixed(config_.validation.settle_s, 0) +
-           " s): validate once it holds";
+           ", within +-" + deg(0.1 * config_.validation.step_rad) + " for " + fixed(settled_s, 1) +
+           " of " + fixed(config_.validation.settle_s, 0) + " s): validate once it holds";
   }
   double step = size;
   if (!std::isfinite(c.heading_rad)) return "value out of range: the step is not a number";
@@ -506,8 +518,9 @@ std::string Supervisor::start_validation(const CommandRequest& c, StepOutput& ou
   const PredictedStep& predicted = active_design_->predicted(estimator);
   if (predicted.nominal || !predicted.stable || !predicted.band.available) {
     return std::string("no band to judge against with ") + to_string(estimator) + ": " +
-           (predicted.nominal ? "the prediction is G_m's, not the loop's"
-                              : !predicted.stable ? predicted.warning : predicted.band.warning);
+           (predicted.nominal   ? "the prediction is G_m's, not the loop's"
+            : !predicted.stable ? predicted.warning
+                                : predicted.band.warning);
   }
   ValidationRecord r;
   r.validation_id = next_validation_id_;
@@ -724,7 +737,8 @@ StepOutput Supervisor::step(const StepInput& in) {
   }
   // A bad propeller reading keeps the last good n^2.
   if (std::string err = autopilot_.set_propeller_n2(in.propeller_n2); !err.empty()) {
-    if (err != last_propeller_error_) event(out, AutopilotEvent::Severity::kWarning, "vehicle", err);
+    if (err != last_propeller_error_)
+      event(out, AutopilotEvent::Severity::kWarning, "vehicle", err);
     last_propeller_error_ = err;
   } else {
     last_propeller_error_.clear();
@@ -737,11 +751,13 @@ StepOutput Supervisor::step(const StepInput& in) {
   last_compass_ = in.compass;
   watch_settling();
   // (An experiment concluded by an interim look above has progressed too.)
-  out.identification_progressed = out.identification_progressed || autopilot_.experiment_progressed();
+  out.identification_progressed =
+      out.identification_progressed || autopilot_.experiment_progressed();
   adopt_new_proposal(out);
   if (out.identification_progressed) ask_interim(out);
   link_s_ = in.link_s;
-  for (const Heartbeat& h : in.heartbeats) gate_.heartbeat(h.sender, h.session, h.stamp_ns, in.link_s);
+  for (const Heartbeat& h : in.heartbeats)
+    gate_.heartbeat(h.sender, h.session, h.stamp_ns, in.link_s);
   if (in.commands_dropped > 0) gate_.count_dropped(in.commands_dropped);
   for (std::uint64_t i = 0; i < in.commands_malformed; ++i) gate_.count_malformed();
   for (const CommandRequest& c : in.commands) {
@@ -751,8 +767,8 @@ StepOutput Supervisor::step(const StepInput& in) {
   }
   watch_ground_link(in.link_s, out);
   watch_validation(in, out);
-  out.identification_progressed = out.identification_progressed ||
-                                  autopilot_.experiment_progressed();
+  out.identification_progressed =
+      out.identification_progressed || autopilot_.experiment_progressed();
   collect_events(out);
   return out;
 }
@@ -760,8 +776,8 @@ StepOutput Supervisor::step(const StepInput& in) {
 StepOutput Supervisor::stop(const std::string& why, const std::optional<SaveOutcome>& save) {
   StepOutput out;
   if (pending_approval_) {
-    finish_approval(save.value_or(SaveOutcome{false, "the agent stopped before the save completed", {}}),
-                    out);
+    finish_approval(
+        save.value_or(SaveOutcome{false, "the agent stopped before the save completed", {}}), out);
   }
   out.rudder_rad = autopilot_.safe_stop(why);
   if (validating_) end_validation(ValidationState::kAborted, "the agent stopped: " + why, out);

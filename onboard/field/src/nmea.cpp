@@ -205,16 +205,26 @@ class Fields {
 std::optional<GnssMode> gnss_mode(const Fields& f, std::size_t n) {
   if (f.count() < n) return std::nullopt;
   switch (f.letter(n, "ADEFMNPRS")) {
-    case 'A': return GnssMode::kAutonomous;
-    case 'D': return GnssMode::kDifferential;
-    case 'E': return GnssMode::kEstimated;
-    case 'F': return GnssMode::kFloatRtk;
-    case 'M': return GnssMode::kManual;
-    case 'P': return GnssMode::kPrecise;
-    case 'R': return GnssMode::kRtk;
-    case 'S': return GnssMode::kSimulator;
-    case 'N': f.invalid("mode N, data not valid");
-    default: return std::nullopt;
+    case 'A':
+      return GnssMode::kAutonomous;
+    case 'D':
+      return GnssMode::kDifferential;
+    case 'E':
+      return GnssMode::kEstimated;
+    case 'F':
+      return GnssMode::kFloatRtk;
+    case 'M':
+      return GnssMode::kManual;
+    case 'P':
+      return GnssMode::kPrecise;
+    case 'R':
+      return GnssMode::kRtk;
+    case 'S':
+      return GnssMode::kSimulator;
+    case 'N':
+      f.invalid("mode N, data not valid");
+    default:
+      return std::nullopt;
   }
 }
 
@@ -264,12 +274,22 @@ Sentence parse_ths(const Fields& f, std::string talker) {
   ThsSentence s;
   s.talker = std::move(talker);
   switch (f.letter(2, "AEMSV")) {
-    case 'A': s.mode = HeadingMode::kAutonomous; break;
-    case 'E': s.mode = HeadingMode::kEstimated; break;
-    case 'M': s.mode = HeadingMode::kManual; break;
-    case 'S': s.mode = HeadingMode::kSimulator; break;
-    case 'V': f.invalid("mode V, data not valid");
-    default: f.invalid("mode empty");
+    case 'A':
+      s.mode = HeadingMode::kAutonomous;
+      break;
+    case 'E':
+      s.mode = HeadingMode::kEstimated;
+      break;
+    case 'M':
+      s.mode = HeadingMode::kManual;
+      break;
+    case 'S':
+      s.mode = HeadingMode::kSimulator;
+      break;
+    case 'V':
+      f.invalid("mode V, data not valid");
+    default:
+      f.invalid("mode empty");
   }
   s.heading_deg_true = wrap_360(f.heading_deg(1, "heading"));
   return s;
@@ -278,9 +298,12 @@ Sentence parse_ths(const Fields& f, std::string talker) {
 Sentence parse_rmc(const Fields& f, std::string talker) {
   f.expect_count(11, 13);
   switch (f.letter(2, "AV")) {
-    case 'A': break;
-    case 'V': f.invalid("status V, navigation receiver warning");
-    default: f.invalid("status empty");
+    case 'A':
+      break;
+    case 'V':
+      f.invalid("status V, navigation receiver warning");
+    default:
+      f.invalid("status empty");
   }
   RmcSentence s;
   s.talker = std::move(talker);
@@ -324,16 +347,24 @@ Sentence parse_vtg(const Fields& f, std::string talker) {
 Sentence parse_rpm(const Fields& f, std::string talker) {
   f.expect_count(5, 5);
   switch (f.letter(5, "AV")) {
-    case 'A': break;
-    case 'V': f.invalid("status V, data not valid");
-    default: f.invalid("status empty");
+    case 'A':
+      break;
+    case 'V':
+      f.invalid("status V, data not valid");
+    default:
+      f.invalid("status empty");
   }
   RpmSentence s;
   s.talker = std::move(talker);
   switch (f.letter(1, "SE")) {
-    case 'S': s.source = RpmSource::kShaft; break;
-    case 'E': s.source = RpmSource::kEngine; break;
-    default: f.bad(1, "must be S or E");
+    case 'S':
+      s.source = RpmSource::kShaft;
+      break;
+    case 'E':
+      s.source = RpmSource::kEngine;
+      break;
+    default:
+      f.bad(1, "must be S or E");
   }
   const std::string_view number = f[2];
   if (number.empty() || number.size() > 2 ||
@@ -502,37 +533,56 @@ void LineFramer::end_line(const std::function<void(std::string_view line)>& on_l
 
 const char* to_string(SentenceType type) {
   switch (type) {
-    case SentenceType::kHdt: return "HDT";
-    case SentenceType::kHdg: return "HDG";
-    case SentenceType::kHdm: return "HDM";
-    case SentenceType::kThs: return "THS";
-    case SentenceType::kRmc: return "RMC";
-    case SentenceType::kVtg: return "VTG";
-    case SentenceType::kRpm: return "RPM";
+    case SentenceType::kHdt:
+      return "HDT";
+    case SentenceType::kHdg:
+      return "HDG";
+    case SentenceType::kHdm:
+      return "HDM";
+    case SentenceType::kThs:
+      return "THS";
+    case SentenceType::kRmc:
+      return "RMC";
+    case SentenceType::kVtg:
+      return "VTG";
+    case SentenceType::kRpm:
+      return "RPM";
   }
   return "?";
 }
 
 const char* to_string(HeadingMode mode) {
   switch (mode) {
-    case HeadingMode::kAutonomous: return "autonomous";
-    case HeadingMode::kEstimated: return "estimated";
-    case HeadingMode::kManual: return "manual";
-    case HeadingMode::kSimulator: return "simulator";
+    case HeadingMode::kAutonomous:
+      return "autonomous";
+    case HeadingMode::kEstimated:
+      return "estimated";
+    case HeadingMode::kManual:
+      return "manual";
+    case HeadingMode::kSimulator:
+      return "simulator";
   }
   return "?";
 }
 
 const char* to_string(GnssMode mode) {
   switch (mode) {
-    case GnssMode::kAutonomous: return "autonomous";
-    case GnssMode::kDifferential: return "differential";
-    case GnssMode::kEstimated: return "estimated";
-    case GnssMode::kFloatRtk: return "float RTK";
-    case GnssMode::kManual: return "manual";
-    case GnssMode::kPrecise: return "precise";
-    case GnssMode::kRtk: return "RTK";
-    case GnssMode::kSimulator: return "simulator";
+    case GnssMode::kAutonomous:
+      return "autonomous";
+    case GnssMode::kDifferential:
+      return "differential";
+    case GnssMode::kEstimated:
+      return "estimated";
+    case GnssMode::kFloatRtk:
+      return "float RTK";
+    case GnssMode::kManual:
+      return "manual";
+    case GnssMode::kPrecise:
+      return "precise";
+    case GnssMode::kRtk:
+      return "RTK";
+    case GnssMode::kSimulator:
+      return "simulator";
   }
   return "?";
 }
@@ -582,11 +632,16 @@ void check(const ParseOptions& options) {
 
 const char* to_string(ParseErrorKind kind) {
   switch (kind) {
-    case ParseErrorKind::kBadChecksum: return "bad_checksum";
-    case ParseErrorKind::kMissingChecksum: return "missing_checksum";
-    case ParseErrorKind::kUnparsable: return "unparsable";
-    case ParseErrorKind::kUnsupported: return "unsupported";
-    case ParseErrorKind::kInvalid: return "invalid";
+    case ParseErrorKind::kBadChecksum:
+      return "bad_checksum";
+    case ParseErrorKind::kMissingChecksum:
+      return "missing_checksum";
+    case ParseErrorKind::kUnparsable:
+      return "unparsable";
+    case ParseErrorKind::kUnsupported:
+      return "unsupported";
+    case ParseErrorKind::kInvalid:
+      return "invalid";
   }
   return "?";
 }
@@ -637,11 +692,21 @@ std::vector<Sentence> NmeaDecoder::feed(std::string_view bytes) {
     }
     const ParseError& e = *r.error();
     switch (e.kind) {
-      case ParseErrorKind::kBadChecksum: ++counters_.bad_checksum; break;
-      case ParseErrorKind::kMissingChecksum: ++counters_.missing_checksum; break;
-      case ParseErrorKind::kUnparsable: ++counters_.unparsable; break;
-      case ParseErrorKind::kUnsupported: ++counters_.unsupported; return;
-      case ParseErrorKind::kInvalid: ++counters_.invalid; break;
+      case ParseErrorKind::kBadChecksum:
+        ++counters_.bad_checksum;
+        break;
+      case ParseErrorKind::kMissingChecksum:
+        ++counters_.missing_checksum;
+        break;
+      case ParseErrorKind::kUnparsable:
+        ++counters_.unparsable;
+        break;
+      case ParseErrorKind::kUnsupported:
+        ++counters_.unsupported;
+        return;
+      case ParseErrorKind::kInvalid:
+        ++counters_.invalid;
+        break;
     }
     counters_.last_error = e.text + " in '" + quote(line) + "'";
   });

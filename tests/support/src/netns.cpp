@@ -66,11 +66,12 @@ NetnsPair::NetnsPair() {
   try {
     must({"ip", "netns", "add", boat_});
     must({"ip", "netns", "add", shore_});
-    must({"ip", "link", "add", boat_if_, "netns", boat_, "type", "veth", "peer", "name",
-          shore_if_, "netns", shore_});
+    must({"ip", "link", "add", boat_if_, "netns", boat_, "type", "veth", "peer", "name", shore_if_,
+          "netns", shore_});
     must({"ip", "-n", boat_, "addr", "add", boat_address_ + "/24", "dev", boat_if_});
     must({"ip", "-n", shore_, "addr", "add", shore_address_ + "/24", "dev", shore_if_});
-    for (const std::string* ns : {&boat_, &shore_}) must({"ip", "-n", *ns, "link", "set", "lo", "up"});
+    for (const std::string* ns : {&boat_, &shore_})
+      must({"ip", "-n", *ns, "link", "set", "lo", "up"});
     set_link_up(true);
   } catch (...) {
     remove();
@@ -102,8 +103,7 @@ std::vector<std::string> NetnsPair::in(const std::string& ns,
   return out;
 }
 
-ProgramResult NetnsPair::run_in(const std::string& ns,
-                                const std::vector<std::string>& argv) const {
+ProgramResult NetnsPair::run_in(const std::string& ns, const std::vector<std::string>& argv) const {
   return run_program(in(ns, argv));
 }
 
@@ -128,15 +128,15 @@ void NetnsPair::set_loss(int percent) {
                   "{ type filter hook output priority 0; }"}));
   must(in(boat_, {"nft", "add", "chain", "inet", kLossTable, "in",
                   "{ type filter hook input priority 0; }"}));
-  must(in(boat_, {"nft", "add", "rule", "inet", kLossTable, "out", "oifname", boat_if_,
-                  "numgen", "random", "mod", "100", "<", p, "drop"}));
-  must(in(boat_, {"nft", "add", "rule", "inet", kLossTable, "in", "iifname", boat_if_,
-                  "numgen", "random", "mod", "100", "<", p, "drop"}));
+  must(in(boat_, {"nft", "add", "rule", "inet", kLossTable, "out", "oifname", boat_if_, "numgen",
+                  "random", "mod", "100", "<", p, "drop"}));
+  must(in(boat_, {"nft", "add", "rule", "inet", kLossTable, "in", "iifname", boat_if_, "numgen",
+                  "random", "mod", "100", "<", p, "drop"}));
 }
 
 void NetnsPair::set_rate_limit(int kbit_s) {
   const std::pair<const std::string*, const std::string*> ends[] = {{&boat_, &boat_if_},
-                                                                   {&shore_, &shore_if_}};
+                                                                    {&shore_, &shore_if_}};
   if (rate_limited_) {
     for (const auto& [ns, dev] : ends) must({"tc", "-n", *ns, "qdisc", "del", "dev", *dev, "root"});
     rate_limited_ = false;
@@ -156,8 +156,8 @@ void NetnsPair::set_link_up(bool up) {
 }
 
 NetnsPair::Bytes NetnsPair::boat_bytes() const {
-  const std::vector<std::string> argv{"ip", "-n", boat_, "-s", "-j", "link", "show", "dev",
-                                      boat_if_};
+  const std::vector<std::string> argv{"ip",   "-n",   boat_, "-s",    "-j",
+                                      "link", "show", "dev", boat_if_};
   const ProgramResult r = run_program(argv);
   if (r.status != 0) {
     throw std::runtime_error("'" + joined(argv) + "' failed: " + first_line(r.err));

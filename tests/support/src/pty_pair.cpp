@@ -1,7 +1,7 @@
 #include "helmtune/test_support/pty_pair.hpp"
 
-#include <csignal>
 #include <chrono>
+#include <csignal>
 #include <system_error>
 #include <thread>
 

@@ -11,8 +11,8 @@
 #include <map>
 #include <optional>
 #include <set>
-#include <tuple>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace helmtune::ground {
@@ -25,8 +25,17 @@ enum class Estimator { kEulerBackward, kKalman };
 enum class Phase { kNotStarted, kCollecting, kConverged, kIdentified, kFailed, kAborted };
 enum class ProposalState { kPending, kApproved, kRejected, kSuperseded, kApproving };
 enum class CommandKind {
-  kSetHeading, kStartExperiment, kAbort, kApprove, kReject, kSetEstimator, kManualRudder,
-  kIdle, kChooseModel, kRevert, kValidateStep,
+  kSetHeading,
+  kStartExperiment,
+  kAbort,
+  kApprove,
+  kReject,
+  kSetEstimator,
+  kManualRudder,
+  kIdle,
+  kChooseModel,
+  kRevert,
+  kValidateStep,
 };
 enum class AckResult { kAccepted, kRejected, kExpired };
 enum class EventLevel { kInfo, kWarning, kError };
@@ -34,9 +43,9 @@ enum class EventLevel { kInfo, kWarning, kError };
 enum class ModelMethod { kPaperDf, kCorrectedDf, kRefined };
 inline constexpr std::size_t kModelMethods = 3;
 
-const char* to_string(Mode m);          // "IDLE", "HEADING_HOLD", ...
-const char* to_string(CommandKind k);   // "SET_HEADING", ...
-const char* to_string(ModelMethod m);   // "PAPER DF", "CORRECTED DF", "REFINED"
+const char* to_string(Mode m);         // "IDLE", "HEADING_HOLD", ...
+const char* to_string(CommandKind k);  // "SET_HEADING", ...
+const char* to_string(ModelMethod m);  // "PAPER DF", "CORRECTED DF", "REFINED"
 
 struct Telemetry {
   double loop_time_s = 0.0;
@@ -56,7 +65,7 @@ struct Identification {
   Phase phase = Phase::kNotStarted;
   std::uint32_t collected = 0, required = 0;
   double spread_amplitude = 0.0, spread_period = 0.0, spread_hysteresis = 0.0;
-  double spread_threshold = 0.0;                      // fractions; < 0: not yet known
+  double spread_threshold = 0.0;  // fractions; < 0: not yet known
   double amplitude_rad = 0.0, offset_rad = 0.0, period_s = 0.0, hysteresis_measured_rad = 0.0;
   double time_high_s = 0.0, time_low_s = 0.0, bias_torque = 0.0;
   double elapsed_s = 0.0, time_limit_s = 0.0;
@@ -76,11 +85,11 @@ struct ParameterEstimate {
 // One estimate of I_r r' = -k_rr r|r| - k_r r + n^2 delta + tau* (units as on the wire).
 struct ModelEstimate {
   bool available = false;
-  std::string reason;                // why not available, or why no gains could be designed
+  std::string reason;  // why not available, or why no gains could be designed
   bool has_intervals = false;
   ParameterEstimate inertia, quadratic_drag, linear_drag, bias_torque;
   bool designable = false;
-  Gains gains;                       // designed from it, when designable
+  Gains gains;  // designed from it, when designable
 };
 
 // How well the refined model reproduces the experiment.
@@ -98,10 +107,10 @@ struct FitQuality {
 // The predicted 30 deg step of the loop with the proposed gains and one estimator.
 struct StepPrediction {
   bool stable = false;
-  bool nominal = false;              // G_m's own figures, the loop not simulated
-  double overshoot = 0.0;            // fraction
+  bool nominal = false;    // G_m's own figures, the loop not simulated
+  double overshoot = 0.0;  // fraction
   double first_max_s = 0.0, settling_s = 0.0;
-  double first_max_ratio = 0.0;      // first_max_s / G_m's
+  double first_max_ratio = 0.0;  // first_max_s / G_m's
   std::string warning;
   // The overshoot over the model's 95 % intervals (the refined estimate), when there are
   // intervals: the figure a validation step is judged on, with the rise.
@@ -133,10 +142,10 @@ enum class ValidationState { kNone, kRunning, kInside, kOutside, kAborted, kUnme
 struct Validation {
   std::uint32_t validation_id = 0;
   ValidationState state = ValidationState::kNone;
-  double step_rad = 0.0;             // signed
+  double step_rad = 0.0;  // signed
   double duration_s = 0.0;
-  std::string summary;               // the agent's one line: figures, bands, verdict
-  std::string reason;                // why aborted or not measured
+  std::string summary;  // the agent's one line: figures, bands, verdict
+  std::string reason;   // why aborted or not measured
 };
 
 struct ActiveGains {
@@ -162,7 +171,7 @@ struct AgentStatus {
   double speed_factor = 1.0;
   std::uint64_t overruns = 0;
   std::uint64_t commands_dropped = 0;
-  std::string warning;               // the agent's newest standing problem; empty if none
+  std::string warning;  // the agent's newest standing problem; empty if none
   // The real devices, one line each: "compass nmea_serial /dev/ttyUSB0 4800: up, 1234 ok,
   // 0 bad checksum, 2 unparsable, 0 reconnects"; empty on the simulated vessel.
   std::vector<std::string> devices;
@@ -172,7 +181,7 @@ struct AgentStatus {
 // stands for and the ranges the agent checks. Bounds are inclusive except relay_min_rad and
 // hysteresis_max_rad, which a value must exceed and stay below.
 struct AgentLimits {
-  double rudder_max_rad = 0.0;       // also the manual rudder's limit
+  double rudder_max_rad = 0.0;  // also the manual rudder's limit
   double safety_band_rad = 0.0;
   double relay_default_rad = 0.0, relay_min_rad = 0.0, relay_max_rad = 0.0;
   double hysteresis_default_rad = 0.0, hysteresis_min_rad = 0.0, hysteresis_max_rad = 0.0;
@@ -180,19 +189,19 @@ struct AgentLimits {
   double time_limit_default_s = 0.0, time_limit_min_s = 0.0, time_limit_max_s = 0.0;
   double validation_step_rad = 0.0;  // VALIDATE_STEP's step when none is given
   double ground_link_timeout_s = 0.0;
-  std::string manual_link_loss;      // "continue", "heading_hold", "idle"
+  std::string manual_link_loss;  // "continue", "heading_hold", "idle"
   std::string heading_hold_link_loss;
   double control_rate_hz = 0.0;
   double compass_stale_s = 0.0;
-  double command_max_age_s = 0.0;    // older commands are refused as EXPIRED
-  double telemetry_rate_hz = 0.0;    // on the link; seq counts every control step
+  double command_max_age_s = 0.0;  // older commands are refused as EXPIRED
+  double telemetry_rate_hz = 0.0;  // on the link; seq counts every control step
 };
 
 // What the agent logged for operators (helmtune/event).
 struct AgentEvent {
   double loop_time_s = 0.0;
   EventLevel level = EventLevel::kInfo;
-  std::string source;                // "autopilot", "commands", ...
+  std::string source;  // "autopilot", "commands", ...
   std::string text;
 };
 
@@ -200,14 +209,14 @@ struct AgentEvent {
 
 struct CommandOut {
   std::string vehicle_id;
-  std::uint64_t command_id = 0;      // 1, 2, ... in the station's session
+  std::uint64_t command_id = 0;  // 1, 2, ... in the station's session
   CommandKind kind = CommandKind::kIdle;
-  double heading_rad = 0.0;          // SET_HEADING, [0, 2 pi); VALIDATE_STEP: 0 = configured
-  double rudder_rad = 0.0;           // MANUAL_RUDDER
-  std::uint32_t proposal_id = 0;     // APPROVE / REJECT / CHOOSE_MODEL
+  double heading_rad = 0.0;       // SET_HEADING, [0, 2 pi); VALIDATE_STEP: 0 = configured
+  double rudder_rad = 0.0;        // MANUAL_RUDDER
+  std::uint32_t proposal_id = 0;  // APPROVE / REJECT / CHOOSE_MODEL
   Estimator estimator = Estimator::kKalman;
   ModelMethod model_method = ModelMethod::kRefined;  // CHOOSE_MODEL
-  double relay_rudder_rad = 0.0;     // START_EXPERIMENT; 0: the agent's default
+  double relay_rudder_rad = 0.0;                     // START_EXPERIMENT; 0: the agent's default
   double hysteresis_rad = 0.0;
   std::uint32_t half_periods_required = 0;
   double time_limit_s = 0.0;
@@ -230,7 +239,7 @@ Severity link_severity(LinkState link);
 // hysteresis x_a [deg] while an experiment runs (the relay switches at b +- band), else 0.
 // Rudder chart: a the command [deg], b 0, band 0.
 struct ChartPoint {
-  double t_s = 0.0;                  // local receive time
+  double t_s = 0.0;  // local receive time
   double a = 0.0, b = 0.0;
   double band = 0.0;
 };
@@ -238,19 +247,19 @@ struct ChartPoint {
 // One line of the event log. Repeats of the same event (the same fold key in a row) are
 // folded into one line: the newest text and time, shown with "x 12".
 struct Event {
-  double t_s = 0.0;                  // local time it happened (the newest of the repeats)
+  double t_s = 0.0;  // local time it happened (the newest of the repeats)
   Severity severity = Severity::kNormal;
-  std::string text;                  // full, never cut: the detail view shows all of it
+  std::string text;  // full, never cut: the detail view shows all of it
   std::uint32_t repeats = 1;
-  std::optional<double> agent_t_s;   // the agent's loop time then, when known
-  std::string fold_key;              // events with equal keys in a row fold; empty: the text
+  std::optional<double> agent_t_s;  // the agent's loop time then, when known
+  std::string fold_key;             // events with equal keys in a row fold; empty: the text
 };
 
 // A standing alarm, shown in one style in the header: LINK LOST, FAILSAFE, COMPASS STALE,
 // RUDDER FAULT, VALIDATION OUTSIDE, AGENT STOPPED.
 struct Alarm {
-  std::string name;                  // "LINK LOST": what rings the bell when it appears
-  std::string detail;                // "12 s": running figures, shown after the name
+  std::string name;    // "LINK LOST": what rings the bell when it appears
+  std::string detail;  // "12 s": running figures, shown after the name
   Severity severity = Severity::kAlarm;
 };
 
@@ -259,62 +268,62 @@ enum class EventFilter { kAll, kWarnings, kAlarms };
 const char* to_string(EventFilter f);  // "all", "warnings", "alarms"
 
 struct GainRow {
-  std::string name;                  // "K_I", "K_P", "K_D", "k_rr comp", "|r| limit", "tau*"
-  std::string unit;                  // "V rad/(rad s)", ..., "deg/s"
+  std::string name;  // "K_I", "K_P", "K_D", "k_rr comp", "|r| limit", "tau*"
+  std::string unit;  // "V rad/(rad s)", ..., "deg/s"
   double active = 0.0;
-  std::optional<double> proposed;    // when a proposal is pending
+  std::optional<double> proposed;  // when a proposal is pending
   std::optional<double> change_percent;
 };
 
 // One of the three model estimates as shown: figures formatted for the screen.
 struct EstimateView {
   ModelMethod method = ModelMethod::kPaperDf;
-  std::string name;                  // "PAPER DF", "CORRECTED DF", "REFINED"
-  std::string label;                 // short column title: "paper", "corr", "refined"
+  std::string name;   // "PAPER DF", "CORRECTED DF", "REFINED"
+  std::string label;  // short column title: "paper", "corr", "refined"
   bool available = false, designable = false;
-  bool current = false;              // the proposed gains came from it
+  bool current = false;  // the proposed gains came from it
   bool has_intervals = false;
   // "286 [281-291]" with the 95 % interval, "345" without, "-" when not available.
   std::string inertia, quadratic_drag, linear_drag, bias_torque;
-  std::string k_i, k_p, k_d;         // gains designed from it; "-" when not designable
-  std::string reason;                // why not available or not designable; else empty
+  std::string k_i, k_p, k_d;  // gains designed from it; "-" when not designable
+  std::string reason;         // why not available or not designable; else empty
 };
 
 // The refined fit's verdict.
 struct FitView {
-  bool available = false;            // the refined estimate exists
-  std::string nrmse;                 // "0.061"
-  std::string residuals;             // "white" / "coloured"
-  std::string effective;             // "812/1200": effective of all samples
+  bool available = false;  // the refined estimate exists
+  std::string nrmse;       // "0.061"
+  std::string residuals;   // "white" / "coloured"
+  std::string effective;   // "812/1200": effective of all samples
   bool linear_drag_included = false;
-  bool poor = false;                 // shown as POOR
+  bool poor = false;  // shown as POOR
   std::string warning;
   Severity severity = Severity::kNormal;  // warning when poor, good when it passed
 };
 
 // The predicted 30 deg step with one estimator.
 struct StepView {
-  std::string estimator;             // "KF" / "EB"
-  bool in_use = false;               // the estimator of the newest telemetry
-  bool stable = false;               // false: shown as UNSTABLE
-  bool nominal = false;              // G_m's own figures, not a simulation of the loop
-  std::string overshoot;             // "0.75%"
-  std::string first_max;             // "14.7s"
-  std::string ratio;                 // "1.00": first maximum / G_m's
-  std::string settling;              // "20.1s"
-  std::string band;                  // "0.12-0.51%": overshoot over the intervals, or empty
+  std::string estimator;  // "KF" / "EB"
+  bool in_use = false;    // the estimator of the newest telemetry
+  bool stable = false;    // false: shown as UNSTABLE
+  bool nominal = false;   // G_m's own figures, not a simulation of the loop
+  std::string overshoot;  // "0.75%"
+  std::string first_max;  // "14.7s"
+  std::string ratio;      // "1.00": first maximum / G_m's
+  std::string settling;   // "20.1s"
+  std::string band;       // "0.12-0.51%": overshoot over the intervals, or empty
   std::string warning;
   Severity severity = Severity::kNormal;  // warning when the one in use is unstable or warns
 };
 
 // The proposal's models: shown beside the gains, and in the model choice overlay.
 struct ModelPanel {
-  std::string method;                // "REFINED": where the proposed gains came from
+  std::string method;  // "REFINED": where the proposed gains came from
   std::array<EstimateView, kModelMethods> estimates;  // indexed by ModelMethod
   FitView fit;
-  std::array<StepView, 2> steps;     // KF, EB
-  std::string omega;                 // identified 2 pi / T [rad/s], "0.534"
-  std::string design_omega;          // the Bessel design frequency [rad/s]
+  std::array<StepView, 2> steps;  // KF, EB
+  std::string omega;              // identified 2 pi / T [rad/s], "0.534"
+  std::string design_omega;       // the Bessel design frequency [rad/s]
   // Shown prominently (warning severity) before approval: a poor refined fit, the loop
   // predicted unstable (or with a warning) with the estimator in use.
   std::vector<std::string> warnings;
@@ -323,7 +332,7 @@ struct ModelPanel {
 enum class Overlay {
   kNone,
   kHelp,
-  kConfirmApprove,   // shows the gains diff and the proposal id; 'y' sends, anything else cancels
+  kConfirmApprove,  // shows the gains diff and the proposal id; 'y' sends, anything else cancels
   kConfirmReject,
   kConfirmQuit,      // only while an experiment runs
   kHeadingForm,      // type degrees, Enter sends, Esc cancels
@@ -338,16 +347,16 @@ enum class Overlay {
 };
 
 struct FormField {
-  std::string label;                 // "relay [deg]"
-  std::string text;                  // what is typed
+  std::string label;  // "relay [deg]"
+  std::string text;   // what is typed
   bool selected = false;
 };
 
 // One key of the main screen's legend; unavailable: the agent would refuse it now (shown
 // dimmed; pressing it says why).
 struct KeyHint {
-  std::string key;                   // "h", "x"
-  std::string label;                 // "heading", "ABORT"
+  std::string key;    // "h", "x"
+  std::string label;  // "heading", "ABORT"
   bool available = true;
 };
 
@@ -356,21 +365,21 @@ struct VehicleRow {
   LinkState link = LinkState::kNoData;
   double age_s = 0.0;
   std::string mode;
-  bool selected = false;             // cursor
-  bool current = false;              // the one the screen shows
-  bool experiment = false;           // SELF_OSCILLATION
-  std::uint32_t proposal_waiting = 0;  // id of a pending proposal; 0: none
+  bool selected = false;                  // cursor
+  bool current = false;                   // the one the screen shows
+  bool experiment = false;                // SELF_OSCILLATION
+  std::uint32_t proposal_waiting = 0;     // id of a pending proposal; 0: none
   Severity severity = Severity::kNormal;  // the row's worst: link, mode, a waiting proposal
 };
 
 struct Screen {
   // Header
-  std::string vehicle_id;            // empty until a vehicle is seen
+  std::string vehicle_id;  // empty until a vehicle is seen
   // Standing alarms, most severe first, and how many alarms have been raised so far: the
   // front end rings the bell or flashes once each time the count grows.
   std::vector<Alarm> alarms;
   std::uint64_t alarms_raised = 0;
-  std::string proposal_flag;         // "PROPOSAL #3 WAITING" while one waits for a decision
+  std::string proposal_flag;  // "PROPOSAL #3 WAITING" while one waits for a decision
   // Old values: the link is LOST or the agent has stopped. The panels show their values
   // dimmed, with values_age_s; stale_reason says why ("LINK LOST", "AGENT STOPPED").
   bool stale = false;
@@ -379,14 +388,14 @@ struct Screen {
   // The agent's own clock when it runs faster (or slower) than real time: shown beside the
   // wall clock, and beside each event's time.
   bool show_agent_time = false;
-  double agent_time_s = 0.0;         // the agent's loop time now (extrapolated)
+  double agent_time_s = 0.0;  // the agent's loop time now (extrapolated)
   double speed_factor = 1.0;
-  std::string mode;                  // "HEADING_HOLD", or "NO DATA"
+  std::string mode;                            // "HEADING_HOLD", or "NO DATA"
   Severity mode_severity = Severity::kNormal;  // failsafe alarm, experiment warning, ...
   LinkState link = LinkState::kNoData;
   Severity link_severity = Severity::kNormal;  // OK good, STALE warning, LOST alarm
-  double link_age_s = 0.0;           // since the last telemetry
-  double loss_percent = 0.0;         // telemetry lost over the last 100 expected samples
+  double link_age_s = 0.0;                     // since the last telemetry
+  double loss_percent = 0.0;                   // telemetry lost over the last 100 expected samples
   bool recording = false;
   bool replay = false;
   bool read_only = false;  // a viewer: VIEW ONLY in the header
@@ -394,21 +403,21 @@ struct Screen {
   // Heading [deg]: 0-360 display, wrapped signed error
   bool have_telemetry = false;
   double heading_deg = 0.0, reference_deg = 0.0, error_deg = 0.0, yaw_rate_dps = 0.0;
-  std::vector<ChartPoint> heading_chart;   // oldest first, last chart_window_s
+  std::vector<ChartPoint> heading_chart;  // oldest first, last chart_window_s
   // Rudder [deg]
   double rudder_deg = 0.0, rudder_max_deg = 0.0;
   std::vector<ChartPoint> rudder_chart;
-  std::string estimator;             // "EB" / "KF"
+  std::string estimator;  // "EB" / "KF"
   double compass_age_s = 0.0;
   // Relay
-  std::string relay_state;           // "OFF", "HIGH", "LOW"
+  std::string relay_state;  // "OFF", "HIGH", "LOW"
   double relay_output_deg = 0.0, relay_input_deg = 0.0, relay_hysteresis_deg = 0.0;
 
   // Identification
   bool have_identification = false;
-  Identification identification;     // as received
-  std::string phase;                 // "COLLECTING", ...
-  double progress = 0.0;             // collected / required, 0..1
+  Identification identification;  // as received
+  std::string phase;              // "COLLECTING", ...
+  double progress = 0.0;          // collected / required, 0..1
   Severity phase_severity = Severity::kNormal;
 
   // Gains
@@ -417,13 +426,13 @@ struct Screen {
   std::optional<ModelPanel> model;   // with the proposal
   std::string proposal_status;       // "PENDING", "PENDING  replaces #3", "SUPERSEDED", ...
   Severity proposal_severity = Severity::kNormal;  // pending: warning, approved: good
-  bool proposal_decidable = false;   // 'a', 'r' and 'c' act on it
+  bool proposal_decidable = false;                 // 'a', 'r' and 'c' act on it
   std::uint32_t active_source_proposal_id = 0;
   bool have_active_gains = false;
   // The validation of the gains in force: "VALIDATING +30 deg, 60 s", "VALIDATED inside
   // the band", "OUTSIDE the band: u reverts", ...; empty when none. offer_revert: outside.
   std::string validation;
-  std::string validation_detail;     // the agent's summary or reason
+  std::string validation_detail;  // the agent's summary or reason
   Severity validation_severity = Severity::kNormal;
   bool offer_revert = false;
 
@@ -436,37 +445,37 @@ struct Screen {
   std::vector<AgentEvent> agent_events;
   std::string agent_alert;
   Severity agent_alert_severity = Severity::kNormal;
-  std::string devices;               // the devices' lines joined, for the status line
+  std::string devices;  // the devices' lines joined, for the status line
 
   // The event log, filtered and folded, oldest first. Without a selection the front end shows
   // the newest lines that fit; with one, a window that holds the selected line, highlighted.
   std::vector<Event> events;
   std::optional<std::size_t> event_selected;  // index into events
   EventFilter event_filter = EventFilter::kAll;
-  std::size_t events_hidden = 0;     // left out by the filter
+  std::size_t events_hidden = 0;  // left out by the filter
 
   // Interaction
   Overlay overlay = Overlay::kNone;
-  std::string prompt;                // text of the overlay's question or form title
-  std::vector<std::string> overlay_lines;  // diff lines, help lines...
+  std::string prompt;                        // text of the overlay's question or form title
+  std::vector<std::string> overlay_lines;    // diff lines, help lines...
   std::vector<Severity> overlay_severities;  // one per overlay line
-  std::size_t overlay_scroll = 0;    // the first overlay line shown (help: Up/Down scroll)
-  std::size_t model_cursor = 0;      // kChooseModel: the highlighted estimate (ModelMethod)
+  std::size_t overlay_scroll = 0;            // the first overlay line shown (help: Up/Down scroll)
+  std::size_t model_cursor = 0;              // kChooseModel: the highlighted estimate (ModelMethod)
   std::vector<FormField> form;
   std::vector<VehicleRow> vehicles;
-  std::string pending;               // "approval of proposal 3 sent, waiting for the agent"
-  std::string footer;                // key legend (available keys only)
-  std::vector<KeyHint> keys;         // the main screen's keys, available or not
+  std::string pending;        // "approval of proposal 3 sent, waiting for the agent"
+  std::string footer;         // key legend (available keys only)
+  std::vector<KeyHint> keys;  // the main screen's keys, available or not
 };
 
 struct ViewModelConfig {
-  std::string sender = "ground";     // the station's name in commands and acks
-  std::uint64_t session = 1;         // drawn at random when the station starts
-  double stale_after_s = 0.5;        // telemetry older than this: STALE
-  double lost_after_s = 3.0;         // older than this: LOST
+  std::string sender = "ground";  // the station's name in commands and acks
+  std::uint64_t session = 1;      // drawn at random when the station starts
+  double stale_after_s = 0.5;     // telemetry older than this: STALE
+  double lost_after_s = 3.0;      // older than this: LOST
   double chart_window_s = 180.0;
   std::size_t max_events = 200;
-  bool replay = false;               // commands disabled, the screen says REPLAY
+  bool replay = false;  // commands disabled, the screen says REPLAY
   // Not empty: this station only watches (a viewer identity), and this says why; every
   // command key is unavailable with it, and no heartbeat is sent.
   std::string read_only;
@@ -535,9 +544,9 @@ class ViewModel {
   struct VehicleState {
     bool have_telemetry = false;
     Telemetry telemetry;
-    double telemetry_s = 0.0;                  // local time of the last telemetry
+    double telemetry_s = 0.0;  // local time of the last telemetry
     std::deque<ChartPoint> heading_chart, rudder_chart;
-    std::deque<bool> seq_lost;                 // last 100 expected samples, true: lost
+    std::deque<bool> seq_lost;  // last 100 expected samples, true: lost
     std::size_t lost_count = 0;
     bool link_lost_reported = false;
     bool have_identification = false;
@@ -553,10 +562,10 @@ class ViewModel {
     std::optional<AgentStatus> status;
     std::optional<AgentLimits> limits;
     std::deque<AgentEvent> agent_events;
-    std::optional<AgentEvent> alert;           // newest warning or error
-    double status_s = 0.0;                     // local time of the last status
-    bool agent_gone = false;                   // its telemetry writer left (on_telemetry_writers)
-    double unwrapped_heading_deg = 0.0;        // the heading chart's continuous heading
+    std::optional<AgentEvent> alert;     // newest warning or error
+    double status_s = 0.0;               // local time of the last status
+    bool agent_gone = false;             // its telemetry writer left (on_telemetry_writers)
+    double unwrapped_heading_deg = 0.0;  // the heading chart's continuous heading
   };
   struct SentCommand {
     std::string vehicle;
@@ -574,7 +583,7 @@ class ViewModel {
   void add_event(double now_s, Severity severity, std::string text, std::string fold_key = {});
   std::optional<double> agent_time(const VehicleState& v, double now_s) const;
   std::vector<std::size_t> shown_events() const;  // indices into events_ that pass the filter
-  bool log_key(int key);                           // true: the key moved the log
+  bool log_key(int key);                          // true: the key moved the log
   void open_event_detail();
   void event_detail_key(int key);
   std::vector<Alarm> alarms(const VehicleState* v, double now_s) const;
@@ -617,8 +626,8 @@ class ViewModel {
   bool quit_ = false;
   std::map<std::string, VehicleState> vehicles_;
   std::deque<Event> events_;
-  std::uint64_t events_dropped_ = 0;           // popped from the front: events_[i] is number
-                                               // events_dropped_ + i of the session
+  std::uint64_t events_dropped_ = 0;             // popped from the front: events_[i] is number
+                                                 // events_dropped_ + i of the session
   std::optional<std::uint64_t> selected_event_;  // that number; none: follow the newest
   EventFilter filter_ = EventFilter::kAll;
   // Alarms already counted (by text), and how many were raised: the bell rings on a new one.
@@ -626,7 +635,7 @@ class ViewModel {
   mutable std::uint64_t alarms_raised_ = 0;
 
   Overlay overlay_ = Overlay::kNone;
-  std::string title_;                         // the overlay's prompt when there is no error
+  std::string title_;  // the overlay's prompt when there is no error
   std::string prompt_;
   std::vector<std::string> overlay_lines_;
   std::vector<Severity> overlay_severities_;
@@ -635,16 +644,16 @@ class ViewModel {
   std::vector<FormField> form_;
   std::size_t form_index_ = 0;
   std::size_t picker_index_ = 0;
-  std::string confirm_vehicle_;               // captured when a confirmation opens
+  std::string confirm_vehicle_;  // captured when a confirmation opens
   std::uint32_t confirm_proposal_id_ = 0;
   struct AskedCommand {
     CommandOut command;
     std::string what, detail;
   };
-  std::optional<AskedCommand> asked_;         // kConfirmCommand's command
+  std::optional<AskedCommand> asked_;              // kConfirmCommand's command
   std::vector<std::string> last_experiment_form_;  // the last start sent, as typed
-  std::string experiment_refusal_;            // the agent's reason, until 'e' shows it
-  bool keep_experiment_form_ = false;         // refused: 'e' prefills the typed values
+  std::string experiment_refusal_;                 // the agent's reason, until 'e' shows it
+  bool keep_experiment_form_ = false;              // refused: 'e' prefills the typed values
 
   std::uint64_t next_command_id_ = 1;
   std::map<std::uint64_t, SentCommand> sent_;  // awaiting their ack, oldest first

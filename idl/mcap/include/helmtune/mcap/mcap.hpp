@@ -196,8 +196,8 @@ struct ChunkInfo {
   std::uint64_t length = 0;  // of the whole record (Message Index records not included)
   std::uint64_t message_start_time = 0;
   std::uint64_t message_end_time = 0;
-  std::string compression;             // as in the file: "", "zstd", "lz4", ...
-  std::uint64_t compressed_size = 0;   // of the records as stored
+  std::string compression;            // as in the file: "", "zstd", "lz4", ...
+  std::uint64_t compressed_size = 0;  // of the records as stored
   std::uint64_t uncompressed_size = 0;
 };
 

@@ -28,13 +28,13 @@ const std::string& idl_text();
 struct RecorderOptions {
   std::filesystem::path directory;
   std::string vehicle_id;
-  std::string role = "agent";                  // part of the file name: agent, ground
-  std::uint64_t rotate_bytes = 256ull << 20;   // start a new file beyond this size
-  double rotate_seconds = 3600.0;              // or after this long
-  std::uint64_t min_free_bytes = 512ull << 20; // stop recording below this free space
-  std::size_t queue_capacity = 4096;           // messages waiting for the disk
-  mcap::KeyValueMap header;                    // written into every file as metadata "helmtune"
-  std::uint64_t chunk_bytes = 64 * 1024;       // an MCAP chunk is closed and flushed at this size
+  std::string role = "agent";                   // part of the file name: agent, ground
+  std::uint64_t rotate_bytes = 256ull << 20;    // start a new file beyond this size
+  double rotate_seconds = 3600.0;               // or after this long
+  std::uint64_t min_free_bytes = 512ull << 20;  // stop recording below this free space
+  std::size_t queue_capacity = 4096;            // messages waiting for the disk
+  mcap::KeyValueMap header;                     // written into every file as metadata "helmtune"
+  std::uint64_t chunk_bytes = 64 * 1024;        // an MCAP chunk is closed and flushed at this size
   std::chrono::milliseconds flush_interval{1000};  // or after this long
   // Of each chunk. None unless asked: a file cut at a fraction of its size then loses that
   // fraction of its messages, which tests of the log tools rely on.
@@ -43,11 +43,11 @@ struct RecorderOptions {
 
 struct RecorderStatus {
   bool recording = false;
-  std::filesystem::path file;                  // current file, empty when stopped
-  std::vector<std::filesystem::path> files;    // every file written so far
-  std::uint64_t messages = 0;                  // written
-  std::uint64_t dropped = 0;                   // lost to a full queue
-  std::string warning;                         // why recording stopped, if it did
+  std::filesystem::path file;                // current file, empty when stopped
+  std::vector<std::filesystem::path> files;  // every file written so far
+  std::uint64_t messages = 0;                // written
+  std::uint64_t dropped = 0;                 // lost to a full queue
+  std::string warning;                       // why recording stopped, if it did
 };
 
 class Recorder {
@@ -81,7 +81,7 @@ class Recorder {
   bool disk_has_room();
 
   RecorderOptions options_;
-  mcap::Writer writer_;                        // only the thread touches it after start
+  mcap::Writer writer_;  // only the thread touches it after start
   std::map<transport::MessageType, std::uint16_t> channels_;
   std::map<transport::MessageType, std::uint32_t> sequence_;
   std::uint64_t file_start_ns_ = 0;

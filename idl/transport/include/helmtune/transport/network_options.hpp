@@ -57,9 +57,9 @@ inline void add_network_options(CLI::App& app, NetworkCli& cli) {
                                       "Talk on every interface (shared memory too), multicast "
                                       "discovery unless --peer (default: this machine only)")
                              ->group(group);
-  CLI::Option* udp = app.add_flag("--udp", cli.udp,
-                                  "UDPv4 only, no shared memory: a boat and a shore station")
-                         ->group(group);
+  CLI::Option* udp =
+      app.add_flag("--udp", cli.udp, "UDPv4 only, no shared memory: a boat and a shore station")
+          ->group(group);
   app.add_option("--peer", cli.peers,
                  "Unicast initial peer ADDR or ADDR:PORT, repeatable; discovery by the peers "
                  "only (implies --udp unless --network)")

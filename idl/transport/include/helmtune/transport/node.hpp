@@ -84,7 +84,7 @@ struct NodeOptions {
 
 // What a participant is configured with, for logs and tests.
 struct ParticipantSummary {
-  std::string transport;                // "local", "network", "udp" or "profile P in F"
+  std::string transport;  // "local", "network", "udp" or "profile P in F"
   bool shared_memory = false;
   bool multicast_discovery = true;      // false: discovery by the initial peers only
   std::vector<std::string> peers;       // "10.0.0.2" (the well-known ports) or "10.0.0.2:7412"

@@ -20,9 +20,9 @@ enum class CommandKind {
   kSetEstimator,
   kManualRudder,
   kIdle,
-  kChooseModel,  // design the proposal again from another model estimate (model_method)
-  kRevert,       // back to the gains in force before the last approval (durable, acked after)
-  kValidateStep, // a heading step on the approved gains (heading_rad: signed step, 0 = configured)
+  kChooseModel,   // design the proposal again from another model estimate (model_method)
+  kRevert,        // back to the gains in force before the last approval (durable, acked after)
+  kValidateStep,  // a heading step on the approved gains (heading_rad: signed step, 0 = configured)
 };
 const char* to_string(CommandKind kind);
 

@@ -30,35 +30,35 @@ struct SerialPortConfig {
 
 struct HeadingSourceConfig {
   HeadingSourceKind kind = HeadingSourceKind::kSim;
-  SerialPortConfig serial{"/dev/ttyUSB0", 4800};   // nmea_serial
-  std::string bind_address = "0.0.0.0";            // nmea_udp
+  SerialPortConfig serial{"/dev/ttyUSB0", 4800};  // nmea_serial
+  std::string bind_address = "0.0.0.0";           // nmea_udp
   int udp_port = 10110;
-  std::string source_address;                      // nmea_udp: only from this IPv4 address
-  bool require_checksum = false;                   // NMEA
-  std::optional<double> declination_rad;           // NMEA HDM / HDG without variation
-  std::string gpsd_host = "localhost";             // gpsd
+  std::string source_address;             // nmea_udp: only from this IPv4 address
+  bool require_checksum = false;          // NMEA
+  std::optional<double> declination_rad;  // NMEA HDM / HDG without variation
+  std::string gpsd_host = "localhost";    // gpsd
   std::string gpsd_port = "2947";
-  double retry_s = 1.0;                            // reopen a missing device this often
+  double retry_s = 1.0;  // reopen a missing device this often
 };
 
 enum class PropellerSourceKind { kConfig, kNmeaRpm };
 struct PropellerSourceConfig {
   PropellerSourceKind kind = PropellerSourceKind::kConfig;  // kConfig: propeller_n2_v
-  double n2_per_rpm2 = 0.0;                        // n^2 [V] = n2_per_rpm2 * rpm^2
-  double stale_s = 5.0;                            // older RPM: the configured n^2 again
+  double n2_per_rpm2 = 0.0;                                 // n^2 [V] = n2_per_rpm2 * rpm^2
+  double stale_s = 5.0;                                     // older RPM: the configured n^2 again
 };
 
 enum class RudderActuatorKind { kSim, kMaestro };
 struct MaestroConfig {
   SerialPortConfig serial{"/dev/ttyACM0", 115200};
   int channel = 0;
-  double centre_us = 1500.0;                       // pulse at rudder 0
-  double us_per_deg = 14.0;                        // pulse change per rudder degree
-  int sign = 1;                                    // -1: a positive rudder is a shorter pulse
-  double min_us = 1000.0, max_us = 2000.0;         // the servo's safe pulse range; it must
-                                                   // hold centre +- us_per_deg * rudder.max_deg
-  int feedback_channel = -1;                       // rudder-angle potentiometer input; -1: none
-  double feedback_centre_counts = 512.0;           // 0..1023 at rudder 0
+  double centre_us = 1500.0;                // pulse at rudder 0
+  double us_per_deg = 14.0;                 // pulse change per rudder degree
+  int sign = 1;                             // -1: a positive rudder is a shorter pulse
+  double min_us = 1000.0, max_us = 2000.0;  // the servo's safe pulse range; it must
+                                            // hold centre +- us_per_deg * rudder.max_deg
+  int feedback_channel = -1;                // rudder-angle potentiometer input; -1: none
+  double feedback_centre_counts = 512.0;    // 0..1023 at rudder 0
   double feedback_counts_per_deg = 8.0;
 };
 
@@ -107,10 +107,10 @@ struct ValidationConfig {
 };
 
 struct SafetyConfig {
-  double ground_link_timeout_s = 10.0;   // no ground station heard for this long: act
-  LinkLossAction manual_link_loss = LinkLossAction::kHeadingHold;      // or kIdle
-  LinkLossAction heading_hold_link_loss = LinkLossAction::kContinue;   // or kIdle
-  double command_max_age_s = 3.0;        // a command older than this is refused as expired
+  double ground_link_timeout_s = 10.0;  // no ground station heard for this long: act
+  LinkLossAction manual_link_loss = LinkLossAction::kHeadingHold;     // or kIdle
+  LinkLossAction heading_hold_link_loss = LinkLossAction::kContinue;  // or kIdle
+  double command_max_age_s = 3.0;  // a command older than this is refused as expired
 };
 
 // How the agent's DDS participant talks when no profiles file is given (the transport's
@@ -120,12 +120,12 @@ const char* to_string(DdsTransport transport);  // "local", "network", "udp"
 
 struct DdsConfig {
   int domain_id = 0;
-  std::string profiles_file;             // empty: configured from code, by `transport`
+  std::string profiles_file;                     // empty: configured from code, by `transport`
   std::string profile = "helmtune_participant";  // participant profile in profiles_file
   DdsTransport transport = DdsTransport::kLocal;
-  std::vector<std::string> peers;        // unicast initial peers, "10.0.0.2[:7412]"
-  std::vector<std::string> interfaces;   // interface allow-list, names or IPv4 addresses
-  bool network = false;                  // transport == kNetwork (the older key dds.network)
+  std::vector<std::string> peers;       // unicast initial peers, "10.0.0.2[:7412]"
+  std::vector<std::string> interfaces;  // interface allow-list, names or IPv4 addresses
+  bool network = false;                 // transport == kNetwork (the older key dds.network)
   // dds.security.directory: the vehicle's DDS Security identity (helmtune-certs); empty: off.
   std::string security_dir;
 };
@@ -136,10 +136,10 @@ enum class RecordingCompression { kNone, kZstd, kLz4 };
 // The black box (idl/recording): every message published and command received.
 struct RecordingConfig {
   bool enabled = true;
-  std::string directory = "logs";        // relative: to the configuration file
-  double rotate_mb = 256.0;              // a new file beyond this size
-  double rotate_minutes = 60.0;          // or after this long
-  double min_free_mb = 512.0;            // stop recording below this free disk space
+  std::string directory = "logs";  // relative: to the configuration file
+  double rotate_mb = 256.0;        // a new file beyond this size
+  double rotate_minutes = 60.0;    // or after this long
+  double min_free_mb = 512.0;      // stop recording below this free disk space
   RecordingCompression compression = RecordingCompression::kZstd;
 };
 
@@ -151,16 +151,16 @@ struct AgentConfig {
   // control_rate_hz / telemetry_rate_hz-th is published, and any step with an answer or an
   // event. 0: control_rate_hz (all). The control loop is untouched.
   double telemetry_rate_hz = 0.0;
-  AutopilotConfig autopilot;             // vehicle, estimator, experiment, design, gains
-  VehicleConfig vehicle;                 // the devices; default: the simulated vessel
-  VesselSimConfig simulation;            // the simulated vessel (when vehicle is simulated)
+  AutopilotConfig autopilot;   // vehicle, estimator, experiment, design, gains
+  VehicleConfig vehicle;       // the devices; default: the simulated vessel
+  VesselSimConfig simulation;  // the simulated vessel (when vehicle is simulated)
   SafetyConfig safety;
-  IdentificationConfig identification;   // experiment.end_rule, experiment.interval_target
+  IdentificationConfig identification;  // experiment.end_rule, experiment.interval_target
   ValidationConfig validation;
   DdsConfig dds;
-  std::string state_dir = "state";       // approved gains live here (relative: to the file)
+  std::string state_dir = "state";  // approved gains live here (relative: to the file)
   RecordingConfig recording;
-  std::string source_text;               // the file as read, for the recording's header
+  std::string source_text;  // the file as read, for the recording's header
 };
 
 // Throws ConfigError. `path` is used for messages and to resolve relative paths.
@@ -170,11 +170,11 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
 // The agent's command-line options that replace a configuration key. Each value gets the
 // checks of its key; relative paths are relative to the current directory.
 struct ConfigOverrides {
-  std::optional<int> domain_id;          // --domain
-  std::optional<std::string> vehicle_id; // --vehicle
-  std::optional<std::string> state_dir;  // --state-dir
-  std::optional<std::string> record_dir; // --record-dir
-  bool no_record = false;                // --no-record
+  std::optional<int> domain_id;           // --domain
+  std::optional<std::string> vehicle_id;  // --vehicle
+  std::optional<std::string> state_dir;   // --state-dir
+  std::optional<std::string> record_dir;  // --record-dir
+  bool no_record = false;                 // --no-record
   // The network options (helmtune/transport/network_options.hpp). --network / --udp replace
   // dds.transport and drop dds.profiles_file; --profiles replaces dds.profiles_file; --peer
   // and --interface replace dds.peers and dds.interfaces and, on transport local without a

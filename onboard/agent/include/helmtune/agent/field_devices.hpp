@@ -40,7 +40,6 @@ class VehicleClock {
   std::chrono::steady_clock::time_point epoch_;
 };
 
-
 struct SpeedSample {
   GroundTrack track;
   double stamp_s = 0.0;

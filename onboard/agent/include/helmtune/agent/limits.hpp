@@ -24,28 +24,28 @@ inline constexpr double kTimeLimitMaxS = 3600.0;  // MonitorConfig::validate
 // SI. Bounds are inclusive except relay_min_rad and hysteresis_max_rad, which a value must
 // exceed and stay below.
 struct AgentLimits {
-  double rudder_max_rad = 0.0;          // also MANUAL_RUDDER's |rudder_rad|
-  double safety_band_rad = 0.0;         // configured
+  double rudder_max_rad = 0.0;   // also MANUAL_RUDDER's |rudder_rad|
+  double safety_band_rad = 0.0;  // configured
   double relay_default_rad = 0.0;
-  double relay_min_rad = 0.0;           // exclusive
-  double relay_max_rad = 0.0;           // the rudder limit
+  double relay_min_rad = 0.0;  // exclusive
+  double relay_max_rad = 0.0;  // the rudder limit
   double hysteresis_default_rad = 0.0;
-  double hysteresis_min_rad = 0.0;      // 3 x the compass noise standard deviation
-  double hysteresis_max_rad = 0.0;      // exclusive: the safety band
+  double hysteresis_min_rad = 0.0;  // 3 x the compass noise standard deviation
+  double hysteresis_max_rad = 0.0;  // exclusive: the safety band
   int half_periods_default = 0;
   int half_periods_min = kHalfPeriodsMin;
   int half_periods_max = kHalfPeriodsMax;
   double time_limit_default_s = 0.0;
   double time_limit_min_s = kTimeLimitMinS;
   double time_limit_max_s = kTimeLimitMaxS;
-  double validation_step_rad = 0.0;     // VALIDATE_STEP's step when none is given
+  double validation_step_rad = 0.0;  // VALIDATE_STEP's step when none is given
   double ground_link_timeout_s = 0.0;
   LinkLossAction manual_link_loss = LinkLossAction::kHeadingHold;
   LinkLossAction heading_hold_link_loss = LinkLossAction::kContinue;
   double control_rate_hz = 0.0;
-  double compass_stale_s = 0.0;         // an older compass heading: failsafe
-  double command_max_age_s = 0.0;       // older commands are refused as EXPIRED
-  double telemetry_rate_hz = 0.0;       // telemetry on the link (seq counts every step)
+  double compass_stale_s = 0.0;    // an older compass heading: failsafe
+  double command_max_age_s = 0.0;  // older commands are refused as EXPIRED
+  double telemetry_rate_hz = 0.0;  // telemetry on the link (seq counts every step)
 
   bool operator==(const AgentLimits&) const = default;
 };

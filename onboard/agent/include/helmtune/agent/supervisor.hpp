@@ -61,8 +61,8 @@ struct ValidationRecord {
   ValidationState state = ValidationState::kRunning;
   EstimatorKind estimator = EstimatorKind::kKalman;
   ValidationSetup setup;
-  StepValidationResult result;    // when inside, outside or unmeasured
-  std::string reason;             // why aborted or unmeasured
+  StepValidationResult result;  // when inside, outside or unmeasured
+  std::string reason;           // why aborted or unmeasured
 };
 
 struct ActiveGainsRecord {
@@ -86,19 +86,19 @@ struct SaveOutcome {
 
 // Everything one control step takes in.
 struct StepInput {
-  double now_s = 0.0;                     // the vehicle's clock (simulated time in simulation)
-  CompassSample compass;                  // newest sample; new when its seq changed
-  double propeller_n2 = 0.0;              // n^2 as measured now [V]
-  double link_s = 0.0;                    // wall clock the ground link is judged on
-  std::vector<CommandRequest> commands;   // received since the last step, oldest first
+  double now_s = 0.0;                    // the vehicle's clock (simulated time in simulation)
+  CompassSample compass;                 // newest sample; new when its seq changed
+  double propeller_n2 = 0.0;             // n^2 as measured now [V]
+  double link_s = 0.0;                   // wall clock the ground link is judged on
+  std::vector<CommandRequest> commands;  // received since the last step, oldest first
   std::vector<Heartbeat> heartbeats;
-  std::uint64_t commands_dropped = 0;     // lost in the transport since the last step
-  std::uint64_t commands_malformed = 0;   // refused before the supervisor (answered there)
-  std::optional<SaveOutcome> save;        // result of the save asked for by an earlier step
-  std::optional<ExperimentTuning> tuning; // result of the TuningJob asked for by an earlier step
-  bool tuning_interim = false;            // of an interim job
-  std::string actuator_fault;             // the rudder cannot steer (vehicle_io.hpp), or empty
-  std::optional<double> speed_mps;        // speed over ground from a fresh GPS fix
+  std::uint64_t commands_dropped = 0;      // lost in the transport since the last step
+  std::uint64_t commands_malformed = 0;    // refused before the supervisor (answered there)
+  std::optional<SaveOutcome> save;         // result of the save asked for by an earlier step
+  std::optional<ExperimentTuning> tuning;  // result of the TuningJob asked for by an earlier step
+  bool tuning_interim = false;             // of an interim job
+  std::string actuator_fault;              // the rudder cannot steer (vehicle_io.hpp), or empty
+  std::optional<double> speed_mps;         // speed over ground from a fresh GPS fix
   // The rudder a rudder-angle sensor measures now; the experiment record (and so the
   // identification) uses it instead of the servo model when given.
   std::optional<double> rudder_measured_rad;
@@ -107,14 +107,14 @@ struct StepInput {
 struct SupervisorEvent {
   AutopilotEvent::Severity severity = AutopilotEvent::Severity::kInfo;
   double time_s = 0.0;
-  std::string source;                     // "autopilot", "link", "command", "store", "agent"
+  std::string source;  // "autopilot", "link", "command", "store", "agent"
   std::string text;
 };
 
 // Everything one control step gives out: to actuate, publish, record and persist.
 struct StepOutput {
   double rudder_rad = 0.0;
-  std::vector<CommandReply> replies;      // one per command, possibly steps later (approvals)
+  std::vector<CommandReply> replies;  // one per command, possibly steps later (approvals)
   std::vector<SupervisorEvent> events;
   bool identification_progressed = false;
   bool proposal_changed = false;
@@ -145,9 +145,7 @@ class Supervisor {
   const AgentLimits& limits() const { return limits_; }
   const std::optional<ProposalRecord>& proposal() const { return proposal_; }
   // The autopilot's gains, with the proposal they came from.
-  ActiveGainsRecord active_gains() const {
-    return {autopilot_.active_gains(), active_source_id_};
-  }
+  ActiveGainsRecord active_gains() const { return {autopilot_.active_gains(), active_source_id_}; }
   // The design of the approved proposal in force, with its predicted steps; none for the
   // configured or restored gains.
   const std::optional<CandidateDesign>& active_design() const { return active_design_; }
@@ -199,22 +197,22 @@ class Supervisor {
   AgentLimits limits_;
   Autopilot autopilot_;
   std::optional<ProposalRecord> proposal_;
-  std::uint32_t active_source_id_ = 0;  // 0: from the configuration
+  std::uint32_t active_source_id_ = 0;            // 0: from the configuration
   std::optional<CandidateDesign> active_design_;  // of the approved proposal in force
   std::uint32_t next_proposal_id_ = 1;
-  std::uint32_t identifying_ = 0;       // experiment sent to the worker, 0 if none
-  std::uint32_t interim_ = 0;           // running experiment with an interim job out, 0 if none
+  std::uint32_t identifying_ = 0;  // experiment sent to the worker, 0 if none
+  std::uint32_t interim_ = 0;      // running experiment with an interim job out, 0 if none
   bool initial_gains_published_ = false;
-  std::optional<ValidationStep> validating_;     // the step being measured
+  std::optional<ValidationStep> validating_;    // the step being measured
   std::optional<ValidationRecord> validation_;  // running, or the last one
   std::uint32_t next_validation_id_ = 1;
-  CompassSample last_compass_;                   // of the step in progress
-  double settled_since_s_ = 0.0;                 // holding within the validation's limits
+  CompassSample last_compass_;    // of the step in progress
+  double settled_since_s_ = 0.0;  // holding within the validation's limits
   // The approval waiting for its save: the command to answer, the gains to switch to.
   struct PendingApproval {
     CommandRequest command;
     StoredGains stored;
-    double link_s = 0.0;  // when it was admitted
+    double link_s = 0.0;     // when it was admitted
     CandidateDesign design;  // with its predictions
     bool revert = false;     // a REVERT: the gains come from the store's answer
   };
@@ -225,8 +223,8 @@ class Supervisor {
   double start_link_s_ = -1.0;
   bool link_lost_ = false;
   std::string last_propeller_error_;
-  std::string actuator_fault_;          // of the step in progress
-  std::optional<double> speed_mps_;     // of the step in progress
+  std::string actuator_fault_;                  // of the step in progress
+  std::optional<double> speed_mps_;             // of the step in progress
   std::optional<double> experiment_speed_mps_;  // at the start of the running experiment
   void watch_actuator(const StepInput& in, StepOutput& out);
   void watch_speed(StepOutput& out);

@@ -21,7 +21,7 @@ class TuningWorker {
   };
 
   TuningWorker();
-  ~TuningWorker();        // finishes the job in flight (bounded by the fit's iterations)
+  ~TuningWorker();  // finishes the job in flight (bounded by the fit's iterations)
 
   TuningWorker(const TuningWorker&) = delete;
   TuningWorker& operator=(const TuningWorker&) = delete;

@@ -17,13 +17,13 @@ namespace helmtune::agent {
 
 // One device's health, for AgentStatus and the operator.
 struct DeviceStatus {
-  std::string name;           // "compass nmea_serial /dev/ttyUSB0", "rudder maestro /dev/ttyACM0"
+  std::string name;  // "compass nmea_serial /dev/ttyUSB0", "rudder maestro /dev/ttyACM0"
   bool connected = false;
   std::uint64_t sentences_ok = 0;  // NMEA sentences decoded; Maestro: commands written
   std::uint64_t bad_checksum = 0;
-  std::uint64_t unparsable = 0;    // unparsable, invalid, overlong or garbage lines
+  std::uint64_t unparsable = 0;  // unparsable, invalid, overlong or garbage lines
   std::uint64_t reconnects = 0;
-  std::string last_error;     // empty if none yet
+  std::string last_error;  // empty if none yet
 };
 
 // Over ground, from a GPS fix.

@@ -107,10 +107,10 @@ struct HdtSentence {
 // (variation_from_config); without either the heading is magnetic (magnetic_only).
 struct HdgSentence {
   std::string talker;
-  double sensor_heading_deg = 0.0;         // as sent, before deviation
+  double sensor_heading_deg = 0.0;           // as sent, before deviation
   std::optional<double> deviation_deg_east;  // as sent; empty field: nullopt
   std::optional<double> variation_deg_east;  // as sent; empty field: nullopt
-  double variation_used_deg_east = 0.0;    // from the sentence or the configuration, or 0
+  double variation_used_deg_east = 0.0;      // from the sentence or the configuration, or 0
   bool variation_from_config = false;
   bool magnetic_only = false;
   double heading_deg_true = 0.0;  // [0, 360); magnetic if magnetic_only
@@ -158,8 +158,8 @@ struct VtgSentence {
 struct RpmSentence {
   std::string talker;
   RpmSource source = RpmSource::kShaft;
-  int number = 0;         // 0 single or centre line, odd starboard, even port
-  double rpm = 0.0;       // negative: counter-clockwise
+  int number = 0;                       // 0 single or centre line, odd starboard, even port
+  double rpm = 0.0;                     // negative: counter-clockwise
   std::optional<double> pitch_percent;  // of maximum, negative astern
 };
 

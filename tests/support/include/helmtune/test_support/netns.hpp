@@ -29,11 +29,11 @@ class NetnsPair {
   NetnsPair(const NetnsPair&) = delete;
   NetnsPair& operator=(const NetnsPair&) = delete;
 
-  const std::string& boat() const { return boat_; }    // namespace names
+  const std::string& boat() const { return boat_; }  // namespace names
   const std::string& shore() const { return shore_; }
   const std::string& boat_address() const { return boat_address_; }  // "10.77.<n>.1"
   const std::string& shore_address() const { return shore_address_; }
-  const std::string& boat_interface() const { return boat_if_; }     // veth names
+  const std::string& boat_interface() const { return boat_if_; }  // veth names
   const std::string& shore_interface() const { return shore_if_; }
 
   // argv run inside namespace `ns`: {"ip", "netns", "exec", ns, argv...}.
