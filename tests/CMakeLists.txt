@@ -8,8 +8,10 @@ function(helmtune_add_tests name)
     # members (a false positive of the instrumented optimiser, not our code).
     target_compile_options(${name} PRIVATE -Wno-maybe-uninitialized)
   endif()
+  # HELMTUNE_TEST_LABELS: the labels of the folder (tests/e2e sets e2e).
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED helmtune_dds_shm)
+                       PROPERTIES TIMEOUT 600 FIXTURES_REQUIRED helmtune_dds_shm
+                                  LABELS "${HELMTUNE_TEST_LABELS}")
 endfunction()
 
 # Shared-memory segments left by crashed DDS participants are removed once, before any test
@@ -18,26 +20,22 @@ add_test(NAME DdsSharedMemoryClean
          COMMAND sh -c "command -v fastdds >/dev/null 2>&1 && fastdds shm clean >/dev/null 2>&1 || true")
 set_tests_properties(DdsSharedMemoryClean PROPERTIES FIXTURES_SETUP helmtune_dds_shm)
 
+# The folders mirror the source tree: common/, idl/, onboard/, ground/; e2e/ holds the tests
+# of whole programs talking to each other (ctest label e2e), fuzz/ the parsers' corpora.
 add_subdirectory(support)
 add_subdirectory(common)
-add_subdirectory(dds)
-add_subdirectory(onboard)
-add_subdirectory(field)
-add_subdirectory(agent)
-# tests/agent reaches the library through tests/mcap/mcap_ts.hpp until it includes it itself.
-target_link_libraries(helmtune_agent_process_tests PRIVATE helmtune::test_support)
-add_subdirectory(ctl)
-add_subdirectory(ground)
-add_subdirectory(ground_e2e)
-add_subdirectory(mcap)
-add_subdirectory(recording)
-add_subdirectory(ground_replay)
-add_subdirectory(log)
-add_subdirectory(io)
-add_subdirectory(gpsd)
-add_subdirectory(field_vehicle)
-add_subdirectory(vessel)
-add_subdirectory(netns)
-add_subdirectory(certs)
+add_subdirectory(idl/transport)
+add_subdirectory(idl/mcap)
+add_subdirectory(idl/recording)
+add_subdirectory(onboard/agent)
+add_subdirectory(onboard/field)
+add_subdirectory(onboard/ctl)
+add_subdirectory(onboard/io)
+add_subdirectory(onboard/gpsd)
+add_subdirectory(onboard/vessel)
+add_subdirectory(ground/core)
+add_subdirectory(ground/app)
+add_subdirectory(ground/log)
+add_subdirectory(ground/certs)
+add_subdirectory(e2e)
 add_subdirectory(fuzz)
-add_subdirectory(package)

@@ -1,5 +1,5 @@
 # helmtune-ctl: command-line client of helmtune-agent. The DDS-free parts (commands from the
-# command line, formatting) are a library so that tests/ctl can test them without DDS.
+# command line, formatting) are a library so that tests/onboard/ctl can test them without DDS.
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 

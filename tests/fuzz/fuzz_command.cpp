@@ -1,6 +1,6 @@
 // Fuzz target: commands and heartbeats from the link, as the agent takes them: msg::Command
 // decoded field by field from the bytes, from_msg(), then the supervisor's step on the
-// simulated vessel (the setup of tests/onboard/supervisor_test.cpp), several commands per
+// simulated vessel (the setup of tests/onboard/agent/supervisor_test.cpp), several commands per
 // input interleaved with control steps, saves and identification answers.
 //
 // Input: byte 0 picks the starting state (low 7 bits mod 5: idle, heading hold, experiment

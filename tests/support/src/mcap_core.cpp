@@ -14,7 +14,7 @@ namespace helmtune::test_support {
 namespace fs = std::filesystem;
 
 std::string ensure_mcap_core(const fs::path& ts_dir) {
-  // Every package of tests/mcap/ts/package.json: an install older than one of them is redone.
+  // Every package of tests/idl/mcap/ts/package.json: an install older than one of them is redone.
   const fs::path modules = ts_dir / "node_modules";
   const auto installed = [&modules] {
     for (const char* package : {"@mcap/core", "@foxglove/wasm-zstd", "@foxglove/wasm-lz4"}) {

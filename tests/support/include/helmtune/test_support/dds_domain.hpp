@@ -15,14 +15,14 @@ struct DomainBlock {
 
 // The blocks (valid ids are 0-232; 0, the programs' default, is left to people).
 //   ids      suite
-//   1-19     tests/ctl           (HELMTUNE_CTL_TEST_DOMAIN_ID)
-//   20-59    tests/dds           (HELMTUNE_TEST_DOMAIN_ID)
-//   60-99    tests/ground_e2e
-//   100-119  tests/ground_replay
-//   120-129  tests/log           (replay)
-//   130-139  tests/log           (identify: an agent records an experiment)
-//   140-229  tests/agent
-//   230-232  tests/netns         (agent and client in their own network namespaces)
+//   1-19     tests/onboard/ctl           (HELMTUNE_CTL_TEST_DOMAIN_ID)
+//   20-59    tests/idl/transport           (HELMTUNE_TEST_DOMAIN_ID)
+//   60-99    tests/e2e/ground
+//   100-119  tests/ground/app
+//   120-129  tests/ground/log           (replay)
+//   130-139  tests/ground/log           (identify: an agent records an experiment)
+//   140-229  tests/e2e/agent
+//   230-232  tests/e2e/netns         (agent and client in their own network namespaces)
 inline constexpr DomainBlock kCtlDomains{1, 19, "HELMTUNE_CTL_TEST_DOMAIN_ID"};
 inline constexpr DomainBlock kTransportDomains{20, 40, "HELMTUNE_TEST_DOMAIN_ID"};
 inline constexpr DomainBlock kGroundE2eDomains{60, 40};

@@ -1,5 +1,5 @@
 // The official MCAP TypeScript library (@mcap/core) for tests that cross-check files with
-// tests/mcap/ts/read_mcap.mjs: its one-time npm install.
+// tests/idl/mcap/ts/read_mcap.mjs: its one-time npm install.
 #pragma once
 
 #include <filesystem>

@@ -1,4 +1,0 @@
-# ctest script: the label "hil" on the real-time trial against helmtune-vessel.
-if(helmtune_hil_trial_tests_TESTS)
-  set_tests_properties(${helmtune_hil_trial_tests_TESTS} PROPERTIES LABELS hil TIMEOUT 400)
-endif()

@@ -1,4 +1,0 @@
-# ctest script: the label "serial" on every test of helmtune_field_vehicle_tests.
-if(helmtune_field_vehicle_tests_TESTS)
-  set_tests_properties(${helmtune_field_vehicle_tests_TESTS} PROPERTIES LABELS serial)
-endif()

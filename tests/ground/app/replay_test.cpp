@@ -1,0 +1,582 @@
+// The ground station's replay: ReplayController (speeds, seek bounds, steps, next mark), the
+// index and the loading of a recording; then helmtune-ground --replay on a synthetic recording
+// in a detached tmux session of its own, driven with send-keys and read with capture-pane,
+// and helmtune-ground --record receiving from a test writer.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <regex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "helmtune/mcap/mcap.hpp"
+#include "helmtune/recording/recorder.hpp"
+#include "helmtune/test_support/dds_domain.hpp"
+#include "helmtune/test_support/process.hpp"
+#include "helmtune/test_support/scratch_dir.hpp"
+#include "helmtune/test_support/shell.hpp"
+#include "helmtune/test_support/tmux.hpp"
+#include "helmtune/transport/transport.hpp"
+#include "replay.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+namespace ts = helmtune::test_support;
+using ts::quote;
+using ts::run;
+namespace hg = helmtune::ground;
+namespace msg = helmtune::msg;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+constexpr std::uint64_t kT0 = 1'700'000'000'000'000'000ull;  // 2023-11-14T22:13:20Z
+constexpr std::uint64_t kSecond = 1'000'000'000ull;
+
+std::uint64_t at(double seconds) {
+  return kT0 + static_cast<std::uint64_t>(std::llround(seconds * 1e9));
+}
+
+std::vector<hg::ReplayIndexEntry> even_index(int count, double period_s) {
+  std::vector<hg::ReplayIndexEntry> index;
+  for (int i = 0; i < count; ++i) index.push_back({at(i * period_s), false});
+  return index;
+}
+
+TEST(ReplayController, SpeedsArePowersOfTwoFromAQuarterTo64) {
+  hg::ReplayController c(even_index(10, 1.0));
+  EXPECT_DOUBLE_EQ(c.speed(), 1.0);
+  for (int i = 0; i < 20; ++i) c.faster();
+  EXPECT_DOUBLE_EQ(c.speed(), 64.0);
+  for (int i = 0; i < 3; ++i) c.slower();
+  EXPECT_DOUBLE_EQ(c.speed(), 8.0);
+  for (int i = 0; i < 20; ++i) c.slower();
+  EXPECT_DOUBLE_EQ(c.speed(), 0.25);
+}
+
+TEST(ReplayController, AdvancesAtTheSpeedAndStopsAtTheEnd) {
+  hg::ReplayController c(even_index(101, 1.0));  // 0 .. 100 s
+  EXPECT_EQ(c.position_ns(), kT0);
+  EXPECT_EQ(c.due(), 1u);
+  c.faster();
+  c.faster();
+  c.advance(2.5);  // 4x
+  EXPECT_EQ(c.position_ns(), at(10.0));
+  EXPECT_EQ(c.due(), 11u);
+  c.toggle_pause();
+  c.advance(5.0);
+  EXPECT_EQ(c.position_ns(), at(10.0));
+  c.toggle_pause();
+  c.advance(1000.0);
+  EXPECT_EQ(c.position_ns(), at(100.0));
+  EXPECT_TRUE(c.at_end());
+  EXPECT_TRUE(c.paused());
+  EXPECT_EQ(c.due(), 101u);
+  c.toggle_pause();  // at the end: plays again from the start
+  EXPECT_FALSE(c.paused());
+  EXPECT_EQ(c.position_ns(), kT0);
+}
+
+TEST(ReplayController, SeeksStayWithinTheRecording) {
+  hg::ReplayController c(even_index(61, 1.0));  // 0 .. 60 s
+  c.seek_by(-10.0);
+  EXPECT_EQ(c.position_ns(), kT0);
+  c.seek_by(10.0);
+  EXPECT_EQ(c.position_ns(), at(10.0));
+  c.seek_by(60.0);
+  EXPECT_EQ(c.position_ns(), at(60.0));
+  c.seek_by(-10.0);
+  EXPECT_EQ(c.position_ns(), at(50.0));
+  c.seek_by(-60.0);
+  EXPECT_EQ(c.position_ns(), kT0);
+  c.seek_to(kT0 - 5 * kSecond);
+  EXPECT_EQ(c.position_ns(), kT0);
+  c.seek_to(at(1000.0));
+  EXPECT_EQ(c.position_ns(), at(60.0));
+}
+
+TEST(ReplayController, StepIsOneMessageWhilePausedElseOneSecond) {
+  std::vector<hg::ReplayIndexEntry> index = {
+      {at(0.0), false}, {at(0.1), false}, {at(0.1), false}, {at(3.0), false}, {at(5.0), false}};
+  hg::ReplayController c(index);
+  c.toggle_pause();
+  EXPECT_EQ(c.due(), 1u);
+  c.step();
+  EXPECT_EQ(c.position_ns(), at(0.1));
+  EXPECT_EQ(c.due(), 3u);  // both messages at 0.1 s
+  c.step();
+  EXPECT_EQ(c.position_ns(), at(3.0));
+  EXPECT_EQ(c.due(), 4u);
+  c.toggle_pause();
+  c.step();
+  EXPECT_EQ(c.position_ns(), at(4.0));
+  EXPECT_EQ(c.due(), 4u);
+}
+
+TEST(ReplayController, NextMarkFindsTheFollowingOneOnly) {
+  std::vector<hg::ReplayIndexEntry> index = even_index(100, 1.0);
+  index[20].mark = true;
+  index[50].mark = true;
+  hg::ReplayController c(index);
+  ASSERT_TRUE(c.next_mark());
+  EXPECT_EQ(c.position_ns(), at(20.0));
+  ASSERT_TRUE(c.next_mark());
+  EXPECT_EQ(c.position_ns(), at(50.0));
+  EXPECT_FALSE(c.next_mark());
+  EXPECT_EQ(c.position_ns(), at(50.0));
+}
+
+TEST(ReplayController, TimelineShowsPositionLengthSpeedAndPause) {
+  hg::ReplayController c(even_index(601, 1.0));  // 10 min
+  c.seek_by(192.0);
+  c.faster();
+  c.faster();
+  c.toggle_pause();
+  const std::string line = c.timeline(80);
+  EXPECT_EQ(line.rfind("REPLAY 00:03:12 / 00:10:00  x4  PAUSED  [", 0), 0u) << line;
+  EXPECT_EQ(line.size(), 80u);
+  EXPECT_EQ(line.back(), ']');
+  c.slower();
+  c.slower();
+  c.slower();
+  EXPECT_NE(c.timeline(40).find("x0.5"), std::string::npos);
+  EXPECT_LE(c.timeline(20).size(), 20u);
+}
+
+TEST(ReplayController, EmptyRecordingDoesNotMove) {
+  hg::ReplayController c({});
+  c.advance(10.0);
+  c.step();
+  c.seek_by(60.0);
+  EXPECT_FALSE(c.next_mark());
+  EXPECT_EQ(c.due(), 0u);
+  EXPECT_TRUE(c.at_end());
+}
+
+hg::ReplayMessage telemetry_message(double t, const std::string& vehicle, hg::Mode mode) {
+  hg::Telemetry telemetry;
+  telemetry.mode = mode;
+  return {at(t), vehicle, telemetry};
+}
+
+hg::ReplayMessage identification_message(double t, std::uint32_t experiment, hg::Phase phase) {
+  hg::Identification s;
+  s.experiment_id = experiment;
+  s.phase = phase;
+  return {at(t), "v1", s};
+}
+
+TEST(ReplayIndex, MarksModeChangesPerVehicleAndExperimentStarts) {
+  using hg::Mode;
+  using hg::Phase;
+  const std::vector<hg::ReplayMessage> messages = {
+      telemetry_message(0, "v1", Mode::kIdle),         // first: no change
+      telemetry_message(1, "v2", Mode::kHeadingHold),  // first of v2
+      telemetry_message(2, "v1", Mode::kIdle),
+      telemetry_message(3, "v1", Mode::kHeadingHold),    // mark
+      identification_message(4, 1, Phase::kCollecting),  // mark: experiment 1 starts
+      identification_message(5, 1, Phase::kCollecting),
+      telemetry_message(6, "v2", Mode::kHeadingHold),
+      identification_message(7, 1, Phase::kIdentified),
+      identification_message(8, 2, Phase::kCollecting),  // mark: experiment 2
+      {at(9), "v1", std::monostate{}},                   // a command
+  };
+  const std::vector<hg::ReplayIndexEntry> index = hg::build_index(messages);
+  ASSERT_EQ(index.size(), messages.size());
+  std::vector<std::size_t> marks;
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    EXPECT_EQ(index[i].log_time_ns, messages[i].log_time_ns);
+    if (index[i].mark) marks.push_back(i);
+  }
+  EXPECT_EQ(marks, (std::vector<std::size_t>{3, 4, 8}));
+}
+
+TEST(ReplayIndex, AnExperimentStartAndItsModeChangeInOneStepAreOneMark) {
+  using hg::Mode;
+  using hg::Phase;
+  // A recording at 40x: the heading hold, the start and its mode change within 0.2 s of log
+  // time; only the start and the same step's telemetry are one.
+  const std::vector<hg::ReplayMessage> messages = {
+      telemetry_message(0, "v1", Mode::kIdle),
+      telemetry_message(0.05, "v1", Mode::kHeadingHold),  // mark
+      telemetry_message(0.10, "v1", Mode::kHeadingHold),
+      identification_message(0.15, 1, Phase::kCollecting),    // published first
+      telemetry_message(0.16, "v1", Mode::kSelfOscillation),  // the same step's telemetry
+      telemetry_message(0.20, "v1", Mode::kSelfOscillation),
+  };
+  const std::vector<hg::ReplayIndexEntry> index = hg::build_index(messages);
+  std::vector<std::size_t> marks;
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    if (index[i].mark) marks.push_back(i);
+  }
+  EXPECT_EQ(marks, (std::vector<std::size_t>{1, 4}));  // 4: where the screen shows both
+}
+
+// ---- A synthetic trial ----------------------------------------------------------------
+
+// 0-60 s IDLE, 60-200 s HEADING_HOLD, 200-300 s SELF_OSCILLATION (experiment 3 collecting),
+// identified at 300 s, proposal 7 at 300.5 s, HEADING_HOLD to 600 s. Telemetry at 2 Hz.
+void write_trial(const fs::path& dir, const std::string& vehicle) {
+  helmtune::recording::RecorderOptions ro;
+  ro.directory = dir;
+  ro.vehicle_id = vehicle;
+  ro.role = "agent";
+  ro.min_free_bytes = 0;
+  helmtune::recording::Recorder recorder(ro);
+  msg::ActiveGains gains;
+  gains.vehicle_id(vehicle);
+  gains.gains().k_i(1.0);
+  gains.gains().k_p(2.0);
+  gains.gains().k_d(3.0);
+  recorder.record(gains, at(0.0));
+  std::uint32_t seq = 0;
+  for (int i = 0; i <= 1200; ++i) {
+    const double t = 0.5 * i;
+    msg::Telemetry m;
+    m.vehicle_id(vehicle);
+    m.seq(seq++);
+    m.loop_time_s(t);
+    m.heading_rad(0.5);
+    m.reference_rad(0.5);
+    m.estimator(msg::ESTIMATOR_KALMAN);
+    m.mode(t < 60.0    ? msg::MODE_IDLE
+           : t < 200.0 ? msg::MODE_HEADING_HOLD
+           : t < 300.0 ? msg::MODE_SELF_OSCILLATION
+                       : msg::MODE_HEADING_HOLD);
+    if (m.mode() == msg::MODE_SELF_OSCILLATION) m.relay_state(msg::RELAY_HIGH);
+    recorder.record(m, at(t));
+    if (i % 2 == 0) {
+      msg::AgentStatus st;
+      st.vehicle_id(vehicle);
+      st.version("test");
+      st.uptime_s(t);
+      st.compass_healthy(true);
+      st.simulated(true);
+      st.speed_factor(1.0);
+      recorder.record(st, at(t));
+    }
+    if (t >= 200.0 && t <= 300.0 && i % 2 == 0) {
+      msg::IdentificationStatus s;
+      s.vehicle_id(vehicle);
+      s.experiment_id(3);
+      s.phase(t < 300.0 ? msg::PHASE_COLLECTING : msg::PHASE_IDENTIFIED);
+      s.half_periods_required(5);
+      s.half_periods_collected(std::min(5u, static_cast<std::uint32_t>((t - 200.0) / 20.0)));
+      s.spread_threshold(0.05);
+      s.elapsed_s(t - 200.0);
+      s.time_limit_s(300.0);
+      recorder.record(s, at(t));
+    }
+  }
+  msg::GainsProposal p;
+  p.vehicle_id(vehicle);
+  p.proposal_id(7);
+  p.experiment_id(3);
+  p.inertia(285.0);
+  p.quadratic_drag(1140.0);
+  p.gains().k_i(1.5);
+  p.gains().k_p(2.5);
+  p.gains().k_d(3.5);
+  p.state(msg::PROPOSAL_PENDING);
+  recorder.record(p, at(300.5));
+  msg::Command c;
+  c.vehicle_id(vehicle);
+  c.sender("someone");
+  c.command_id(1);
+  c.kind(msg::CMD_IDLE);
+  recorder.record(c, at(301.0));
+  recorder.close();
+}
+
+fs::path only_file(const fs::path& dir) {
+  fs::path found;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() == ".mcap") found = e.path();
+  }
+  return found;
+}
+
+class ReplayFiles : public ::testing::Test {
+ protected:
+  ts::ScratchDir scratch_{"helmtune-ground-replay"};
+  const fs::path dir_ = scratch_.path();
+};
+
+TEST_F(ReplayFiles, LoadsEveryMessageInLogTimeOrder) {
+  write_trial(dir_ / "logs", "rv1");
+  const fs::path file = only_file(dir_ / "logs");
+  ASSERT_FALSE(file.empty());
+  const hg::ReplayFile replay = hg::load_replay(file);
+  EXPECT_TRUE(replay.warnings.empty());
+  // 1 gains, 1201 telemetry, 601 status, 101 identification, 1 proposal, 1 command.
+  ASSERT_EQ(replay.messages.size(), 1906u);
+  for (std::size_t i = 1; i < replay.messages.size(); ++i) {
+    ASSERT_LE(replay.messages[i - 1].log_time_ns, replay.messages[i].log_time_ns);
+  }
+  EXPECT_EQ(replay.messages.front().vehicle, "rv1");
+  EXPECT_EQ(std::count_if(replay.messages.begin(), replay.messages.end(),
+                          [](const hg::ReplayMessage& m) {
+                            return std::holds_alternative<hg::RecordedCommand>(m.payload);
+                          }),
+            1);
+
+  hg::ReplayController c(hg::build_index(replay.messages));
+  std::vector<std::uint64_t> marks;
+  while (c.next_mark()) marks.push_back(c.position_ns());
+  EXPECT_EQ(marks, (std::vector<std::uint64_t>{at(60.0), at(200.0), at(300.0)}));
+
+  // Fed up to 250 s: experiment collecting, no proposal yet.
+  hg::ViewModelConfig config;
+  config.replay = true;
+  hg::ViewModel vm(config);
+  c.seek_to(at(250.0));
+  for (std::size_t i = 0; i < c.due(); ++i) hg::feed(vm, replay.messages[i]);
+  const hg::Screen s = vm.screen(hg::to_seconds(c.position_ns()));
+  EXPECT_TRUE(s.replay);
+  EXPECT_EQ(s.mode, "SELF_OSCILLATION");
+  EXPECT_EQ(s.phase, "COLLECTING");
+  EXPECT_FALSE(s.proposal.has_value());
+  EXPECT_EQ(s.link, hg::LinkState::kOk);
+}
+
+// The agent's latched limits, as recorded, reach the replayed screen.
+TEST_F(ReplayFiles, RecordedLimitsReachTheScreen) {
+  {
+    helmtune::recording::RecorderOptions ro;
+    ro.directory = dir_ / "limits";
+    ro.vehicle_id = "rv2";
+    ro.min_free_bytes = 0;
+    helmtune::recording::Recorder recorder(ro);
+    msg::AgentLimits l;
+    l.vehicle_id("rv2");
+    l.rudder_max_rad(0.61);
+    l.hysteresis_min_rad(0.026);
+    l.time_limit_min_s(30.0);
+    l.half_periods_max(50);
+    l.heading_hold_link_loss("continue");
+    recorder.record(l, at(0.0));
+    msg::Telemetry m;
+    m.vehicle_id("rv2");
+    m.mode(msg::MODE_IDLE);
+    recorder.record(m, at(0.5));
+    recorder.close();
+  }
+  const hg::ReplayFile replay = hg::load_replay(only_file(dir_ / "limits"));
+  EXPECT_TRUE(replay.warnings.empty());
+  ASSERT_EQ(replay.messages.size(), 2u);
+  ASSERT_TRUE(std::holds_alternative<hg::AgentLimits>(replay.messages[0].payload));
+  hg::ViewModelConfig config;
+  config.replay = true;
+  hg::ViewModel vm(config);
+  for (const hg::ReplayMessage& m : replay.messages) hg::feed(vm, m);
+  const hg::Screen s = vm.screen(0.5);
+  ASSERT_TRUE(s.limits.has_value());
+  EXPECT_DOUBLE_EQ(s.limits->rudder_max_rad, 0.61);
+  EXPECT_DOUBLE_EQ(s.limits->hysteresis_min_rad, 0.026);
+  EXPECT_DOUBLE_EQ(s.limits->time_limit_min_s, 30.0);
+  EXPECT_EQ(s.limits->half_periods_max, 50u);
+  EXPECT_EQ(s.limits->heading_hold_link_loss, "continue");
+}
+
+TEST_F(ReplayFiles, NotMcapThrowsNamingThePath) {
+  const fs::path bad = dir_ / "bad.mcap";
+  std::FILE* f = std::fopen(bad.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs("not a recording", f);
+  std::fclose(f);
+  try {
+    hg::load_replay(bad);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.mcap"), std::string::npos) << e.what();
+  }
+}
+
+// ---- helmtune-ground in tmux ----------------------------------------------------------
+
+class GroundReplayE2e : public ReplayFiles {
+ protected:
+  void SetUp() override { ASSERT_TRUE(ts::TmuxSession::available()) << "tmux is required"; }
+  void TearDown() override {
+    tmux_.kill();
+    if (HasFailure()) std::cerr << "---- last screen\n" << tmux_.last_screen() << "----\n";
+  }
+
+  void start_ground(const std::string& args) {
+    const std::string command = quote(HELMTUNE_GROUND) + " " + args + " 2>" +
+                                quote((dir_ / "ground.err").string()) +
+                                "; echo GROUND EXITED $?; sleep 600";
+    ASSERT_TRUE(tmux_.start(command, 120, 40)) << "tmux new-session failed";
+  }
+
+  // Every one of `texts` on the screen.
+  std::optional<std::string> wait_for_all(const std::vector<std::string>& texts,
+                                          std::chrono::milliseconds timeout = 15s) {
+    return tmux_.wait_for_all(texts, timeout);
+  }
+
+  ts::TmuxSession tmux_{"helmtune-ground-replay-" + std::to_string(getpid())};
+};
+
+TEST_F(GroundReplayE2e, SeeksToModeChangesAndShowsTheRecordingThere) {
+  write_trial(dir_ / "logs", "rv1");
+  const fs::path file = only_file(dir_ / "logs");
+  ASSERT_FALSE(file.empty());
+  ASSERT_NO_FATAL_FAILURE(start_ground("--replay " + quote(file.string())));
+  ASSERT_TRUE(wait_for_all({"REPLAY 00:00:0", "/ 00:10:00", "IDLE"})) << "no replay screen";
+  tmux_.keys("Space");
+  ASSERT_TRUE(wait_for_all({"PAUSED"}));
+
+  tmux_.keys("n");
+  ASSERT_TRUE(wait_for_all({"REPLAY 00:01:00 / 00:10:00", "PAUSED", "HEADING_HOLD"}));
+  tmux_.keys("n");
+  const auto oscillating = wait_for_all({"REPLAY 00:03:20", "SELF_OSCILLATION", "COLLECTING"});
+  ASSERT_TRUE(oscillating) << "not at the experiment start";
+  tmux_.keys("'>'");
+  ASSERT_TRUE(wait_for_all({"REPLAY 00:03:30", "SELF_OSCILLATION"}));
+  tmux_.keys("n");
+  ASSERT_TRUE(wait_for_all({"REPLAY 00:05:00", "HEADING_HOLD", "IDENTIFIED"}));
+  EXPECT_EQ(tmux_.screen().find("proposal #7"), std::string::npos) << "proposal before 300.5 s";
+  tmux_.keys("]");
+  ASSERT_TRUE(wait_for_all({"REPLAY 00:06:00", "proposal #7 PENDING"}));
+  tmux_.keys("[");  // back: the view-model is rebuilt up to 300 s
+  const auto back = wait_for_all({"REPLAY 00:05:00", "IDENTIFIED"});
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->find("proposal #7"), std::string::npos) << "seeking back kept the proposal";
+  tmux_.keys("+");
+  tmux_.keys("+");
+  ASSERT_TRUE(wait_for_all({"x4  PAUSED"}));
+
+  tmux_.keys("h");
+  ASSERT_TRUE(wait_for_all({"commands are disabled"})) << "no event for the refused command";
+  EXPECT_EQ(tmux_.screen().find("SET HEADING"), std::string::npos) << "the heading form opened";
+
+  tmux_.keys("q");
+  EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s)) << "q did not quit";
+}
+
+// A trial recorded by the agent itself, driven with helmtune-ctl (heading, experiment,
+// approval), replayed: the experiment and the approved proposal are on the screen where
+// the recording has them.
+TEST_F(GroundReplayE2e, ReplaysAnAgentRecordedTrialWithItsApproval) {
+  const std::string vehicle = "rva" + std::to_string(getpid());
+  const std::string domain = std::to_string(ts::test_domain(ts::kGroundReplayDomains));
+  const std::string ctl =
+      quote(HELMTUNE_CTL) + " --domain " + domain + " --vehicle " + vehicle + " --timeout 10 ";
+  ts::ChildProcess agent(
+      {HELMTUNE_AGENT, "--config", std::string(HELMTUNE_SOURCE_DIR) + "/config/charlie.json",
+       "--speed", "20", "--duration", "1200",  // ends itself
+       "--domain", domain, "--vehicle", vehicle, "--state-dir", (dir_ / "state").string(),
+       "--record-dir", (dir_ / "logs").string()},
+      dir_ / "agent.log");
+  ASSERT_TRUE(agent.started());
+  EXPECT_NE(run(ctl + "heading 90").out.find("ACCEPTED"), std::string::npos);
+  // The agent refuses the experiment until the heading has settled: ask again until it
+  // accepts (about 4 s of wall time at 20x, more on a loaded machine).
+  const std::string started =
+      run("for i in $(seq 40); do " + ctl + "experiment && break; sleep 0.5; done 2>&1").out;
+  EXPECT_NE(started.find("ACCEPTED"), std::string::npos) << started;
+  const std::string proposal =
+      run(ctl + "watch --topics proposal --count 1 --duration 30 --heartbeat").out;
+  std::smatch id;
+  ASSERT_TRUE(std::regex_search(proposal, id, std::regex(R"(id=([0-9]+))"))) << proposal;
+  EXPECT_NE(run(ctl + "approve " + id[1].str()).out.find("ACCEPTED"), std::string::npos);
+  // The approved gains published (and so recorded) before the agent is stopped.
+  const std::string gains = run(ctl + "watch --topics gains --count 1 --duration 30").out;
+  EXPECT_NE(gains.find("source=" + id[1].str()), std::string::npos) << gains;
+  agent.stop(SIGTERM, 60s);
+  const fs::path file = only_file(dir_ / "logs");
+  ASSERT_FALSE(file.empty());
+  {
+    helmtune::mcap::Reader closed;  // the agent stopped cleanly: a complete file
+    closed.open(file);
+    EXPECT_TRUE(closed.used_summary());
+  }
+
+  ASSERT_NO_FATAL_FAILURE(start_ground("--replay " + quote(file.string())));
+  ASSERT_TRUE(wait_for_all({"REPLAY 00:00:0"}));
+  tmux_.keys("Space");
+  ASSERT_TRUE(wait_for_all({"PAUSED"}));
+  tmux_.keys("n");  // IDLE -> HEADING_HOLD
+  ASSERT_TRUE(wait_for_all({"HEADING_HOLD"}));
+  tmux_.keys("n");  // the experiment starts
+  ASSERT_TRUE(wait_for_all({"SELF_OSCILLATION", "COLLECTING"})) << "not at the experiment";
+  tmux_.keys("]");  // to the end of the recording (HEADING_HOLD, or IDLE if the stop's last
+                    // sample made it into the file)
+  ASSERT_TRUE(wait_for_all({"END", "IDENTIFIED", "proposal #" + id[1].str() + " APPROVED"}))
+      << "the approval is not on the screen";
+  tmux_.keys("q");
+  EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s));
+}
+
+TEST_F(GroundReplayE2e, PlaysOnAndStopsAtTheEnd) {
+  write_trial(dir_ / "logs", "rv2");
+  const fs::path file = only_file(dir_ / "logs");
+  ASSERT_NO_FATAL_FAILURE(start_ground("--replay " + quote(file.string())));
+  ASSERT_TRUE(wait_for_all({"REPLAY 00:00:0"}));
+  for (int i = 0; i < 6; ++i) tmux_.keys("+");  // 64x: ten minutes in under ten seconds
+  ASSERT_TRUE(wait_for_all({"x64"}));
+  EXPECT_TRUE(wait_for_all(
+      {"REPLAY 00:10:00 / 00:10:00  x64  END", "HEADING_HOLD", "proposal #7 PENDING"}, 30s));
+  tmux_.keys("q");
+  EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s));
+}
+
+TEST_F(GroundReplayE2e, RecordsWhatTheStationReceivesAndSends) {
+  const int domain = ts::test_domain(ts::kGroundReplayDomains);
+  const std::string vehicle = "grec" + std::to_string(getpid());
+  const fs::path logs = dir_ / "ground-logs";
+  ASSERT_NO_FATAL_FAILURE(start_ground("--domain " + std::to_string(domain) + " --vehicle " +
+                                       vehicle + " --record " + quote(logs.string())));
+  ASSERT_TRUE(wait_for_all({"REC"})) << "no REC indicator";
+  {
+    const helmtune::transport::Node node(helmtune::transport::vehicle_options(domain, vehicle));
+    helmtune::transport::Writer<msg::Telemetry> writer(node);
+    msg::Telemetry m;
+    m.vehicle_id(vehicle);
+    m.mode(msg::MODE_HEADING_HOLD);
+    std::uint32_t seq = 0;
+    const auto end = Clock::now() + 20s;
+    bool shown = false;
+    // Until the station shows the vehicle, then two more seconds (heartbeats go out).
+    for (auto until = end; Clock::now() < until;) {
+      m.seq(seq++);
+      writer.write(m);
+      std::this_thread::sleep_for(125ms);
+      if (!shown && tmux_.screen().find("LINK OK") != std::string::npos) {
+        shown = true;
+        until = Clock::now() + 2500ms;
+      }
+    }
+    ASSERT_TRUE(shown) << "the station did not show the telemetry";
+  }
+  tmux_.keys("q");
+  ASSERT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s));
+
+  fs::path file;
+  for (const auto& e : fs::directory_iterator(logs)) file = e.path();
+  ASSERT_FALSE(file.empty());
+  EXPECT_EQ(file.filename().string().rfind(vehicle + "_ground_", 0), 0u) << file;
+  const hg::ReplayFile replay = hg::load_replay(file);
+  std::size_t telemetry = 0, commands = 0;
+  for (const hg::ReplayMessage& m : replay.messages) {
+    if (std::holds_alternative<hg::Telemetry>(m.payload)) ++telemetry;
+    if (std::holds_alternative<std::monostate>(m.payload) ||
+        std::holds_alternative<hg::RecordedCommand>(m.payload)) {
+      ++commands;
+    }
+    EXPECT_EQ(m.vehicle, vehicle);
+  }
+  EXPECT_GE(telemetry, 10u);
+  EXPECT_GE(commands, 1u) << "no heartbeat recorded";
+}
+
+}  // namespace
