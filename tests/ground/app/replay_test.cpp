@@ -347,6 +347,74 @@ TEST_F(ReplayFiles, LoadsEveryMessageInLogTimeOrder) {
   EXPECT_EQ(s.link, hg::LinkState::kOk);
 }
 
+// The committed golden trial (tests/data/charlie_trial.mcap, the agent on the shipped plant)
+// replayed to its end: every message decodes, the marks are the recording's mode changes, and
+// the screen shows the approved proposal's gains in force and the last validation's verdict,
+// as the file holds them.
+TEST(GoldenTrialReplay, EndsOnTheApprovedGainsAndTheLastValidation) {
+  const fs::path golden = fs::path(HELMTUNE_SOURCE_DIR) / "tests/data/charlie_trial.mcap";
+  const hg::ReplayFile replay = hg::load_replay(golden);
+  EXPECT_TRUE(replay.warnings.empty()) << replay.warnings.front();
+
+  // What the file holds, read without the replay: its mode changes and its last gains.
+  helmtune::mcap::Reader reader;
+  reader.open(golden);
+  std::size_t mode_changes = 0, decoded = 0, experiment_records = 0;
+  std::optional<msg::Mode> mode;
+  std::optional<msg::ActiveGains> gains;
+  for (const helmtune::mcap::Message& m : reader.read_messages()) {
+    const std::string& topic = reader.channels().at(m.channel_id).topic;
+    if (topic == "helmtune/experiment_data") {
+      ++experiment_records;
+      continue;
+    }
+    ++decoded;
+    if (topic == "helmtune/telemetry") {
+      msg::Telemetry t;
+      ASSERT_TRUE(helmtune::transport::from_cdr(m.data.data(), m.data.size(), t));
+      if (mode && *mode != t.mode()) ++mode_changes;
+      mode = t.mode();
+    } else if (topic == "helmtune/active_gains") {
+      msg::ActiveGains g;
+      ASSERT_TRUE(helmtune::transport::from_cdr(m.data.data(), m.data.size(), g));
+      gains = g;
+    }
+  }
+  ASSERT_TRUE(gains.has_value());
+  ASSERT_GT(gains->source_proposal_id(), 0u) << "no approval in the golden trial";
+  EXPECT_EQ(experiment_records, 1u);
+  EXPECT_EQ(replay.messages.size(), decoded);
+  // IDLE -> HEADING_HOLD -> SELF_OSCILLATION -> HEADING_HOLD (-> IDLE at the stop, when the
+  // stop's sample made it into the file).
+  EXPECT_GE(mode_changes, 3u);
+
+  // An experiment's start and its mode change are one mark.
+  hg::ReplayController c(hg::build_index(replay.messages));
+  std::size_t marks = 0;
+  while (c.next_mark()) ++marks;
+  EXPECT_EQ(marks, mode_changes);
+
+  hg::ViewModelConfig config;
+  config.replay = true;
+  hg::ViewModel vm(config);
+  for (const hg::ReplayMessage& m : replay.messages) hg::feed(vm, m);
+  const hg::Screen s = vm.screen(hg::to_seconds(replay.messages.back().log_time_ns));
+  EXPECT_EQ(s.active_source_proposal_id, gains->source_proposal_id());
+  ASSERT_TRUE(s.have_active_gains);
+  ASSERT_FALSE(s.gains.empty());
+  EXPECT_EQ(s.gains[0].name, "K_I");
+  EXPECT_DOUBLE_EQ(s.gains[0].active, gains->gains().k_i());
+  EXPECT_EQ(s.phase, "IDENTIFIED");
+  // The verdict of the last validation step, as recorded with the gains.
+  ASSERT_TRUE(gains->validation().state() == msg::VALIDATION_INSIDE ||
+              gains->validation().state() == msg::VALIDATION_OUTSIDE)
+      << "the golden trial's last validation did not finish";
+  const bool inside = gains->validation().state() == msg::VALIDATION_INSIDE;
+  EXPECT_NE(s.validation.find(inside ? "inside the band" : "OUTSIDE the band"), std::string::npos)
+      << s.validation;
+  EXPECT_EQ(s.offer_revert, !inside);
+}
+
 // The agent's latched limits, as recorded, reach the replayed screen.
 TEST_F(ReplayFiles, RecordedLimitsReachTheScreen) {
   {

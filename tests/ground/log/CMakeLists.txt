@@ -1,13 +1,17 @@
-# helmtune-log: info, export, report and replay of a synthetic recording.
+# helmtune-log: info, export, report and replay of a synthetic recording, and info of the
+# golden trial (tests/data/) against @mcap/core.
+find_package(nlohmann_json 3.11 REQUIRED)
 helmtune_add_tests(helmtune_log_tests SOURCES log_test.cpp
                    LIBS helmtune::log_core helmtune::recording helmtune::transport helmtune::common
-                        helmtune::test_support)
+                        helmtune::test_support nlohmann_json::nlohmann_json)
 add_dependencies(helmtune_log_tests helmtune-log)
-target_compile_definitions(helmtune_log_tests PRIVATE HELMTUNE_LOG="$<TARGET_FILE:helmtune-log>")
+target_compile_definitions(helmtune_log_tests PRIVATE HELMTUNE_LOG="$<TARGET_FILE:helmtune-log>"
+                           HELMTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           HELMTUNE_MCAP_TS_DIR="${PROJECT_SOURCE_DIR}/tests/idl/mcap/ts")
 
 # helmtune-log identify and export --experiment: the golden experiment CSV in data/, its
-# MCAP form, bad inputs, and an agent process whose recorded experiment is identified.
-find_package(nlohmann_json 3.11 REQUIRED)
+# MCAP form, bad inputs, an agent process whose recorded experiment is identified, and the
+# golden trial's.
 helmtune_add_tests(helmtune_log_identify_tests SOURCES identify_test.cpp
                    LIBS helmtune::log_core helmtune::recording helmtune::transport helmtune::common
                         helmtune::test_support nlohmann_json::nlohmann_json)

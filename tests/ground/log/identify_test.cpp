@@ -35,7 +35,9 @@ namespace fs = std::filesystem;
 namespace ts = helmtune::test_support;
 using namespace std::chrono_literals;
 
-const fs::path kGolden = fs::path(HELMTUNE_SOURCE_DIR) / "tests/ground/log/data/charlie_experiment.csv";
+const fs::path kGolden =
+    fs::path(HELMTUNE_SOURCE_DIR) / "tests/ground/log/data/charlie_experiment.csv";
+const fs::path kGoldenTrial = fs::path(HELMTUNE_SOURCE_DIR) / "tests/data/charlie_trial.mcap";
 const fs::path kShippedConfig = fs::path(HELMTUNE_SOURCE_DIR) / "config/charlie.json";
 
 // The simulation's truth (config/charlie.json, simulation.truth).
@@ -495,6 +497,61 @@ TEST_F(IdentifyTest, BadOptionsAndConfigAreNamed) {
   EXPECT_NE(r.err.find("missing key design.inertia_margin"), std::string::npos) << r.err;
 }
 
+// helmtune-log identify on experiment 1 of a recording of `vehicle` made by the agent on the
+// shipped plant: the desk's paper DF is the agent's own proposal, its refined fit the same,
+// and both where the shipped plant puts them against the truth.
+void expect_desk_identifies_as_the_agent(const fs::path& path, const std::string& vehicle) {
+  const ts::ProgramResult r = helmtune_log(
+      {"identify", path.string(), "--experiment", "1", "--config", kShippedConfig.string()});
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("experiment 1 of " + vehicle + " (PHASE_IDENTIFIED)"), std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("servo 35 deg at 40 deg/s"), std::string::npos) << r.out;
+
+  DeskOptions o;
+  o.experiment = 1;
+  const DeskIdentification d = identify_file(path, o);
+  EXPECT_TRUE(d.warnings.empty()) << d.warnings.front();
+  // The record: 8 Hz steps from the start to the end of the experiment, 2 Hz compass.
+  const RecordedExperiment& e = d.experiment;
+  ASSERT_GT(e.steps.size(), 200u);
+  EXPECT_NEAR((e.steps.back().t_s - e.steps.front().t_s) / static_cast<double>(e.steps.size() - 1),
+              0.125, 1e-6);
+  EXPECT_NEAR((e.compass.back().stamp_s - e.compass.front().stamp_s) /
+                  static_cast<double>(e.compass.size() - 1),
+              0.5, 1e-6);
+  EXPECT_DOUBLE_EQ(e.actuator.rudder_rate_rps, 40.0 * kDeg);
+  // The desk's paper DF is the agent's: the same measurement through the same equations.
+  std::optional<msg::GainsProposal> proposal;
+  mcap::Reader reader;
+  reader.open(path);
+  for (const mcap::Message& m : reader.read_messages()) {
+    if (reader.channels().at(m.channel_id).topic != "helmtune/proposal") continue;
+    msg::GainsProposal p;
+    ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), p));
+    proposal = p;
+  }
+  ASSERT_TRUE(proposal.has_value());
+  ASSERT_TRUE(d.report.paper.ok()) << d.report.paper.error();
+  EXPECT_EQ(d.report.paper->inertia, proposal->paper_df().inertia().value());
+  EXPECT_EQ(d.report.paper->quadratic_drag, proposal->paper_df().quadratic_drag().value());
+  EXPECT_EQ(d.report.paper->bias_torque, proposal->paper_df().bias_torque().value());
+  // And its refined fit: the same record through the same fit.
+  ASSERT_TRUE(d.report.refined.ok()) << d.report.refined.error();
+  EXPECT_NEAR(d.report.refined->inertia.value, proposal->refined().inertia().value(),
+              1e-9 * proposal->refined().inertia().value());
+  // One run on the shipped plant (the run's noise differs: commands land on any step): the
+  // refined I_r near the truth (0.9 % sd over 100 seeds, docs/identification.md), the paper's
+  // DF about 20 % high (1.3 % sd). k_rr alone scatters too much for one run (13 % sd).
+  ASSERT_TRUE(d.report.refined.ok()) << d.report.refined.error();
+  EXPECT_NEAR(d.report.refined->inertia.value / kTrueInertia, 1.0, 0.05);
+  EXPECT_GT(d.report.paper->inertia / kTrueInertia, 1.12);
+  EXPECT_LT(d.report.paper->inertia / kTrueInertia, 1.30);
+  const auto inertia = printed_row(r.out, "I_r [V rad s^2]");
+  ASSERT_TRUE(inertia.has_value()) << r.out;
+  EXPECT_NEAR(inertia->refined / d.report.refined->inertia.value, 1.0, 1e-5);
+}
+
 // The agent on the shipped plant (config/charlie.json as shipped: servo, compass, waves)
 // records a relay experiment; helmtune-log identify reads it from the recording, and its
 // paper DF is exactly the agent's own proposal.
@@ -557,55 +614,13 @@ TEST_F(IdentifyTest, AgentRecordsAnExperimentThatIdentifyReads) {
   std::vector<fs::path> files;
   for (const auto& f : fs::directory_iterator(file("logs"))) files.push_back(f.path());
   ASSERT_EQ(files.size(), 1u);
-  const ts::ProgramResult r = helmtune_log(
-      {"identify", files[0].string(), "--experiment", "1", "--config", kShippedConfig.string()});
-  ASSERT_EQ(r.status, 0) << r.out << r.err;
-  EXPECT_NE(r.out.find("experiment 1 of " + vehicle + " (PHASE_IDENTIFIED)"), std::string::npos)
-      << r.out;
-  EXPECT_NE(r.out.find("servo 35 deg at 40 deg/s"), std::string::npos) << r.out;
+  expect_desk_identifies_as_the_agent(files[0], vehicle);
+}
 
-  DeskOptions o;
-  o.experiment = 1;
-  const DeskIdentification d = identify_file(files[0], o);
-  EXPECT_TRUE(d.warnings.empty()) << d.warnings.front();
-  // The record: 8 Hz steps from the start to the end of the experiment, 2 Hz compass.
-  const RecordedExperiment& e = d.experiment;
-  ASSERT_GT(e.steps.size(), 200u);
-  EXPECT_NEAR((e.steps.back().t_s - e.steps.front().t_s) / static_cast<double>(e.steps.size() - 1),
-              0.125, 1e-6);
-  EXPECT_NEAR((e.compass.back().stamp_s - e.compass.front().stamp_s) /
-                  static_cast<double>(e.compass.size() - 1),
-              0.5, 1e-6);
-  EXPECT_DOUBLE_EQ(e.actuator.rudder_rate_rps, 40.0 * kDeg);
-  // The desk's paper DF is the agent's: the same measurement through the same equations.
-  std::optional<msg::GainsProposal> proposal;
-  mcap::Reader reader;
-  reader.open(files[0]);
-  for (const mcap::Message& m : reader.read_messages()) {
-    if (reader.channels().at(m.channel_id).topic != "helmtune/proposal") continue;
-    msg::GainsProposal p;
-    ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), p));
-    proposal = p;
-  }
-  ASSERT_TRUE(proposal.has_value());
-  ASSERT_TRUE(d.report.paper.ok()) << d.report.paper.error();
-  EXPECT_EQ(d.report.paper->inertia, proposal->paper_df().inertia().value());
-  EXPECT_EQ(d.report.paper->quadratic_drag, proposal->paper_df().quadratic_drag().value());
-  EXPECT_EQ(d.report.paper->bias_torque, proposal->paper_df().bias_torque().value());
-  // And its refined fit: the same record through the same fit.
-  ASSERT_TRUE(d.report.refined.ok()) << d.report.refined.error();
-  EXPECT_NEAR(d.report.refined->inertia.value, proposal->refined().inertia().value(),
-              1e-9 * proposal->refined().inertia().value());
-  // One run on the shipped plant (the run's noise differs: commands land on any step): the
-  // refined I_r near the truth (0.9 % sd over 100 seeds, docs/identification.md), the paper's
-  // DF about 20 % high (1.3 % sd). k_rr alone scatters too much for one run (13 % sd).
-  ASSERT_TRUE(d.report.refined.ok()) << d.report.refined.error();
-  EXPECT_NEAR(d.report.refined->inertia.value / kTrueInertia, 1.0, 0.05);
-  EXPECT_GT(d.report.paper->inertia / kTrueInertia, 1.12);
-  EXPECT_LT(d.report.paper->inertia / kTrueInertia, 1.30);
-  const auto inertia = printed_row(r.out, "I_r [V rad s^2]");
-  ASSERT_TRUE(inertia.has_value()) << r.out;
-  EXPECT_NEAR(inertia->refined / d.report.refined->inertia.value, 1.0, 1e-5);
+// The same on the committed golden trial (tests/data/charlie_trial.mcap, made by
+// tests/data/make_golden_trial.sh): no agent to run, the same recording every time.
+TEST_F(IdentifyTest, GoldenTrialIdentifiesAsTheAgentDid) {
+  expect_desk_identifies_as_the_agent(kGoldenTrial, "charlie");
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // helmtune-log on a synthetic recording: info figures, CSV export, the report's PSD, errors
 // on bad and truncated files, and replay onto a live DDS reader.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <signal.h>
 #include <unistd.h>
@@ -21,6 +22,7 @@
 
 #include "helmtune/recording/recorder.hpp"
 #include "helmtune/test_support/dds_domain.hpp"
+#include "helmtune/test_support/mcap_core.hpp"
 #include "helmtune/test_support/process.hpp"
 #include "helmtune/test_support/scratch_dir.hpp"
 #include "helmtune/test_support/shell.hpp"
@@ -270,6 +272,48 @@ TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
             std::string::npos)
       << out.str();
   EXPECT_NE(out.str().find("2025-12-06T05:46:40.000Z"), std::string::npos) << out.str();
+}
+
+// The committed golden trial (tests/data/charlie_trial.mcap: the agent on the shipped plant,
+// an experiment, its approval and a validation step per estimator): info counts every topic
+// as the official MCAP library (@mcap/core, indexed and stream readers) does, and the
+// experiment, its proposal and its approval are found.
+TEST(GoldenTrial, InfoCountsAsTheOfficialReaderAndFindsTheApprovedExperiment) {
+  const fs::path golden = fs::path(HELMTUNE_SOURCE_DIR) / "tests/data/charlie_trial.mcap";
+  const LogInfo info = read_info(golden);
+  EXPECT_TRUE(info.warnings.empty()) << info.warnings.front();
+  EXPECT_EQ(info.vehicle_id, "charlie");
+  ASSERT_EQ(info.experiments.size(), 1u);
+  EXPECT_EQ(info.experiments[0].phase, "PHASE_IDENTIFIED");
+  ASSERT_TRUE(info.experiments[0].proposal.has_value());
+  EXPECT_EQ(info.experiments[0].proposal->state, "PROPOSAL_APPROVED");
+  // 8 Hz telemetry over the trial, recorded at 10x real time: log time is the wall clock.
+  const TopicInfo* telemetry = nullptr;
+  for (const TopicInfo& t : info.topics) {
+    if (t.topic == "helmtune/telemetry") telemetry = &t;
+  }
+  ASSERT_NE(telemetry, nullptr);
+  EXPECT_GT(telemetry->count, 2000u);
+  EXPECT_NEAR(telemetry->rate_hz, 80.0, 0.5);
+
+  const fs::path ts_dir = HELMTUNE_MCAP_TS_DIR;
+  const std::string ready = ts::ensure_mcap_core(ts_dir);
+  if (!ready.empty()) GTEST_SKIP() << ready;
+  const ts::RunResult r = ts::run("node " + ts::quote((ts_dir / "read_mcap.mjs").string()) + " " +
+                                  ts::quote(golden.string()));
+  ASSERT_EQ(r.status, 0) << r.out;
+  const nlohmann::json result = nlohmann::json::parse(r.out);
+  std::uint64_t total = 0;
+  for (const TopicInfo& t : info.topics) {
+    for (const char* view : {"indexed", "stream"}) {
+      EXPECT_EQ(result.at(view).at("message_counts").value(t.topic, std::uint64_t{0}), t.count)
+          << view << " " << t.topic;
+    }
+    total += t.count;
+  }
+  EXPECT_EQ(total, info.messages);
+  EXPECT_EQ(result.at("indexed").at("message_total"), info.messages);
+  EXPECT_EQ(result.at("stream").at("message_total"), info.messages);
 }
 
 TEST_F(LogTest, InfoThroughTheExecutable) {
