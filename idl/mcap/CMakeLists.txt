@@ -6,8 +6,10 @@ pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 set(helmtune_mcap_sources
     src/compression.cpp
     src/crc32.cpp
+    src/parse.cpp
     src/reader.cpp
     src/records.cpp
+    src/salvage.cpp
     src/writer.cpp)
 add_library(helmtune_mcap STATIC ${helmtune_mcap_sources})
 add_library(helmtune::mcap ALIAS helmtune_mcap)

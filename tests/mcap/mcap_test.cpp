@@ -1,6 +1,6 @@
-// helmtune_mcap: round trip, file layout, crash recovery, corruption, seeking, zstd and lz4
-// chunks, and a cross-check with the official @mcap/core TypeScript library both ways
-// (tests/mcap/ts/read_mcap.mjs, write_mcap.mjs).
+// helmtune_mcap: round trip, file layout, crash recovery, the salvage scan, corruption,
+// seeking, zstd and lz4 chunks, and a cross-check with the official @mcap/core TypeScript library
+// both ways (tests/mcap/ts/read_mcap.mjs, write_mcap.mjs).
 #include <gtest/gtest.h>
 
 #include <array>
@@ -18,6 +18,7 @@
 
 #include "helmtune/mcap/crc32.hpp"
 #include "helmtune/mcap/mcap.hpp"
+#include "helmtune/mcap/salvage.hpp"
 #include "helmtune/test_support/mcap_core.hpp"
 #include "helmtune/test_support/scratch_dir.hpp"
 #include "helmtune/test_support/shell.hpp"
@@ -373,6 +374,147 @@ TEST(McapRecover, TruncatedInsideTheLastChunk) {
   // One byte short of complete, and exactly complete.
   check_cut(path, bytes, chunks, static_cast<std::size_t>(last.offset + last.length - 1));
   check_cut(path, bytes, chunks, static_cast<std::size_t>(last.offset + last.length));
+}
+
+// What mcap::salvage hands on, in order.
+struct Salvaged {
+  std::vector<mcap::Schema> schemas;
+  std::vector<mcap::Channel> channels;
+  std::vector<mcap::Metadata> metadata;
+  std::vector<std::string> chunks;  // compression per Chunk announced
+  std::vector<mcap::Message> messages;
+  mcap::SalvageReport report;
+};
+
+Salvaged salvage_file(const fs::path& path) {
+  Salvaged out;
+  mcap::SalvageSink sink;
+  sink.schema = [&](const mcap::Schema& s) { out.schemas.push_back(s); };
+  sink.channel = [&](const mcap::Channel& c) { out.channels.push_back(c); };
+  sink.metadata = [&](const mcap::Metadata& m) { out.metadata.push_back(m); };
+  sink.chunk = [&](const std::string& c) { out.chunks.push_back(c); };
+  sink.message = [&](const mcap::Message& m) { out.messages.push_back(m); };
+  out.report = mcap::salvage(path, sink);
+  return out;
+}
+
+// The uncompressed sample cut anywhere: the messages of the complete Chunks and, of the cut
+// Chunk, exactly those whose records end before the cut, in file order.
+TEST(McapSalvage, CutAnywhereGivesEveryCompleteRecord) {
+  TempDir dir;
+  const fs::path path = dir.file("sample.mcap");
+  write_sample(path);
+  const std::string bytes = read_file(path);
+  mcap::Reader full;
+  full.open(path);
+  const std::vector<mcap::ChunkInfo> chunks = full.chunks();
+  ASSERT_EQ(chunks.size(), 3u);
+  // Where each message's record ends: a Chunk's records start after its 40 bytes of fields.
+  std::vector<std::uint64_t> record_end(kMessages);
+  const std::array<std::size_t, 3> first{0, 40, 75};
+  for (std::size_t c = 0; c < 3; ++c) {
+    std::uint64_t at = chunks[c].offset + 9 + 40;
+    for (std::size_t i = first[c]; i < (c < 2 ? first[c + 1] : kMessages); ++i) {
+      at += 9 + 22 + payload(i).size();
+      record_end[i] = at;
+    }
+    ASSERT_EQ(at, chunks[c].offset + chunks[c].length) << c;
+  }
+  const Salvaged whole = salvage_file(path);
+  EXPECT_TRUE(whole.report.closed);
+  EXPECT_TRUE(whole.report.data_end);
+  EXPECT_EQ(whole.report.chunks, 3u);
+  EXPECT_EQ(whole.report.chunk_messages, kMessages);
+  EXPECT_EQ(whole.metadata.size(), 2u);
+
+  const fs::path cut_path = dir.file("cut.mcap");
+  std::size_t partial = 0;
+  for (std::size_t cut = 8; cut < bytes.size(); cut += 31) {
+    SCOPED_TRACE("cut at " + std::to_string(cut));
+    write_file(cut_path, std::string_view(bytes).substr(0, cut));
+    const Salvaged s = salvage_file(cut_path);
+    std::size_t expected = 0;
+    while (expected < kMessages && record_end[expected] <= cut) ++expected;
+    ASSERT_EQ(s.messages.size(), expected);
+    for (std::size_t i = 0; i < expected; ++i) expect_sample_message(s.messages[i], i);
+    EXPECT_EQ(s.report.messages(), expected);
+    EXPECT_FALSE(s.report.closed);
+    std::size_t complete = 0;
+    for (std::size_t c = 0; c < 3; ++c) {
+      if (chunks[c].offset + chunks[c].length <= cut) ++complete;
+    }
+    EXPECT_EQ(s.report.chunks, complete);
+    if (s.report.cut) {
+      EXPECT_EQ(s.report.cut->offset, chunks[complete].offset);
+      EXPECT_EQ(s.report.cut->present_bytes, cut - chunks[complete].offset);
+      EXPECT_EQ(s.report.end_offset, chunks[complete].offset);
+      if (s.report.cut->salvaged_messages > 0) ++partial;
+    }
+    if (cut >= chunks[0].offset) {
+      EXPECT_EQ(s.schemas.size(), 2u);
+      EXPECT_EQ(s.channels.size(), 3u);
+    }
+  }
+  EXPECT_GT(partial, 20u);
+}
+
+// A cut compressed Chunk gives nothing, and says what it was.
+TEST(McapSalvage, CutCompressedChunkIsNamed) {
+  TempDir dir;
+  for (const mcap::Compression compression : {mcap::Compression::kZstd, mcap::Compression::kLz4}) {
+    const fs::path path = dir.file("sample.mcap");
+    write_sample(path, false, compression);
+    mcap::Reader full;
+    full.open(path);
+    const mcap::ChunkInfo middle = full.chunks().at(1);
+    const fs::path cut = dir.file("cut.mcap");
+    write_file(cut, std::string_view(read_file(path)).substr(0, middle.offset + middle.length / 2));
+    const Salvaged s = salvage_file(cut);
+    ASSERT_EQ(s.messages.size(), 40u);
+    ASSERT_TRUE(s.report.cut.has_value());
+    EXPECT_TRUE(s.report.cut->fields_complete);
+    EXPECT_EQ(s.report.cut->compression, std::string(mcap::to_string(compression)));
+    EXPECT_EQ(s.report.cut->message_start_time, middle.message_start_time);
+    EXPECT_EQ(s.report.cut->message_end_time, middle.message_end_time);
+    EXPECT_EQ(s.report.cut->uncompressed_size, middle.uncompressed_size);
+    EXPECT_EQ(s.report.cut->salvaged_messages, 0u);
+    EXPECT_EQ(s.chunks, std::vector<std::string>{std::string(mcap::to_string(compression))});
+  }
+}
+
+// Damage anywhere: a clean error or a report, never more messages than the Reader's scan
+// finds unless a cut Chunk's records were salvaged.
+TEST(McapSalvage, GarbageNeverCrashes) {
+  TempDir dir;
+  for (const mcap::Compression compression : {mcap::Compression::kNone, mcap::Compression::kZstd}) {
+    const fs::path path = dir.file("sample.mcap");
+    write_sample(path, false, compression);
+    const std::string clean = read_file(path);
+    const fs::path bad = dir.file("bad.mcap");
+    std::uint32_t seed = 777;
+    for (int round = 0; round < 300; ++round) {
+      std::string bytes = clean;
+      for (int k = 0; k < 3; ++k) {
+        seed = seed * 1664525u + 1013904223u;
+        const std::size_t at = 8 + seed % (bytes.size() - 8);
+        seed = seed * 1664525u + 1013904223u;
+        bytes[at] = static_cast<char>(seed >> 24);
+      }
+      seed = seed * 1664525u + 1013904223u;
+      if (round % 3 == 0) bytes.resize(8 + seed % (bytes.size() - 8));
+      write_file(bad, bytes);
+      try {
+        const Salvaged s = salvage_file(bad);
+        mcap::Reader reader;
+        reader.open(bad, mcap::ReadMode::kRecover);
+        const std::uint64_t salvaged = s.report.cut ? s.report.cut->salvaged_messages : 0;
+        EXPECT_EQ(s.report.messages(), s.messages.size());
+        EXPECT_EQ(s.messages.size() - salvaged, reader.statistics().message_count) << round;
+      } catch (const mcap::Error&) {
+        // A header broken beyond use is a clean error.
+      }
+    }
+  }
 }
 
 TEST(McapCorrupt, FlippedByteInAChunkIsACrcMismatchAndTheOtherChunksRead) {
