@@ -1,10 +1,21 @@
 #include "fields.hpp"
 
 #include <array>
+#include <numbers>
 
 namespace helmtune::log {
 
 void Row::add(std::string name, double v) {
+  if (degrees_) {
+    const auto ends_with = [&name](std::string_view suffix) {
+      return name.size() > suffix.size() &&
+             name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+    };
+    if (ends_with("_rad") || ends_with("_rps")) {
+      name.replace(name.size() - 3, 3, ends_with("_rad") ? "deg" : "dps");
+      v = v * 180.0 / std::numbers::pi;
+    }
+  }
   std::array<char, 32> buf{};
   const auto res = std::to_chars(buf.data(), buf.data() + buf.size(), v);
   put(std::move(name), std::string(buf.data(), res.ptr));
@@ -428,10 +439,18 @@ std::string_view topic_of(transport::MessageType type) {
   return with_type(type, []<typename T>() { return transport::MessageTraits<T>::kTopic; });
 }
 
-std::vector<std::string> csv_header(transport::MessageType type) {
-  return with_type(type, []<typename T>() {
-    Row row;
-    row.add("log_time_ns", std::uint64_t{0});
+void export_columns(Row& row, std::uint64_t log_time_ns, double t_s, const std::string& source,
+                    const std::string& file) {
+  row.add("log_time_ns", log_time_ns);
+  row.add("t_s", t_s);
+  row.add("recorded_by", source);
+  row.add("file", file);
+}
+
+std::vector<std::string> csv_header(transport::MessageType type, bool degrees) {
+  return with_type(type, [degrees]<typename T>() {
+    Row row(degrees);
+    export_columns(row, 0, 0.0, "", "");
     fields(T{}, row);
     return row.names();
   });

@@ -18,6 +18,9 @@ namespace helmtune::log {
 // Collects the (name, text) pairs of one message in IDL field order.
 class Row {
  public:
+  // With `degrees`, add(name, double) turns a *_rad field into *_deg (v * 180 / pi) and a
+  // *_rps field into *_dps.
+  explicit Row(bool degrees = false) : degrees_(degrees) {}
   void add(std::string name, double v);
   void add(std::string name, std::int64_t v) { put(std::move(name), std::to_string(v)); }
   void add(std::string name, std::uint64_t v) { put(std::move(name), std::to_string(v)); }
@@ -36,6 +39,7 @@ class Row {
     names_.push_back(std::move(name));
     values_.push_back(std::move(value));
   }
+  bool degrees_;
   std::vector<std::string> names_;
   std::vector<std::string> values_;
 };
@@ -95,6 +99,10 @@ inline constexpr transport::MessageType kAllTypes[] = {
 };
 
 std::string_view topic_of(transport::MessageType type);
+
+// The columns export writes before the message's fields (csv_header()).
+void export_columns(Row& row, std::uint64_t log_time_ns, double t_s, const std::string& source,
+                    const std::string& file);
 
 // "warning: helmtune/telemetry message 12 at log time ... ns: cannot decode as ..., skipped"
 std::string undecodable(const mcap::Channel& channel, const mcap::Message& message);

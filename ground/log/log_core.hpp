@@ -8,6 +8,7 @@
 #include <iosfwd>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -33,16 +34,38 @@ std::string enum_name(msg::CommandResult v);
 std::string enum_name(msg::EventSeverity v);
 std::string enum_name(msg::ModelMethod v);
 
-// CSV columns of a type: log_time_ns, then every IDL field (nested as gains.k_i).
-std::vector<std::string> csv_header(transport::MessageType type);
+// Bad command-line input (an unknown topic, a bad time, --start after --end): what() says
+// what is wrong.
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Export CSV columns of a type: log_time_ns, t_s (seconds since the first message of the
+// first file), recorded_by (source_label()), file, then every IDL field (nested as gains.k_i). With
+// `degrees` every *_rad field is *_deg and every *_rps field *_dps.
+std::vector<std::string> csv_header(transport::MessageType type, bool degrees = false);
 
 struct TopicInfo {
   std::uint16_t channel_id = 0;
   std::string topic;
   std::string schema;
+  std::string schema_encoding;   // e.g. omgidl
+  std::string message_encoding;  // e.g. cdr
   bool known = false;
   std::uint64_t count = 0;
+  std::uint64_t first_ns = 0;  // log time of its first and last message
+  std::uint64_t last_ns = 0;
   double rate_hz = 0.0;  // (count - 1) / (last - first log time); 0 below two messages
+};
+
+// Chunks of one compression ("none", "zstd", "lz4"): how many and their bytes as stored and
+// uncompressed.
+struct CompressionInfo {
+  std::string name;
+  std::uint64_t chunks = 0;
+  std::uint64_t stored_bytes = 0;
+  std::uint64_t uncompressed_bytes = 0;
 };
 
 struct ProposalInfo {
@@ -66,21 +89,70 @@ struct ExperimentInfo {
 
 struct LogInfo {
   std::filesystem::path path;
+  std::string library;  // of the Header record
+  std::string profile;
   std::string vehicle_id;
   std::string agent_version;
+  std::string source;          // source_label()
   std::uint64_t start_ns = 0;  // log time of the first and last message
   std::uint64_t end_ns = 0;
   double duration_s = 0.0;
   std::uint64_t file_bytes = 0;
   std::uint64_t messages = 0;
-  std::vector<TopicInfo> topics;            // by channel id
-  std::vector<ExperimentInfo> experiments;  // by experiment id
-  std::vector<std::string> warnings;        // reader and decoding problems
+  bool indexed = false;  // read through its Summary section (false: the Data section scanned)
+  std::uint64_t chunks = 0;
+  std::vector<CompressionInfo> compression;  // by name
+  std::uint32_t attachments = 0;             // as the Statistics record says
+  std::vector<mcap::Metadata> metadata;      // in file order
+  std::vector<TopicInfo> topics;             // by channel id
+  std::vector<ExperimentInfo> experiments;   // by experiment id
+  std::vector<std::string> warnings;         // reader and decoding problems
 };
 
 // Reads the whole file. Throws mcap::Error (naming the path) if it is not a readable MCAP file.
 LogInfo read_info(const std::filesystem::path& path);
-void print_info(const LogInfo& info, std::ostream& out);
+struct PrintOptions {
+  bool full_metadata = false;  // metadata values whole, not cut at the first line or 60 bytes
+};
+void print_info(const LogInfo& info, std::ostream& out, const PrintOptions& options = {});
+
+// Several files together: summed counts, the time span of all, per topic over all files.
+struct TotalInfo {
+  std::size_t files = 0;
+  std::uint64_t file_bytes = 0;
+  std::uint64_t messages = 0;
+  std::uint64_t chunks = 0;
+  std::uint64_t start_ns = 0;
+  std::uint64_t end_ns = 0;
+  double duration_s = 0.0;
+  std::vector<CompressionInfo> compression;
+  std::vector<TopicInfo> topics;     // by topic; channel_id unused
+  std::vector<std::string> sources;  // distinct, in file order
+  // Messages recorded by more than one source (e.g. boat and station), as export --dedupe
+  // finds them; set by count_duplicates().
+  std::optional<std::uint64_t> duplicates;
+  double dedupe_window_s = 0.0;
+};
+TotalInfo total_info(const std::vector<LogInfo>& infos);
+void print_total(const TotalInfo& total, std::ostream& out);
+
+// Who recorded a file, from its "helmtune" metadata: "agent <vehicle>" (a vehicle's black
+// box, rotations included), "ground <sender>" (a station), else the file name without the
+// rotation's time stamp, else the file name.
+std::string source_label(const std::filesystem::path& path, const std::vector<mcap::Metadata>& md);
+
+// --start / --end: seconds since the first message of the first file ("90", "12.5"), or a
+// UTC time "2025-12-06T05:46:40Z" (fractions of a second allowed, Z optional, T or space).
+struct TimePoint {
+  bool absolute = false;
+  double seconds = 0.0;       // relative
+  std::uint64_t unix_ns = 0;  // absolute
+  std::string text;           // as given
+};
+// Throws UsageError naming `option` and the text.
+TimePoint parse_time_point(const std::string& text, const std::string& option);
+// The log time of `t` for a set of files whose first message is at `first_ns`.
+std::uint64_t resolve_time(const TimePoint& t, std::uint64_t first_ns);
 
 // "2025-12-06T05:46:40.000Z"
 std::string utc_time(std::uint64_t unix_ns);
@@ -88,15 +160,38 @@ std::string utc_time(std::uint64_t unix_ns);
 // RFC 4180 field: always quoted, quotes doubled.
 std::string csv_quote(const std::string& field);
 
+struct ExportOptions {
+  std::vector<std::string> topics;  // as in the files' channels; empty: every helmtune topic
+  std::optional<TimePoint> start;   // inclusive
+  std::optional<TimePoint> end;     // inclusive
+  bool degrees = false;             // *_rad as *_deg, *_rps as *_dps
+  // Drop a message whose topic and bytes equal those of a message already exported from
+  // another source (source_label()) within dedupe_window_s of log time.
+  bool dedupe = false;
+  double dedupe_window_s = 5.0;
+};
+
 struct ExportResult {
   std::vector<std::filesystem::path> files;
   std::uint64_t rows = 0;
+  std::map<std::string, std::uint64_t> rows_by_topic;
+  std::uint64_t duplicates = 0;  // dropped by dedupe
+  std::uint64_t first_ns = 0;    // the first message of the files (t_s = 0)
+  std::uint64_t start_ns = 0;    // the range exported
+  std::uint64_t end_ns = 0;
   std::vector<std::string> warnings;
 };
 
-// One CSV per known topic in `dir` (created if missing). Throws mcap::Error for a bad file and
-// std::runtime_error when a CSV cannot be written.
+// One CSV per topic in `dir` (created if missing), the messages of every file merged in log
+// time order (ties: the files' order). Throws mcap::Error for a bad file, UsageError for a bad
+// option (nothing written) and std::runtime_error when a CSV cannot be written.
+ExportResult export_csv(const std::vector<std::filesystem::path>& paths,
+                        const std::filesystem::path& dir, const ExportOptions& options = {});
 ExportResult export_csv(const std::filesystem::path& path, const std::filesystem::path& dir);
+
+// The cross-source duplicates of several files (what export --dedupe drops over the whole
+// time range).
+std::uint64_t count_duplicates(const std::vector<std::filesystem::path>& paths, double window_s);
 
 struct PsdCurve {
   std::string estimator;         // "EB" or "KF"

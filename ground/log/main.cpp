@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 
@@ -19,11 +20,35 @@ std::atomic<bool> g_stop{false};
 
 void on_signal(int) { g_stop = true; }
 
+// Every error, a bad option as much as a bad file: the reason on stderr and this status.
+constexpr int kExitError = 1;
+
 // The reader's messages already start with the path; it is said once.
 int fail(const std::string& file, std::string reason) {
   if (reason.rfind(file + ": ", 0) == 0) reason.erase(0, file.size() + 2);
   std::cerr << "helmtune-log: " << file << ": " << reason << "\n";
-  return 1;
+  return kExitError;
+}
+
+int usage(const std::string& command, const std::string& reason) {
+  std::cerr << "helmtune-log " << command << ": " << reason << "\n";
+  return kExitError;
+}
+
+// "a.mcap, b.mcap"
+std::string joined(const std::vector<std::string>& files) {
+  std::string out;
+  for (const std::string& f : files) out += (out.empty() ? "" : ", ") + f;
+  return out;
+}
+
+// An error about one of several files: the reason names the file when it can.
+int fail_any(const std::vector<std::string>& files, const std::string& reason) {
+  for (const std::string& f : files) {
+    if (reason.rfind(f + ": ", 0) == 0 || files.size() == 1) return fail(f, reason);
+  }
+  std::cerr << "helmtune-log: " << reason << "\n";
+  return kExitError;
 }
 
 void print_warnings(const std::vector<std::string>& warnings) {
@@ -38,21 +63,87 @@ int main(int argc, char** argv) {
       "trials (MCAP)"};
   app.set_version_flag("--version", helmtune::version_text("helmtune-log"));
   app.require_subcommand(1);
+  app.footer(
+      "helmtune-log SUBCOMMAND --help for each. Exit status 0, or 1 with the reason on "
+      "stderr for any error: a file that cannot be read, a bad option.");
 
   std::vector<std::string> info_files;
-  CLI::App* info = app.add_subcommand("info", "vehicle, times, topics, experiments of each file");
+  helmtune::log::PrintOptions info_print;
+  double info_window = 5.0;
+  CLI::App* info =
+      app.add_subcommand("info",
+                         "library, profile, chunks and compression, times, channels, metadata and "
+                         "experiments of each file, and the total of several");
   info->add_option("FILE", info_files, "MCAP recording(s)")->required();
+  info->add_flag("--full-metadata", info_print.full_metadata,
+                 "print metadata values whole (the agent's config), not cut at 60 bytes");
+  info->add_option("--dedupe-window", info_window,
+                   "seconds within which equal messages of two sources count as duplicates")
+      ->check(CLI::Range(0.0, 3600.0));
+  info->footer(
+      "Per file as `mcap info` shows it: the Header's library and profile, start, end and "
+      "duration of the messages' log times, the chunks by compression (stored and "
+      "uncompressed bytes), per channel its topic, count, frequency, schema name, schema "
+      "encoding and message encoding, the metadata records (the \"helmtune\" header: vehicle, "
+      "versions, config) and the experiments. A file that was not closed is read up to its "
+      "last complete chunk and said to be not indexed. With several files "
+      "(a rotation, or the boat's and the station's recordings of a trial) a total follows: "
+      "summed counts, the time span of all, and the messages recorded by more than one source "
+      "(equal topic and bytes within --dedupe-window s), which export --dedupe leaves out.\n"
+      "Exit status 1 if a file cannot be read (the others are still shown).");
 
-  std::string export_file, export_dir;
+  std::vector<std::string> export_files;
+  std::string export_dir;
   std::optional<std::uint32_t> export_experiment;
+  std::vector<std::string> export_topics;
+  std::string export_start, export_end;
+  helmtune::log::ExportOptions export_options;
   CLI::App* exp = app.add_subcommand(
-      "export", "one CSV per topic, or with --experiment N that experiment's record as one CSV");
-  exp->add_option("FILE", export_file, "MCAP recording")->required();
+      "export",
+      "one CSV per topic, the files merged in log time; or with --experiment N that "
+      "experiment's record as one CSV");
+  exp->add_option("FILE", export_files, "MCAP recording(s)")->required();
   exp->add_option("--csv", export_dir,
                   "output directory (created if missing); with --experiment, the CSV file")
       ->required();
-  exp->add_option("--experiment", export_experiment, "experiment id (see info)")
-      ->check(CLI::Range(1u, 0xffffffffu));
+  CLI::Option* exp_experiment =
+      exp->add_option("--experiment", export_experiment, "experiment id (see info)")
+          ->check(CLI::Range(1u, 0xffffffffu));
+  CLI::Option* exp_topics =
+      exp->add_option("--topics", export_topics,
+                      "only these topics, comma-separated, as the channels name them "
+                      "(helmtune/telemetry,helmtune/event)")
+          ->delimiter(',');
+  CLI::Option* exp_start = exp->add_option(
+      "--start", export_start,
+      "from this log time: seconds since the first message of the first file, or UTC "
+      "(2025-12-06T05:46:40Z)");
+  CLI::Option* exp_end =
+      exp->add_option("--end", export_end, "up to this log time (inclusive), as --start");
+  CLI::Option* exp_degrees = exp->add_flag(
+      "--degrees", export_options.degrees,
+      "every *_rad column in degrees as *_deg, every *_rps (rad/s) column as *_dps (deg/s)");
+  CLI::Option* exp_dedupe = exp->add_flag(
+      "--dedupe", export_options.dedupe,
+      "leave out a message whose topic and bytes equal one already exported from another "
+      "source within --dedupe-window s");
+  CLI::Option* exp_window =
+      exp->add_option("--dedupe-window", export_options.dedupe_window_s,
+                      "seconds of log time between two sources' copies (default 5)")
+          ->check(CLI::Range(0.0, 3600.0));
+  exp_window->needs(exp_dedupe);
+  for (CLI::Option* o : {exp_topics, exp_start, exp_end, exp_degrees, exp_dedupe, exp_window}) {
+    exp_experiment->excludes(o);
+  }
+  exp->footer(
+      "Each CSV (telemetry.csv, event.csv, ...) has the columns log_time_ns, t_s (seconds "
+      "since the first message of the first file), recorded_by (agent:<vehicle>, "
+      "ground:<station>, else the file name), file (as given), then every IDL field (nested "
+      "as gains.k_i); rows in log-time order over all files (ties: the files' order). "
+      "Messages recorded by both the boat and the station appear twice, once per source, "
+      "unless --dedupe. --start and --end are inclusive.\n"
+      "Exit status 1 for an unreadable file, an unknown topic (the topics present are listed), "
+      "a bad time or --start after --end; nothing is written then.");
 
   std::string identify_file, identify_method = "all", identify_config;
   helmtune::log::DeskOptions identify_options;
@@ -98,21 +189,48 @@ int main(int argc, char** argv) {
   helmtune::transport::NetworkCli replay_network;
   helmtune::transport::add_network_options(*rpl, replay_network);
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : kExitError;  // --help, --version: 0
+  }
 
   if (info->parsed()) {
     int rc = 0;
+    std::vector<helmtune::log::LogInfo> infos;
+    std::vector<std::filesystem::path> read;
     for (std::size_t i = 0; i < info_files.size(); ++i) {
       try {
         if (i > 0) std::cout << "\n";
-        helmtune::log::print_info(helmtune::log::read_info(info_files[i]), std::cout);
+        infos.push_back(helmtune::log::read_info(info_files[i]));
+        read.push_back(info_files[i]);
+        helmtune::log::print_info(infos.back(), std::cout, info_print);
       } catch (const std::exception& e) {
         rc = fail(info_files[i], e.what());
       }
     }
+    if (info_files.size() > 1 && !infos.empty()) {
+      helmtune::log::TotalInfo total = helmtune::log::total_info(infos);
+      try {
+        if (total.sources.size() > 1) {
+          total.duplicates = helmtune::log::count_duplicates(read, info_window);
+          total.dedupe_window_s = info_window;
+        }
+      } catch (const std::exception& e) {
+        rc = fail_any(info_files, e.what());
+      }
+      std::cout << "\n";
+      helmtune::log::print_total(total, std::cout);
+    }
     return rc;
   }
   if (exp->parsed() && export_experiment) {
+    if (export_files.size() != 1) {
+      return usage("export", "--experiment takes one file, not " +
+                                 std::to_string(export_files.size()) + " (" + joined(export_files) +
+                                 ")");
+    }
+    const std::string& export_file = export_files[0];
     try {
       const helmtune::log::LoadedExperiment e =
           helmtune::log::load_experiment(export_file, export_experiment);
@@ -143,13 +261,33 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (exp->parsed()) {
+    std::vector<std::filesystem::path> paths(export_files.begin(), export_files.end());
     try {
-      const auto result = helmtune::log::export_csv(export_file, export_dir);
-      for (const auto& f : result.files) std::cout << "wrote " << f.string() << "\n";
-      std::cout << result.rows << " rows\n";
+      export_options.topics = export_topics;
+      if (!export_start.empty()) {
+        export_options.start = helmtune::log::parse_time_point(export_start, "--start");
+      }
+      if (!export_end.empty()) {
+        export_options.end = helmtune::log::parse_time_point(export_end, "--end");
+      }
+      const auto result = helmtune::log::export_csv(paths, export_dir, export_options);
+      for (const auto& f : result.files) {
+        std::string topic = f.stem().string();
+        std::uint64_t rows = 0;
+        for (const auto& [name, n] : result.rows_by_topic) {
+          if (name.substr(name.find('/') + 1) == topic) rows = n;
+        }
+        std::cout << "wrote " << f.string() << " (" << rows << " rows)\n";
+      }
+      std::cout << result.rows << " rows";
+      if (paths.size() > 1) std::cout << " from " << paths.size() << " files";
+      if (export_options.dedupe) std::cout << ", " << result.duplicates << " duplicates left out";
+      std::cout << "\n";
       print_warnings(result.warnings);
+    } catch (const helmtune::log::UsageError& e) {
+      return usage("export", e.what());
     } catch (const std::exception& e) {
-      return fail(export_file, e.what());
+      return fail_any(export_files, e.what());
     }
     return 0;
   }

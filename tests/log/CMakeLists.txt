@@ -1,5 +1,7 @@
-# helmtune-log: info, export, report and replay of a synthetic recording.
-helmtune_add_tests(helmtune_log_tests SOURCES log_test.cpp
+# helmtune-log: info, export, report and replay of a synthetic recording (log_test.cpp); several
+# files merged and export filters (desk_test.cpp).
+find_package(nlohmann_json 3.11 REQUIRED)
+helmtune_add_tests(helmtune_log_tests SOURCES log_test.cpp desk_test.cpp
                    LIBS helmtune::log_core helmtune::recording helmtune::transport helmtune::common
                         helmtune::test_support)
 add_dependencies(helmtune_log_tests helmtune-log)
@@ -7,7 +9,6 @@ target_compile_definitions(helmtune_log_tests PRIVATE HELMTUNE_LOG="$<TARGET_FIL
 
 # helmtune-log identify and export --experiment: the golden experiment CSV in data/, its
 # MCAP form, bad inputs, and an agent process whose recorded experiment is identified.
-find_package(nlohmann_json 3.11 REQUIRED)
 helmtune_add_tests(helmtune_log_identify_tests SOURCES identify_test.cpp
                    LIBS helmtune::log_core helmtune::recording helmtune::transport helmtune::common
                         helmtune::test_support nlohmann_json::nlohmann_json)

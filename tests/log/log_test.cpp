@@ -316,6 +316,9 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   const std::vector<std::string> lines = read_lines(out / "telemetry.csv");
   ASSERT_EQ(lines.size(), kTelemetryCount + 1);
   const std::vector<std::string> expected = {"log_time_ns",
+                                             "t_s",
+                                             "recorded_by",
+                                             "file",
                                              "vehicle_id",
                                              "stamp_ns",
                                              "loop_time_s",
@@ -337,20 +340,23 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   const std::vector<std::string> row = split_csv_line(lines[11]);
   ASSERT_EQ(row.size(), expected.size());
   EXPECT_EQ(std::stoull(row[0]), kT0 + 10 * kStepNs);
-  EXPECT_EQ(row[1], vehicle());
-  EXPECT_EQ(std::stod(row[5]), heading_at(10));
-  EXPECT_DOUBLE_EQ(std::stod(row[3]), 1.25);
-  EXPECT_EQ(row[4], "MODE_HEADING_HOLD");
-  EXPECT_EQ(row[15], "ESTIMATOR_EULER_BACKWARD");
-  EXPECT_EQ(std::stoul(row[17]), 10u);
-  EXPECT_EQ(split_csv_line(read_lines(out / "telemetry.csv")[761])[11], "RELAY_LOW");
+  EXPECT_EQ(std::stod(row[1]), 1.25);  // t_s
+  EXPECT_EQ(row[2], "agent:" + vehicle());
+  EXPECT_EQ(row[3], file_->string());
+  EXPECT_EQ(row[4], vehicle());
+  EXPECT_EQ(std::stod(row[8]), heading_at(10));
+  EXPECT_DOUBLE_EQ(std::stod(row[6]), 1.25);
+  EXPECT_EQ(row[7], "MODE_HEADING_HOLD");
+  EXPECT_EQ(row[18], "ESTIMATOR_EULER_BACKWARD");
+  EXPECT_EQ(std::stoul(row[20]), 10u);
+  EXPECT_EQ(split_csv_line(read_lines(out / "telemetry.csv")[761])[14], "RELAY_LOW");
 
   const std::vector<std::string> proposal = read_lines(out / "proposal.csv");
   ASSERT_EQ(proposal.size(), 3u);
   const std::vector<std::string> header = split_csv_line(proposal[0]);
-  EXPECT_EQ(header[9], "gains.k_i");
-  EXPECT_EQ(header[14], "gains.bias_torque");
-  EXPECT_DOUBLE_EQ(std::stod(split_csv_line(proposal[1])[9]), 0.125);
+  EXPECT_EQ(header[12], "gains.k_i");
+  EXPECT_EQ(header[17], "gains.bias_torque");
+  EXPECT_DOUBLE_EQ(std::stod(split_csv_line(proposal[1])[12]), 0.125);
   const auto state = std::find(header.begin(), header.end(), "state");
   ASSERT_NE(state, header.end());
   EXPECT_EQ(split_csv_line(proposal[2])[static_cast<std::size_t>(state - header.begin())],
@@ -360,40 +366,48 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   const std::vector<std::string> command = read_lines(out / "command.csv");
   ASSERT_EQ(command.size(), 4u);
   EXPECT_NE(command[1].find(",\"desk, \"\"A\"\"\","), std::string::npos) << command[1];
-  EXPECT_EQ(split_csv_line(command[1])[2], "desk, \"A\"");
-  EXPECT_EQ(split_csv_line(command[0])[3], "session");
-  EXPECT_EQ(split_csv_line(command[3])[5], "CMD_APPROVE_PROPOSAL");
+  EXPECT_EQ(split_csv_line(command[1])[5], "desk, \"A\"");
+  EXPECT_EQ(split_csv_line(command[0])[6], "session");
+  EXPECT_EQ(split_csv_line(command[3])[8], "CMD_APPROVE_PROPOSAL");
 
   const std::vector<std::string> event = read_lines(out / "event.csv");
   ASSERT_EQ(event.size(), 2u);
-  EXPECT_EQ(event[0].rfind("log_time_ns,vehicle_id,stamp_ns,loop_time_s,severity,source,text", 0),
-            0u)
+  EXPECT_EQ(
+      event[0].rfind(
+          "log_time_ns,t_s,recorded_by,file,vehicle_id,stamp_ns,loop_time_s,severity,source,text",
+          0),
+      0u)
       << event[0];
-  EXPECT_EQ(split_csv_line(event[1])[4], "EVENT_WARNING");
-  EXPECT_EQ(split_csv_line(event[1])[6], "3 commands dropped");
+  EXPECT_EQ(split_csv_line(event[1])[7], "EVENT_WARNING");
+  EXPECT_EQ(split_csv_line(event[1])[9], "3 commands dropped");
 
   const std::vector<std::string> limits = read_lines(out / "limits.csv");
   ASSERT_EQ(limits.size(), 2u);
   const std::vector<std::string> limits_expected = {
-      "log_time_ns",           "vehicle_id",         "stamp_ns",
-      "rudder_max_rad",        "safety_band_rad",    "relay_default_rad",
-      "relay_min_rad",         "relay_max_rad",      "hysteresis_default_rad",
-      "hysteresis_min_rad",    "hysteresis_max_rad", "half_periods_default",
-      "half_periods_min",      "half_periods_max",   "time_limit_default_s",
-      "time_limit_min_s",      "time_limit_max_s",   "validation_step_rad",
-      "ground_link_timeout_s", "manual_link_loss",   "heading_hold_link_loss",
-      "control_rate_hz",       "compass_stale_s",    "command_max_age_s",
-      "telemetry_rate_hz"};
+      "log_time_ns",          "t_s",
+      "recorded_by",          "file",
+      "vehicle_id",           "stamp_ns",
+      "rudder_max_rad",       "safety_band_rad",
+      "relay_default_rad",    "relay_min_rad",
+      "relay_max_rad",        "hysteresis_default_rad",
+      "hysteresis_min_rad",   "hysteresis_max_rad",
+      "half_periods_default", "half_periods_min",
+      "half_periods_max",     "time_limit_default_s",
+      "time_limit_min_s",     "time_limit_max_s",
+      "validation_step_rad",  "ground_link_timeout_s",
+      "manual_link_loss",     "heading_hold_link_loss",
+      "control_rate_hz",      "compass_stale_s",
+      "command_max_age_s",    "telemetry_rate_hz"};
   EXPECT_EQ(split_csv_line(limits[0]), limits_expected);
   const std::vector<std::string> l = split_csv_line(limits[1]);
   ASSERT_EQ(l.size(), limits_expected.size());
   EXPECT_EQ(std::stoull(l[0]), kT0 + 2'000'000);
-  EXPECT_EQ(l[1], vehicle());
-  EXPECT_DOUBLE_EQ(std::stod(l[3]), 35.0 * kDeg);
-  EXPECT_DOUBLE_EQ(std::stod(l[9]), 1.5 * kDeg);
-  EXPECT_EQ(l[13], "50");
-  EXPECT_DOUBLE_EQ(std::stod(l[15]), 30.0);
-  EXPECT_EQ(l[19], "heading_hold");
+  EXPECT_EQ(l[4], vehicle());
+  EXPECT_DOUBLE_EQ(std::stod(l[6]), 35.0 * kDeg);
+  EXPECT_DOUBLE_EQ(std::stod(l[12]), 1.5 * kDeg);
+  EXPECT_EQ(l[16], "50");
+  EXPECT_DOUBLE_EQ(std::stod(l[18]), 30.0);
+  EXPECT_EQ(l[22], "heading_hold");
 }
 
 TEST_F(LogTest, ReportPlotsAndTheKfRudderPsdIsBelowEb) {

@@ -1,0 +1,519 @@
+// helmtune-log over several files (a rotation, the boat's and the station's recordings of one
+// trial): merged counts and order, info totals, export filters (--topics, --start/--end,
+// --degrees, --dedupe).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <numbers>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "helmtune/recording/recorder.hpp"
+#include "helmtune/test_support/scratch_dir.hpp"
+#include "helmtune/test_support/shell.hpp"
+#include "log_core.hpp"
+
+namespace helmtune::log {
+namespace {
+
+namespace fs = std::filesystem;
+namespace ts = helmtune::test_support;
+
+constexpr std::uint64_t kT0 = 1'765'000'000'000'000'000;  // 2025-12-06T05:46:40Z
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::uint64_t at(double t_s) { return kT0 + static_cast<std::uint64_t>(std::llround(t_s * 1e9)); }
+std::string vehicle() { return "desk-" + std::to_string(getpid()); }
+double heading_at(std::uint32_t i) { return 1.5 + 0.3 * std::sin(0.01 * i); }
+double yaw_rate_at(std::uint32_t i) { return 0.02 * std::cos(0.01 * i); }
+
+msg::Telemetry telemetry(std::uint32_t i) {
+  msg::Telemetry m;
+  m.vehicle_id(vehicle());
+  m.stamp_ns(static_cast<std::int64_t>(i) * 125'000'000);
+  m.loop_time_s(0.125 * i);
+  m.seq(i);
+  m.mode(msg::MODE_HEADING_HOLD);
+  m.heading_rad(heading_at(i));
+  m.reference_rad(1.5);
+  m.yaw_rate_rps(yaw_rate_at(i));
+  m.rudder_cmd_rad(-0.1 * std::sin(0.05 * i));
+  m.rudder_max_rad(35.0 * kDeg);
+  return m;
+}
+
+recording::RecorderOptions agent_options(const fs::path& dir) {
+  recording::RecorderOptions o;
+  o.directory = dir;
+  o.vehicle_id = vehicle();
+  o.role = "agent";
+  o.min_free_bytes = 1;
+  o.queue_capacity = 100000;
+  o.header = {{"vehicle_id", vehicle()}, {"agent_version", "0.1.0-test"}, {"config", "{}"}};
+  return o;
+}
+
+// One message to record: `write` records it at log time `t`.
+struct Event {
+  double t;
+  std::function<void(recording::Recorder&, std::uint64_t)> write;
+};
+
+void record_in_time_order(recording::Recorder& rec, std::vector<Event> events) {
+  std::stable_sort(events.begin(), events.end(),
+                   [](const Event& a, const Event& b) { return a.t < b.t; });
+  for (const Event& e : events) e.write(rec, at(e.t));
+  rec.close();
+}
+
+// 170 s of a vehicle rotating its file every 60 s: telemetry at 8 Hz (1360), status at 1 Hz
+// (170), an event every 20 s (9).
+constexpr std::uint32_t kRotationTelemetry = 1360;
+std::vector<fs::path> make_rotation(const fs::path& dir) {
+  recording::RecorderOptions o = agent_options(dir);
+  o.rotate_seconds = 60.0;
+  recording::Recorder rec(o);
+  std::vector<Event> events;
+  for (std::uint32_t i = 0; i < kRotationTelemetry; ++i) {
+    events.push_back(
+        {0.125 * i, [i](recording::Recorder& r, std::uint64_t t) { r.record(telemetry(i), t); }});
+  }
+  for (int k = 0; k < 170; ++k) {
+    events.push_back({k + 0.5, [k](recording::Recorder& r, std::uint64_t t) {
+                        msg::AgentStatus s;
+                        s.vehicle_id(vehicle());
+                        s.uptime_s(k);
+                        r.record(s, t);
+                      }});
+  }
+  for (int k = 0; k < 9; ++k) {
+    events.push_back({20.0 * k + 0.3, [k](recording::Recorder& r, std::uint64_t t) {
+                        msg::AgentEvent e;
+                        e.vehicle_id(vehicle());
+                        e.severity(msg::EVENT_INFO);
+                        e.text("event " + std::to_string(k));
+                        r.record(e, t);
+                      }});
+  }
+  record_in_time_order(rec, std::move(events));
+  std::vector<fs::path> files = rec.status().files;
+  return files;
+}
+
+std::vector<std::string> split_csv_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        cell += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        cell += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(cell);
+      cell.clear();
+    } else if (c != '\r') {
+      cell += c;
+    }
+  }
+  out.push_back(cell);
+  return out;
+}
+
+// A CSV as rows of cells, the header apart.
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::size_t column(const std::string& name) const {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << "no column " << name;
+    return static_cast<std::size_t>(it - header.begin());
+  }
+};
+
+Csv read_csv(const fs::path& file) {
+  std::ifstream in(file);
+  Csv csv;
+  std::string line;
+  if (std::getline(in, line)) csv.header = split_csv_line(line);
+  while (std::getline(in, line)) csv.rows.push_back(split_csv_line(line));
+  return csv;
+}
+
+std::string paths_text(const std::vector<fs::path>& files) {
+  std::string out;
+  for (const fs::path& f : files) out += " " + ts::quote(f.string());
+  return out;
+}
+
+ts::RunResult helmtune_log(const std::string& args) {
+  return ts::run(std::string(HELMTUNE_LOG) + " " + args + " 2>&1");
+}
+
+std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+  return n;
+}
+
+class RotationTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new ts::ScratchDir("helmtune-log-desk");
+    files_ = new std::vector<fs::path>(make_rotation(dir_->path() / "rec"));
+  }
+  static void TearDownTestSuite() {
+    delete files_;
+    delete dir_;
+  }
+  static ts::ScratchDir* dir_;
+  static std::vector<fs::path>* files_;
+};
+ts::ScratchDir* RotationTest::dir_ = nullptr;
+std::vector<fs::path>* RotationTest::files_ = nullptr;
+
+TEST_F(RotationTest, InfoPerFileAndTheTotalIsTheirSum) {
+  ASSERT_EQ(files_->size(), 3u);
+  std::vector<LogInfo> infos;
+  for (const fs::path& f : *files_) infos.push_back(read_info(f));
+  // [0, 60), [60, 120), [120, 170): 480 + 60 + 3 twice, then 400 + 50 + 3.
+  EXPECT_EQ(infos[0].messages, 543u);
+  EXPECT_EQ(infos[1].messages, 543u);
+  EXPECT_EQ(infos[2].messages, 453u);
+  EXPECT_EQ(infos[1].start_ns, at(60.0));
+  EXPECT_EQ(infos[2].end_ns, at(169.875));
+  for (const LogInfo& info : infos) {
+    EXPECT_EQ(info.profile, "helmtune");
+    EXPECT_EQ(info.library.rfind("helmtune ", 0), 0u) << info.library;
+    EXPECT_TRUE(info.indexed);
+    EXPECT_EQ(info.source, "agent:" + vehicle());
+    mcap::Reader reader;
+    reader.open(info.path);
+    ASSERT_EQ(info.compression.size(), 1u);
+    EXPECT_EQ(info.compression[0].name, "none");
+    EXPECT_EQ(info.compression[0].chunks, reader.chunks().size());
+    EXPECT_EQ(info.chunks, reader.chunks().size());
+    EXPECT_EQ(info.compression[0].stored_bytes, info.compression[0].uncompressed_bytes);
+    ASSERT_EQ(info.metadata.size(), 1u);
+    EXPECT_EQ(info.metadata[0].metadata.at("agent_version"), "0.1.0-test");
+  }
+  const TotalInfo total = total_info(infos);
+  EXPECT_EQ(total.files, 3u);
+  EXPECT_EQ(total.messages, infos[0].messages + infos[1].messages + infos[2].messages);
+  EXPECT_EQ(total.messages, 1539u);
+  EXPECT_EQ(total.chunks, infos[0].chunks + infos[1].chunks + infos[2].chunks);
+  EXPECT_EQ(total.start_ns, kT0);
+  EXPECT_EQ(total.end_ns, at(169.875));
+  EXPECT_EQ(total.sources, std::vector<std::string>{"agent:" + vehicle()});
+  const auto telemetry = std::find_if(total.topics.begin(), total.topics.end(),
+                                      [](auto& t) { return t.topic == "helmtune/telemetry"; });
+  ASSERT_NE(telemetry, total.topics.end());
+  EXPECT_EQ(telemetry->count, kRotationTelemetry);
+  EXPECT_NEAR(telemetry->rate_hz, 8.0, 1e-9);
+
+  const ts::RunResult r = helmtune_log("info" + paths_text(*files_));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("total:         3 files"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("messages:      1539\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("  helmtune/telemetry             1360 msgs     8.000 Hz\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(count_of(r.out, "profile:       helmtune\n"), 3u) << r.out;
+  EXPECT_EQ(count_of(r.out, "  (0)  helmtune/telemetry    "), 3u) << r.out;
+  EXPECT_EQ(count_of(r.out, "helmtune::msg::Telemetry [omgidl] cdr\n"), 3u) << r.out;
+  EXPECT_EQ(count_of(r.out, "    agent_version: 0.1.0-test\n"), 3u) << r.out;
+  EXPECT_NE(r.out.find("start:         2025-12-06T05:47:40.000Z (1765000060.000000000)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("duplicates:"), std::string::npos) << "one source";
+}
+
+TEST_F(RotationTest, ExportMergesTheFilesInLogTimeOrderWhateverTheirOrder) {
+  const std::vector<fs::path> shuffled = {(*files_)[2], (*files_)[0], (*files_)[1]};
+  const fs::path out = dir_->path() / "merged";
+  const ExportResult result = export_csv(shuffled, out);
+  std::uint64_t sum = 0;
+  for (const fs::path& f : *files_) sum += read_info(f).messages;
+  EXPECT_EQ(result.rows, sum);
+  EXPECT_EQ(result.rows_by_topic.at("helmtune/telemetry"), kRotationTelemetry);
+  EXPECT_EQ(result.rows_by_topic.at("helmtune/agent_status"), 170u);
+  EXPECT_EQ(result.rows_by_topic.at("helmtune/event"), 9u);
+  EXPECT_TRUE(result.warnings.empty());
+
+  const Csv csv = read_csv(out / "telemetry.csv");
+  ASSERT_EQ(csv.rows.size(), kRotationTelemetry);
+  const std::size_t seq = csv.column("seq"), log_time = csv.column("log_time_ns"),
+                    t_s = csv.column("t_s"), file = csv.column("file");
+  for (std::size_t i = 0; i < csv.rows.size(); ++i) {
+    const auto& row = csv.rows[i];
+    ASSERT_EQ(std::stoul(row[seq]), i);  // the rotation's files end to end, in order
+    const std::uint64_t t = std::stoull(row[log_time]);
+    ASSERT_EQ(t, at(0.125 * static_cast<double>(i)));
+    ASSERT_EQ(std::stod(row[t_s]), static_cast<double>(t - kT0) / 1e9);
+    ASSERT_EQ(row[file], (*files_)[i / 480].string()) << i;
+    ASSERT_EQ(row[csv.column("recorded_by")], "agent:" + vehicle());
+  }
+  // Every topic's CSV in log-time order.
+  for (const char* name : {"agent_status.csv", "event.csv"}) {
+    const Csv c = read_csv(out / name);
+    for (std::size_t i = 1; i < c.rows.size(); ++i) {
+      ASSERT_LT(std::stoull(c.rows[i - 1][0]), std::stoull(c.rows[i][0])) << name << " " << i;
+    }
+  }
+}
+
+TEST_F(RotationTest, TopicsAndTimeRangeGiveExactCounts) {
+  ExportOptions o;
+  o.topics = {"helmtune/telemetry", "helmtune/event"};
+  o.start = parse_time_point("10", "--start");
+  o.end = parse_time_point("40.3", "--end");
+  const fs::path out = dir_->path() / "range";
+  const ExportResult r = export_csv(*files_, out, o);
+  // 10.000 .. 40.250 s at 8 Hz, the events at 20.3 and 40.3 s (both ends inclusive).
+  EXPECT_EQ(r.rows_by_topic.at("helmtune/telemetry"), 243u);
+  EXPECT_EQ(r.rows_by_topic.at("helmtune/event"), 2u);
+  EXPECT_EQ(r.rows, 245u);
+  EXPECT_EQ(r.files.size(), 2u);
+  EXPECT_FALSE(fs::exists(out / "agent_status.csv"));
+  const Csv csv = read_csv(out / "telemetry.csv");
+  ASSERT_EQ(csv.rows.size(), 243u);
+  EXPECT_EQ(std::stod(csv.rows.front()[csv.column("t_s")]), 10.0);
+  EXPECT_EQ(std::stod(csv.rows.back()[csv.column("t_s")]), 40.25);
+
+  // The same range in UTC, across the first rotation (60 s) as well.
+  o.start = parse_time_point("2025-12-06T05:46:50Z", "--start");
+  o.end = parse_time_point("2025-12-06T05:47:20.3", "--end");
+  EXPECT_EQ(export_csv(*files_, dir_->path() / "range_utc", o).rows, 245u);
+  o.topics = {"helmtune/telemetry"};
+  o.start = parse_time_point("59.5", "--start");
+  o.end = parse_time_point("2025-12-06 05:47:40.5Z", "--end");
+  EXPECT_EQ(export_csv(*files_, dir_->path() / "range_rotation", o).rows, 9u);  // 59.5 .. 60.5
+
+  const ts::RunResult run = helmtune_log(
+      "export" + paths_text(*files_) + " --csv " + (dir_->path() / "range_cli").string() +
+      " --topics helmtune/telemetry,helmtune/event --start 10 --end 40.3");
+  ASSERT_EQ(run.status, 0) << run.out;
+  EXPECT_NE(run.out.find("telemetry.csv (243 rows)\n"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("event.csv (2 rows)\n"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("245 rows from 3 files\n"), std::string::npos) << run.out;
+}
+
+TEST_F(RotationTest, DegreesConvertEveryRadianAndRateColumn) {
+  ExportOptions o;
+  o.topics = {"helmtune/telemetry"};
+  o.degrees = true;
+  const fs::path out = dir_->path() / "degrees";
+  ASSERT_EQ(export_csv(*files_, out, o).rows, kRotationTelemetry);
+  const Csv csv = read_csv(out / "telemetry.csv");
+  for (const std::string& name : csv.header) {
+    EXPECT_FALSE(name.ends_with("_rad") || name.ends_with("_rps")) << name;
+  }
+  const std::size_t heading = csv.column("heading_deg"), rate = csv.column("yaw_rate_dps"),
+                    rudder_max = csv.column("rudder_max_deg"), seq = csv.column("seq");
+  EXPECT_EQ(csv.column("loop_time_s"), 6u);  // not an angle: kept
+  ASSERT_EQ(csv.rows.size(), kRotationTelemetry);
+  for (const auto& row : csv.rows) {
+    const auto i = static_cast<std::uint32_t>(std::stoul(row[seq]));
+    ASSERT_EQ(std::stod(row[heading]), heading_at(i) * 180.0 / std::numbers::pi) << i;
+    ASSERT_EQ(std::stod(row[rate]), yaw_rate_at(i) * 180.0 / std::numbers::pi) << i;
+    ASSERT_EQ(std::stod(row[rudder_max]), 35.0 * kDeg * 180.0 / std::numbers::pi);
+  }
+  EXPECT_NEAR(std::stod(csv.rows[0][rudder_max]), 35.0, 1e-12);
+}
+
+TEST_F(RotationTest, BadInputIsNamedAndNothingIsWritten) {
+  const fs::path out = dir_->path() / "bad";
+  const std::string files = paths_text(*files_);
+  ts::RunResult r = helmtune_log("export" + files + " --csv " + out.string() +
+                                 " --topics helmtune/telemetry,helmtune/telemtry");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("helmtune-log export: --topics: no topic 'helmtune/telemtry' in the "
+                       "files; the topics are helmtune/active_gains, helmtune/agent_status, "),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("helmtune/telemetry"), std::string::npos) << r.out;
+
+  r = helmtune_log("export" + files + " --csv " + out.string() + " --start 30 --end 20");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("--start 30 (2025-12-06T05:47:10.000Z) is after --end 20 "
+                       "(2025-12-06T05:47:00.000Z)"),
+            std::string::npos)
+      << r.out;
+  r = helmtune_log("export" + files + " --csv " + out.string() + " --start yesterday");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("--start 'yesterday': neither seconds"), std::string::npos) << r.out;
+  r = helmtune_log("export" + files + " --csv " + out.string() +
+                   " --end 2025-12-06T05:47:20+01:00");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("only UTC times"), std::string::npos) << r.out;
+  r = helmtune_log("export" + files + " --csv " + out.string() + " --end 2025-02-30T00:00:00Z");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("no such UTC time"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out));
+
+  const fs::path text = dir_->path() / "notes.mcap";
+  std::ofstream(text) << "not a recording\n";
+  r = helmtune_log("export " + (*files_)[0].string() + " " + text.string() + " --csv " +
+                   out.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("helmtune-log: " + text.string() + ": not an MCAP file"), std::string::npos)
+      << r.out;
+  const fs::path missing = dir_->path() / "missing.mcap";
+  r = helmtune_log("export " + missing.string() + " --csv " + out.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("helmtune-log: " + missing.string() + ": cannot open"), std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(out));
+  r = helmtune_log("info " + (*files_)[0].string() + " " + missing.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("messages:      543\n"), std::string::npos) << "the readable one: " << r.out;
+  r = helmtune_log("export" + files + " --csv " + out.string() + " --experiment 1");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("--experiment takes one file, not 3"), std::string::npos) << r.out;
+  r = helmtune_log("export " + (*files_)[0].string() + " --csv x.csv --experiment 1 --degrees");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("excludes --degrees"), std::string::npos) << r.out;
+}
+
+// The boat's black box and the station's recording of the same 100 s: the station hears the
+// telemetry 40 ms late and misses every tenth, the boat hears the commands 20 ms late, the
+// station alone records its heartbeats, both record the same ActiveGains every 2 s, and the
+// station gets the latched limits twice.
+struct Trial {
+  fs::path boat;
+  fs::path station;
+};
+
+Trial make_trial(const fs::path& dir) {
+  recording::RecorderOptions boat_o = agent_options(dir / "boat");
+  recording::RecorderOptions station_o = agent_options(dir / "station");
+  station_o.role = "ground";
+  station_o.header = {{"vehicle_id", vehicle()}, {"sender", "desk-1"}, {"station_version", "t"}};
+  recording::Recorder boat(boat_o);
+  recording::Recorder station(station_o);
+  std::vector<Event> on_boat, at_station;
+  for (std::uint32_t i = 0; i < 800; ++i) {
+    const auto write = [i](recording::Recorder& r, std::uint64_t t) { r.record(telemetry(i), t); };
+    on_boat.push_back({0.125 * i, write});
+    if (i % 10 != 9) at_station.push_back({0.125 * i + 0.04, write});
+  }
+  for (std::uint64_t k = 1; k <= 5; ++k) {
+    const auto write = [k](recording::Recorder& r, std::uint64_t t) {
+      msg::Command c;
+      c.vehicle_id(vehicle());
+      c.sender("desk-1");
+      c.command_id(k);
+      c.kind(msg::CMD_SET_HEADING);
+      c.heading_rad(0.1 * static_cast<double>(k));
+      r.record(c, t);
+    };
+    at_station.push_back({15.0 * static_cast<double>(k), write});
+    on_boat.push_back({15.0 * static_cast<double>(k) + 0.02, write});
+  }
+  for (int k = 0; k < 100; ++k) {
+    at_station.push_back({k + 0.7, [k](recording::Recorder& r, std::uint64_t t) {
+                            msg::Heartbeat h;
+                            h.vehicle_id(vehicle());
+                            h.sender("desk-1");
+                            h.stamp_ns(k);
+                            r.record(h, t);
+                          }});
+  }
+  for (int k = 0; k < 50; ++k) {
+    const auto write = [](recording::Recorder& r, std::uint64_t t) {
+      msg::ActiveGains g;
+      g.vehicle_id(vehicle());
+      g.gains().k_i(0.125);
+      r.record(g, t);
+    };
+    on_boat.push_back({2.0 * k + 0.2, write});
+    at_station.push_back({2.0 * k + 0.24, write});
+  }
+  // The limits, latched: published once, delivered to the station again when it reconnects.
+  const auto limits = [](recording::Recorder& r, std::uint64_t t) {
+    msg::AgentLimits l;
+    l.vehicle_id(vehicle());
+    l.rudder_max_rad(35.0 * kDeg);
+    r.record(l, t);
+  };
+  on_boat.push_back({30.0, limits});
+  at_station.push_back({30.04, limits});
+  at_station.push_back({32.5, limits});
+  record_in_time_order(boat, on_boat);
+  record_in_time_order(station, at_station);
+  return {boat.status().files.at(0), station.status().files.at(0)};
+}
+
+TEST(BoatAndStation, BothCopiesWithTheirSourceOrDedupedToTheFirst) {
+  ts::ScratchDir dir("helmtune-log-trial");
+  const Trial trial = make_trial(dir.path());
+  const std::vector<fs::path> files = {trial.station, trial.boat};
+  const ExportResult both = export_csv(files, dir.path() / "both");
+  EXPECT_EQ(both.rows_by_topic.at("helmtune/telemetry"), 800u + 720u);
+  EXPECT_EQ(both.rows_by_topic.at("helmtune/command"), 10u);
+  EXPECT_EQ(both.rows_by_topic.at("helmtune/active_gains"), 100u);
+  EXPECT_EQ(both.rows_by_topic.at("helmtune/limits"), 3u);
+  EXPECT_EQ(both.rows, read_info(trial.boat).messages + read_info(trial.station).messages);
+  const Csv csv = read_csv(dir.path() / "both" / "telemetry.csv");
+  std::map<std::string, std::size_t> by_source;
+  for (const auto& row : csv.rows) ++by_source[row[csv.column("recorded_by")]];
+  EXPECT_EQ(by_source["agent:" + vehicle()], 800u);
+  EXPECT_EQ(by_source["ground:desk-1"], 720u);
+
+  ExportOptions o;
+  o.dedupe = true;
+  const ExportResult once = export_csv(files, dir.path() / "once", o);
+  // The earlier copy stays: the boat's telemetry and gains, the station's commands.
+  EXPECT_EQ(once.rows_by_topic.at("helmtune/telemetry"), 800u);
+  EXPECT_EQ(once.rows_by_topic.at("helmtune/command"), 5u);
+  EXPECT_EQ(once.rows_by_topic.at("helmtune/heartbeat"), 100u);
+  EXPECT_EQ(once.rows_by_topic.at("helmtune/active_gains"), 50u);  // the boat's own repeats
+  EXPECT_EQ(once.rows_by_topic.at("helmtune/limits"), 1u);  // both station copies are the boat's
+  EXPECT_EQ(once.duplicates, 720u + 5u + 50u + 2u);
+  EXPECT_EQ(once.rows + once.duplicates, both.rows);
+  const Csv dedup = read_csv(dir.path() / "once" / "telemetry.csv");
+  for (std::size_t i = 0; i < dedup.rows.size(); ++i) {
+    ASSERT_EQ(std::stoul(dedup.rows[i][dedup.column("seq")]), i);
+    ASSERT_EQ(dedup.rows[i][dedup.column("recorded_by")], "agent:" + vehicle());
+  }
+  const Csv commands = read_csv(dir.path() / "once" / "command.csv");
+  for (const auto& row : commands.rows)
+    EXPECT_EQ(row[commands.column("recorded_by")], "ground:desk-1");
+  // A window shorter than the link's 40 ms: only the commands (20 ms) are still paired.
+  o.dedupe_window_s = 0.03;
+  EXPECT_EQ(export_csv(files, dir.path() / "narrow", o).duplicates, 5u);
+
+  EXPECT_EQ(count_duplicates(files, 5.0), 777u);
+  EXPECT_EQ(count_duplicates(files, 2.0), 776u);  // the second station copy 2.5 s after
+  const ts::RunResult r = helmtune_log("info" + paths_text(files));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("sources:       ground:desk-1, agent:" + vehicle() + "\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("duplicates:    777 messages recorded by more than one source within 5 s"),
+            std::string::npos)
+      << r.out;
+  const ts::RunResult e = helmtune_log("export" + paths_text(files) + " --csv " +
+                                       (dir.path() / "cli").string() + " --dedupe");
+  ASSERT_EQ(e.status, 0) << e.out;
+  EXPECT_NE(e.out.find(", 777 duplicates left out\n"), std::string::npos) << e.out;
+}
+
+}  // namespace
+}  // namespace helmtune::log
