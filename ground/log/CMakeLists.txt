@@ -1,4 +1,5 @@
-# helmtune-log: the desk tool for recorded trials (info, export, report, replay, identify). The testable parts are in helmtune_log_core; main.cpp only parses the command line.
+# helmtune-log: the desk tool for recorded trials (info, export, recover, report, replay,
+# identify). The testable parts are in helmtune_log_core; main.cpp only parses the command line.
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 
@@ -10,7 +11,7 @@ target_include_directories(helmtune_identification_table PUBLIC ${CMAKE_CURRENT_
 target_link_libraries(helmtune_identification_table PUBLIC helmtune::common
                       PRIVATE helmtune::warnings)
 
-add_library(helmtune_log_core STATIC log_core.cpp fields.cpp merge.cpp report.cpp
+add_library(helmtune_log_core STATIC log_core.cpp fields.cpp merge.cpp recover.cpp report.cpp
                                      report_math.cpp report_svg.cpp replay.cpp experiment.cpp
                                      identify.cpp)
 add_library(helmtune::log_core ALIAS helmtune_log_core)

@@ -258,7 +258,7 @@ void print_info(const LogInfo& info, std::ostream& out, const PrintOptions& opti
   out << "chunks:        " << info.chunks
       << (info.indexed ? " (indexed: read through its summary)"
                        : " (not indexed: the file was not closed or is damaged, its data "
-                         "scanned)")
+                         "scanned; helmtune-log recover rewrites it indexed)")
       << "\n";
   print_compression(info.compression, out);
   out << "channels:\n";

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "helmtune/mcap/mcap.hpp"
+#include "helmtune/mcap/salvage.hpp"
 #include "helmtune/transport/node.hpp"
 #include "helmtune/transport/topics.hpp"
 
@@ -34,8 +35,8 @@ std::string enum_name(msg::CommandResult v);
 std::string enum_name(msg::EventSeverity v);
 std::string enum_name(msg::ModelMethod v);
 
-// Bad command-line input (an unknown topic, a bad time, --start after --end): what() says
-// what is wrong.
+// Bad command-line input (an unknown topic, a bad time, --start after --end, OUT the same
+// file as IN): what() says what is wrong.
 class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -192,6 +193,40 @@ ExportResult export_csv(const std::filesystem::path& path, const std::filesystem
 // The cross-source duplicates of several files (what export --dedupe drops over the whole
 // time range).
 std::uint64_t count_duplicates(const std::vector<std::filesystem::path>& paths, double window_s);
+
+struct RecoverOptions {
+  bool force = false;  // replace an existing OUT (never IN)
+  // Of the rewritten chunks; default that of IN's first chunk (none without chunks).
+  std::optional<mcap::Compression> compression;
+};
+
+struct RecoverResult {
+  std::filesystem::path in;
+  std::filesystem::path out;
+  mcap::SalvageReport scan;
+  std::uint64_t messages = 0;  // written to OUT
+  std::uint64_t chunks = 0;    // in OUT
+  std::size_t channels = 0;    // in OUT
+  std::size_t schemas = 0;
+  std::size_t metadata_records = 0;  // IN's and one named "recovery"
+  std::string compression;           // of OUT's chunks
+  std::uint64_t out_bytes = 0;
+  std::uint64_t dropped = 0;  // messages on a channel without a Channel record
+  // Estimated messages lost in the cut chunk (from the bytes per message of the chunks
+  // read); nullopt when there is nothing to estimate from.
+  std::optional<std::uint64_t> lost_estimate;
+  std::vector<std::string> warnings;
+};
+
+// Rewrites IN, a file that was not closed or is damaged, into OUT: an indexed MCAP file with
+// Summary, Chunk Indexes, Statistics and Footer holding every message the scan could use
+// (mcap::salvage), its schemas, channels and metadata. IN is never written; OUT is written to
+// a temporary file beside it, checked, fsynced and renamed. Throws UsageError (OUT is IN, OUT
+// exists without force), mcap::Error (IN unreadable or not MCAP) or std::runtime_error (OUT
+// cannot be written; nothing is left behind).
+RecoverResult recover(const std::filesystem::path& in, const std::filesystem::path& out,
+                      const RecoverOptions& options = {});
+void print_recovery(const RecoverResult& result, std::ostream& out);
 
 struct PsdCurve {
   std::string estimator;         // "EB" or "KF"

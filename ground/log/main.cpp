@@ -1,5 +1,5 @@
-// helmtune-log: info, export, report, replay and identify of recorded trials (MCAP black-box
-// files, experiment CSVs).
+// helmtune-log: info, export, recover, report, replay and identify of recorded trials (MCAP
+// black-box files, experiment CSVs).
 #include <CLI/CLI.hpp>
 
 #include <atomic>
@@ -59,7 +59,7 @@ void print_warnings(const std::vector<std::string>& warnings) {
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "helmtune-log: inspect, export, plot, replay and identify recorded helmtune "
+      "helmtune-log: inspect, export, recover, plot, replay and identify recorded helmtune "
       "trials (MCAP)"};
   app.set_version_flag("--version", helmtune::version_text("helmtune-log"));
   app.require_subcommand(1);
@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
       "uncompressed bytes), per channel its topic, count, frequency, schema name, schema "
       "encoding and message encoding, the metadata records (the \"helmtune\" header: vehicle, "
       "versions, config) and the experiments. A file that was not closed is read up to its "
-      "last complete chunk and said to be not indexed. With several files "
+      "last complete chunk and said to be not indexed (see recover). With several files "
       "(a rotation, or the boat's and the station's recordings of a trial) a total follows: "
       "summed counts, the time span of all, and the messages recorded by more than one source "
       "(equal topic and bytes within --dedupe-window s), which export --dedupe leaves out.\n"
@@ -144,6 +144,27 @@ int main(int argc, char** argv) {
       "unless --dedupe. --start and --end are inclusive.\n"
       "Exit status 1 for an unreadable file, an unknown topic (the topics present are listed), "
       "a bad time or --start after --end; nothing is written then.");
+
+  std::string recover_in, recover_out, recover_compression;
+  helmtune::log::RecoverOptions recover_options;
+  CLI::App* rec = app.add_subcommand(
+      "recover", "rewrite a file that was not closed (killed, power cut) as an indexed MCAP file");
+  rec->add_option("IN", recover_in, "MCAP file to read (never written)")->required();
+  rec->add_option("OUT", recover_out, "MCAP file to write (not IN)")->required();
+  rec->add_flag("--force", recover_options.force, "replace OUT if it exists");
+  rec->add_option("--compression", recover_compression,
+                  "of OUT's chunks: none, zstd or lz4 (default: as IN's first chunk)")
+      ->check(CLI::IsMember({"none", "zstd", "lz4"}));
+  rec->footer(
+      "Scans IN's records from the start and writes every message it can use, with the "
+      "schemas, channels and metadata, to OUT with a Summary (chunk indexes, statistics) and "
+      "a Footer: the complete chunks, and the complete records at the start of an "
+      "uncompressed chunk cut by the end of the file. A cut compressed chunk cannot be read "
+      "in part: its time span and an estimate of the messages lost are printed. OUT gets a "
+      "metadata record \"recovery\" naming IN. OUT is written to a temporary file beside it, "
+      "read back, fsynced and renamed, so it is never half-written.\n"
+      "Exit status 1 if IN cannot be read or is not MCAP, OUT is IN, or OUT exists without "
+      "--force.");
 
   std::string identify_file, identify_method = "all", identify_config;
   helmtune::log::DeskOptions identify_options;
@@ -288,6 +309,20 @@ int main(int argc, char** argv) {
       return usage("export", e.what());
     } catch (const std::exception& e) {
       return fail_any(export_files, e.what());
+    }
+    return 0;
+  }
+  if (rec->parsed()) {
+    try {
+      if (!recover_compression.empty()) {
+        recover_options.compression = helmtune::mcap::parse_compression(recover_compression);
+      }
+      const auto result = helmtune::log::recover(recover_in, recover_out, recover_options);
+      helmtune::log::print_recovery(result, std::cout);
+    } catch (const helmtune::log::UsageError& e) {
+      return usage("recover", e.what());
+    } catch (const std::exception& e) {
+      return fail(recover_in, e.what());
     }
     return 0;
   }

@@ -1,11 +1,13 @@
 # helmtune-log: info, export, report and replay of a synthetic recording (log_test.cpp); several
-# files merged and export filters (desk_test.cpp).
+# files merged, export filters and recover of cut files, checked with @mcap/core's indexed
+# reader through tests/mcap/ts/check_indexed.mjs (desk_test.cpp).
 find_package(nlohmann_json 3.11 REQUIRED)
 helmtune_add_tests(helmtune_log_tests SOURCES log_test.cpp desk_test.cpp
                    LIBS helmtune::log_core helmtune::recording helmtune::transport helmtune::common
-                        helmtune::test_support)
+                        helmtune::test_support nlohmann_json::nlohmann_json)
 add_dependencies(helmtune_log_tests helmtune-log)
-target_compile_definitions(helmtune_log_tests PRIVATE HELMTUNE_LOG="$<TARGET_FILE:helmtune-log>")
+target_compile_definitions(helmtune_log_tests PRIVATE HELMTUNE_LOG="$<TARGET_FILE:helmtune-log>"
+                           HELMTUNE_MCAP_TS_DIR="${PROJECT_SOURCE_DIR}/tests/mcap/ts")
 
 # helmtune-log identify and export --experiment: the golden experiment CSV in data/, its
 # MCAP form, bad inputs, and an agent process whose recorded experiment is identified.

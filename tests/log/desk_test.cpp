@@ -1,22 +1,30 @@
 // helmtune-log over several files (a rotation, the boat's and the station's recordings of one
 // trial): merged counts and order, info totals, export filters (--topics, --start/--end,
-// --degrees, --dedupe).
+// --degrees, --dedupe), and recover of files cut as a killed recorder leaves them, checked
+// with @mcap/core's indexed reader.
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <numbers>
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "helmtune/mcap/salvage.hpp"
 #include "helmtune/recording/recorder.hpp"
+#include "helmtune/test_support/mcap_core.hpp"
 #include "helmtune/test_support/scratch_dir.hpp"
 #include "helmtune/test_support/shell.hpp"
 #include "log_core.hpp"
@@ -513,6 +521,406 @@ TEST(BoatAndStation, BothCopiesWithTheirSourceOrDedupedToTheFirst) {
                                        (dir.path() / "cli").string() + " --dedupe");
   ASSERT_EQ(e.status, 0) << e.out;
   EXPECT_NE(e.out.find(", 777 duplicates left out\n"), std::string::npos) << e.out;
+}
+
+// --- recover ---------------------------------------------------------------------------
+
+// Where each message of a closed file lies: per message its channel, sequence and the file
+// offset its record ends at (uncompressed Chunks), per Chunk its end and message count (from
+// its Message Index records).
+struct Layout {
+  struct Message {
+    std::uint16_t channel;
+    std::uint32_t sequence;
+    std::uint64_t end;  // of its record; 0 inside a compressed Chunk
+    std::size_t chunk;
+  };
+  struct Chunk {
+    std::uint64_t offset;
+    std::uint64_t end;
+    std::uint64_t messages = 0;
+    bool compressed;
+  };
+  std::vector<Message> messages;
+  std::vector<Chunk> chunks;
+
+  // What a scan can use of the file cut at `cut`: every message of a Chunk complete before
+  // it, and of an uncompressed Chunk the messages whose records are.
+  std::uint64_t usable(std::uint64_t cut) const {
+    std::uint64_t n = 0;
+    for (const Chunk& c : chunks) n += c.end <= cut ? c.messages : 0;
+    for (const Message& m : messages) {
+      if (m.end > 0 && m.end <= cut && chunks[m.chunk].end > cut) ++n;
+    }
+    return n;
+  }
+  std::uint64_t in_complete_chunks(std::uint64_t cut) const {
+    std::uint64_t n = 0;
+    for (const Chunk& c : chunks) n += c.end <= cut ? c.messages : 0;
+    return n;
+  }
+};
+
+std::uint64_t le(const std::string& b, std::uint64_t at, int n) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < n; ++i) v |= std::uint64_t{static_cast<unsigned char>(b[at + i])} << (8 * i);
+  return v;
+}
+
+Layout layout(const std::string& b) {
+  Layout l;
+  std::uint64_t at = 8;
+  while (at + 9 <= b.size()) {
+    const auto op = static_cast<std::uint8_t>(b[at]);
+    const std::uint64_t len = le(b, at + 1, 8);
+    const std::uint64_t body = at + 9;
+    if (op == 0x0F) break;  // Data End
+    if (op == 0x06) {
+      const std::uint64_t compression_len = le(b, body + 28, 4);
+      const bool compressed = compression_len > 0;
+      l.chunks.push_back({at, body + len, 0, compressed});
+      if (!compressed) {
+        const std::uint64_t records = body + 32 + compression_len + 8;
+        for (std::uint64_t r = records; r < body + len;) {
+          const std::uint64_t rlen = le(b, r + 1, 8);
+          if (b[r] == 0x05) {
+            l.messages.push_back({static_cast<std::uint16_t>(le(b, r + 9, 2)),
+                                  static_cast<std::uint32_t>(le(b, r + 11, 4)), r + 9 + rlen,
+                                  l.chunks.size() - 1});
+          }
+          r += 9 + rlen;
+        }
+      }
+    }
+    if (op == 0x07) l.chunks.back().messages += le(b, body + 2, 4) / 16;
+    at = body + len;
+  }
+  return l;
+}
+
+std::string read_bytes(const fs::path& p) { return ts::read_file(p); }
+
+void write_prefix(const std::string& bytes, std::uint64_t n, const fs::path& to) {
+  std::ofstream out(to, std::ios::binary | std::ios::trunc);
+  out.write(bytes.data(), static_cast<std::streamsize>(n));
+}
+
+// 60 s of telemetry at 8 Hz and status at 1 Hz in 2 KiB chunks.
+fs::path make_chunked(const fs::path& dir, mcap::Compression compression) {
+  recording::RecorderOptions o = agent_options(dir);
+  o.chunk_bytes = 2048;
+  o.compression = compression;
+  recording::Recorder rec(o);
+  std::vector<Event> events;
+  for (std::uint32_t i = 0; i < 480; ++i) {
+    events.push_back(
+        {0.125 * i, [i](recording::Recorder& r, std::uint64_t t) { r.record(telemetry(i), t); }});
+  }
+  for (int k = 0; k < 60; ++k) {
+    events.push_back({k + 0.5, [k](recording::Recorder& r, std::uint64_t t) {
+                        msg::AgentStatus s;
+                        s.vehicle_id(vehicle());
+                        s.uptime_s(k);
+                        r.record(s, t);
+                      }});
+  }
+  record_in_time_order(rec, std::move(events));
+  return rec.status().files.at(0);
+}
+
+std::string ts_dir() { return HELMTUNE_MCAP_TS_DIR; }
+
+// @mcap/core's McapIndexedReader on `file` (tests/mcap/ts/check_indexed.mjs).
+nlohmann::json check_indexed(const fs::path& file) {
+  EXPECT_EQ(ts::ensure_mcap_core(ts_dir()), "");
+  const ts::RunResult r = ts::run("node " + ts::quote(ts_dir() + "/check_indexed.mjs") + " " +
+                                  ts::quote(file.string()) + " 2>&1");
+  EXPECT_EQ(r.status, 0) << r.out;
+  if (r.status != 0) return nlohmann::json::object();
+  return nlohmann::json::parse(r.out);
+}
+
+std::string hex(const std::vector<std::uint8_t>& data) {
+  static const char* const kDigits = "0123456789abcdef";
+  std::string out;
+  for (const std::uint8_t b : data) {
+    out += kDigits[b >> 4];
+    out += kDigits[b & 0xF];
+  }
+  return out;
+}
+
+// (channel, sequence) -> data of every message of a closed file.
+std::map<std::pair<std::uint16_t, std::uint32_t>, std::vector<std::uint8_t>> all_messages(
+    const fs::path& file) {
+  mcap::Reader reader;
+  reader.open(file);
+  std::map<std::pair<std::uint16_t, std::uint32_t>, std::vector<std::uint8_t>> out;
+  for (const mcap::Message& m : reader.read_messages()) out[{m.channel_id, m.sequence}] = m.data;
+  return out;
+}
+
+// Recovers `full` cut at `cut` and checks the messages against the layout of the whole.
+void check_recovery(const fs::path& full, const std::string& bytes, const Layout& l,
+                    std::uint64_t cut, bool with_mcap_core) {
+  SCOPED_TRACE("cut at " + std::to_string(cut) + " of " + std::to_string(bytes.size()));
+  const fs::path in = full.parent_path() / "cut.mcap";
+  const fs::path out = full.parent_path() / "recovered.mcap";
+  write_prefix(bytes, cut, in);
+  RecoverOptions options;
+  options.force = true;
+  const RecoverResult r = recover(in, out, options);
+  EXPECT_EQ(read_bytes(in), bytes.substr(0, cut)) << "IN is never written";
+  EXPECT_FALSE(r.scan.closed);
+  const std::uint64_t expected = l.usable(cut);
+  EXPECT_EQ(r.messages, expected);
+  EXPECT_EQ(r.scan.chunk_messages, l.in_complete_chunks(cut));
+  EXPECT_EQ(r.scan.chunk_messages + (r.scan.cut ? r.scan.cut->salvaged_messages : 0), expected);
+
+  mcap::Reader reader;
+  reader.open(out);
+  EXPECT_TRUE(reader.used_summary());
+  EXPECT_EQ(reader.header().profile, "helmtune");
+  EXPECT_EQ(reader.header().library, mcap::default_library());
+  EXPECT_TRUE(reader.warnings().empty()) << reader.warnings()[0].text;
+  const std::vector<mcap::Message> got = reader.read_messages();
+  ASSERT_EQ(got.size(), expected);
+  const auto whole = all_messages(full);
+  std::set<std::pair<std::uint16_t, std::uint32_t>> seen;
+  for (const mcap::Message& m : got) {
+    const auto it = whole.find({m.channel_id, m.sequence});
+    ASSERT_NE(it, whole.end());
+    EXPECT_EQ(m.data, it->second);
+    seen.insert({m.channel_id, m.sequence});
+  }
+  EXPECT_EQ(seen.size(), expected);
+  for (const Layout::Message& m : l.messages) {  // exactly those whose bytes are in the file
+    const bool in_file = m.end <= cut;
+    EXPECT_EQ(seen.count({m.channel, m.sequence}) == 1, in_file) << m.channel << "/" << m.sequence;
+  }
+  if (!with_mcap_core) return;
+  const nlohmann::json j = check_indexed(out);
+  ASSERT_TRUE(j.contains("messages"));
+  ASSERT_EQ(j["messages"].size(), got.size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    ASSERT_EQ(j["messages"][i]["sequence"].get<std::uint32_t>(), got[i].sequence) << i;
+    ASSERT_EQ(j["messages"][i]["log_time"].get<std::string>(), std::to_string(got[i].log_time));
+    ASSERT_EQ(j["messages"][i]["data_hex"].get<std::string>(), hex(got[i].data)) << i;
+  }
+  EXPECT_EQ(j["chunk_indexes"].get<std::uint64_t>(), r.chunks);
+  EXPECT_EQ(j["profile"], "helmtune");
+}
+
+TEST(Recover, CutUncompressedFileKeepsTheCompleteChunksAndTheWholeRecordsOfTheCutOne) {
+  ts::ScratchDir dir("helmtune-log-recover");
+  const fs::path full = make_chunked(dir.path() / "rec", mcap::Compression::kNone);
+  const std::string bytes = read_bytes(full);
+  const Layout l = layout(bytes);
+  ASSERT_GT(l.chunks.size(), 20u);
+  ASSERT_EQ(l.messages.size(), 540u);
+  std::uint64_t sum = 0;
+  for (const auto& c : l.chunks) sum += c.messages;
+  ASSERT_EQ(sum, 540u);
+  // In the middle of a chunk, at its first record, just past its end (inside its Message
+  // Index records), exactly at its end; in the schemas; after the last chunk.
+  std::vector<std::uint64_t> cuts = {100, l.chunks[0].offset + 9 + 40 + 5};
+  for (std::size_t c : {std::size_t{3}, l.chunks.size() / 2, l.chunks.size() - 1}) {
+    const Layout::Chunk& k = l.chunks[c];
+    cuts.push_back((k.offset + k.end) / 2);
+    cuts.push_back(k.end - 1);
+    cuts.push_back(k.end);
+    cuts.push_back(k.end + 7);
+  }
+  std::size_t salvaged = 0;
+  for (std::size_t i = 0; i < cuts.size(); ++i) {
+    check_recovery(full, bytes, l, cuts[i], i == 3 || i == 5);
+    salvaged += l.usable(cuts[i]) - l.in_complete_chunks(cuts[i]);
+  }
+  EXPECT_GT(salvaged, 10u) << "the cuts inside chunks salvage records";
+
+  // Through the executable: what was kept and what was lost.
+  const std::uint64_t cut = (l.chunks[5].offset + l.chunks[5].end) / 2;
+  const fs::path in = dir.path() / "killed.mcap";
+  write_prefix(bytes, cut, in);
+  const fs::path out = dir.path() / "fixed.mcap";
+  const ts::RunResult r = helmtune_log("recover " + in.string() + " " + out.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::uint64_t salvage = l.usable(cut) - l.in_complete_chunks(cut);
+  EXPECT_NE(r.out.find("chunks:   5 complete, none 5: " +
+                       std::to_string(l.in_complete_chunks(cut)) + " messages\n"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("cut:      the chunk at offset " + std::to_string(l.chunks[5].offset)),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("): " + std::to_string(salvage) + " messages salvaged from the first "),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("output:   " + std::to_string(l.usable(cut)) + " messages in "),
+            std::string::npos)
+      << r.out;
+  const LogInfo info = read_info(out);
+  EXPECT_TRUE(info.indexed);
+  EXPECT_EQ(info.messages, l.usable(cut));
+  ASSERT_EQ(info.metadata.size(), 2u);
+  EXPECT_EQ(info.metadata[0].metadata.at("agent_version"), "0.1.0-test");
+  EXPECT_EQ(info.metadata[1].name, "recovery");
+  EXPECT_EQ(info.metadata[1].metadata.at("from"), "killed.mcap");
+  EXPECT_EQ(info.topics.size(), 11u);
+}
+
+TEST(Recover, CutCompressedChunkIsLostAndSaidSo) {
+  ts::ScratchDir dir("helmtune-log-recover-zstd");
+  const fs::path full = make_chunked(dir.path() / "rec", mcap::Compression::kZstd);
+  const std::string bytes = read_bytes(full);
+  const Layout l = layout(bytes);
+  ASSERT_GT(l.chunks.size(), 10u);
+  const Layout::Chunk& k = l.chunks[l.chunks.size() / 2];
+  const std::uint64_t cut = (k.offset + k.end) / 2;
+  check_recovery(full, bytes, l, cut, true);
+  const fs::path in = dir.path() / "rec" / "cut.mcap";
+  const RecoverResult r = recover(in, dir.path() / "again.mcap");
+  ASSERT_TRUE(r.scan.cut.has_value());
+  EXPECT_EQ(r.scan.cut->compression, "zstd");
+  EXPECT_EQ(r.scan.cut->salvaged_messages, 0u);
+  EXPECT_EQ(r.messages, l.in_complete_chunks(cut));
+  EXPECT_EQ(r.compression, "zstd");
+  ASSERT_TRUE(r.lost_estimate.has_value());
+  // The estimate from the uncompressed size: within a third of the truth.
+  EXPECT_NEAR(static_cast<double>(*r.lost_estimate), static_cast<double>(k.messages),
+              static_cast<double>(k.messages) / 3.0);
+  std::ostringstream text;
+  print_recovery(r, text);
+  EXPECT_NE(text.str().find("zstd, log time "), std::string::npos) << text.str();
+  EXPECT_NE(text.str().find("a compressed chunk cannot be read in part; its messages are lost "
+                            "(about " +
+                            std::to_string(*r.lost_estimate)),
+            std::string::npos)
+      << text.str();
+
+  RecoverOptions none;
+  none.compression = mcap::Compression::kNone;
+  const RecoverResult plain = recover(in, dir.path() / "plain.mcap", none);
+  EXPECT_EQ(plain.compression, "none");
+  EXPECT_EQ(read_info(dir.path() / "plain.mcap").compression.at(0).name, "none");
+}
+
+// A recorder killed with SIGKILL while writing: no summary, no footer.
+TEST(Recover, KilledRecorderFileReadsBackWhole) {
+  ts::ScratchDir dir("helmtune-log-kill");
+  const fs::path rec_dir = dir.path() / "rec";
+  fs::create_directories(rec_dir);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {  // records until killed; never returns into the test
+    try {
+      recording::RecorderOptions o = agent_options(rec_dir);
+      o.chunk_bytes = 4096;
+      recording::Recorder rec(o);
+      for (std::uint32_t i = 0;; ++i) {
+        rec.record(telemetry(i), at(0.01 * i));
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    } catch (...) {
+    }
+    _exit(3);
+  }
+  // Killed once it has written a few hundred messages (after the schemas' 300 kB).
+  fs::path file;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(rec_dir, ec)) file = e.path();
+    try {
+      mcap::Reader growing;
+      if (!file.empty()) growing.open(file, mcap::ReadMode::kRecover);
+      if (!file.empty() && growing.statistics().message_count >= 500) break;
+    } catch (const mcap::Error&) {
+      // not yet past the magic
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(child, SIGKILL);
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  ASSERT_FALSE(file.empty());
+  const std::string bytes = read_bytes(file);
+
+  mcap::Reader scan;
+  scan.open(file);
+  ASSERT_FALSE(scan.used_summary());
+  const std::uint64_t readable = scan.statistics().message_count;
+  ASSERT_GE(readable, 500u);
+  const fs::path out = dir.path() / "recovered.mcap";
+  const RecoverResult r = recover(file, out);
+  EXPECT_EQ(read_bytes(file), bytes);
+  EXPECT_EQ(r.scan.chunk_messages, readable);
+  EXPECT_EQ(r.messages, readable + (r.scan.cut ? r.scan.cut->salvaged_messages : 0));
+  mcap::Reader reader;
+  reader.open(out);
+  ASSERT_TRUE(reader.used_summary());
+  const std::vector<mcap::Message> got = reader.read_messages();
+  ASSERT_EQ(got.size(), r.messages);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    ASSERT_EQ(got[i].sequence, i);  // every message up to the kill, none missing
+    msg::Telemetry t;
+    ASSERT_TRUE(transport::from_cdr(got[i].data.data(), got[i].data.size(), t));
+    ASSERT_EQ(t.heading_rad(), heading_at(static_cast<std::uint32_t>(i)));
+  }
+  const nlohmann::json j = check_indexed(out);
+  ASSERT_TRUE(j.contains("statistics"));
+  EXPECT_EQ(j["statistics"]["message_count"].get<std::uint64_t>(), r.messages);
+  EXPECT_EQ(j["message_counts"]["helmtune/telemetry"].get<std::uint64_t>(), r.messages);
+  EXPECT_EQ(j["messages"].back()["sequence"].get<std::uint64_t>(), r.messages - 1);
+}
+
+TEST(Recover, NeverWritesInAndRefusesOutIsIn) {
+  ts::ScratchDir dir("helmtune-log-recover-refuse");
+  const fs::path full = make_chunked(dir.path() / "rec", mcap::Compression::kNone);
+  const std::string bytes = read_bytes(full);
+  const fs::path in = dir.path() / "in.mcap";
+  write_prefix(bytes, bytes.size() / 2, in);
+  const std::string before = read_bytes(in);
+
+  ts::RunResult r = helmtune_log("recover " + in.string() + " " + in.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("helmtune-log recover: OUT " + in.string() + " is IN"), std::string::npos)
+      << r.out;
+  const fs::path link = dir.path() / "link.mcap";
+  fs::create_symlink(in, link);
+  r = helmtune_log("recover " + in.string() + " " + link.string() + " --force");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("is IN"), std::string::npos) << r.out;
+  r = helmtune_log("recover " + in.string() + " " + (dir.path() / "." / "in.mcap").string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_EQ(read_bytes(in), before);
+
+  const fs::path taken = dir.path() / "taken.mcap";
+  std::ofstream(taken) << "keep me";
+  r = helmtune_log("recover " + in.string() + " " + taken.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("exists; --force replaces it"), std::string::npos) << r.out;
+  EXPECT_EQ(read_bytes(taken), "keep me");
+  r = helmtune_log("recover " + in.string() + " " + taken.string() + " --force");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_TRUE(read_info(taken).indexed);
+
+  const fs::path text = dir.path() / "notes.txt";
+  std::ofstream(text) << "not a recording\n";
+  r = helmtune_log("recover " + text.string() + " " + (dir.path() / "x.mcap").string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("helmtune-log: " + text.string() + ": not an MCAP file"), std::string::npos)
+      << r.out;
+  r = helmtune_log("recover " + (dir.path() / "gone.mcap").string() + " " +
+                   (dir.path() / "x.mcap").string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("gone.mcap: cannot open"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir.path() / "x.mcap"));
+  for (const auto& e : fs::directory_iterator(dir.path())) {
+    EXPECT_EQ(e.path().filename().string().find(".recover-"), std::string::npos)
+        << "temporary file left: " << e.path();
+  }
 }
 
 }  // namespace
