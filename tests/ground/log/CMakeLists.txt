@@ -1,7 +1,9 @@
 # helmtune-log: info, export, report and replay of a synthetic recording, and info of the
-# golden trial (tests/data/) against @mcap/core.
+# golden trial (tests/data/) against @mcap/core (log_test.cpp); several files merged, export
+# filters and recover of cut files, checked with @mcap/core's indexed reader through
+# tests/idl/mcap/ts/check_indexed.mjs (desk_test.cpp).
 find_package(nlohmann_json 3.11 REQUIRED)
-helmtune_add_tests(helmtune_log_tests SOURCES log_test.cpp
+helmtune_add_tests(helmtune_log_tests SOURCES log_test.cpp desk_test.cpp
                    LIBS helmtune::log_core helmtune::recording helmtune::transport helmtune::common
                         helmtune::test_support nlohmann_json::nlohmann_json)
 add_dependencies(helmtune_log_tests helmtune-log)
