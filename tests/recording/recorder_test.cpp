@@ -6,7 +6,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <optional>
 #include <regex>
+#include <thread>
 
 #include "helmtune/recording/recorder.hpp"
 
@@ -67,6 +70,12 @@ class RecorderTest : public ::testing::Test {
 };
 
 constexpr std::uint64_t kT0 = 1'765'000'000'000'000'000;  // Dec 2025, ns since the epoch
+
+std::uint64_t unix_now_s() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::seconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
 
 TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
   Recorder rec(options());
@@ -235,6 +244,290 @@ TEST_F(RecorderTest, RotatesBySizeAndDurationEveryFileComplete) {
   for (std::uint32_t i = 0; i < 1000; ++i) by_time.record(telemetry(i), kT0 + i * 125'000'000ull);
   by_time.close();
   EXPECT_EQ(by_time.status().files.size(), 3u);  // 125 s: 0-60, 60-120, 120-125
+}
+
+// Two hours of a trial (telemetry at 2 Hz) rotated every 30 min: the configured gains, an experiment, a
+// proposal approved 40 min in, a second experiment, another vehicle's gains on the same
+// recorder (a ground station's). Every file a rotation starts holds the state in force at
+// its start, first, stamped with the file's start and the time it was first recorded.
+TEST_F(RecorderTest, EveryRotatedFileStartsWithTheStateInForce) {
+  RecorderOptions o = options();
+  o.rotate_seconds = 1800.0;
+  o.flush_interval = std::chrono::seconds(60);  // fewer fsyncs: 2 h of log time in seconds
+  o.queue_capacity = 1 << 16;
+  Recorder rec(o);
+  auto gains = [](std::uint32_t source, double k_i, double k_p, double k_d) {
+    msg::ActiveGains g;
+    g.vehicle_id("charlie");
+    g.source_proposal_id(source);
+    g.gains().k_i(k_i);
+    g.gains().k_p(k_p);
+    g.gains().k_d(k_d);
+    g.gains().drag_comp(1140.4);
+    g.gains().bias_torque(1.0996);
+    return g;
+  };
+  const msg::ActiveGains configured = gains(0, 2.0, 10.0, 20.0);
+  const msg::ActiveGains approved = gains(1, 5.9167, 26.6247, 84.9433);
+  msg::ActiveGains other = gains(4, 1.5, 7.5, 12.5);
+  other.vehicle_id("delta");
+  msg::AgentLimits limits;
+  limits.vehicle_id("charlie");
+  limits.rudder_max_rad(0.6109);
+  limits.time_limit_max_s(3600.0);
+  msg::GainsProposal proposal;
+  proposal.vehicle_id("charlie");
+  proposal.proposal_id(1);
+  proposal.experiment_id(1);
+  proposal.inertia(285.51);
+  proposal.gains(approved.gains());
+  proposal.state(msg::PROPOSAL_PENDING);
+  msg::IdentificationStatus ident;
+  ident.vehicle_id("charlie");
+  ident.experiment_id(1);
+  ident.phase(msg::PHASE_IDENTIFIED);
+  ident.half_periods_collected(10);
+  ident.period_s(16.25);
+
+  constexpr std::uint64_t kStep = 500'000'000;  // 2 Hz
+  const std::uint64_t approve_ns = kT0 + 2400ull * 1'000'000'000;
+  std::uint64_t sent_configured = 0, sent_approved = 0;
+  msg::IdentificationStatus ident2 = ident;
+  for (std::uint32_t i = 0; i < 2 * 7200; ++i) {
+    const std::uint64_t t = kT0 + i * kStep;
+    if (i == 0) {
+      rec.record(limits, t);
+      rec.record(configured, t);
+      rec.record(other, t);
+      sent_configured = t;
+    }
+    if (t == kT0 + 1200ull * 1'000'000'000) {
+      rec.record(ident, t);
+      rec.record(proposal, t);
+    }
+    if (t == approve_ns) {
+      proposal.state(msg::PROPOSAL_APPROVED);
+      rec.record(proposal, t);
+      rec.record(approved, t);
+      sent_approved = t;
+    }
+    if (t == kT0 + 5000ull * 1'000'000'000) {  // a second experiment, aborted
+      ident2.experiment_id(2);
+      ident2.phase(msg::PHASE_ABORTED);
+      ident2.reason("aborted by ground-1");
+      rec.record(ident2, t);
+    }
+    rec.record(trial_telemetry(i), t);
+  }
+  rec.close();
+  const RecorderStatus st = rec.status();
+  ASSERT_EQ(st.dropped, 0u);
+  ASSERT_EQ(st.files.size(), 4u);  // 0-30, 30-60, 60-90, 90-120 min
+  // Restated per file after the first: limits, two vehicles' gains, from the second on the
+  // proposal and the identification too.
+  EXPECT_EQ(st.restated, 5u + 5u + 5u);
+  EXPECT_EQ(st.messages, 2u * 7200u + 3u + 2u + 2u + 1u);
+
+  for (std::size_t f = 0; f < st.files.size(); ++f) {
+    SCOPED_TRACE(st.files[f].filename().string());
+    mcap::Reader r;
+    r.open(st.files[f]);
+    ASSERT_TRUE(r.warnings().empty());
+    const std::uint64_t start = kT0 + f * 1800ull * 1'000'000'000;
+    EXPECT_EQ(r.statistics().message_start_time, start);
+    std::map<std::string, msg::ActiveGains> gains_of;  // the first per vehicle
+    std::optional<msg::AgentLimits> limits_read;
+    std::optional<msg::GainsProposal> proposal_read;
+    std::optional<msg::IdentificationStatus> ident_read;
+    std::uint64_t gains_publish_time = 0;
+    std::size_t before_telemetry = 0;
+    bool telemetry_seen = false;
+    for (const mcap::Message& m : r.read_messages()) {
+      const std::string& topic = r.channels().at(m.channel_id).topic;
+      if (topic == "helmtune/telemetry") {
+        telemetry_seen = true;
+        continue;
+      }
+      if (!telemetry_seen) {
+        ++before_telemetry;
+        EXPECT_EQ(m.log_time, start) << topic;
+        if (f > 0) {
+          EXPECT_LT(m.publish_time, m.log_time) << topic;
+        }
+      }
+      if (topic == "helmtune/active_gains") {
+        msg::ActiveGains g;
+        ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), g));
+        if (!gains_of.count(g.vehicle_id())) {
+          gains_of[g.vehicle_id()] = g;
+          if (g.vehicle_id() == "charlie") gains_publish_time = m.publish_time;
+        }
+      } else if (topic == "helmtune/limits" && !limits_read) {
+        limits_read.emplace();
+        ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), *limits_read));
+      } else if (topic == "helmtune/proposal" && !proposal_read) {
+        proposal_read.emplace();
+        ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), *proposal_read));
+      } else if (topic == "helmtune/identification" && !ident_read) {
+        ident_read.emplace();
+        ASSERT_TRUE(transport::from_cdr(m.data.data(), m.data.size(), *ident_read));
+      }
+    }
+    // Every file holds the limits and both vehicles' gains in force at its start.
+    ASSERT_TRUE(limits_read.has_value());
+    EXPECT_DOUBLE_EQ(limits_read->rudder_max_rad(), 0.6109);
+    ASSERT_EQ(gains_of.count("charlie"), 1u);
+    ASSERT_EQ(gains_of.count("delta"), 1u);
+    EXPECT_DOUBLE_EQ(gains_of["delta"].gains().k_i(), 1.5);
+    const msg::ActiveGains& g = gains_of["charlie"];
+    const msg::ActiveGains& expected = f < 2 ? configured : approved;  // approved at 40 min
+    EXPECT_EQ(g, expected);
+    EXPECT_DOUBLE_EQ(g.gains().k_i(), f < 2 ? 2.0 : 5.9167);
+    EXPECT_DOUBLE_EQ(g.gains().k_p(), f < 2 ? 10.0 : 26.6247);
+    EXPECT_DOUBLE_EQ(g.gains().k_d(), f < 2 ? 20.0 : 84.9433);
+    EXPECT_EQ(gains_publish_time, f < 2 ? sent_configured : sent_approved);
+    if (f == 0) {
+      EXPECT_EQ(before_telemetry, 3u);  // as recorded, nothing restated
+      continue;
+    }
+    EXPECT_EQ(before_telemetry, 5u);
+    ASSERT_TRUE(proposal_read.has_value());
+    EXPECT_EQ(proposal_read->state(), f == 1 ? msg::PROPOSAL_PENDING : msg::PROPOSAL_APPROVED);
+    EXPECT_DOUBLE_EQ(proposal_read->inertia(), 285.51);
+    ASSERT_TRUE(ident_read.has_value());
+    EXPECT_EQ(ident_read->experiment_id(), f < 3 ? 1u : 2u);
+    EXPECT_EQ(ident_read->reason(), f < 3 ? "" : "aborted by ground-1");
+    EXPECT_EQ(limits_read.value(), limits);
+  }
+}
+
+// A file started within the second of another is numbered, not overwritten.
+TEST_F(RecorderTest, FilesStartedWithinOneSecondAreNumbered) {
+  RecorderOptions o = options();
+  o.rotate_seconds = 0.25;
+  Recorder rec(o);
+  const std::uint64_t t0 = (unix_now_s() + 10) * 1'000'000'000ull;  // after the first file's
+  for (std::uint32_t i = 0; i < 8; ++i) rec.record(telemetry(i), t0 + i * 125'000'000ull);
+  rec.close();
+  const RecorderStatus st = rec.status();
+  ASSERT_EQ(st.files.size(), 4u);  // 0-0.25, 0.25-0.5, 0.5-0.75, 0.75-0.875 s
+  const std::string stamp = file_name("charlie", "agent", t0).substr(14, 16);
+  EXPECT_EQ(st.files[1].filename(), "charlie_agent_" + stamp + ".mcap");
+  EXPECT_EQ(st.files[2].filename(), "charlie_agent_" + stamp + "_2.mcap");
+  EXPECT_EQ(st.files[3].filename(), "charlie_agent_" + stamp + "_3.mcap");
+  std::uint64_t total = 0;
+  for (const fs::path& f : st.files) {
+    mcap::Reader r;
+    r.open(f);
+    total += r.statistics().message_count;
+  }
+  EXPECT_EQ(total, 8u);
+  EXPECT_EQ(recordings(dir_, "charlie", "agent"), st.files);  // oldest first, _2 after the plain
+}
+
+// A chunk is in the file flush_interval after its first message, even when no message
+// follows: what a kill -9 loses.
+TEST_F(RecorderTest, AnOpenChunkReachesTheFileWithinTheFlushInterval) {
+  RecorderOptions o = options();
+  o.flush_interval = std::chrono::milliseconds(50);
+  Recorder rec(o);
+  const fs::path file = rec.status().file;
+  for (std::uint32_t i = 0; i < 5; ++i) rec.record(telemetry(i), kT0 + i * 1'000'000ull);
+  auto on_disk = [&] {
+    mcap::Reader r;
+    r.open(file);  // the summary is not there yet: the data section is scanned
+    return r.read_messages().size();
+  };
+  EXPECT_EQ(on_disk(), 0u);  // 4 ms of log time: the chunk is open
+  const auto t0 = std::chrono::steady_clock::now();
+  std::size_t seen = 0;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(2)) {
+    seen = on_disk();
+    if (seen == 5) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  const double waited_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(seen, 5u);
+  EXPECT_GE(waited_ms, 30.0);   // not before the interval...
+  EXPECT_LT(waited_ms, 250.0);  // ...and soon after it
+  rec.close();
+}
+
+// Recordings of this vehicle and role over the cap: the oldest go, one by one and named, never
+// the current file nor another vehicle's or role's.
+TEST_F(RecorderTest, TheTotalSizeCapDeletesTheOldestFiles) {
+  fs::create_directories(dir_);
+  // Earlier runs: five files of 400 kB, a ground station's and another boat's, stray files.
+  const std::vector<std::string> earlier = {
+      "charlie_agent_20251201T080000Z.mcap", "charlie_agent_20251201T090000Z.mcap",
+      "charlie_agent_20251201T090000Z_2.mcap", "charlie_agent_20251202T070000Z.mcap",
+      "charlie_agent_20251203T070000Z.mcap"};
+  const std::vector<std::string> kept = {"charlie_ground_20251130T080000Z.mcap",
+                                         "delta_agent_20251130T080000Z.mcap",
+                                         "charlie_agent_notes.mcap", "charlie_agent_old.txt"};
+  constexpr std::uint64_t kEarlier = 400'000;
+  for (const auto& n : earlier) std::ofstream(dir_ / n) << std::string(kEarlier, 'x');
+  for (const auto& n : kept) std::ofstream(dir_ / n) << std::string(kEarlier, 'y');
+  ASSERT_EQ(recordings(dir_, "charlie", "agent").size(), 5u);
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(recordings(dir_, "charlie", "agent")[i].filename(), earlier[i]);
+  }
+
+  RecorderOptions o = options();
+  o.max_total_bytes = 2'000'000;
+  o.rotate_seconds = 60.0;
+  o.queue_capacity = 1 << 16;
+  Recorder rec(o);
+  // At the start, the oldest go until the rest and the new file (its schemas) fit.
+  const RecorderStatus first = rec.status();
+  const std::uint64_t new_file = fs::file_size(first.file);
+  std::size_t k = 0;
+  while ((5 - k) * kEarlier + new_file > o.max_total_bytes) ++k;
+  ASSERT_GE(k, 1u);
+  ASSERT_EQ(first.deleted.size(), k);
+  for (std::size_t i = 0; i < k; ++i) EXPECT_EQ(first.deleted[i].filename(), earlier[i]);
+  const std::vector<std::string> notices = rec.take_notices();
+  ASSERT_EQ(notices.size(), k);
+  EXPECT_NE(notices[0].find("recording: deleted " + earlier[0] +
+                            " (0.4 MiB): the recordings "
+                            "of charlie/agent were "),
+            std::string::npos)
+      << notices[0];
+  EXPECT_NE(notices[0].find(", over the cap of 1.9 MiB"), std::string::npos) << notices[0];
+  EXPECT_TRUE(rec.take_notices().empty());
+
+  // Ten minutes of 8 Hz telemetry in 1-minute files: the earlier files go first, then this
+  // run's oldest; the newest stay.
+  const std::uint64_t t0 = (unix_now_s() + 10) * 1'000'000'000ull;  // names after this one's
+  for (std::uint32_t i = 0; i < 8 * 600; ++i) {
+    rec.record(trial_telemetry(i), t0 + i * 125'000'000ull);
+    if (i % 512 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  rec.close();
+  const RecorderStatus st = rec.status();
+  ASSERT_EQ(st.dropped, 0u);
+  ASSERT_EQ(st.files.size(), 10u);  // a minute each: the first from the first message on
+  ASSERT_GT(st.deleted.size(), 5u);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(st.deleted[i].filename(), earlier[i]);
+  const std::size_t m = st.deleted.size() - 5;  // this run's files deleted, oldest first
+  for (std::size_t i = 0; i < m; ++i) EXPECT_EQ(st.deleted[5 + i], st.files[i]);
+  const std::vector<fs::path> left = recordings(dir_, "charlie", "agent");
+  ASSERT_EQ(left, std::vector<fs::path>(st.files.begin() + static_cast<std::ptrdiff_t>(m),
+                                        st.files.end()));
+  ASSERT_GE(left.size(), 3u);  // two closed files beside the current one fit
+  std::uint64_t total = 0;
+  for (const fs::path& f : left) total += fs::file_size(f);
+  // Within the cap but for the last file's summary, written at close after the last check;
+  // one more file would not have fitted.
+  EXPECT_LE(total, o.max_total_bytes + new_file);
+  EXPECT_GT(total + fs::file_size(left.front()), o.max_total_bytes);
+  EXPECT_EQ(rec.take_notices().size(), st.deleted.size() - k);
+  for (const auto& n : kept) EXPECT_TRUE(fs::exists(dir_ / n)) << n;
+  // bytes counts everything written, the deleted files too.
+  std::uint64_t written = 0;
+  for (const fs::path& f : left) written += fs::file_size(f);
+  EXPECT_GT(st.bytes, written + m * new_file);
 }
 
 TEST_F(RecorderTest, BelowTheDiskFloorRecordingDoesNotStartOrStops) {

@@ -5,14 +5,31 @@
 // duration, and recording stops with a warning when the disk's free space falls below a
 // floor. The writing happens on a thread of its own: record() only copies the bytes into a
 // bounded queue, so a control loop never waits for the disk.
+//
+// State in every file: the latest message of each state type (is_state) per vehicle is kept,
+// and each file a rotation starts with holds those first, so a file read alone shows the
+// gains, proposal, limits, identification and agent status in force. They are written with
+// the new file's start as log time (the log time of the message that rotated it, so a
+// replay or a report of that file starts at its start) and the time they were first recorded
+// as publish time (publish_time < log_time tells a restated message from a new one).
+//
+// Crash loss: a message is in the file (written with write(2); fsync'ed after) at most
+// flush_interval after record(), by its log time or by the clock, whichever comes first; a
+// kill -9 loses at most that, plus the time one chunk takes to write.
+//
+// Total size: with max_total_bytes, the oldest files of this vehicle and role in the
+// directory are deleted (never the one being written) once they all exceed it; each
+// deletion is a notice (take_notices) naming the file.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -35,7 +52,10 @@ struct RecorderOptions {
   std::size_t queue_capacity = 4096;            // messages waiting for the disk
   mcap::KeyValueMap header;                     // written into every file as metadata "helmtune"
   std::uint64_t chunk_bytes = 64 * 1024;        // an MCAP chunk is closed and flushed at this size
-  std::chrono::milliseconds flush_interval{1000};  // or after this long
+  std::chrono::milliseconds flush_interval{1000};  // or after this long (log time or clock)
+  // Keep the recordings of this vehicle and role in the directory under this many bytes by
+  // deleting the oldest (0: no cap).
+  std::uint64_t max_total_bytes = 0;
   // Of each chunk. None unless asked: a file cut at a fraction of its size then loses that
   // fraction of its messages, which tests of the log tools rely on.
   mcap::Compression compression = mcap::Compression::kNone;
@@ -43,12 +63,25 @@ struct RecorderOptions {
 
 struct RecorderStatus {
   bool recording = false;
-  std::filesystem::path file;                // current file, empty when stopped
-  std::vector<std::filesystem::path> files;  // every file written so far
-  std::uint64_t messages = 0;                // written
-  std::uint64_t dropped = 0;                 // lost to a full queue
-  std::string warning;                       // why recording stopped, if it did
+  std::filesystem::path file;                  // current file, empty when stopped
+  std::vector<std::filesystem::path> files;    // every file written so far
+  std::uint64_t messages = 0;                  // written
+  std::uint64_t dropped = 0;                   // lost to a full queue
+  std::uint64_t bytes = 0;                     // written to the files, all of them
+  std::uint64_t restated = 0;                  // state messages written again at rotations
+  std::vector<std::filesystem::path> deleted;  // by the total-size cap
+  std::string warning;                         // why recording stopped, if it did
 };
+
+// The types whose latest value per vehicle is state rather than an event: the latched topics
+// (GainsProposal, ActiveGains, AgentLimits), the experiment's progress (IdentificationStatus)
+// and the agent's health (AgentStatus). Every file a rotation starts begins with them.
+constexpr bool is_state(transport::MessageType type) {
+  using transport::MessageType;
+  return type == MessageType::kGainsProposal || type == MessageType::kActiveGains ||
+         type == MessageType::kAgentLimits || type == MessageType::kIdentificationStatus ||
+         type == MessageType::kAgentStatus;
+}
 
 class Recorder {
  public:
@@ -61,41 +94,64 @@ class Recorder {
   // Never blocks on the disk; `time_ns` is the log time (ns since the Unix epoch).
   template <transport::Message T>
   void record(const T& message, std::uint64_t time_ns) {
-    enqueue(transport::MessageTraits<T>::kType, transport::to_cdr(message), time_ns);
+    constexpr transport::MessageType type = transport::MessageTraits<T>::kType;
+    std::string key;
+    if constexpr (is_state(type)) key = message.vehicle_id();
+    enqueue(type, transport::to_cdr(message), time_ns, std::move(key));
   }
 
   // Writes what is queued, the summary and footer, and stops the thread. Idempotent.
   void close();
   RecorderStatus status() const;
+  // What happened since the last call that a log should say (files deleted by the cap).
+  std::vector<std::string> take_notices();
 
  private:
   struct Item {
     transport::MessageType type;
     std::vector<std::uint8_t> cdr;
     std::uint64_t time_ns;
+    std::string key;  // vehicle id of a state message
   };
-  void enqueue(transport::MessageType type, std::vector<std::uint8_t> cdr, std::uint64_t time_ns);
+  void enqueue(transport::MessageType type, std::vector<std::uint8_t> cdr, std::uint64_t time_ns,
+               std::string key);
   void run();
   void open_file(std::uint64_t time_ns);
+  void restate(std::uint64_t time_ns);
   void write(const Item& item);
+  void flush_chunk();
   bool disk_has_room();
+  void enforce_total_cap();
 
+  using Clock = std::chrono::steady_clock;
   RecorderOptions options_;
-  mcap::Writer writer_;  // only the thread touches it after start
+  // Only the thread touches these after start.
+  mcap::Writer writer_;
   std::map<transport::MessageType, std::uint16_t> channels_;
   std::map<transport::MessageType, std::uint32_t> sequence_;
+  std::map<std::pair<transport::MessageType, std::string>, Item> state_;
   std::uint64_t file_start_ns_ = 0;
   std::uint64_t next_space_check_ns_ = 0;
+  std::uint64_t closed_bytes_ = 0;                // of the files closed so far
+  std::optional<Clock::time_point> chunk_since_;  // when the open chunk got its first message
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<Item> queue_;
   bool closing_ = false;
   RecorderStatus status_;
+  std::vector<std::string> notices_;
   std::thread thread_;
 };
 
-// A file name for `vehicle` and `role` started at `unix_ns`: vehicle_role_YYYYmmddTHHMMSSZ.mcap
-std::string file_name(const std::string& vehicle, const std::string& role, std::uint64_t unix_ns);
+// A file name for `vehicle` and `role` started at `unix_ns`: vehicle_role_YYYYmmddTHHMMSSZ.mcap;
+// with `count` > 1 (a second file started within the same second) vehicle_role_..Z_<count>.mcap.
+std::string file_name(const std::string& vehicle, const std::string& role, std::uint64_t unix_ns,
+                      unsigned count = 1);
+
+// The recordings of `vehicle` and `role` in `directory` (names as file_name gives them), oldest
+// first; other files are not listed.
+std::vector<std::filesystem::path> recordings(const std::filesystem::path& directory,
+                                              const std::string& vehicle, const std::string& role);
 
 }  // namespace helmtune::recording
