@@ -116,6 +116,13 @@ std::string format_speed(double speed) {
   return buf;
 }
 
+// A crash (kill -9, a power cut once fsync'ed) loses at most max(1 s of trial time, 50 ms):
+// chunks are written at half that, so the bound holds with the time a write takes. At
+// --speed 40 a second of trial is 25 ms: 25 ms chunks.
+std::chrono::milliseconds recording_flush_interval(double speed) {
+  return std::chrono::milliseconds(std::max(25L, std::lround(500.0 / speed)));
+}
+
 void log_line(double t_s, const std::string& text) {
   std::printf("[%9.3f] %s\n", t_s, text.c_str());
   std::fflush(stdout);
@@ -392,6 +399,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       ro.rotate_bytes = static_cast<std::uint64_t>(config.recording.rotate_mb * 1048576.0);
       ro.rotate_seconds = 60.0 * config.recording.rotate_minutes;
       ro.min_free_bytes = static_cast<std::uint64_t>(config.recording.min_free_mb * 1048576.0);
+      ro.flush_interval = recording_flush_interval(speed);
       switch (config.recording.compression) {
         case helmtune::agent::RecordingCompression::kNone:
           ro.compression = helmtune::mcap::Compression::kNone;

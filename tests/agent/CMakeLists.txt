@@ -1,7 +1,8 @@
 # The agent as a separate process on loopback DDS, driven by a test client.
 find_package(nlohmann_json 3.11 REQUIRED)
 helmtune_add_tests(helmtune_agent_process_tests
-                   SOURCES agent_process_test.cpp agent_safety_test.cpp agent_service_test.cpp
+                   SOURCES agent_process_test.cpp agent_recording_test.cpp agent_safety_test.cpp
+                           agent_service_test.cpp
                    LIBS helmtune::transport helmtune::mcap helmtune::test_support
                         nlohmann_json::nlohmann_json)
 target_compile_definitions(helmtune_agent_process_tests PRIVATE

@@ -1,0 +1,252 @@
+// The agent's black box as a process writes it: every rotated file starts with the state in
+// force, a kill -9 loses at most max(1 s of trial, 50 ms).
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "agent_harness.hpp"
+#include "helmtune/mcap/mcap.hpp"
+#include "helmtune/transport/transport.hpp"
+
+namespace {
+
+using namespace helmtune::agent_test;
+namespace fs = std::filesystem;
+namespace msg = helmtune::msg;
+using namespace std::chrono_literals;
+
+// The recordings under `dir`, oldest first (names: vehicle_agent_<UTC start>[_N].mcap).
+std::vector<fs::path> files_in(const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(dir)) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+// One file's messages on `topic` with their log and publish times.
+template <class T>
+struct Stamped {
+  T message;
+  std::uint64_t log_time = 0;
+  std::uint64_t publish_time = 0;
+};
+template <class T>
+std::vector<Stamped<T>> read_topic(const fs::path& file, const std::string& topic) {
+  helmtune::mcap::Reader r;
+  r.open(file);
+  std::vector<Stamped<T>> out;
+  for (const helmtune::mcap::Message& m : r.read_messages()) {
+    if (r.channels().at(m.channel_id).topic != topic) continue;
+    Stamped<T> s;
+    if (!helmtune::transport::from_cdr(m.data.data(), m.data.size(), s.message)) continue;
+    s.log_time = m.log_time;
+    s.publish_time = m.publish_time;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+std::uint64_t first_log_time(const fs::path& file) {
+  helmtune::mcap::Reader r;
+  r.open(file);
+  return r.statistics().message_start_time;
+}
+
+// A trial on the shipped vessel (40 deg/s servo, noisy compass, waves): heading hold, an
+// experiment, the proposal approved, then heading hold on the new gains, recorded in files of
+// 1.8 s (72 s of trial at --speed 40). Every file after the first begins with the gains, the
+// proposal and the limits in force; the files after the approval hold the approved K_I, K_P,
+// K_D, also when read alone by helmtune-log.
+TEST_F(AgentFixture, EveryRotatedFileHoldsTheGainsInForce) {
+  config_["rudder"]["rate_deg_s"] = 40.0;
+  config_["simulation"]["wave"]["torque_std_v_rad"] = 0.3;
+  config_["recording"]["rotate_minutes"] = 0.03;
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  const auto configured = client.wait_for(
+      client.gains_r, [](auto&) { return true; }, 10s);
+  ASSERT_TRUE(configured.has_value());
+  ASSERT_TRUE(accepted(client.heading(90.0))) << agent_log();
+  client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.loop_time_s() > 25.0; }, 10s);
+  msg::Command start;
+  start.kind(msg::CMD_START_EXPERIMENT);
+  start.half_periods_required(10);
+  ASSERT_TRUE(accepted(client.send(start))) << agent_log();
+  const auto proposal = client.wait_for(
+      client.proposal_r, [](auto& p) { return p.state() == msg::PROPOSAL_PENDING; }, 30s);
+  ASSERT_TRUE(proposal.has_value()) << agent_log();
+  ASSERT_TRUE(accepted(client.decide(msg::CMD_APPROVE_PROPOSAL, proposal->proposal_id())));
+  const auto approved = client.wait_for(
+      client.gains_r, [&](auto& g) { return g.source_proposal_id() == proposal->proposal_id(); },
+      5s);
+  ASSERT_TRUE(approved.has_value()) << agent_log();
+  // Three more files on the new gains.
+  const std::size_t files_at_approval = files_in(dir_ / "logs").size();
+  const auto end = std::chrono::steady_clock::now() + 20s;
+  while (files_in(dir_ / "logs").size() < files_at_approval + 3 &&
+         std::chrono::steady_clock::now() < end) {
+    client.heartbeat();
+    std::this_thread::sleep_for(200ms);
+  }
+  ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+
+  const std::vector<fs::path> files = files_in(dir_ / "logs");
+  ASSERT_GE(files.size(), files_at_approval + 3);
+  ASSERT_GE(files.size(), 4u);
+  const double k_i = proposal->gains().k_i(), k_p = proposal->gains().k_p(),
+               k_d = proposal->gains().k_d();
+  ASSERT_NE(k_i, configured->gains().k_i());
+  std::optional<msg::ActiveGains> in_force;  // at the end of the previous file
+  std::size_t on_new_gains = 0;
+  for (std::size_t f = 0; f < files.size(); ++f) {
+    SCOPED_TRACE(files[f].filename().string());
+    const auto gains = read_topic<msg::ActiveGains>(files[f], "helmtune/active_gains");
+    const auto limits = read_topic<msg::AgentLimits>(files[f], "helmtune/limits");
+    ASSERT_FALSE(gains.empty());
+    ASSERT_FALSE(limits.empty());
+    const std::uint64_t start_ns = first_log_time(files[f]);
+    if (f > 0) {
+      // Restated first: at the file's start, recorded earlier, the very values in force.
+      EXPECT_EQ(gains.front().log_time, start_ns);
+      EXPECT_LT(gains.front().publish_time, start_ns);
+      EXPECT_EQ(limits.front().log_time, start_ns);
+      ASSERT_TRUE(in_force.has_value());
+      EXPECT_EQ(gains.front().message, *in_force);
+    }
+    const msg::ActiveGains& g = gains.front().message;
+    if (g.source_proposal_id() == proposal->proposal_id()) {
+      ++on_new_gains;
+      EXPECT_DOUBLE_EQ(g.gains().k_i(), k_i);
+      EXPECT_DOUBLE_EQ(g.gains().k_p(), k_p);
+      EXPECT_DOUBLE_EQ(g.gains().k_d(), k_d);
+      const auto proposals = read_topic<msg::GainsProposal>(files[f], "helmtune/proposal");
+      ASSERT_FALSE(proposals.empty());
+      EXPECT_EQ(proposals.front().message.proposal_id(), proposal->proposal_id());
+      EXPECT_EQ(proposals.front().message.state(), msg::PROPOSAL_APPROVED);
+      EXPECT_DOUBLE_EQ(proposals.front().message.inertia(), proposal->inertia());
+    } else {
+      EXPECT_EQ(g.source_proposal_id(), 0u);
+      EXPECT_DOUBLE_EQ(g.gains().k_i(), configured->gains().k_i());
+    }
+    in_force = gains.back().message;
+  }
+  EXPECT_GE(on_new_gains, 3u);
+  EXPECT_EQ(in_force->source_proposal_id(), proposal->proposal_id());
+
+  // The last file alone, as the desk reads it: its active_gains CSV starts on the new gains.
+  const fs::path csv = dir_ / "csv";
+  const std::string command = std::string(HELMTUNE_LOG) + " export '" + files.back().string() +
+                              "' --csv '" + csv.string() + "' >/dev/null 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << command;
+  std::ifstream in(csv / "active_gains.csv");
+  std::string header, row;
+  ASSERT_TRUE(std::getline(in, header));
+  ASSERT_TRUE(std::getline(in, row));
+  std::vector<std::string> names, values;
+  auto split = [](const std::string& line, std::vector<std::string>& out) {
+    std::string cell;
+    for (char c : line) {
+      if (c == ',') {
+        out.push_back(cell);
+        cell.clear();
+      } else if (c != '\r') {
+        cell += c;
+      }
+    }
+    out.push_back(cell);
+  };
+  split(header, names);
+  split(row, values);
+  ASSERT_EQ(names.size(), values.size());
+  std::map<std::string, double> cell;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i].rfind("gains.", 0) == 0) cell[names[i]] = std::stod(values[i]);
+  }
+  EXPECT_NEAR(cell.at("gains.k_i"), k_i, 1e-9 * std::abs(k_i));
+  EXPECT_NEAR(cell.at("gains.k_p"), k_p, 1e-9 * std::abs(k_p));
+  EXPECT_NEAR(cell.at("gains.k_d"), k_d, 1e-9 * std::abs(k_d));
+}
+
+// kill -9 at --speed 40, three times: the file cut by the kill ends at most max(1 s of
+// trial, 50 ms of wall time) = 2 s of trial before the loop time at the kill. That loop time
+// is the newest telemetry received before the kill, carried forward to the kill at the
+// speed factor (telemetry stamps are CLOCK_MONOTONIC, as is this process's clock).
+TEST_F(AgentFixture, AKillLosesAtMostOneSecondOfTrialOrFiftyMilliseconds) {
+  constexpr double kSpeed = 40.0;
+  const double bound_s = std::max(1.0, 0.050 * kSpeed);
+  double worst_s = 0.0;
+  for (int run = 0; run < 3; ++run) {
+    SCOPED_TRACE("run " + std::to_string(run));
+    fs::remove_all(dir_ / "logs");
+    start_agent(kSpeed);
+    Client client(vehicle_);
+    ASSERT_TRUE(client.wait_matched()) << agent_log();
+    ASSERT_TRUE(accepted(client.heading(45.0 + 90.0 * run))) << agent_log();
+    // 1.5 to 3 s of wall time: the kill lands anywhere in a chunk.
+    const double run_for_s = 60.0 + 23.0 * run;
+    std::optional<msg::Telemetry> last;
+    const auto until = std::chrono::steady_clock::now() + 10s;
+    while (std::chrono::steady_clock::now() < until) {
+      client.telemetry_r.wait_for_data(5ms);
+      for (const msg::Telemetry& t : client.telemetry_r.take_all()) {
+        if (t.vehicle_id() == vehicle_) last = t;
+      }
+      if (last && last->loop_time_s() >= run_for_s) break;
+    }
+    ASSERT_TRUE(last.has_value());
+    for (const msg::Telemetry& t : client.telemetry_r.take_all()) {
+      if (t.vehicle_id() == vehicle_) last = t;
+    }
+    const std::int64_t kill_ns = mono_ns();
+    ASSERT_EQ(kill(pid_, SIGKILL), 0);
+    int status = 0;
+    ASSERT_EQ(waitpid(pid_, &status, 0), pid_);
+    pid_ = -1;
+    ASSERT_TRUE(WIFSIGNALED(status));
+    const double kill_loop_s =
+        last->loop_time_s() + static_cast<double>(kill_ns - last->stamp_ns()) * 1e-9 * kSpeed;
+
+    const std::vector<fs::path> files = files_in(dir_ / "logs");
+    ASSERT_EQ(files.size(), 1u);
+    helmtune::mcap::Reader r;
+    r.open(files[0]);
+    EXPECT_FALSE(r.used_summary());  // cut: no summary, no footer
+    const auto recorded_tm = read_topic<msg::Telemetry>(files[0], "helmtune/telemetry");
+    ASSERT_FALSE(recorded_tm.empty());
+    // Nothing lost before the cut.
+    for (std::size_t i = 0; i < recorded_tm.size(); ++i) {
+      ASSERT_EQ(recorded_tm[i].message.seq(), i);
+    }
+    const double last_recorded_s = recorded_tm.back().message.loop_time_s();
+    const double lost_s = kill_loop_s - last_recorded_s;
+    std::printf(
+        "kill -9 at loop time %.3f s: last recorded %.3f s, lost %.3f s of trial "
+        "(%.1f ms wall)\n",
+        kill_loop_s, last_recorded_s, lost_s, lost_s / kSpeed * 1e3);
+    EXPECT_GE(last_recorded_s, last->loop_time_s() - bound_s);
+    EXPECT_LE(lost_s, bound_s);
+    EXPECT_GT(lost_s, -0.125);  // the estimate of the kill's loop time is not behind the file
+    worst_s = std::max(worst_s, lost_s);
+  }
+  RecordProperty("worst_loss_trial_s", std::to_string(worst_s));
+  std::printf("worst: %.3f s of trial, %.1f ms wall; bound %.3f s of trial\n", worst_s,
+              worst_s / kSpeed * 1e3, bound_s);
+}
+
+}  // namespace
