@@ -391,6 +391,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                         station_check<helmtune::msg::Heartbeat>());
 
     // The black box. A recorder that cannot start is reported; the vehicle still runs.
+    std::string not_recording = "off: recording.enabled is false or --no-record";
     if (config.recording.enabled) {
       helmtune::recording::RecorderOptions ro;
       ro.directory = config.recording.directory;
@@ -419,10 +420,12 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       try {
         recorder = std::make_unique<helmtune::recording::Recorder>(ro);
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "helmtune-agent: warning: not recording: %s\n", e.what());
+        not_recording = std::string("not recording: ") + e.what();
+        std::fprintf(stderr, "helmtune-agent: warning: %s\n", not_recording.c_str());
       }
     }
     std::string last_record_warning;
+    std::uint64_t record_drops_reported = 0;
 
     // What the agent accepts, latched for late-joining stations: before the first telemetry,
     // and again should it change.
@@ -564,14 +567,35 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                                                                     : -1.0);
         s.simulated(vehicle->simulated());
         s.speed_factor(speed);
+        // The black box: its state, drops and why it stopped.
+        helmtune::msg::RecorderHealth rh;
         if (recorder) {
-          const std::string w = recorder->status().warning;
+          const helmtune::recording::RecorderStatus rs = recorder->status();
+          rh.recording(rs.recording);
+          rh.file(rs.file.filename().string());
+          rh.files(static_cast<std::uint32_t>(rs.files.size()));
+          rh.messages(rs.messages);
+          rh.dropped(rs.dropped);
+          rh.bytes(rs.bytes);
+          rh.files_deleted(static_cast<std::uint32_t>(rs.deleted.size()));
+          rh.warning(rs.warning);
+          if (rs.dropped > record_drops_reported) {
+            report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "recording",
+                    std::to_string(rs.dropped - record_drops_reported) +
+                        " messages not recorded: the disk did not keep up (" +
+                        std::to_string(rs.dropped) + " so far)"});
+            record_drops_reported = rs.dropped;
+          }
+          const std::string& w = rs.warning;
           if (!w.empty() && w != last_record_warning) {
             report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "recording", w});
             standing_warning = w;
           }
           last_record_warning = w;
+        } else {
+          rh.warning(not_recording);
         }
+        s.recorder(rh);
         // Samples from writers that are not the station they name: one warning per status
         // period at most.
         const tp::SenderRefusals refused_c = command_r->refusals();

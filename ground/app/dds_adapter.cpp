@@ -1,5 +1,7 @@
 #include "dds_adapter.hpp"
 
+#include <cstdio>
+
 namespace helmtune::ground {
 
 Mode from_msg(msg::Mode m) {
@@ -366,6 +368,16 @@ AgentStatus from_msg(const msg::AgentStatus& m) {
                         std::to_string(d.bad_checksum()) + " bad checksum, " +
                         std::to_string(d.unparsable()) + " unparsable, " +
                         std::to_string(d.reconnects()) + " reconnects");
+  }
+  // The agent's black box, on the same status line.
+  const msg::RecorderHealth& rec = m.recorder();
+  char mib[32];
+  std::snprintf(mib, sizeof mib, "%.1f MiB", static_cast<double>(rec.bytes()) / 1048576.0);
+  if (rec.recording()) {
+    s.devices.push_back("black box: " + rec.file() + ", " + std::to_string(rec.messages()) +
+                        " written, " + std::to_string(rec.dropped()) + " dropped, " + mib);
+  } else if (!rec.warning().empty()) {
+    s.devices.push_back("black box: NOT RECORDING: " + rec.warning());
   }
   return s;
 }

@@ -648,6 +648,16 @@ std::string format_line(const msg::AgentStatus& m) {
                          std::to_string(d.reconnects()) +
                          (d.last_error().empty() ? "" : ": " + d.last_error())));
   }
+  // The black box: whether it records, where, what it wrote and lost.
+  const msg::RecorderHealth& rec = m.recorder();
+  line.add("rec", rec.recording() ? "on" : "off");
+  if (!rec.file().empty()) line.add("rec_file", quote_value(rec.file()));
+  line.add("rec_files", std::to_string(rec.files()))
+      .add("rec_msgs", std::to_string(rec.messages()))
+      .add("rec_dropped", std::to_string(rec.dropped()))
+      .add("rec_mib", fixed(static_cast<double>(rec.bytes()) / 1048576.0, 2))
+      .add("rec_deleted", std::to_string(rec.files_deleted()));
+  if (!rec.warning().empty()) line.add("rec_warning", quote_value(rec.warning()));
   if (!m.warning().empty()) line.add("warning", quote_value(m.warning()));
   return line.str();
 }
@@ -942,7 +952,16 @@ std::string format_json(const msg::AgentStatus& m) {
               {"heartbeats_refused_sender", m.heartbeats_refused_sender()},
               {"security", m.security()},
               {"warning", m.warning()},
-              {"devices", devices_json(m)}}
+              {"devices", devices_json(m)},
+              {"recorder",
+               {{"recording", m.recorder().recording()},
+                {"file", m.recorder().file()},
+                {"files", m.recorder().files()},
+                {"messages", m.recorder().messages()},
+                {"dropped", m.recorder().dropped()},
+                {"bytes", m.recorder().bytes()},
+                {"files_deleted", m.recorder().files_deleted()},
+                {"warning", m.recorder().warning()}}}}
       .dump();
 }
 

@@ -1,5 +1,6 @@
 // The agent's black box as a process writes it: every rotated file starts with the state in
-// force, a kill -9 loses at most max(1 s of trial, 50 ms).
+// force, a kill -9 loses at most max(1 s of trial, 50 ms), the recorder's state in AgentStatus
+// and helmtune-ctl status.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -16,6 +17,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "agent_harness.hpp"
@@ -247,6 +249,87 @@ TEST_F(AgentFixture, AKillLosesAtMostOneSecondOfTrialOrFiftyMilliseconds) {
   RecordProperty("worst_loss_trial_s", std::to_string(worst_s));
   std::printf("worst: %.3f s of trial, %.1f ms wall; bound %.3f s of trial\n", worst_s,
               worst_s / kSpeed * 1e3, bound_s);
+}
+
+// Runs helmtune-ctl with `args`; returns its exit status and its standard output.
+std::pair<int, std::string> ctl(const std::string& args) {
+  const std::string command = std::string(HELMTUNE_CTL) + " " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return {-1, ""};
+  std::string out;
+  char buffer[512];
+  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) out += buffer;
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+// AgentStatus says what the black box does: recording, its file, messages written (growing by
+// every step's telemetry, 320 a second at --speed 40), none dropped, the bytes; helmtune-ctl
+// status prints it. With --no-record: not recording, and why.
+TEST_F(AgentFixture, AgentStatusCarriesTheRecorderState) {
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(accepted(client.heading(30.0))) << agent_log();
+  const auto s1 = client.wait_for(
+      client.status_r, [](auto& s) { return s.recorder().messages() > 0; }, 10s);
+  ASSERT_TRUE(s1.has_value()) << agent_log();
+  const auto s2 = client.wait_for(
+      client.status_r, [&](auto& s) { return s.uptime_s() > s1->uptime_s() + 0.5; }, 10s);
+  ASSERT_TRUE(s2.has_value());
+  const msg::RecorderHealth& r1 = s1->recorder();
+  const msg::RecorderHealth& r2 = s2->recorder();
+  EXPECT_TRUE(r2.recording());
+  EXPECT_EQ(r2.files(), 1u);
+  EXPECT_EQ(r2.dropped(), 0u);
+  EXPECT_EQ(r2.files_deleted(), 0u);
+  EXPECT_EQ(r2.warning(), "");
+  const double wall_s = s2->uptime_s() - s1->uptime_s();
+  const double per_s = static_cast<double>(r2.messages() - r1.messages()) / wall_s;
+  std::printf("recorder: %.0f messages/s written at --speed 40, %llu bytes after %.1f s\n", per_s,
+              static_cast<unsigned long long>(r2.bytes()), s2->uptime_s());
+  std::fflush(stdout);                 // before the next fork
+  EXPECT_GT(per_s, 0.8 * 8.0 * 40.0);  // every step's telemetry, and the rest
+  EXPECT_LT(per_s, 2.0 * 8.0 * 40.0);
+  EXPECT_GT(r2.bytes(), r1.bytes());
+  const std::vector<fs::path> files = files_in(dir_ / "logs");
+  ASSERT_EQ(files.size(), 1u);
+  EXPECT_EQ(r2.file(), files[0].filename().string());
+
+  const std::string where =
+      "--domain " + std::to_string(test_domain()) + " --vehicle " + vehicle_ + " ";
+  const auto [rc, line] = ctl(where + "status");
+  ASSERT_EQ(rc, 0) << line;
+  EXPECT_NE(line.find(" rec=on rec_file=\"" + r2.file() + "\" rec_files=1 rec_msgs="),
+            std::string::npos)
+      << line;
+  EXPECT_NE(line.find(" rec_dropped=0 "), std::string::npos) << line;
+  const auto [jrc, json_text] = ctl(where + "status --json");
+  ASSERT_EQ(jrc, 0) << json_text;
+  const nlohmann::json j = nlohmann::json::parse(json_text.substr(0, json_text.find('\n')));
+  EXPECT_EQ(j["recorder"]["file"], r2.file());
+  EXPECT_GE(j["recorder"]["messages"].get<std::uint64_t>(), r2.messages());
+  EXPECT_EQ(j["recorder"]["dropped"], 0);
+
+  ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+  helmtune::mcap::Reader reader;
+  reader.open(files[0]);
+  EXPECT_TRUE(reader.used_summary());
+  EXPECT_GT(reader.statistics().message_count, r2.messages());
+  EXPECT_GT(fs::file_size(files[0]), r2.bytes());
+
+  fs::remove_all(dir_ / "logs");
+  start_agent(40.0, {}, {"--no-record"});
+  Client again(vehicle_, "test-ground-2");
+  const auto off = again.wait_for(
+      again.status_r, [](auto& s) { return !s.recorder().warning().empty(); }, 10s);
+  ASSERT_TRUE(off.has_value()) << agent_log();
+  EXPECT_FALSE(off->recorder().recording());
+  EXPECT_EQ(off->recorder().file(), "");
+  EXPECT_EQ(off->recorder().messages(), 0u);
+  EXPECT_EQ(off->recorder().warning(), "off: recording.enabled is false or --no-record");
+  ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+  EXPECT_FALSE(fs::exists(dir_ / "logs"));
 }
 
 }  // namespace

@@ -543,17 +543,44 @@ TEST(CtlFormat, ProposalGainsStatusAndAckLines) {
   s.commands_dropped(4984);
   s.senders_tracked(3);
   s.warning("recording stopped");
+  s.recorder().recording(true);
+  s.recorder().file("charlie_agent_20261221T101500Z_2.mcap");
+  s.recorder().files(3);
+  s.recorder().messages(123456);
+  s.recorder().dropped(7);
+  s.recorder().bytes(5u * 1048576u + 524288u);
+  s.recorder().files_deleted(2);
   const std::string status = format_line(s);
-  for (const char* part : {"status vehicle=charlie ", " version=\"0.1.0\" ", " loop_ms=125.00 ",
-                           " compass=OK ", " simulated=yes ", " ground_stations=2 ", " cmds=12 ",
-                           " dropped=4984 ", " senders=3 ", " warning=\"recording stopped\""}) {
+  for (const char* part :
+       {"status vehicle=charlie ", " version=\"0.1.0\" ", " loop_ms=125.00 ", " compass=OK ",
+        " simulated=yes ", " ground_stations=2 ", " cmds=12 ", " dropped=4984 ", " senders=3 ",
+        " rec=on rec_file=\"charlie_agent_20261221T101500Z_2.mcap\" rec_files=3 rec_msgs=123456 "
+        "rec_dropped=7 rec_mib=5.50 rec_deleted=2 ",
+        " warning=\"recording stopped\""}) {
     EXPECT_NE(status.find(part), std::string::npos) << part << " in " << status;
   }
+  EXPECT_EQ(status.find("rec_warning"), std::string::npos) << status;
   const nlohmann::json sj = nlohmann::json::parse(format_json(s));
   EXPECT_EQ(sj["compass_healthy"], true);
   EXPECT_EQ(sj["commands_dropped"], 4984);
   EXPECT_EQ(sj["senders_tracked"], 3);
   EXPECT_EQ(sj["warning"], "recording stopped");
+  EXPECT_EQ(sj["recorder"]["recording"], true);
+  EXPECT_EQ(sj["recorder"]["file"], "charlie_agent_20261221T101500Z_2.mcap");
+  EXPECT_EQ(sj["recorder"]["messages"], 123456);
+  EXPECT_EQ(sj["recorder"]["dropped"], 7);
+  EXPECT_EQ(sj["recorder"]["bytes"], 5 * 1048576 + 524288);
+  EXPECT_EQ(sj["recorder"]["files_deleted"], 2);
+  // Not recording: off, no file, and why.
+  s.recorder(msg::RecorderHealth{});
+  s.recorder().warning("recording stopped: 400 MiB free on /data, below the floor of 512 MiB");
+  const std::string off = format_line(s);
+  EXPECT_NE(off.find(" rec=off rec_files=0 rec_msgs=0 rec_dropped=0 rec_mib=0.00 rec_deleted=0 "
+                     "rec_warning=\"recording stopped: 400 MiB free on /data, below the floor of "
+                     "512 MiB\""),
+            std::string::npos)
+      << off;
+  EXPECT_EQ(nlohmann::json::parse(format_json(s))["recorder"]["file"], "");
 
   const msg::CommandAck ack = make_ack(msg::RESULT_REJECTED, "value out of range");
   EXPECT_EQ(format_line(ack),
