@@ -401,6 +401,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       ro.rotate_seconds = 60.0 * config.recording.rotate_minutes;
       ro.min_free_bytes = static_cast<std::uint64_t>(config.recording.min_free_mb * 1048576.0);
       ro.flush_interval = recording_flush_interval(speed);
+      ro.max_total_bytes = static_cast<std::uint64_t>(config.recording.max_total_mb * 1048576.0);
       switch (config.recording.compression) {
         case helmtune::agent::RecordingCompression::kNone:
           ro.compression = helmtune::mcap::Compression::kNone;
@@ -567,7 +568,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
                                                                     : -1.0);
         s.simulated(vehicle->simulated());
         s.speed_factor(speed);
-        // The black box: its state, drops and why it stopped.
+        // The black box: its state, each file the size cap deleted, drops and why it stopped.
         helmtune::msg::RecorderHealth rh;
         if (recorder) {
           const helmtune::recording::RecorderStatus rs = recorder->status();
@@ -579,6 +580,9 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
           rh.bytes(rs.bytes);
           rh.files_deleted(static_cast<std::uint32_t>(rs.deleted.size()));
           rh.warning(rs.warning);
+          for (const std::string& n : recorder->take_notices()) {
+            report({helmtune::AutopilotEvent::Severity::kInfo, loop_t, "recording", n});
+          }
           if (rs.dropped > record_drops_reported) {
             report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "recording",
                     std::to_string(rs.dropped - record_drops_reported) +

@@ -1,6 +1,6 @@
 // The agent's black box as a process writes it: every rotated file starts with the state in
 // force, a kill -9 loses at most max(1 s of trial, 50 ms), the recorder's state in AgentStatus
-// and helmtune-ctl status.
+// and helmtune-ctl status, the total-size cap.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -15,6 +15,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <utility>
@@ -330,6 +331,91 @@ TEST_F(AgentFixture, AgentStatusCarriesTheRecorderState) {
   EXPECT_EQ(off->recorder().warning(), "off: recording.enabled is false or --no-record");
   ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
   EXPECT_FALSE(fs::exists(dir_ / "logs"));
+}
+
+// recording.max_total_mb 2 with files of 1.2 s (48 s of trial): the oldest recordings of this
+// vehicle go, each deletion an event naming the file; another role's file and the current
+// file stay; what is left fits the cap but for the last file's summary.
+TEST_F(AgentFixture, TheTotalSizeCapDeletesTheOldestRecordings) {
+  const fs::path logs = dir_ / "logs";
+  fs::create_directories(logs);
+  const std::string oldest = vehicle_ + "_agent_20250101T000000Z.mcap";
+  const std::string older = vehicle_ + "_agent_20250102T000000Z.mcap";
+  const std::string station = vehicle_ + "_ground_20250101T000000Z.mcap";
+  std::ofstream(logs / oldest) << std::string(1'500'000, 'x');
+  std::ofstream(logs / older) << std::string(400'000, 'x');
+  std::ofstream(logs / station) << std::string(3'000'000, 'x');
+  config_["recording"]["rotate_minutes"] = 0.02;
+  config_["recording"]["rotate_mb"] = 1;
+  config_["recording"]["max_total_mb"] = 2;
+  constexpr std::uint64_t kCap = 2 * 1048576;
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(accepted(client.heading(200.0))) << agent_log();
+  std::vector<std::string> heard;  // deletions the link told of (the first ones may precede it)
+  std::optional<msg::AgentStatus> status;
+  const std::string prefix = "recording: deleted ";
+  auto name_in = [&](const std::string& text) {
+    const std::size_t at = text.find(prefix) + prefix.size();
+    return text.substr(at, text.find(' ', at) - at);
+  };
+  const auto end = std::chrono::steady_clock::now() + 8s;
+  while (std::chrono::steady_clock::now() < end) {
+    client.heartbeat();
+    client.event_r.wait_for_data(50ms);
+    for (const msg::AgentEvent& e : client.event_r.take_all()) {
+      if (e.vehicle_id() != vehicle_ || e.text().rfind(prefix, 0) != 0) continue;
+      EXPECT_EQ(e.source(), "recording");
+      EXPECT_EQ(e.severity(), msg::EVENT_INFO);
+      EXPECT_NE(e.text().find(" over the cap of 2.0 MiB"), std::string::npos) << e.text();
+      heard.push_back(name_in(e.text()));
+    }
+    for (const msg::AgentStatus& s : client.status_r.take_all()) status = s;
+  }
+  ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+  // Every deletion, in order, from the log.
+  std::vector<std::string> deleted;
+  std::istringstream log(agent_log());
+  for (std::string line; std::getline(log, line);) {
+    if (line.find("] " + prefix) != std::string::npos) deleted.push_back(name_in(line));
+  }
+  ASSERT_GE(deleted.size(), 3u) << agent_log();
+  EXPECT_EQ(deleted[0], oldest);  // at the start: 1.9 MB and the new file are over 2 MiB
+  EXPECT_EQ(deleted[1], older);
+  EXPECT_NE(agent_log().find("recording: deleted " + oldest + " (1.4 MiB)"), std::string::npos)
+      << agent_log();
+  ASSERT_FALSE(heard.empty());
+  for (const std::string& h : heard) {
+    EXPECT_NE(std::find(deleted.begin(), deleted.end(), h), deleted.end()) << h;
+  }
+  ASSERT_TRUE(status.has_value());
+  EXPECT_GE(status->recorder().files_deleted(), 2u);
+  EXPECT_LE(status->recorder().files_deleted(), deleted.size());
+  EXPECT_EQ(status->recorder().dropped(), 0u);
+
+  EXPECT_TRUE(fs::exists(logs / station));
+  std::vector<fs::path> left;
+  for (const fs::path& f : files_in(logs)) {
+    if (f.filename().string().rfind(vehicle_ + "_agent_", 0) == 0) left.push_back(f);
+  }
+  ASSERT_GE(left.size(), 2u);
+  std::uint64_t total = 0;
+  for (const fs::path& f : left) {
+    total += fs::file_size(f);
+    for (const std::string& d : deleted) EXPECT_LT(d, f.filename().string());  // oldest went
+  }
+  // The last file's summary (its schemas again, the chunk index) came after the last check.
+  helmtune::mcap::Reader last;
+  last.open(left.back());
+  EXPECT_TRUE(last.used_summary());
+  std::uint64_t schemas = 0;
+  for (const auto& [id, schema] : last.schemas()) schemas += schema.data.size();
+  std::printf("cap 2 MiB: %zu files deleted, %zu left, %llu bytes (summary %llu)\n", deleted.size(),
+              left.size(), static_cast<unsigned long long>(total),
+              static_cast<unsigned long long>(schemas));
+  EXPECT_LE(total, kCap + schemas + 64 * 1024);
+  EXPECT_GT(total + fs::file_size(left.front()), kCap);  // one more would not have fitted
 }
 
 }  // namespace

@@ -141,6 +141,8 @@ TEST_F(ConfigTest, CharlieMatchesTheReferenceVessel) {
   EXPECT_EQ(c.dds.domain_id, 0);
   EXPECT_EQ(c.dds.profiles_file, "");
   EXPECT_FALSE(c.dds.network);
+  EXPECT_DOUBLE_EQ(c.recording.rotate_mb, 256.0);
+  EXPECT_DOUBLE_EQ(c.recording.max_total_mb, 4096.0);  // 16 files of 256 MiB
 }
 
 TEST_F(ConfigTest, CharlieRunsInClosedLoop) {
@@ -167,6 +169,7 @@ TEST_F(ConfigTest, OptionalKeysTakeTheirDefaults) {
   EXPECT_EQ(fs::path(c.recording.directory), dir_ / "logs");
   EXPECT_DOUBLE_EQ(c.recording.rotate_mb, 256.0);
   EXPECT_DOUBLE_EQ(c.recording.min_free_mb, 512.0);
+  EXPECT_DOUBLE_EQ(c.recording.max_total_mb, 0.0);  // no cap
   EXPECT_EQ(c.recording.compression, RecordingCompression::kZstd);
   EXPECT_DOUBLE_EQ(c.status_rate_hz, defaults.status_rate_hz);
   EXPECT_DOUBLE_EQ(c.safety.ground_link_timeout_s, defaults.safety.ground_link_timeout_s);
@@ -257,6 +260,15 @@ TEST_F(ConfigTest, OutOfRangeNamesKeyValueAndRange) {
             file_ + ": status_rate_hz must be in (0, 8] (control_rate_hz), got 20");
   EXPECT_EQ(error_for([](json& j) { j["recording"]["rotate_mb"] = 0; }),
             file_ + ": recording.rotate_mb must be in (0, 1e+06], got 0");
+  EXPECT_EQ(error_for([](json& j) { j["recording"]["max_total_mb"] = -1; }),
+            file_ + ": recording.max_total_mb must be in [0, 1e+07], got -1");
+  EXPECT_EQ(error_for([](json& j) {
+              j["recording"]["rotate_mb"] = 256;
+              j["recording"]["max_total_mb"] = 100;
+            }),
+            file_ +
+                ": recording.max_total_mb must be 0 (no cap) or at least recording.rotate_mb "
+                "(256), got 100");
   EXPECT_EQ(error_for([](json& j) { j["recording"]["enabled"] = "yes"; }),
             file_ + ": recording.enabled must be true or false, got \"yes\"");
   EXPECT_EQ(error_for([](json& j) { j["recording"]["compression"] = "gzip"; }),
@@ -270,7 +282,7 @@ TEST_F(ConfigTest, OutOfRangeNamesKeyValueAndRange) {
   EXPECT_EQ(error_for([](json& j) { j["recording"]["compresion"] = "lz4"; }),
             file_ +
                 ": unknown key recording.compresion (expected one of: enabled, directory, "
-                "rotate_mb, rotate_minutes, min_free_mb, compression)");
+                "rotate_mb, rotate_minutes, min_free_mb, max_total_mb, compression)");
 }
 
 TEST_F(ConfigTest, RecordingCompressionIsReadByName) {
@@ -686,8 +698,13 @@ TEST_F(ConfigTest, EveryRangeEndLoads) {
       },
       [](json& j) {
         j["safety"]["ground_link_timeout_s"] = 3600;
-        j["recording"] = json{{"rotate_mb", 1e6}, {"rotate_minutes", 1440}, {"min_free_mb", 1e7}};
+        j["recording"] = json{{"rotate_mb", 1e6},
+                              {"rotate_minutes", 1440},
+                              {"min_free_mb", 1e7},
+                              {"max_total_mb", 1e7}};
       },
+      [](json& j) { j["recording"]["max_total_mb"] = j["recording"]["rotate_mb"]; },
+      [](json& j) { j["recording"]["max_total_mb"] = 0; },
       [](json& j) { j["recording"]["min_free_mb"] = 0; },
   };
   for (std::size_t i = 0; i < edits.size(); ++i) {

@@ -923,8 +923,9 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
   c.dds.profiles_file = resolve(c.dds.profiles_file, source_name);
   c.dds.security_dir = resolve(c.dds.security_dir, source_name);
   if (top.has("recording")) {
-    const Section rec = top.section("recording", {"enabled", "directory", "rotate_mb",
-                                                  "rotate_minutes", "min_free_mb", "compression"});
+    const Section rec =
+        top.section("recording", {"enabled", "directory", "rotate_mb", "rotate_minutes",
+                                  "min_free_mb", "max_total_mb", "compression"});
     c.recording.enabled = rec.boolean_or("enabled", c.recording.enabled);
     c.recording.directory = rec.path_or("directory", c.recording.directory);
     c.recording.rotate_mb =
@@ -933,6 +934,13 @@ AgentConfig parse_config(const std::string& json_text, const std::string& source
         rec.number_or("rotate_minutes", c.recording.rotate_minutes, open_closed(0.0, 1440.0));
     c.recording.min_free_mb =
         rec.number_or("min_free_mb", c.recording.min_free_mb, closed(0.0, 1e7));
+    c.recording.max_total_mb =
+        rec.number_or("max_total_mb", c.recording.max_total_mb, closed(0.0, 1e7));
+    // A cap below one file would delete every older file at each rotation.
+    if (c.recording.max_total_mb > 0.0 && c.recording.max_total_mb < c.recording.rotate_mb) {
+      rec.fail("max_total_mb", "must be 0 (no cap) or at least recording.rotate_mb (" +
+                                   format_number(c.recording.rotate_mb) + ")");
+    }
     c.recording.compression =
         rec.choice_or<RecordingCompression>("compression", c.recording.compression,
                                             {{"zstd", RecordingCompression::kZstd},

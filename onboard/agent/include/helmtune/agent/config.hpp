@@ -140,6 +140,7 @@ struct RecordingConfig {
   double rotate_mb = 256.0;        // a new file beyond this size
   double rotate_minutes = 60.0;    // or after this long
   double min_free_mb = 512.0;      // stop recording below this free disk space
+  double max_total_mb = 0.0;       // delete the oldest recordings beyond this (0: keep all)
   RecordingCompression compression = RecordingCompression::kZstd;
 };
 
