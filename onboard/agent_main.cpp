@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "dds_adapter.hpp"
 #include "helmtune/agent/command_gate.hpp"
@@ -274,11 +275,22 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     if (writer) writer->write(m);
     if (recorder) recorder->record(m, unix_ns());
   };
-  // An event for operators: logged, published and recorded.
+  // An event for operators: logged, published and recorded. Every line the agent logs is one
+  // (like ROS's rosout), except the command answers, which are on helmtune/command_ack.
+  using Severity = helmtune::AutopilotEvent::Severity;
   auto report = [&](const ag::SupervisorEvent& e) {
-    using Severity = helmtune::AutopilotEvent::Severity;
     log_line(e.time_s, (e.severity == Severity::kInfo ? "" : "warning: ") + e.text);
     publish(event_w, ag::to_msg(e, vid, mono_ns()));
+  };
+  auto say = [&](Severity severity, double t_s, const char* source, const std::string& text) {
+    report({severity, t_s, source, text});
+  };
+  // What was said on stderr before the link and the black box were up: sent as events once
+  // they are.
+  std::vector<ag::SupervisorEvent> said_early;
+  auto warn_early = [&](const char* source, const std::string& text) {
+    std::fprintf(stderr, "helmtune-agent: warning: %s\n", text.c_str());
+    said_early.push_back({Severity::kWarning, 0.0, source, text});
   };
   // The downlink's telemetry stride (config telemetry_rate_hz); seq numbers every step.
   const std::uint64_t telemetry_stride = std::max<std::uint64_t>(
@@ -319,8 +331,8 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         try {
           recorder->record(ag::experiment_msg(ap, vid, mono_ns()), unix_ns());
         } catch (const std::exception& e) {
-          log_line(ap.telemetry().time_s,
-                   std::string("warning: experiment not recorded: ") + e.what());
+          say(Severity::kWarning, ap.telemetry().time_s, "recording",
+              std::string("experiment not recorded: ") + e.what());
         }
       }
     }
@@ -339,15 +351,12 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     ag::GainsStore store(config.state_dir);
     // Leftovers of a save a crash interrupted: removed and reported.
     for (const std::string& line : store.recover()) {
-      std::fprintf(stderr, "helmtune-agent: warning: %s\n", line.c_str());
+      warn_early("store", line);
       standing_warning = line;
     }
     std::string restore_error;
     const std::optional<ag::StoredGains> restored = store.load(&restore_error);
-    if (!restore_error.empty()) {
-      std::fprintf(stderr, "helmtune-agent: warning: %s; using the configured gains\n",
-                   restore_error.c_str());
-    }
+    if (!restore_error.empty()) warn_early("store", restore_error + "; using the configured gains");
     sup.emplace(config, restored);
     saver.emplace(store);
 
@@ -422,7 +431,7 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         recorder = std::make_unique<helmtune::recording::Recorder>(ro);
       } catch (const std::exception& e) {
         not_recording = std::string("not recording: ") + e.what();
-        std::fprintf(stderr, "helmtune-agent: warning: %s\n", not_recording.c_str());
+        warn_early("recording", not_recording);
       }
     }
     std::string last_record_warning;
@@ -433,17 +442,19 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
     ag::AgentLimits limits_published = sup->limits();
     publish(limits_w, ag::to_msg(limits_published, vid, mono_ns()));
 
-    log_line(0.0, helmtune::version_text("helmtune-agent") + " vehicle " + vid + " domain " +
-                      std::to_string(node->domain_id()) +
-                      (restored ? ", restored proposal " + std::to_string(restored->proposal_id) +
-                                      " gains"
-                                : ", configured gains") +
-                      ", " + vehicle->describe() + " at " + format_speed(speed) + "x real time");
-    log_line(0.0, "dds: " + tp::to_string(node->summary()));
+    say(Severity::kInfo, 0.0, "agent",
+        helmtune::version_text("helmtune-agent") + " vehicle " + vid + " domain " +
+            std::to_string(node->domain_id()) +
+            (restored ? ", restored proposal " + std::to_string(restored->proposal_id) + " gains"
+                      : ", configured gains") +
+            ", " + vehicle->describe() + " at " + format_speed(speed) + "x real time");
+    say(Severity::kInfo, 0.0, "agent", "dds: " + tp::to_string(node->summary()));
+    for (const ag::SupervisorEvent& e : said_early) publish(event_w, ag::to_msg(e, vid, mono_ns()));
     service.ready("vehicle " + vid + " on DDS domain " + std::to_string(node->domain_id()));
     if (service.watchdog_enabled()) {
-      log_line(0.0, "systemd watchdog: fed every step, " +
-                        std::to_string(service.watchdog_period_s()) + " s");
+      say(Severity::kInfo, 0.0, "agent",
+          "systemd watchdog: fed every step, " + std::to_string(service.watchdog_period_s()) +
+              " s");
     }
 
     const double period_s = 1.0 / config.control_rate_hz;
@@ -485,9 +496,10 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       }
       if (save_refused) in.save = std::exchange(save_refused, std::nullopt);
       if (std::optional<ag::TuningWorker::Outcome> t = tuner.poll()) {
-        log_line(loop_t, "experiment " + std::to_string(t->tuning.experiment_id) +
-                             (t->interim ? " looked at" : " identified") + " in " +
-                             std::to_string(std::lround(t->cpu_s * 1e3)) + " ms of CPU");
+        say(Severity::kInfo, loop_t, "tuning",
+            "experiment " + std::to_string(t->tuning.experiment_id) +
+                (t->interim ? " looked at" : " identified") + " in " +
+                std::to_string(std::lround(t->cpu_s * 1e3)) + " ms of CPU");
         in.tuning = std::move(t->tuning);
         in.tuning_interim = t->interim;
       }
@@ -508,8 +520,8 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
           ++in.commands_malformed;
           const bool answerable = m.sender().size() <= ag::kMaxSenderLength;
           if (answerable) publish(ack_w, ag::rejection_msg(m, err, mono_ns()));
-          log_line(loop_t, "command from " + m.sender().substr(0, ag::kMaxSenderLength) +
-                               " rejected: " + err);
+          say(Severity::kWarning, loop_t, "commands",
+              "command from " + m.sender().substr(0, ag::kMaxSenderLength) + " rejected: " + err);
         }
       }
       if (command_r->dropped() > commands_dropped) {
@@ -524,7 +536,9 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
         rudder.command_rudder(out.rudder_rad);
         rudder_error.clear();
       } catch (const std::exception& e) {
-        if (rudder_error != e.what()) log_line(loop_t, std::string("rudder: ") + e.what());
+        if (rudder_error != e.what()) {
+          say(Severity::kWarning, loop_t, "rudder", std::string("rudder: ") + e.what());
+        }
         rudder_error = e.what();
       }
       publish_step(out);
@@ -581,18 +595,18 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
           rh.files_deleted(static_cast<std::uint32_t>(rs.deleted.size()));
           rh.warning(rs.warning);
           for (const std::string& n : recorder->take_notices()) {
-            report({helmtune::AutopilotEvent::Severity::kInfo, loop_t, "recording", n});
+            say(Severity::kInfo, loop_t, "recording", n);
           }
           if (rs.dropped > record_drops_reported) {
-            report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "recording",
-                    std::to_string(rs.dropped - record_drops_reported) +
-                        " messages not recorded: the disk did not keep up (" +
-                        std::to_string(rs.dropped) + " so far)"});
+            say(Severity::kWarning, loop_t, "recording",
+                std::to_string(rs.dropped - record_drops_reported) +
+                    " messages not recorded: the disk did not keep up (" +
+                    std::to_string(rs.dropped) + " so far)");
             record_drops_reported = rs.dropped;
           }
           const std::string& w = rs.warning;
           if (!w.empty() && w != last_record_warning) {
-            report({helmtune::AutopilotEvent::Severity::kWarning, loop_t, "recording", w});
+            say(Severity::kWarning, loop_t, "recording", w);
             standing_warning = w;
           }
           last_record_warning = w;
@@ -667,7 +681,19 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
   // each part on its own so that one failing does not skip the others.
   std::string why = failure.empty() ? "stopped" : "stopped by an error";
   if (g_stop != 0) why = std::string("stopped by signal ") + strsignal(g_stop);
-  if (!failure.empty()) std::fprintf(stderr, "helmtune-agent: %s\n", failure.c_str());
+  // Events from here on: to the link and the black box if they are still up.
+  auto event_only = [&](Severity severity, const std::string& source, const std::string& text) {
+    try {
+      publish(event_w,
+              ag::to_msg(ag::SupervisorEvent{severity, loop_t, source, text}, vid, mono_ns()));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "helmtune-agent: event not published: %s\n", e.what());
+    }
+  };
+  if (!failure.empty()) {
+    std::fprintf(stderr, "helmtune-agent: %s\n", failure.c_str());
+    event_only(Severity::kError, "agent", failure);
+  }
   service.stopping(why);
   std::string centre_error;
   if (sup) {
@@ -703,13 +729,14 @@ int run(const Options& opt, const helmtune::agent::AgentConfig& config) {
       centre_error = e.what();
     }
   }
+  const bool centred = centre_error.empty() && rudder.last_command_rad() == 0.0;
+  const std::string last_line =
+      centred ? why + ": rudder centred"
+              : why + ": the rudder could NOT be confirmed centred" +
+                    (centre_error.empty() ? std::string() : ": " + centre_error);
+  event_only(centred ? Severity::kInfo : Severity::kError, "agent", last_line);
   if (recorder) recorder->close();
-  if (centre_error.empty() && rudder.last_command_rad() == 0.0) {
-    log_line(loop_t, why + ": rudder centred");
-  } else {
-    log_line(loop_t, why + ": the rudder could NOT be confirmed centred" +
-                         (centre_error.empty() ? std::string() : ": " + centre_error));
-  }
+  log_line(loop_t, last_line);
   return failure.empty() ? 0 : 1;
 }
 

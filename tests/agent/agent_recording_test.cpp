@@ -1,6 +1,6 @@
 // The agent's black box as a process writes it: every rotated file starts with the state in
 // force, a kill -9 loses at most max(1 s of trial, 50 ms), the recorder's state in AgentStatus
-// and helmtune-ctl status, the total-size cap.
+// and helmtune-ctl status, the total-size cap, and every log line as an AgentEvent.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -242,6 +242,7 @@ TEST_F(AgentFixture, AKillLosesAtMostOneSecondOfTrialOrFiftyMilliseconds) {
         "kill -9 at loop time %.3f s: last recorded %.3f s, lost %.3f s of trial "
         "(%.1f ms wall)\n",
         kill_loop_s, last_recorded_s, lost_s, lost_s / kSpeed * 1e3);
+    std::fflush(stdout);  // before the next fork
     EXPECT_GE(last_recorded_s, last->loop_time_s() - bound_s);
     EXPECT_LE(lost_s, bound_s);
     EXPECT_GT(lost_s, -0.125);  // the estimate of the kill's loop time is not behind the file
@@ -289,7 +290,8 @@ TEST_F(AgentFixture, AgentStatusCarriesTheRecorderState) {
   const double per_s = static_cast<double>(r2.messages() - r1.messages()) / wall_s;
   std::printf("recorder: %.0f messages/s written at --speed 40, %llu bytes after %.1f s\n", per_s,
               static_cast<unsigned long long>(r2.bytes()), s2->uptime_s());
-  std::fflush(stdout);                 // before the next fork
+  std::fflush(stdout);  // before the next fork
+
   EXPECT_GT(per_s, 0.8 * 8.0 * 40.0);  // every step's telemetry, and the rest
   EXPECT_LT(per_s, 2.0 * 8.0 * 40.0);
   EXPECT_GT(r2.bytes(), r1.bytes());
@@ -416,6 +418,81 @@ TEST_F(AgentFixture, TheTotalSizeCapDeletesTheOldestRecordings) {
               static_cast<unsigned long long>(schemas));
   EXPECT_LE(total, kCap + schemas + 64 * 1024);
   EXPECT_GT(total + fs::file_size(left.front()), kCap);  // one more would not have fitted
+}
+
+// Every line the agent logs reaches helmtune/event and the black box (like ROS's rosout):
+// the start, DDS, the gains store's recovery, a malformed command, the identification's CPU,
+// the stop. Only the command answers are left out: they are on helmtune/command_ack.
+TEST_F(AgentFixture, EveryLogLineIsAnEventInTheRecording) {
+  fs::create_directories(dir_ / "state");
+  std::ofstream(dir_ / "state" / "approved_gains.json.tmp") << "{\"half\": ";
+  start_agent(40.0);
+  Client client(vehicle_);
+  ASSERT_TRUE(client.wait_matched()) << agent_log();
+  ASSERT_TRUE(accepted(client.heading(60.0))) << agent_log();
+  msg::Command bad;
+  bad.kind(static_cast<msg::CommandKind>(99));
+  const auto refused = client.send(bad);
+  ASSERT_TRUE(refused.has_value());
+  EXPECT_EQ(refused->result(), msg::RESULT_REJECTED);
+  client.wait_for(
+      client.telemetry_r, [](auto& t) { return t.loop_time_s() > 25.0; }, 10s);
+  ASSERT_TRUE(accepted(client.send(msg::CMD_START_EXPERIMENT))) << agent_log();
+  ASSERT_TRUE(
+      client
+          .wait_for(
+              client.proposal_r, [](auto& p) { return p.state() == msg::PROPOSAL_PENDING; }, 30s)
+          .has_value())
+      << agent_log();
+  ASSERT_EQ(stop_agent(SIGTERM), 0) << agent_log();
+
+  const auto events = recorded<msg::AgentEvent>(dir_ / "logs", "helmtune/event");
+  const auto acks = recorded<msg::CommandAck>(dir_ / "logs", "helmtune/command_ack");
+  auto is_event = [&](const std::string& text) {
+    return std::any_of(events.begin(), events.end(),
+                       [&](const msg::AgentEvent& e) { return e.text() == text; });
+  };
+  auto is_ack = [&](const std::string& text) {
+    return std::any_of(acks.begin(), acks.end(), [&](const msg::CommandAck& a) {
+      return text.find(" from " + a.sender() + ": ") != std::string::npos &&
+             (a.reason().empty() || text.find(a.reason()) != std::string::npos);
+    });
+  };
+  std::istringstream log(agent_log());
+  std::string line;
+  int lines = 0, answers = 0, early = 0;
+  while (std::getline(log, line)) {
+    std::string text;
+    if (line.rfind("[", 0) == 0 && line.find("] ") != std::string::npos) {
+      text = line.substr(line.find("] ") + 2);
+      if (text.rfind("warning: ", 0) == 0) text = text.substr(9);
+    } else if (line.rfind("helmtune-agent: warning: ", 0) == 0) {
+      text = line.substr(25);
+      ++early;
+    } else {
+      continue;
+    }
+    ++lines;
+    if (is_event(text)) continue;
+    if (is_ack(text)) {
+      ++answers;
+      continue;
+    }
+    ADD_FAILURE() << "logged, not an event: " << line;
+  }
+  EXPECT_GE(lines, 8);
+  EXPECT_EQ(early, 1);
+  EXPECT_GE(answers, 2);  // the heading and the experiment (the malformed one: an event)
+  for (const char* part : {"helmtune-agent ", "dds: ", "left by an interrupted save",
+                           "rejected: unknown command kind 99", " ms of CPU",
+                           "stopped by signal Terminated: rudder centred"}) {
+    EXPECT_TRUE(std::any_of(events.begin(), events.end(), [&](const msg::AgentEvent& e) {
+      return e.text().find(part) != std::string::npos;
+    })) << part;
+  }
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().text(), "stopped by signal Terminated: rudder centred");
+  EXPECT_EQ(events.back().source(), "agent");
 }
 
 }  // namespace
