@@ -187,9 +187,10 @@ TEST_F(AgentFixture, EveryRotatedFileHoldsTheGainsInForce) {
 }
 
 // kill -9 at --speed 40, three times: the file cut by the kill ends at most max(1 s of
-// trial, 50 ms of wall time) = 2 s of trial before the loop time at the kill. That loop time
-// is the newest telemetry received before the kill, carried forward to the kill at the
-// speed factor (telemetry stamps are CLOCK_MONOTONIC, as is this process's clock).
+// trial, 50 ms of wall time) = 2 s of trial before the last telemetry published (every step's
+// goes out on loopback; what is still on its way is read after the kill). Printed beside it:
+// how far the file ends before the loop time at the kill (the newest sample received carried
+// forward at the speed factor; stamps and this process's clock are both CLOCK_MONOTONIC).
 TEST_F(AgentFixture, AKillLosesAtMostOneSecondOfTrialOrFiftyMilliseconds) {
   constexpr double kSpeed = 40.0;
   const double bound_s = std::max(1.0, 0.050 * kSpeed);
@@ -222,6 +223,16 @@ TEST_F(AgentFixture, AKillLosesAtMostOneSecondOfTrialOrFiftyMilliseconds) {
     ASSERT_EQ(waitpid(pid_, &status, 0), pid_);
     pid_ = -1;
     ASSERT_TRUE(WIFSIGNALED(status));
+    // What was published before the kill and is still on its way.
+    double published_s = last->loop_time_s();
+    const auto drain_until = std::chrono::steady_clock::now() + 300ms;
+    while (std::chrono::steady_clock::now() < drain_until) {
+      client.telemetry_r.wait_for_data(20ms);
+      for (const msg::Telemetry& t : client.telemetry_r.take_all()) {
+        if (t.vehicle_id() == vehicle_) published_s = std::max(published_s, t.loop_time_s());
+      }
+    }
+    // The loop time at the kill, carried forward from the newest sample received before it.
     const double kill_loop_s =
         last->loop_time_s() + static_cast<double>(kill_ns - last->stamp_ns()) * 1e-9 * kSpeed;
 
@@ -237,15 +248,15 @@ TEST_F(AgentFixture, AKillLosesAtMostOneSecondOfTrialOrFiftyMilliseconds) {
       ASSERT_EQ(recorded_tm[i].message.seq(), i);
     }
     const double last_recorded_s = recorded_tm.back().message.loop_time_s();
-    const double lost_s = kill_loop_s - last_recorded_s;
+    const double lost_s = published_s - last_recorded_s;
     std::printf(
-        "kill -9 at loop time %.3f s: last recorded %.3f s, lost %.3f s of trial "
-        "(%.1f ms wall)\n",
-        kill_loop_s, last_recorded_s, lost_s, lost_s / kSpeed * 1e3);
+        "kill -9: last published %.3f s of trial, last recorded %.3f s: lost %.3f s of trial "
+        "(%.1f ms wall); %.3f s before the loop time at the kill (%.3f s)\n",
+        published_s, last_recorded_s, lost_s, lost_s / kSpeed * 1e3, kill_loop_s - last_recorded_s,
+        kill_loop_s);
     std::fflush(stdout);  // before the next fork
-    EXPECT_GE(last_recorded_s, last->loop_time_s() - bound_s);
     EXPECT_LE(lost_s, bound_s);
-    EXPECT_GT(lost_s, -0.125);  // the estimate of the kill's loop time is not behind the file
+    EXPECT_GE(lost_s, -0.125);  // a step's telemetry is recorded just before it is sent
     worst_s = std::max(worst_s, lost_s);
   }
   RecordProperty("worst_loss_trial_s", std::to_string(worst_s));

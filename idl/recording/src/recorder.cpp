@@ -259,7 +259,7 @@ void Recorder::enforce_total_cap() {
     total += sizes.back();
   }
   for (std::size_t i = 0; i < files.size() && total > options_.max_total_bytes; ++i) {
-    if (files[i] == writer_.path()) continue;
+    if (files[i] == writer_.path() || undeletable_.count(files[i]) != 0) continue;
     std::error_code ec;
     const bool removed = std::filesystem::remove(files[i], ec);
     std::string text;
@@ -271,6 +271,7 @@ void Recorder::enforce_total_cap() {
     } else {
       text = "recording: cannot delete " + files[i].string() + ": " +
              (ec ? ec.message() : std::string("gone"));
+      undeletable_.insert(files[i]);
     }
     std::lock_guard<std::mutex> lock(mutex_);
     if (removed) status_.deleted.push_back(files[i]);

@@ -30,6 +30,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -134,6 +135,7 @@ class Recorder {
   std::uint64_t next_space_check_ns_ = 0;
   std::uint64_t closed_bytes_ = 0;                // of the files closed so far
   std::optional<Clock::time_point> chunk_since_;  // when the open chunk got its first message
+  std::set<std::filesystem::path> undeletable_;   // told once, then left alone
 
   mutable std::mutex mutex_;
   std::condition_variable wake_;
