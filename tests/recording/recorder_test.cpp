@@ -246,10 +246,10 @@ TEST_F(RecorderTest, RotatesBySizeAndDurationEveryFileComplete) {
   EXPECT_EQ(by_time.status().files.size(), 3u);  // 125 s: 0-60, 60-120, 120-125
 }
 
-// Two hours of a trial (telemetry at 2 Hz) rotated every 30 min: the configured gains, an experiment, a
-// proposal approved 40 min in, a second experiment, another vehicle's gains on the same
-// recorder (a ground station's). Every file a rotation starts holds the state in force at
-// its start, first, stamped with the file's start and the time it was first recorded.
+// Two hours of a trial (telemetry at 2 Hz) rotated every 30 min: the configured gains, an
+// experiment, a proposal approved 40 min in, a second experiment, another vehicle's gains on
+// the same recorder (a ground station's). Every file a rotation starts holds the state in
+// force at its start, first, stamped with the file's start and the time it was first recorded.
 TEST_F(RecorderTest, EveryRotatedFileStartsWithTheStateInForce) {
   RecorderOptions o = options();
   o.rotate_seconds = 1800.0;
