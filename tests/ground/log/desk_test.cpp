@@ -200,10 +200,11 @@ TEST_F(RotationTest, InfoPerFileAndTheTotalIsTheirSum) {
   ASSERT_EQ(files_->size(), 3u);
   std::vector<LogInfo> infos;
   for (const fs::path& f : *files_) infos.push_back(read_info(f));
-  // [0, 60), [60, 120), [120, 170): 480 + 60 + 3 twice, then 400 + 50 + 3.
+  // [0, 60), [60, 120), [120, 170): 480 + 60 + 3 twice, then 400 + 50 + 3; files 2 and 3
+  // start with the agent status in force, restated by the recorder.
   EXPECT_EQ(infos[0].messages, 543u);
-  EXPECT_EQ(infos[1].messages, 543u);
-  EXPECT_EQ(infos[2].messages, 453u);
+  EXPECT_EQ(infos[1].messages, 544u);
+  EXPECT_EQ(infos[2].messages, 454u);
   EXPECT_EQ(infos[1].start_ns, at(60.0));
   EXPECT_EQ(infos[2].end_ns, at(169.875));
   for (const LogInfo& info : infos) {
@@ -224,7 +225,7 @@ TEST_F(RotationTest, InfoPerFileAndTheTotalIsTheirSum) {
   const TotalInfo total = total_info(infos);
   EXPECT_EQ(total.files, 3u);
   EXPECT_EQ(total.messages, infos[0].messages + infos[1].messages + infos[2].messages);
-  EXPECT_EQ(total.messages, 1539u);
+  EXPECT_EQ(total.messages, 1541u);
   EXPECT_EQ(total.chunks, infos[0].chunks + infos[1].chunks + infos[2].chunks);
   EXPECT_EQ(total.start_ns, kT0);
   EXPECT_EQ(total.end_ns, at(169.875));
@@ -238,7 +239,7 @@ TEST_F(RotationTest, InfoPerFileAndTheTotalIsTheirSum) {
   const ts::RunResult r = helmtune_log("info" + paths_text(*files_));
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("total:         3 files"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("messages:      1539\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("messages:      1541\n"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("  helmtune/telemetry             1360 msgs     8.000 Hz\n"),
             std::string::npos)
       << r.out;
@@ -260,7 +261,8 @@ TEST_F(RotationTest, ExportMergesTheFilesInLogTimeOrderWhateverTheirOrder) {
   for (const fs::path& f : *files_) sum += read_info(f).messages;
   EXPECT_EQ(result.rows, sum);
   EXPECT_EQ(result.rows_by_topic.at("helmtune/telemetry"), kRotationTelemetry);
-  EXPECT_EQ(result.rows_by_topic.at("helmtune/agent_status"), 170u);
+  // 170 and the two restated at the rotations (merging keeps them: a follow-up).
+  EXPECT_EQ(result.rows_by_topic.at("helmtune/agent_status"), 172u);
   EXPECT_EQ(result.rows_by_topic.at("helmtune/event"), 9u);
   EXPECT_TRUE(result.warnings.empty());
 
