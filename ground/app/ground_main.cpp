@@ -21,7 +21,6 @@
 #include "helmtune/transport/network_options.hpp"
 #include "helmtune/transport/transport.hpp"
 #include "helmtune/version.hpp"
-#include "replay.hpp"
 #include "replayer.hpp"
 #include "station.hpp"
 
@@ -114,7 +113,7 @@ int run(int argc, char** argv) {
     config.replay = true;
     stop_on_signals();
     try {
-      Replayer replayer(load_replay(options.replay_file), std::move(config), options.replay_file);
+      Replayer replayer(options.replay_file, std::move(config));
       return replayer.run();
     } catch (const std::exception& e) {
       std::cerr << "helmtune-ground: " << e.what() << "\n";

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <map>
-#include <optional>
+#include <iterator>
+#include <numbers>
 #include <stdexcept>
 #include <string_view>
 #include <type_traits>
@@ -20,30 +20,19 @@ namespace {
 namespace topic = transport::topic;
 
 template <typename T>
-bool decode(const mcap::Message& raw, ReplayMessage& out) {
-  T m;
+bool decode(const mcap::Message& raw, T& m, ReplayMessage& out) {
   if (!transport::from_cdr(raw.data.data(), raw.data.size(), m)) return false;
   out.vehicle = m.vehicle_id();
   if constexpr (std::is_same_v<T, msg::Command>) {
     out.payload = RecordedCommand{m.sender(), from_msg(m)};
+  } else if constexpr (std::is_same_v<T, msg::GainsProposal>) {
+    out.payload = std::make_shared<const Proposal>(from_msg(m));
+  } else if constexpr (std::is_same_v<T, msg::AgentLimits>) {
+    out.payload = std::make_shared<const AgentLimits>(from_msg(m));
   } else if constexpr (!std::is_same_v<T, msg::Heartbeat>) {
     out.payload = from_msg(m);
   }
   return true;
-}
-
-bool decode(std::string_view topic_name, const mcap::Message& raw, ReplayMessage& out) {
-  if (topic_name == topic::kTelemetry) return decode<msg::Telemetry>(raw, out);
-  if (topic_name == topic::kIdentification) return decode<msg::IdentificationStatus>(raw, out);
-  if (topic_name == topic::kProposal) return decode<msg::GainsProposal>(raw, out);
-  if (topic_name == topic::kActiveGains) return decode<msg::ActiveGains>(raw, out);
-  if (topic_name == topic::kCommandAck) return decode<msg::CommandAck>(raw, out);
-  if (topic_name == topic::kAgentStatus) return decode<msg::AgentStatus>(raw, out);
-  if (topic_name == topic::kCommand) return decode<msg::Command>(raw, out);
-  if (topic_name == topic::kHeartbeat) return decode<msg::Heartbeat>(raw, out);
-  if (topic_name == topic::kEvent) return decode<msg::AgentEvent>(raw, out);
-  if (topic_name == topic::kAgentLimits) return decode<msg::AgentLimits>(raw, out);
-  return false;
 }
 
 struct Feeder {
@@ -56,46 +45,65 @@ struct Feeder {
   }
   void operator()(const Telemetry& t) const { vm.on_telemetry(vehicle, t, now_s); }
   void operator()(const Identification& s) const { vm.on_identification(vehicle, s, now_s); }
-  void operator()(const Proposal& p) const { vm.on_proposal(vehicle, p, now_s); }
+  void operator()(const std::shared_ptr<const Proposal>& p) const {
+    vm.on_proposal(vehicle, *p, now_s);
+  }
   void operator()(const ActiveGains& g) const { vm.on_active_gains(vehicle, g, now_s); }
   void operator()(const Ack& a) const { vm.on_ack(vehicle, a, now_s); }
   void operator()(const AgentStatus& s) const { vm.on_status(vehicle, s, now_s); }
   void operator()(const AgentEvent& e) const { vm.on_agent_event(vehicle, e, now_s); }
-  void operator()(const AgentLimits& l) const { vm.on_limits(vehicle, l, now_s); }
+  void operator()(const std::shared_ptr<const AgentLimits>& l) const {
+    vm.on_limits(vehicle, *l, now_s);
+  }
 };
 
-}  // namespace
-
-ReplayFile load_replay(const std::filesystem::path& path) {
-  mcap::Reader reader;
-  try {
-    reader.open(path);
-  } catch (const mcap::Error& e) {
-    throw std::runtime_error(e.what());
+const char* phase_name(Phase p) {
+  switch (p) {
+    case Phase::kNotStarted:
+      return "NOT_STARTED";
+    case Phase::kCollecting:
+      return "COLLECTING";
+    case Phase::kConverged:
+      return "CONVERGED";
+    case Phase::kIdentified:
+      return "IDENTIFIED";
+    case Phase::kFailed:
+      return "FAILED";
+    case Phase::kAborted:
+      return "ABORTED";
   }
-  ReplayFile file;
-  std::size_t skipped = 0;
-  const auto& channels = reader.channels();
-  auto cursor = reader.messages();
-  for (std::optional<mcap::Message> raw = cursor.next(); raw; raw = cursor.next()) {
-    const auto channel = channels.find(raw->channel_id);
-    // An experiment's record is for helmtune-log identify; the screen has nothing to show.
-    if (channel != channels.end() && channel->second.topic == topic::kExperimentData) continue;
-    ReplayMessage m;
-    m.log_time_ns = raw->log_time;
-    if (channel == channels.end() || !decode(channel->second.topic, *raw, m)) {
-      ++skipped;
-      continue;
-    }
-    file.messages.push_back(std::move(m));
-  }
-  for (const mcap::Warning& w : reader.warnings()) file.warnings.push_back(w.text);
-  if (skipped > 0) {
-    file.warnings.push_back(std::to_string(skipped) +
-                            " messages not decoded (unknown topic or bad CDR)");
-  }
-  return file;
+  return "?";
 }
+
+std::string degrees(double rad) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, " %.1f deg", rad * 180.0 / std::numbers::pi);
+  return buf;
+}
+
+// "someone sent APPROVE_PROPOSAL 7 (#3)", as the view-model's event log has it.
+std::string command_text(const RecordedCommand& c) {
+  std::string detail;
+  switch (c.command.kind) {
+    case CommandKind::kSetHeading:
+      detail = degrees(c.command.heading_rad);
+      break;
+    case CommandKind::kManualRudder:
+      detail = degrees(c.command.rudder_rad);
+      break;
+    case CommandKind::kApprove:
+    case CommandKind::kReject:
+    case CommandKind::kChooseModel:
+      detail = " " + std::to_string(c.command.proposal_id);
+      break;
+    default:
+      break;
+  }
+  return c.sender + " sent " + to_string(c.command.kind) + detail + " (#" +
+         std::to_string(c.command.command_id) + ")";
+}
+
+}  // namespace
 
 double to_seconds(std::uint64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
@@ -103,54 +111,294 @@ void feed(ViewModel& vm, const ReplayMessage& m) {
   std::visit(Feeder{vm, m.vehicle, to_seconds(m.log_time_ns)}, m.payload);
 }
 
-std::vector<ReplayIndexEntry> build_index(const std::vector<ReplayMessage>& messages) {
-  std::vector<ReplayIndexEntry> index;
-  index.reserve(messages.size());
-  std::map<std::string, Mode> modes;
-  std::map<std::string, std::pair<std::uint32_t, Phase>> experiments;
-  for (const ReplayMessage& m : messages) {
-    ReplayIndexEntry e{m.log_time_ns, false};
-    if (const auto* t = std::get_if<Telemetry>(&m.payload)) {
-      const auto it = modes.find(m.vehicle);
-      e.mark = it != modes.end() && it->second != t->mode;
-      modes[m.vehicle] = t->mode;
-    } else if (const auto* s = std::get_if<Identification>(&m.payload)) {
-      const auto it = experiments.find(m.vehicle);
-      const bool collecting = s->phase == Phase::kCollecting;
-      if (it == experiments.end()) {
-        e.mark = collecting;
-      } else {
-        e.mark = collecting &&
-                 (it->second.first != s->experiment_id || it->second.second != Phase::kCollecting);
-      }
-      experiments[m.vehicle] = {s->experiment_id, s->phase};
-    }
-    index.push_back(e);
-  }
-  // One step of the agent publishes an experiment's start, then the telemetry of its new
-  // mode: when that vehicle's next telemetry is a mode change, the two marks are one, at the
-  // telemetry, where the screen shows both.
-  std::map<std::string, std::size_t> start_mark;  // vehicle -> its experiment-start mark
-  for (std::size_t i = 0; i < messages.size(); ++i) {
-    const ReplayMessage& m = messages[i];
-    if (std::holds_alternative<Identification>(m.payload)) {
-      if (index[i].mark) start_mark[m.vehicle] = i;
-    } else if (std::holds_alternative<Telemetry>(m.payload)) {
-      const auto it = start_mark.find(m.vehicle);
-      if (it == start_mark.end()) continue;
-      if (index[i].mark) index[it->second].mark = false;
-      start_mark.erase(it);
-    }
-  }
-  return index;
+std::string duration_text(double seconds) {
+  const long total = static_cast<long>(std::floor(std::max(seconds, 0.0)));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%02ld:%02ld:%02ld", total / 3600, total / 60 % 60, total % 60);
+  return buf;
 }
 
-ReplayController::ReplayController(std::vector<ReplayIndexEntry> index) : index_(std::move(index)) {
-  if (!index_.empty()) {
-    start_ns_ = index_.front().log_time_ns;
-    end_ns_ = std::max(start_ns_, index_.back().log_time_ns);
+// ---- ReplayIndexer ----------------------------------------------------------------------
+
+std::vector<std::string> ReplayIndexer::events(const ReplayMessage& m) {
+  std::vector<std::string> out;
+  Seen& seen = seen_[m.vehicle];
+  if (const auto* t = std::get_if<Telemetry>(&m.payload)) {
+    if (seen.mode && *seen.mode != t->mode) {
+      out.push_back(std::string("mode ") + to_string(*seen.mode) + " -> " + to_string(t->mode));
+    }
+    seen.mode = t->mode;
+  } else if (const auto* s = std::get_if<Identification>(&m.payload)) {
+    const std::string experiment = "experiment " + std::to_string(s->experiment_id);
+    const bool collecting = s->phase == Phase::kCollecting;
+    if (!seen.experiment) {
+      // The first status of a recording: only a start is news, not an earlier outcome.
+      if (collecting) out.push_back(experiment + " starts");
+    } else if (seen.experiment->first != s->experiment_id || seen.experiment->second != s->phase) {
+      if (collecting) {
+        out.push_back(experiment + " starts");
+      } else if (s->phase != Phase::kNotStarted) {
+        out.push_back(experiment + " " + phase_name(s->phase));
+      }
+    }
+    seen.experiment.emplace(s->experiment_id, s->phase);
+  } else if (const auto* shared = std::get_if<std::shared_ptr<const Proposal>>(&m.payload)) {
+    const Proposal& p = **shared;
+    if (seen.proposals.insert(p.proposal_id).second && p.state == ProposalState::kPending) {
+      out.push_back("proposal #" + std::to_string(p.proposal_id) + " of experiment " +
+                    std::to_string(p.experiment_id));
+    }
+  } else if (const auto* g = std::get_if<ActiveGains>(&m.payload)) {
+    if (seen.gains_source && *seen.gains_source != g->source_proposal_id) {
+      out.push_back(g->source_proposal_id == 0
+                        ? std::string("configured gains in force")
+                        : "gains of proposal #" + std::to_string(g->source_proposal_id) +
+                              " in force");
+    }
+    seen.gains_source = g->source_proposal_id;
+  } else if (const auto* c = std::get_if<RecordedCommand>(&m.payload)) {
+    // A recording holds every resend of a command: the first is the event.
+    if (commands_.insert({c->sender, c->command.command_id}).second) {
+      out.push_back(command_text(*c));
+    }
+  }
+  return out;
+}
+
+void ReplayIndexer::close(Open& open, std::vector<ReplayMark>& out) const {
+  open.mark.land_ns = last_ns_;
+  out.push_back(std::move(open.mark));
+}
+
+void ReplayIndexer::add(const ReplayMessage& m, std::vector<ReplayMark>& out) {
+  const bool telemetry = std::holds_alternative<Telemetry>(m.payload);
+  const std::vector<std::string> texts = events(m);
+  const bool mode_change = telemetry && !texts.empty();
+  // A message past the span, or the vehicle's next step's telemetry, ends an open mark at
+  // the message before it; but the agent answers a command in one step and its telemetry
+  // shows the new mode in the next, so a mode change in the next step joins.
+  for (auto it = open_.begin(); it != open_.end();) {
+    Open& open = it->second;
+    bool ends = m.log_time_ns > open.mark.event_ns + kMaxSpanNs;
+    if (!ends && telemetry && it->first == m.vehicle && open.telemetry > 0) {
+      ends = !(mode_change && open.telemetry == 1);
+    }
+    if (ends) {
+      close(open, out);
+      it = open_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  auto it = open_.find(m.vehicle);
+  if (it == open_.end() && !texts.empty()) {
+    it = open_.emplace(m.vehicle, Open{}).first;
+    it->second.mark.event_ns = m.log_time_ns;
+    it->second.mark.vehicle = m.vehicle;
+  }
+  if (it != open_.end()) {
+    Open& open = it->second;
+    if (telemetry) ++open.telemetry;
+    for (const std::string& text : texts) {
+      open.mark.text += (open.mark.text.empty() ? "" : "; ") + text;
+    }
+  }
+  last_ns_ = m.log_time_ns;
+}
+
+void ReplayIndexer::finish(std::vector<ReplayMark>& out) {
+  for (auto& [vehicle, open] : open_) close(open, out);
+  open_.clear();
+}
+
+std::vector<ReplayMark> find_marks(const std::vector<ReplayMessage>& messages) {
+  ReplayIndexer indexer;
+  std::vector<ReplayMark> marks;
+  for (const ReplayMessage& m : messages) indexer.add(m, marks);
+  indexer.finish(marks);
+  std::stable_sort(marks.begin(), marks.end(),
+                   [](const ReplayMark& a, const ReplayMark& b) { return a.land_ns < b.land_ns; });
+  return marks;
+}
+
+// ---- ReplayLoader -----------------------------------------------------------------------
+
+// One message of each type, decoded into again and again: constructing a generated type
+// registers every type of the IDL with Fast DDS, which takes longer than the decoding.
+struct ReplayLoader::Decoder {
+  msg::Telemetry telemetry;
+  msg::IdentificationStatus identification;
+  msg::GainsProposal proposal;
+  msg::ActiveGains gains;
+  msg::CommandAck ack;
+  msg::AgentStatus status;
+  msg::Command command;
+  msg::Heartbeat heartbeat;
+  msg::AgentEvent event;
+  msg::AgentLimits limits;
+
+  bool decode(std::string_view name, const mcap::Message& raw, ReplayMessage& out) {
+    using ground::decode;
+    if (name == topic::kTelemetry) return decode(raw, telemetry, out);
+    if (name == topic::kIdentification) return decode(raw, identification, out);
+    if (name == topic::kProposal) return decode(raw, proposal, out);
+    if (name == topic::kActiveGains) return decode(raw, gains, out);
+    if (name == topic::kCommandAck) return decode(raw, ack, out);
+    if (name == topic::kAgentStatus) return decode(raw, status, out);
+    if (name == topic::kCommand) return decode(raw, command, out);
+    if (name == topic::kHeartbeat) return decode(raw, heartbeat, out);
+    if (name == topic::kEvent) return decode(raw, event, out);
+    if (name == topic::kAgentLimits) return decode(raw, limits, out);
+    return false;
+  }
+};
+
+ReplayLoader::ReplayLoader(const std::filesystem::path& path)
+    : reader_(std::make_unique<mcap::Reader>()), decoder_(std::make_unique<Decoder>()) {
+  try {
+    reader_->open(path);
+  } catch (const mcap::Error& e) {
+    throw std::runtime_error(e.what());
+  }
+  const mcap::Statistics& stats = reader_->statistics();
+  start_ns_ = stats.message_start_time;
+  end_ns_ = std::max(stats.message_start_time, stats.message_end_time);
+  message_count_ = stats.message_count;
+  chunk_count_ = stats.chunk_count;
+  indexed_ = reader_->used_summary();
+  for (const auto& [id, channel] : reader_->channels()) topics_[id] = channel.topic;
+  take_warnings();
+  if (!indexed_) {
+    warnings_.push_back(path.string() +
+                        " has no summary (not closed: a crash or a power cut); it was read "
+                        "whole before the first screen");
+  }
+  cursor_ = std::make_unique<mcap::MessageCursor>(reader_->messages());
+}
+
+ReplayLoader::~ReplayLoader() = default;
+ReplayLoader::ReplayLoader(ReplayLoader&&) noexcept = default;
+ReplayLoader& ReplayLoader::operator=(ReplayLoader&&) noexcept = default;
+
+std::size_t ReplayLoader::chunks_read() const { return cursor_->chunks_read(); }
+
+void ReplayLoader::take_warnings() {
+  const std::vector<mcap::Warning>& all = reader_->warnings();
+  for (; reader_warnings_ < all.size(); ++reader_warnings_) {
+    warnings_.push_back(all[reader_warnings_].text);
+  }
+}
+
+bool ReplayLoader::load_chunk() {
+  if (done_) return false;
+  const std::size_t first = cursor_->chunks_read();
+  for (std::optional<mcap::Message> raw = cursor_->next(); raw; raw = cursor_->next()) {
+    const auto channel = topics_.find(raw->channel_id);
+    // An experiment's record is for helmtune-log identify; the screen has nothing to show.
+    if (channel == topics_.end() || channel->second != topic::kExperimentData) {
+      ReplayMessage m;
+      m.log_time_ns = raw->log_time;
+      if (channel != topics_.end() && decoder_->decode(channel->second, *raw, m)) {
+        indexer_.add(m, marks_);
+        messages_.push_back(std::move(m));
+      } else {
+        ++skipped_;
+      }
+    }
+    // Stop at the first message of the next chunk: one chunk per call (the first call: the
+    // first chunk whole).
+    if (cursor_->chunks_read() > std::max<std::size_t>(first, 1)) {
+      take_warnings();
+      return true;
+    }
+  }
+  indexer_.finish(marks_);
+  take_warnings();
+  if (skipped_ > 0) {
+    warnings_.push_back(std::to_string(skipped_) +
+                        " messages not decoded (unknown topic or bad CDR)");
+  }
+  done_ = true;
+  return false;
+}
+
+ReplayFile load_replay(const std::filesystem::path& path) {
+  ReplayLoader loader(path);
+  while (loader.load_chunk()) {
+  }
+  return ReplayFile{loader.messages(), loader.warnings()};
+}
+
+// ---- ReplayCheckpoints ------------------------------------------------------------------
+
+ReplayCheckpoints::ReplayCheckpoints(ViewModel initial, double interval_s)
+    : interval_ns_(interval_s * 1e9), builder_(std::move(initial)) {
+  if (!(interval_s > 0.0)) {
+    throw std::invalid_argument("replay checkpoint interval must be > 0 s, got " +
+                                std::to_string(interval_s));
+  }
+  checkpoints_.push_back(Checkpoint{0, builder_});
+}
+
+void ReplayCheckpoints::feed(const std::vector<ReplayMessage>& messages) {
+  for (; fed_ < messages.size(); ++fed_) {
+    const ReplayMessage& m = messages[fed_];
+    ground::feed(builder_, m);
+    if (!last_copy_ns_) {
+      last_copy_ns_ = m.log_time_ns;
+    } else if (static_cast<double>(m.log_time_ns - *last_copy_ns_) >= interval_ns_) {
+      checkpoints_.push_back(Checkpoint{fed_ + 1, builder_});
+      last_copy_ns_ = m.log_time_ns;
+    }
+  }
+}
+
+const ReplayCheckpoints::Checkpoint& ReplayCheckpoints::before(std::size_t due) const {
+  const auto it = std::upper_bound(checkpoints_.begin(), checkpoints_.end(), due,
+                                   [](std::size_t n, const Checkpoint& c) { return n < c.fed; });
+  return *std::prev(it);  // the first has fed 0
+}
+
+// ---- ReplayController -------------------------------------------------------------------
+
+ReplayController::ReplayController(std::uint64_t start_ns, std::uint64_t end_ns)
+    : start_ns_(start_ns),
+      end_ns_(std::max(start_ns, end_ns)),
+      position_ns_(start_ns),
+      loading_(true) {}
+
+ReplayController::ReplayController(std::vector<std::uint64_t> times, std::vector<ReplayMark> marks)
+    : times_(std::move(times)), marks_(std::move(marks)) {
+  if (!times_.empty()) {
+    start_ns_ = times_.front();
+    end_ns_ = std::max(start_ns_, times_.back());
   }
   position_ns_ = start_ns_;
+  std::stable_sort(marks_.begin(), marks_.end(),
+                   [](const ReplayMark& a, const ReplayMark& b) { return a.land_ns < b.land_ns; });
+}
+
+void ReplayController::append(std::uint64_t log_time_ns) {
+  if (!times_.empty()) log_time_ns = std::max(log_time_ns, times_.back());
+  times_.push_back(log_time_ns);
+}
+
+void ReplayController::add_mark(ReplayMark mark) {
+  const auto at =
+      std::upper_bound(marks_.begin(), marks_.end(), mark.land_ns,
+                       [](std::uint64_t t, const ReplayMark& m) { return t < m.land_ns; });
+  marks_.insert(at, std::move(mark));
+}
+
+void ReplayController::loading_done() {
+  loading_ = false;
+  if (!times_.empty()) end_ns_ = std::max(end_ns_, times_.back());
+}
+
+std::uint64_t ReplayController::limit_ns() const {
+  if (!loading_) return end_ns_;
+  if (times_.empty()) return start_ns_;
+  return std::clamp(times_.back(), start_ns_, end_ns_);
 }
 
 double ReplayController::speed() const { return std::ldexp(1.0, speed_exponent_); }
@@ -180,51 +428,52 @@ void ReplayController::step() {
     return;
   }
   const std::size_t next = due();
-  if (next < index_.size()) position_ns_ = index_[next].log_time_ns;
+  if (next < times_.size()) position_ns_ = times_[next];
 }
 
 void ReplayController::seek_by(double seconds) {
-  const double span = static_cast<double>(end_ns_ - start_ns_);
+  const double span = static_cast<double>(limit_ns() - start_ns_);
   const double at = static_cast<double>(position_ns_ - start_ns_) + seconds * 1e9;
   if (at <= 0.0) {
     position_ns_ = start_ns_;
   } else if (at >= span) {
-    position_ns_ = end_ns_;
+    position_ns_ = limit_ns();
   } else {
     position_ns_ = start_ns_ + static_cast<std::uint64_t>(at);
   }
 }
 
 void ReplayController::seek_to(std::uint64_t ns) {
-  position_ns_ = std::clamp(ns, start_ns_, end_ns_);
+  position_ns_ = std::clamp(ns, start_ns_, limit_ns());
 }
 
-bool ReplayController::next_mark() {
-  const auto it = std::find_if(index_.begin(), index_.end(), [&](const ReplayIndexEntry& e) {
-    return e.mark && e.log_time_ns > position_ns_;
-  });
-  if (it == index_.end()) return false;
-  position_ns_ = it->log_time_ns;
-  return true;
+std::optional<ReplayMark> ReplayController::next_mark() {
+  const auto it =
+      std::upper_bound(marks_.begin(), marks_.end(), position_ns_,
+                       [](std::uint64_t t, const ReplayMark& m) { return t < m.land_ns; });
+  if (it == marks_.end() || it->land_ns > limit_ns()) return std::nullopt;
+  position_ns_ = it->land_ns;
+  return *it;
+}
+
+std::optional<ReplayMark> ReplayController::previous_mark() {
+  const auto it =
+      std::lower_bound(marks_.begin(), marks_.end(), position_ns_,
+                       [](const ReplayMark& m, std::uint64_t t) { return m.land_ns < t; });
+  if (it == marks_.begin()) return std::nullopt;
+  position_ns_ = std::prev(it)->land_ns;
+  return *std::prev(it);
 }
 
 std::size_t ReplayController::due() const {
-  const auto it = std::upper_bound(
-      index_.begin(), index_.end(), position_ns_,
-      [](std::uint64_t t, const ReplayIndexEntry& e) { return t < e.log_time_ns; });
-  return static_cast<std::size_t>(it - index_.begin());
+  const auto it = std::upper_bound(times_.begin(), times_.end(), position_ns_);
+  return static_cast<std::size_t>(it - times_.begin());
 }
 
-std::string duration_text(double seconds) {
-  const long total = static_cast<long>(std::floor(std::max(seconds, 0.0)));
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%02ld:%02ld:%02ld", total / 3600, total / 60 % 60, total % 60);
-  return buf;
-}
-
-std::string ReplayController::timeline(int width) const {
+std::string ReplayController::timeline(int width, const std::string& label) const {
   const double at = to_seconds(position_ns_ - start_ns_);
   const double span = to_seconds(end_ns_ - start_ns_);
+  const double loaded = to_seconds(limit_ns() - start_ns_);
   char speed_text[16];
   std::snprintf(speed_text, sizeof speed_text, "x%g", speed());
   std::string text = "REPLAY " + duration_text(at) + " / " + duration_text(span) + "  " +
@@ -232,12 +481,32 @@ std::string ReplayController::timeline(int width) const {
                      (at_end()  ? "  END"
                       : paused_ ? "  PAUSED"
                                 : "");
+  if (loading_) {
+    char percent[32];
+    std::snprintf(percent, sizeof percent, "  LOADING %d%%",
+                  static_cast<int>(span > 0.0 ? std::floor(100.0 * loaded / span) : 0.0));
+    text += percent;
+  }
+  constexpr int kMinBar = 10;
+  if (!label.empty()) {
+    // The label takes what the bar can spare.
+    const int room = width - static_cast<int>(text.size()) - 2 - (kMinBar + 4);
+    if (room > 0) {
+      text += "  " + label.substr(0, static_cast<std::size_t>(room));
+    } else if (width < 0) {
+      text += "  " + label;
+    }
+  }
   const int bar = width - static_cast<int>(text.size()) - 4;
-  if (bar >= 10) {
-    const double fraction = span > 0.0 ? at / span : 1.0;
-    const auto filled = static_cast<std::size_t>(std::lround(fraction * bar));
-    text += "  [" + std::string(filled, '#') +
-            std::string(static_cast<std::size_t>(bar) - filled, '.') + "]";
+  if (bar >= kMinBar) {
+    const auto cells = [&](double seconds) {
+      const double fraction = span > 0.0 ? std::clamp(seconds / span, 0.0, 1.0) : 1.0;
+      return static_cast<std::size_t>(std::lround(fraction * bar));
+    };
+    const std::size_t played = cells(at);
+    const std::size_t ready = std::max(played, cells(loaded));
+    text += "  [" + std::string(played, '#') + std::string(ready - played, '.') +
+            std::string(static_cast<std::size_t>(bar) - ready, ' ') + "]";
   }
   if (width >= 0 && text.size() > static_cast<std::size_t>(width)) {
     text.resize(static_cast<std::size_t>(width));

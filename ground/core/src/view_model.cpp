@@ -52,7 +52,7 @@ constexpr MainKey kMainKeys[] = {
     {'u', "revert"},    {'v', "vehicle"},    {'l', "log"},    {'?', "help"},  {'q', "quit"},
 };
 constexpr const char* kReplayFooter =
-    "REPLAY  space pause  . step  < > 10 s  [ ] 60 s  n next mark  + - speed  "
+    "REPLAY  space pause  . step  < > 10 s  [ ] 60 s  n p next/previous event  + - speed  "
     "Up/Down log  l filter  v vehicle  ? help  q quit";
 
 std::string fixed(double value, int decimals) {
@@ -340,7 +340,8 @@ std::vector<std::string> replay_help_lines() {
       "space  pause / play",
       ".      one step (paused)",
       "< >    back / forward 10 s       [ ]  back / forward 60 s",
-      "n      next mode change or experiment start",
+      "n p    next / previous event: mode change, experiment start or end, proposal,",
+      "       gains in force, command (the screen shows it applied; EVENTS names it)",
       "+ -    faster / slower",
       "Up/Down PgUp/PgDn Home End  move in the event log; Enter shows a line in full",
       "l      event log filter: all, warnings, alarms",

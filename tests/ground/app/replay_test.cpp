@@ -1,5 +1,6 @@
-// The ground station's replay: ReplayController (speeds, seek bounds, steps, next mark), the
-// index and the loading of a recording; then helmtune-ground --replay on a synthetic recording
+// The ground station's replay: ReplayController (speeds, seek bounds, steps, next and previous
+// mark, loading), the marks and the loading of a recording; then helmtune-ground --replay on a
+// synthetic recording
 // in a detached tmux session of its own, driven with send-keys and read with capture-pane,
 // and helmtune-ground --record receiving from a test writer.
 #include <gtest/gtest.h>
@@ -26,6 +27,7 @@
 #include "helmtune/test_support/tmux.hpp"
 #include "helmtune/transport/transport.hpp"
 #include "replay.hpp"
+#include "replayer.hpp"
 
 namespace {
 
@@ -45,9 +47,9 @@ std::uint64_t at(double seconds) {
   return kT0 + static_cast<std::uint64_t>(std::llround(seconds * 1e9));
 }
 
-std::vector<hg::ReplayIndexEntry> even_index(int count, double period_s) {
-  std::vector<hg::ReplayIndexEntry> index;
-  for (int i = 0; i < count; ++i) index.push_back({at(i * period_s), false});
+std::vector<std::uint64_t> even_index(int count, double period_s) {
+  std::vector<std::uint64_t> index;
+  for (int i = 0; i < count; ++i) index.push_back(at(i * period_s));
   return index;
 }
 
@@ -104,9 +106,7 @@ TEST(ReplayController, SeeksStayWithinTheRecording) {
 }
 
 TEST(ReplayController, StepIsOneMessageWhilePausedElseOneSecond) {
-  std::vector<hg::ReplayIndexEntry> index = {
-      {at(0.0), false}, {at(0.1), false}, {at(0.1), false}, {at(3.0), false}, {at(5.0), false}};
-  hg::ReplayController c(index);
+  hg::ReplayController c({at(0.0), at(0.1), at(0.1), at(3.0), at(5.0)});
   c.toggle_pause();
   EXPECT_EQ(c.due(), 1u);
   c.step();
@@ -121,17 +121,65 @@ TEST(ReplayController, StepIsOneMessageWhilePausedElseOneSecond) {
   EXPECT_EQ(c.due(), 4u);
 }
 
-TEST(ReplayController, NextMarkFindsTheFollowingOneOnly) {
-  std::vector<hg::ReplayIndexEntry> index = even_index(100, 1.0);
-  index[20].mark = true;
-  index[50].mark = true;
-  hg::ReplayController c(index);
-  ASSERT_TRUE(c.next_mark());
+TEST(ReplayController, NextAndPreviousMarkLandWhereTheirStepEnds) {
+  hg::ReplayController c(even_index(100, 1.0), {{at(50.0), at(51.0), "v1", "second"},
+                                                {at(20.0), at(20.0), "v1", "first"}});
+  EXPECT_FALSE(c.previous_mark());
+  std::optional<hg::ReplayMark> m = c.next_mark();
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->text, "first");
   EXPECT_EQ(c.position_ns(), at(20.0));
-  ASSERT_TRUE(c.next_mark());
-  EXPECT_EQ(c.position_ns(), at(50.0));
+  m = c.next_mark();
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->text, "second");
+  EXPECT_EQ(c.position_ns(), at(51.0));  // after the event, where its step ends
   EXPECT_FALSE(c.next_mark());
-  EXPECT_EQ(c.position_ns(), at(50.0));
+  EXPECT_EQ(c.position_ns(), at(51.0));
+  c.seek_to(at(70.0));
+  m = c.previous_mark();
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->text, "second");
+  m = c.previous_mark();
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->text, "first");
+  EXPECT_FALSE(c.previous_mark());
+  EXPECT_EQ(c.position_ns(), at(20.0));
+  // Inside a mark's step (between its event and its landing), n lands it.
+  c.seek_to(at(50.5));
+  m = c.next_mark();
+  ASSERT_TRUE(m);
+  EXPECT_EQ(c.position_ns(), at(51.0));
+}
+
+TEST(ReplayController, WhileLoadingStaysWithinWhatIsDecoded) {
+  hg::ReplayController c(at(0.0), at(600.0));  // from the summary: 10 minutes
+  EXPECT_TRUE(c.loading());
+  EXPECT_EQ(c.limit_ns(), at(0.0));
+  EXPECT_EQ(c.due(), 0u);
+  for (int i = 0; i <= 120; ++i) c.append(at(0.5 * i));  // the first minute
+  EXPECT_EQ(c.limit_ns(), at(60.0));
+  c.seek_by(300.0);
+  EXPECT_EQ(c.position_ns(), at(60.0));
+  EXPECT_EQ(c.due(), 121u);
+  c.advance(5.0);
+  EXPECT_EQ(c.position_ns(), at(60.0));
+  EXPECT_FALSE(c.paused());  // waits for more, does not stop
+  EXPECT_FALSE(c.at_end());
+  const std::string line = c.timeline(80);
+  EXPECT_EQ(line.rfind("REPLAY 00:01:00 / 00:10:00  x1  LOADING 10%  [", 0), 0u) << line;
+  // 10 % of the bar played, the rest blank: nothing past the limit is decoded.
+  EXPECT_NE(line.find("[### "), std::string::npos) << line;
+  EXPECT_NE(line.find("     ]"), std::string::npos) << line;
+  c.add_mark({at(30.0), at(30.0), "v1", "decoded"});
+  c.seek_to(at(0.0));
+  EXPECT_TRUE(c.next_mark());
+  EXPECT_FALSE(c.next_mark());
+  for (int i = 121; i <= 1200; ++i) c.append(at(0.5 * i));
+  c.loading_done();
+  c.seek_to(at(1000.0));
+  EXPECT_EQ(c.position_ns(), at(600.0));
+  EXPECT_TRUE(c.at_end());
+  EXPECT_EQ(c.timeline(80).find("LOADING"), std::string::npos);
 }
 
 TEST(ReplayController, TimelineShowsPositionLengthSpeedAndPause) {
@@ -152,7 +200,7 @@ TEST(ReplayController, TimelineShowsPositionLengthSpeedAndPause) {
 }
 
 TEST(ReplayController, EmptyRecordingDoesNotMove) {
-  hg::ReplayController c({});
+  hg::ReplayController c(std::vector<std::uint64_t>{});
   c.advance(10.0);
   c.step();
   c.seek_by(60.0);
@@ -174,7 +222,16 @@ hg::ReplayMessage identification_message(double t, std::uint32_t experiment, hg:
   return {at(t), "v1", s};
 }
 
-TEST(ReplayIndex, MarksModeChangesPerVehicleAndExperimentStarts) {
+std::vector<std::pair<std::uint64_t, std::string>> landings(
+    const std::vector<hg::ReplayMark>& marks) {
+  std::vector<std::pair<std::uint64_t, std::string>> out;
+  for (const hg::ReplayMark& m : marks) out.emplace_back(m.land_ns, m.text);
+  return out;
+}
+
+using Landings = std::vector<std::pair<std::uint64_t, std::string>>;
+
+TEST(ReplayIndex, MarksModeChangesPerVehicleAndExperimentPhases) {
   using hg::Mode;
   using hg::Phase;
   const std::vector<hg::ReplayMessage> messages = {
@@ -185,18 +242,14 @@ TEST(ReplayIndex, MarksModeChangesPerVehicleAndExperimentStarts) {
       identification_message(4, 1, Phase::kCollecting),  // mark: experiment 1 starts
       identification_message(5, 1, Phase::kCollecting),
       telemetry_message(6, "v2", Mode::kHeadingHold),
-      identification_message(7, 1, Phase::kIdentified),
+      identification_message(7, 1, Phase::kIdentified),  // mark: it ends
       identification_message(8, 2, Phase::kCollecting),  // mark: experiment 2
-      {at(9), "v1", std::monostate{}},                   // a command
+      {at(9), "v1", std::monostate{}},                   // a heartbeat
   };
-  const std::vector<hg::ReplayIndexEntry> index = hg::build_index(messages);
-  ASSERT_EQ(index.size(), messages.size());
-  std::vector<std::size_t> marks;
-  for (std::size_t i = 0; i < index.size(); ++i) {
-    EXPECT_EQ(index[i].log_time_ns, messages[i].log_time_ns);
-    if (index[i].mark) marks.push_back(i);
-  }
-  EXPECT_EQ(marks, (std::vector<std::size_t>{3, 4, 8}));
+  EXPECT_EQ(landings(hg::find_marks(messages)), (Landings{{at(3), "mode IDLE -> HEADING_HOLD"},
+                                                          {at(4), "experiment 1 starts"},
+                                                          {at(7), "experiment 1 IDENTIFIED"},
+                                                          {at(8), "experiment 2 starts"}}));
 }
 
 TEST(ReplayIndex, AnExperimentStartAndItsModeChangeInOneStepAreOneMark) {
@@ -212,12 +265,116 @@ TEST(ReplayIndex, AnExperimentStartAndItsModeChangeInOneStepAreOneMark) {
       telemetry_message(0.16, "v1", Mode::kSelfOscillation),  // the same step's telemetry
       telemetry_message(0.20, "v1", Mode::kSelfOscillation),
   };
-  const std::vector<hg::ReplayIndexEntry> index = hg::build_index(messages);
-  std::vector<std::size_t> marks;
-  for (std::size_t i = 0; i < index.size(); ++i) {
-    if (index[i].mark) marks.push_back(i);
-  }
-  EXPECT_EQ(marks, (std::vector<std::size_t>{1, 4}));  // 4: where the screen shows both
+  EXPECT_EQ(landings(hg::find_marks(messages)),
+            (Landings{{at(0.05), "mode IDLE -> HEADING_HOLD"},
+                      {at(0.16), "experiment 1 starts; mode HEADING_HOLD -> SELF_OSCILLATION"}}));
+}
+
+// The agent publishes a step's telemetry before its identification: the experiment's end
+// lands after both, where the phase is no longer COLLECTING.
+TEST(ReplayIndex, AnExperimentEndLandsAfterItsIdentification) {
+  using hg::Mode;
+  using hg::Phase;
+  const double us = 1e-6;
+  std::vector<hg::ReplayMessage> messages = {
+      telemetry_message(10.0, "v1", Mode::kSelfOscillation),
+      identification_message(10.0 + us, 1, Phase::kCollecting),  // mark: starts
+      telemetry_message(10.125, "v1", Mode::kSelfOscillation),
+      telemetry_message(60.0, "v1", Mode::kHeadingHold),
+      identification_message(60.0 + 2 * us, 1, Phase::kConverged),
+      telemetry_message(60.125, "v1", Mode::kHeadingHold),
+  };
+  const std::vector<hg::ReplayMark> marks = hg::find_marks(messages);
+  EXPECT_EQ(landings(marks),
+            (Landings{{at(10.125), "experiment 1 starts"},  // with the next step's telemetry
+                      {at(60.0 + 2 * us),
+                       "mode SELF_OSCILLATION -> HEADING_HOLD; experiment 1 "
+                       "CONVERGED"}}));
+  EXPECT_EQ(marks[1].event_ns, at(60.0));
+  EXPECT_EQ(marks[1].vehicle, "v1");
+
+  // Fed to the landing, the screen shows both.
+  hg::ViewModelConfig config;
+  config.replay = true;
+  hg::ViewModel vm(config);
+  hg::ReplayController c(
+      [&] {
+        std::vector<std::uint64_t> times;
+        for (const hg::ReplayMessage& m : messages) times.push_back(m.log_time_ns);
+        return times;
+      }(),
+      marks);
+  c.seek_to(at(30.0));
+  ASSERT_TRUE(c.next_mark());
+  for (std::size_t i = 0; i < c.due(); ++i) hg::feed(vm, messages[i]);
+  const hg::Screen s = vm.screen(hg::to_seconds(c.position_ns()));
+  EXPECT_EQ(s.mode, "HEADING_HOLD");
+  EXPECT_EQ(s.phase, "CONVERGED");
+}
+
+// The agent answers START_EXPERIMENT in one step (ack, telemetry still in the old mode, the
+// identification collecting) and shows the new mode in the next: one mark, landing there.
+TEST(ReplayIndex, ACommandAnsweredInOneStepAndShownInTheNextIsOneMark) {
+  using hg::Mode;
+  using hg::Phase;
+  hg::RecordedCommand start{"desk", {}};
+  start.command.command_id = 2;
+  start.command.kind = hg::CommandKind::kStartExperiment;
+  hg::Ack ack;
+  ack.command_id = 2;
+  ack.sender = "desk";
+  ack.kind = hg::CommandKind::kStartExperiment;
+  ack.result = hg::AckResult::kAccepted;
+  const double us = 1e-6;
+  const std::vector<hg::ReplayMessage> messages = {
+      telemetry_message(99.875, "v1", Mode::kHeadingHold),
+      {at(99.95), "v1", start},
+      {at(100.0), "v1", ack},
+      telemetry_message(100.0 + us, "v1", Mode::kHeadingHold),
+      identification_message(100.0 + 2 * us, 1, Phase::kCollecting),
+      telemetry_message(100.125, "v1", Mode::kSelfOscillation),
+      telemetry_message(100.25, "v1", Mode::kSelfOscillation),
+  };
+  const std::vector<hg::ReplayMark> marks = hg::find_marks(messages);
+  EXPECT_EQ(landings(marks), (Landings{{at(100.125),
+                                        "desk sent START_EXPERIMENT (#2); "
+                                        "experiment 1 starts; mode HEADING_HOLD "
+                                        "-> SELF_OSCILLATION"}}));
+  EXPECT_EQ(marks[0].event_ns, at(99.95));
+}
+
+TEST(ReplayIndex, ProposalsGainsAndCommandsOnceEach) {
+  hg::Proposal pending;
+  pending.proposal_id = 4;
+  pending.experiment_id = 2;
+  hg::Proposal approved = pending;
+  approved.state = hg::ProposalState::kApproved;
+  hg::ActiveGains configured;
+  hg::ActiveGains approved_gains;
+  approved_gains.source_proposal_id = 4;
+  hg::RecordedCommand approve{"desk", {}};
+  approve.command.command_id = 9;
+  approve.command.kind = hg::CommandKind::kApprove;
+  approve.command.proposal_id = 4;
+  hg::RecordedCommand other = approve;
+  other.sender = "boat";
+  const std::vector<hg::ReplayMessage> messages = {
+      {at(0), "v1", configured},                                      // the first gains: none
+      {at(1), "v1", std::make_shared<const hg::Proposal>(pending)},   // mark
+      {at(2), "v1", approve},                                         // mark
+      {at(3), "v1", approve},                                         // the resend: none
+      {at(4), "v1", other},                                           // another station's #9
+      {at(5), "v1", std::make_shared<const hg::Proposal>(approved)},  // a state change: none
+      {at(6), "v1", approved_gains},                                  // mark
+      {at(7), "v1", approved_gains},
+      {at(8), "v1", configured},  // reverted: mark
+  };
+  EXPECT_EQ(landings(hg::find_marks(messages)),
+            (Landings{{at(1), "proposal #4 of experiment 2"},
+                      {at(2), "desk sent APPROVE_PROPOSAL 4 (#9)"},
+                      {at(4), "boat sent APPROVE_PROPOSAL 4 (#9)"},
+                      {at(6), "gains of proposal #4 in force"},
+                      {at(8), "configured gains in force"}}));
 }
 
 // ---- A synthetic trial ----------------------------------------------------------------
@@ -328,10 +485,14 @@ TEST_F(ReplayFiles, LoadsEveryMessageInLogTimeOrder) {
                           }),
             1);
 
-  hg::ReplayController c(hg::build_index(replay.messages));
+  std::vector<std::uint64_t> times;
+  for (const hg::ReplayMessage& m : replay.messages) times.push_back(m.log_time_ns);
+  hg::ReplayController c(times, hg::find_marks(replay.messages));
   std::vector<std::uint64_t> marks;
   while (c.next_mark()) marks.push_back(c.position_ns());
-  EXPECT_EQ(marks, (std::vector<std::uint64_t>{at(60.0), at(200.0), at(300.0)}));
+  // The proposal at 300.5 s and the command at 301 s come before the vehicle's next
+  // telemetry (2 Hz here): one mark, at the command.
+  EXPECT_EQ(marks, (std::vector<std::uint64_t>{at(60.0), at(200.0), at(300.0), at(301.0)}));
 
   // Fed up to 250 s: experiment collecting, no proposal yet.
   hg::ViewModelConfig config;
@@ -372,7 +533,8 @@ TEST_F(ReplayFiles, RecordedLimitsReachTheScreen) {
   const hg::ReplayFile replay = hg::load_replay(only_file(dir_ / "limits"));
   EXPECT_TRUE(replay.warnings.empty());
   ASSERT_EQ(replay.messages.size(), 2u);
-  ASSERT_TRUE(std::holds_alternative<hg::AgentLimits>(replay.messages[0].payload));
+  ASSERT_TRUE(
+      std::holds_alternative<std::shared_ptr<const hg::AgentLimits>>(replay.messages[0].payload));
   hg::ViewModelConfig config;
   config.replay = true;
   hg::ViewModel vm(config);
@@ -423,6 +585,16 @@ class GroundReplayE2e : public ReplayFiles {
     return tmux_.wait_for_all(texts, timeout);
   }
 
+  // Presses `key` until every one of `texts` is on the screen, at most `presses` times.
+  std::optional<std::string> press_until(const std::string& key,
+                                         const std::vector<std::string>& texts, int presses) {
+    for (int i = 0; i < presses; ++i) {
+      tmux_.keys(key);
+      if (std::optional<std::string> screen = wait_for_all(texts, 1500ms)) return screen;
+    }
+    return std::nullopt;
+  }
+
   ts::TmuxSession tmux_{"helmtune-ground-replay-" + std::to_string(getpid())};
 };
 
@@ -447,10 +619,23 @@ TEST_F(GroundReplayE2e, SeeksToModeChangesAndShowsTheRecordingThere) {
   EXPECT_EQ(tmux_.screen().find("proposal #7"), std::string::npos) << "proposal before 300.5 s";
   tmux_.keys("]");
   ASSERT_TRUE(wait_for_all({"REPLAY 00:06:00", "proposal #7 PENDING"}));
-  tmux_.keys("[");  // back: the view-model is rebuilt up to 300 s
+  tmux_.keys("[");  // back: the view-model is restored and fed up to 300 s
   const auto back = wait_for_all({"REPLAY 00:05:00", "IDENTIFIED"});
   ASSERT_TRUE(back);
   EXPECT_EQ(back->find("proposal #7"), std::string::npos) << "seeking back kept the proposal";
+  // The previous event: the experiment's start, named in the status line and in EVENTS.
+  tmux_.keys("p");
+  ASSERT_TRUE(
+      wait_for_all({"REPLAY 00:03:20 / 00:10:00  x1  PAUSED  mode HEADING_HOLD -> "
+                    "SELF_OSCILLATION; experiment 3 starts  [",
+                    "COLLECTING", "replay: 00:03:20 mode HEADING_HOLD"}));
+  tmux_.keys("n");
+  tmux_.keys("n");  // the proposal and the command after it, as recorded with its sender
+  ASSERT_TRUE(wait_for_all({"REPLAY 00:05:01", "proposal #7 PENDING", "someone sent IDLE (#1)",
+                            "proposal #7 of experiment 3; someone sent IDLE (#1)  ["}));
+  tmux_.keys("n");
+  ASSERT_TRUE(wait_for_all({"replay: no later event"}));
+  EXPECT_TRUE(wait_for_all({"REPLAY 00:05:01"}));
   tmux_.keys("+");
   tmux_.keys("+");
   ASSERT_TRUE(wait_for_all({"x4  PAUSED"}));
@@ -501,14 +686,57 @@ TEST_F(GroundReplayE2e, ReplaysAnAgentRecordedTrialWithItsApproval) {
     EXPECT_TRUE(closed.used_summary());
   }
 
+  // Every event of the agent's own recording, landed on: the screen shows it applied.
+  {
+    hg::ViewModelConfig config;
+    config.replay = true;
+    hg::Replayer replayer(file, config);
+    while (replayer.load_chunk()) {
+    }
+    hg::ReplayController& c = replayer.controller();
+    c.toggle_pause();
+    std::size_t starts = 0, ends = 0, approvals = 0;
+    for (std::size_t i = 0; i < c.marks().size(); ++i) {
+      replayer.key('n');
+      const std::string& text = c.marks()[i].text;
+      SCOPED_TRACE(text);
+      const hg::Screen s = replayer.screen(118);
+      const std::size_t arrow = text.find(" -> ");
+      if (text.find("mode ") != std::string::npos && arrow != std::string::npos) {
+        EXPECT_EQ(s.mode, text.substr(arrow + 4, text.find(';', arrow) - arrow - 4));
+      }
+      if (text.find(" starts") != std::string::npos) {
+        ++starts;
+        EXPECT_EQ(s.phase, "COLLECTING");
+        EXPECT_EQ(s.mode, "SELF_OSCILLATION");
+      }
+      if (text.find("CONVERGED") != std::string::npos ||
+          text.find("IDENTIFIED") != std::string::npos) {
+        ++ends;
+        EXPECT_NE(s.phase, "COLLECTING");
+      }
+      if (text.find("gains of proposal #" + id[1].str() + " in force") != std::string::npos) {
+        ++approvals;
+        EXPECT_EQ(s.active_source_proposal_id, std::stoul(id[1].str()));
+      }
+    }
+    EXPECT_EQ(starts, 1u);
+    EXPECT_GE(ends, 1u);
+    EXPECT_EQ(approvals, 1u);
+    EXPECT_FALSE(c.next_mark());
+  }
+
   ASSERT_NO_FATAL_FAILURE(start_ground("--replay " + quote(file.string())));
   ASSERT_TRUE(wait_for_all({"REPLAY 00:00:0"}));
   tmux_.keys("Space");
   ASSERT_TRUE(wait_for_all({"PAUSED"}));
-  tmux_.keys("n");  // IDLE -> HEADING_HOLD
-  ASSERT_TRUE(wait_for_all({"HEADING_HOLD"}));
-  tmux_.keys("n");  // the experiment starts
-  ASSERT_TRUE(wait_for_all({"SELF_OSCILLATION", "COLLECTING"})) << "not at the experiment";
+  // Back to the start: at 20x the heading command came a few ms of log time in, which the
+  // replay may have played before the pause.
+  tmux_.keys("[");
+  tmux_.keys("n");  // the heading command, and IDLE -> HEADING_HOLD
+  ASSERT_TRUE(wait_for_all({"HEADING_HOLD", "sent SET_HEADING 90.0 deg"}));
+  // The experiment commands refused until the heading settled, then the start.
+  ASSERT_TRUE(press_until("n", {"SELF_OSCILLATION", "COLLECTING"}, 60)) << "no experiment";
   tmux_.keys("]");  // to the end of the recording (HEADING_HOLD, or IDLE if the stop's last
                     // sample made it into the file)
   ASSERT_TRUE(wait_for_all({"END", "IDENTIFIED", "proposal #" + id[1].str() + " APPROVED"}))
