@@ -47,3 +47,8 @@ target_link_libraries(bench_security PRIVATE helmtune::transport helmtune::warni
 target_compile_definitions(bench_security PRIVATE
                            HELMTUNE_CERTS="$<TARGET_FILE:helmtune-certs>")
 add_dependencies(bench_security helmtune-certs)
+
+# helmtune-ground --replay on a five-hour recording written with the Recorder: first frame,
+# full decoding and seeks. A plain program, not a Google Benchmark.
+add_executable(bench_replay replay_bench.cpp)
+target_link_libraries(bench_replay PRIVATE helmtune::ground_app helmtune::warnings)
