@@ -549,11 +549,21 @@ TEST(GoldenTrialReplay, EndsOnTheApprovedGainsAndTheLastValidation) {
   // stop's sample made it into the file).
   EXPECT_GE(mode_changes, 3u);
 
-  // An experiment's start and its mode change are one mark.
-  hg::ReplayController c(hg::build_index(replay.messages));
-  std::size_t marks = 0;
-  while (c.next_mark()) ++marks;
-  EXPECT_EQ(marks, mode_changes);
+  // Each mode change is in one mark (an experiment's start and its mode change together),
+  // and the approved proposal's gains coming into force is one.
+  std::size_t mode_marks = 0, approval_marks = 0;
+  for (const hg::ReplayMark& m : hg::find_marks(replay.messages)) {
+    for (std::size_t p = m.text.find("mode "); p != std::string::npos;
+         p = m.text.find("mode ", p + 1)) {
+      ++mode_marks;
+    }
+    if (m.text.find("gains of proposal #" + std::to_string(gains->source_proposal_id())) !=
+        std::string::npos) {
+      ++approval_marks;
+    }
+  }
+  EXPECT_EQ(mode_marks, mode_changes);
+  EXPECT_EQ(approval_marks, 1u);
 
   hg::ViewModelConfig config;
   config.replay = true;
