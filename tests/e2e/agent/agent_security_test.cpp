@@ -339,6 +339,9 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   tp::Writer<msg::Telemetry> posing(other_boat);
   ASSERT_TRUE(posing.wait_for_matched(1, 20s));
   ASSERT_TRUE(real.wait_for_matched(2, 20s));
+  // Both writers matched by the station's reader (the secure handshake takes seconds on a
+  // loaded machine), so every sample below reaches its check.
+  ASSERT_TRUE(checked.wait_for_matched(2, 20s));
   for (std::uint32_t i = 0; i < 100; ++i) {
     msg::Telemetry t;
     t.vehicle_id(vehicle_);
@@ -351,7 +354,8 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   }
   int from_vehicle = 0, from_other = 0;
   const auto until = std::chrono::steady_clock::now() + 3s;
-  while (std::chrono::steady_clock::now() < until && from_vehicle < 90) {
+  while (std::chrono::steady_clock::now() < until &&
+         (from_vehicle < 90 || checked.refusals().count < 90)) {
     checked.wait_for_data(100ms);
     for (const auto& t : checked.take_all()) (t.heading_rad() == 2.0 ? from_vehicle : from_other)++;
   }
