@@ -35,6 +35,7 @@ target_link_libraries(helmtune_msgs PUBLIC fastrtps fastcdr)
 set_target_properties(helmtune_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_subdirectory(version)
+add_subdirectory(describe)
 add_subdirectory(transport)
 add_subdirectory(mcap)
 add_subdirectory(recording)

@@ -6,7 +6,7 @@ find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(libsystemd REQUIRED IMPORTED_TARGET libsystemd)
 add_executable(helmtune-agent agent_main.cpp dds_adapter.cpp service_notify.cpp)
-target_link_libraries(helmtune-agent PRIVATE helmtune::version helmtune::agent_core helmtune::transport helmtune::network_options
+target_link_libraries(helmtune-agent PRIVATE helmtune::version helmtune::agent_core helmtune::describe helmtune::transport helmtune::network_options
                       helmtune::recording CLI11::CLI11 PkgConfig::libsystemd
                       helmtune::warnings)
 

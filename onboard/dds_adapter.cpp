@@ -3,27 +3,27 @@
 #include <algorithm>
 #include <cmath>
 
+#include "helmtune/describe/describe.hpp"
 #include "helmtune/transport/roles.hpp"
 
 namespace helmtune::agent {
 
 bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
-  const auto kind = static_cast<std::uint32_t>(in.kind());
-  if (kind > static_cast<std::uint32_t>(msg::CMD_VALIDATE_STEP)) {
-    error = "unknown command kind " + std::to_string(kind);
+  // Enumerator ranges from the one description of the messages (helmtune/describe).
+  if (!describe::known(in.kind())) {
+    error = "unknown command kind " + std::to_string(static_cast<std::uint32_t>(in.kind())) + " (" +
+            describe::labels<msg::CommandKind>() + ")";
     return false;
   }
-  const auto est = static_cast<std::uint32_t>(in.estimator());
-  if (in.kind() == msg::CMD_SET_ESTIMATOR &&
-      est > static_cast<std::uint32_t>(msg::ESTIMATOR_KALMAN)) {
-    error = "unknown estimator " + std::to_string(est) + " (EB or KF)";
+  if (in.kind() == msg::CMD_SET_ESTIMATOR && !describe::known(in.estimator())) {
+    error = "unknown estimator " + std::to_string(static_cast<std::uint32_t>(in.estimator())) +
+            " (EB or KF)";
     return false;
   }
-  const auto method = static_cast<std::uint32_t>(in.model_method());
-  if (in.kind() == msg::CMD_CHOOSE_MODEL &&
-      method > static_cast<std::uint32_t>(msg::METHOD_REFINED)) {
-    error =
-        "unknown model method " + std::to_string(method) + " (paper DF, corrected DF or refined)";
+  if (in.kind() == msg::CMD_CHOOSE_MODEL && !describe::known(in.model_method())) {
+    error = "unknown model method " +
+            std::to_string(static_cast<std::uint32_t>(in.model_method())) +
+            " (paper DF, corrected DF or refined)";
     return false;
   }
   if (in.sender().empty()) {
@@ -46,13 +46,15 @@ bool from_msg(const msg::Command& in, CommandRequest& out, std::string& error) {
   out.session = in.session();
   out.command_id = in.command_id();
   out.stamp_ns = in.stamp_ns();
-  out.kind = static_cast<CommandKind>(kind);  // same order as the IDL enum
+  out.kind = static_cast<CommandKind>(in.kind());  // same order as the IDL enum
   out.heading_rad = in.heading_rad();
   out.rudder_rad = in.rudder_rad();
   out.proposal_id = in.proposal_id();
   out.estimator = in.estimator() == msg::ESTIMATOR_KALMAN ? EstimatorKind::kKalman
                                                           : EstimatorKind::kEulerBackward;
-  out.model_method = static_cast<ModelMethod>(method <= 2 ? method : 2);  // IDL order
+  out.model_method = describe::known(in.model_method())
+                         ? static_cast<ModelMethod>(in.model_method())  // IDL order
+                         : ModelMethod::kRefined;
   out.relay_rudder_rad = in.relay_rudder_rad();
   out.hysteresis_rad = in.hysteresis_rad();
   out.half_periods_required = in.half_periods_required();

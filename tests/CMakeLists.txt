@@ -24,6 +24,7 @@ set_tests_properties(DdsSharedMemoryClean PROPERTIES FIXTURES_SETUP helmtune_dds
 # of whole programs talking to each other (ctest label e2e), fuzz/ the parsers' corpora.
 add_subdirectory(support)
 add_subdirectory(common)
+add_subdirectory(idl/describe)
 add_subdirectory(idl/transport)
 add_subdirectory(idl/mcap)
 add_subdirectory(idl/recording)

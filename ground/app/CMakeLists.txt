@@ -13,7 +13,7 @@ add_library(helmtune_ground_app STATIC dds_adapter.cpp front_end.cpp replay.cpp 
 add_library(helmtune::ground_app ALIAS helmtune_ground_app)
 target_include_directories(helmtune_ground_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                            PRIVATE ${CURSES_INCLUDE_DIRS})
-target_link_libraries(helmtune_ground_app PUBLIC helmtune::ground_core helmtune::transport
+target_link_libraries(helmtune_ground_app PUBLIC helmtune::ground_core helmtune::describe helmtune::transport
                       helmtune::recording
                       PRIVATE ${CURSES_LIBRARIES} helmtune::warnings)
 

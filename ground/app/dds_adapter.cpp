@@ -1,188 +1,42 @@
 #include "dds_adapter.hpp"
 
+#include <cstdint>
 #include <cstdio>
+
+#include "helmtune/describe/describe.hpp"
 
 namespace helmtune::ground {
 
-Mode from_msg(msg::Mode m) {
-  switch (m) {
-    case msg::MODE_IDLE:
-      return Mode::kIdle;
-    case msg::MODE_MANUAL:
-      return Mode::kManual;
-    case msg::MODE_HEADING_HOLD:
-      return Mode::kHeadingHold;
-    case msg::MODE_SELF_OSCILLATION:
-      return Mode::kSelfOscillation;
-    case msg::MODE_FAILSAFE:
-      return Mode::kFailsafe;
-  }
-  return Mode::kFailsafe;
+namespace {
+
+// The station's enums list the IDL's enumerators in the IDL's order (dds_adapter_test checks
+// each against the description), so a known value maps by its number; `unknown` is how the
+// station reads a value outside the IDL (a newer agent).
+template <typename To, describe::IdlEnum From>
+To from_idl(From v, To unknown) {
+  return describe::known(v) ? static_cast<To>(static_cast<std::uint32_t>(v)) : unknown;
 }
 
-RelayState from_msg(msg::RelayState s) {
-  switch (s) {
-    case msg::RELAY_OFF:
-      return RelayState::kOff;
-    case msg::RELAY_HIGH:
-      return RelayState::kHigh;
-    case msg::RELAY_LOW:
-      return RelayState::kLow;
-  }
-  return RelayState::kOff;
+template <describe::IdlEnum To, typename From>
+To to_idl(From v) {
+  return static_cast<To>(static_cast<std::uint32_t>(v));
 }
 
-Estimator from_msg(msg::Estimator e) {
-  switch (e) {
-    case msg::ESTIMATOR_EULER_BACKWARD:
-      return Estimator::kEulerBackward;
-    case msg::ESTIMATOR_KALMAN:
-      return Estimator::kKalman;
-  }
-  return Estimator::kKalman;
-}
+}  // namespace
 
-Phase from_msg(msg::IdentificationPhase p) {
-  switch (p) {
-    case msg::PHASE_NOT_STARTED:
-      return Phase::kNotStarted;
-    case msg::PHASE_COLLECTING:
-      return Phase::kCollecting;
-    case msg::PHASE_CONVERGED:
-      return Phase::kConverged;
-    case msg::PHASE_IDENTIFIED:
-      return Phase::kIdentified;
-    case msg::PHASE_FAILED:
-      return Phase::kFailed;
-    case msg::PHASE_ABORTED:
-      return Phase::kAborted;
-  }
-  return Phase::kFailed;
-}
-
-ProposalState from_msg(msg::ProposalState s) {
-  switch (s) {
-    case msg::PROPOSAL_PENDING:
-      return ProposalState::kPending;
-    case msg::PROPOSAL_APPROVED:
-      return ProposalState::kApproved;
-    case msg::PROPOSAL_REJECTED:
-      return ProposalState::kRejected;
-    case msg::PROPOSAL_SUPERSEDED:
-      return ProposalState::kSuperseded;
-    case msg::PROPOSAL_APPROVING:
-      return ProposalState::kApproving;
-  }
-  return ProposalState::kSuperseded;
-}
-
-CommandKind from_msg(msg::CommandKind k) {
-  switch (k) {
-    case msg::CMD_SET_HEADING:
-      return CommandKind::kSetHeading;
-    case msg::CMD_START_EXPERIMENT:
-      return CommandKind::kStartExperiment;
-    case msg::CMD_ABORT:
-      return CommandKind::kAbort;
-    case msg::CMD_APPROVE_PROPOSAL:
-      return CommandKind::kApprove;
-    case msg::CMD_REJECT_PROPOSAL:
-      return CommandKind::kReject;
-    case msg::CMD_SET_ESTIMATOR:
-      return CommandKind::kSetEstimator;
-    case msg::CMD_MANUAL_RUDDER:
-      return CommandKind::kManualRudder;
-    case msg::CMD_IDLE:
-      return CommandKind::kIdle;
-    case msg::CMD_CHOOSE_MODEL:
-      return CommandKind::kChooseModel;
-    case msg::CMD_REVERT_GAINS:
-      return CommandKind::kRevert;
-    case msg::CMD_VALIDATE_STEP:
-      return CommandKind::kValidateStep;
-  }
-  return CommandKind::kIdle;
-}
-
-AckResult from_msg(msg::CommandResult r) {
-  switch (r) {
-    case msg::RESULT_ACCEPTED:
-      return AckResult::kAccepted;
-    case msg::RESULT_REJECTED:
-      return AckResult::kRejected;
-    case msg::RESULT_EXPIRED:
-      return AckResult::kExpired;
-  }
-  return AckResult::kRejected;
-}
-
-EventLevel from_msg(msg::EventSeverity s) {
-  switch (s) {
-    case msg::EVENT_INFO:
-      return EventLevel::kInfo;
-    case msg::EVENT_WARNING:
-      return EventLevel::kWarning;
-    case msg::EVENT_ERROR:
-      return EventLevel::kError;
-  }
-  return EventLevel::kError;
-}
-
-ModelMethod from_msg(msg::ModelMethod m) {
-  switch (m) {
-    case msg::METHOD_PAPER_DF:
-      return ModelMethod::kPaperDf;
-    case msg::METHOD_CORRECTED_DF:
-      return ModelMethod::kCorrectedDf;
-    case msg::METHOD_REFINED:
-      return ModelMethod::kRefined;
-  }
-  return ModelMethod::kPaperDf;
-}
-
-msg::ModelMethod to_msg(ModelMethod m) {
-  switch (m) {
-    case ModelMethod::kPaperDf:
-      return msg::METHOD_PAPER_DF;
-    case ModelMethod::kCorrectedDf:
-      return msg::METHOD_CORRECTED_DF;
-    case ModelMethod::kRefined:
-      return msg::METHOD_REFINED;
-  }
-  return msg::METHOD_PAPER_DF;
-}
-
-msg::CommandKind to_msg(CommandKind k) {
-  switch (k) {
-    case CommandKind::kSetHeading:
-      return msg::CMD_SET_HEADING;
-    case CommandKind::kStartExperiment:
-      return msg::CMD_START_EXPERIMENT;
-    case CommandKind::kAbort:
-      return msg::CMD_ABORT;
-    case CommandKind::kApprove:
-      return msg::CMD_APPROVE_PROPOSAL;
-    case CommandKind::kReject:
-      return msg::CMD_REJECT_PROPOSAL;
-    case CommandKind::kSetEstimator:
-      return msg::CMD_SET_ESTIMATOR;
-    case CommandKind::kManualRudder:
-      return msg::CMD_MANUAL_RUDDER;
-    case CommandKind::kIdle:
-      return msg::CMD_IDLE;
-    case CommandKind::kChooseModel:
-      return msg::CMD_CHOOSE_MODEL;
-    case CommandKind::kRevert:
-      return msg::CMD_REVERT_GAINS;
-    case CommandKind::kValidateStep:
-      return msg::CMD_VALIDATE_STEP;
-  }
-  return msg::CMD_IDLE;
-}
-
-msg::Estimator to_msg(Estimator e) {
-  return e == Estimator::kEulerBackward ? msg::ESTIMATOR_EULER_BACKWARD : msg::ESTIMATOR_KALMAN;
-}
+Mode from_msg(msg::Mode m) { return from_idl(m, Mode::kFailsafe); }
+RelayState from_msg(msg::RelayState s) { return from_idl(s, RelayState::kOff); }
+Estimator from_msg(msg::Estimator e) { return from_idl(e, Estimator::kKalman); }
+Phase from_msg(msg::IdentificationPhase p) { return from_idl(p, Phase::kFailed); }
+ProposalState from_msg(msg::ProposalState s) { return from_idl(s, ProposalState::kSuperseded); }
+CommandKind from_msg(msg::CommandKind k) { return from_idl(k, CommandKind::kIdle); }
+AckResult from_msg(msg::CommandResult r) { return from_idl(r, AckResult::kRejected); }
+EventLevel from_msg(msg::EventSeverity s) { return from_idl(s, EventLevel::kError); }
+ModelMethod from_msg(msg::ModelMethod m) { return from_idl(m, ModelMethod::kPaperDf); }
+ValidationState from_msg(msg::ValidationState v) { return from_idl(v, ValidationState::kNone); }
+msg::ModelMethod to_msg(ModelMethod m) { return to_idl<msg::ModelMethod>(m); }
+msg::CommandKind to_msg(CommandKind k) { return to_idl<msg::CommandKind>(k); }
+msg::Estimator to_msg(Estimator e) { return to_idl<msg::Estimator>(e); }
 
 Telemetry from_msg(const msg::Telemetry& m) {
   Telemetry t;
@@ -282,24 +136,6 @@ StepPrediction from_msg(const msg::StepPrediction& m) {
   s.overshoot_low = m.overshoot_low();
   s.overshoot_high = m.overshoot_high();
   return s;
-}
-
-ValidationState from_msg(msg::ValidationState v) {
-  switch (v) {
-    case msg::VALIDATION_NONE:
-      return ValidationState::kNone;
-    case msg::VALIDATION_RUNNING:
-      return ValidationState::kRunning;
-    case msg::VALIDATION_INSIDE:
-      return ValidationState::kInside;
-    case msg::VALIDATION_OUTSIDE:
-      return ValidationState::kOutside;
-    case msg::VALIDATION_ABORTED:
-      return ValidationState::kAborted;
-    case msg::VALIDATION_UNMEASURED:
-      return ValidationState::kUnmeasured;
-  }
-  return ValidationState::kNone;
 }
 
 Proposal from_msg(const msg::GainsProposal& m) {

@@ -16,7 +16,7 @@ add_library(helmtune_log_core STATIC log_core.cpp fields.cpp merge.cpp recover.c
                                      identify.cpp)
 add_library(helmtune::log_core ALIAS helmtune_log_core)
 target_include_directories(helmtune_log_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(helmtune_log_core PUBLIC helmtune::recording helmtune::common
+target_link_libraries(helmtune_log_core PUBLIC helmtune::recording helmtune::describe helmtune::common
                       helmtune::identification_table
                       PRIVATE nlohmann_json::nlohmann_json helmtune::warnings)
 

@@ -107,12 +107,7 @@ Problem check_scalars(const RecordedExperiment& e) {
 }
 
 std::optional<msg::IdentificationPhase> phase_from_name(std::string_view name) {
-  for (const msg::IdentificationPhase p :
-       {msg::PHASE_NOT_STARTED, msg::PHASE_COLLECTING, msg::PHASE_CONVERGED, msg::PHASE_IDENTIFIED,
-        msg::PHASE_FAILED, msg::PHASE_ABORTED}) {
-    if (enum_name(p) == name) return p;
-  }
-  return std::nullopt;
+  return describe::parse<msg::IdentificationPhase>(name);
 }
 
 // IDL sequence names of the sample fields.

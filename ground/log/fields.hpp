@@ -10,53 +10,89 @@
 #include <utility>
 #include <vector>
 
+#include "helmtune/describe/describe.hpp"
 #include "helmtune/transport/cdr.hpp"
 #include "log_core.hpp"
 
 namespace helmtune::log {
 
-// Collects the (name, text) pairs of one message in IDL field order.
+// Collects the (name, text) pairs of one message in IDL field order: a visitor of
+// helmtune/describe/describe.hpp. Nested structs are flattened with dots
+// ("gains.k_p"), sequences of structs up to their IDL bound ("devices[0].name"), and a
+// sequence of numbers is one column with its length ("step_time_s.size"; the samples of an
+// experiment are exported by export --experiment).
 class Row {
  public:
-  // With `degrees`, add(name, double) turns a *_rad field into *_deg (v * 180 / pi) and a
-  // *_rps field into *_dps.
+  // With `degrees`, radians become degrees (*_rad to *_deg) and rad/s degrees per second
+  // (*_rps to *_dps).
   explicit Row(bool degrees = false) : degrees_(degrees) {}
-  void add(std::string name, double v);
-  void add(std::string name, std::int64_t v) { put(std::move(name), std::to_string(v)); }
-  void add(std::string name, std::uint64_t v) { put(std::move(name), std::to_string(v)); }
-  void add(std::string name, std::uint32_t v) { put(std::move(name), std::to_string(v)); }
-  void add(std::string name, bool v) { put(std::move(name), v ? "true" : "false"); }
-  void add(std::string name, const std::string& v) { put(std::move(name), csv_quote(v)); }
-  template <typename E>
-  requires std::is_enum_v<E>
-  void add(std::string name, E v) { put(std::move(name), enum_name(v)); }
+
+  void field(std::string_view name, double v, describe::Unit unit);
+  void field(std::string_view name, std::int64_t v, describe::Unit) {
+    put(name, std::to_string(v));
+  }
+  void field(std::string_view name, std::uint64_t v, describe::Unit) {
+    put(name, std::to_string(v));
+  }
+  void field(std::string_view name, std::uint32_t v, describe::Unit) {
+    put(name, std::to_string(v));
+  }
+  void field(std::string_view name, bool v, describe::Unit) { put(name, v ? "true" : "false"); }
+  void field(std::string_view name, const std::string& v, describe::Unit) {
+    put(name, csv_quote(v));
+  }
+  template <describe::IdlEnum E>
+  void field(std::string_view name, E v, describe::Unit) {
+    put(name, describe::name_or_number(v));
+  }
+  template <typename S>
+  void object(std::string_view name, const S& value) {
+    const std::size_t size = prefix_.size();
+    prefix_.append(name).append(".");
+    describe::fields(value, *this);
+    prefix_.resize(size);
+  }
+  template <typename T>
+  void sequence(std::string_view name, const std::vector<T>& values, describe::Unit,
+                std::size_t bound) {
+    if constexpr (std::is_class_v<T>) {
+      for (std::size_t i = 0; i < bound; ++i) {
+        // Absent entries keep their columns, empty, so every row has the header's width.
+        const std::size_t first = names_.size();
+        object(std::string(name) + "[" + std::to_string(i) + "]",
+               i < values.size() ? values[i] : T{});
+        if (i >= values.size()) {
+          for (std::size_t k = first; k < values_.size(); ++k) values_[k].clear();
+        }
+      }
+    } else {
+      put(std::string(name) + ".size", std::to_string(values.size()));
+    }
+  }
+
+  // A column of its own (export's leading columns).
+  void add(std::string_view name, std::uint64_t v) { put(name, std::to_string(v)); }
+  void add(std::string_view name, double v) { field(name, v, describe::Unit::kNone); }
+  void add(std::string_view name, const std::string& v) { put(name, csv_quote(v)); }
 
   const std::vector<std::string>& names() const { return names_; }
   const std::vector<std::string>& values() const { return values_; }
 
  private:
-  void put(std::string name, std::string value) {
-    names_.push_back(std::move(name));
+  void put(std::string_view name, std::string value) {
+    names_.push_back(prefix_ + std::string(name));
     values_.push_back(std::move(value));
   }
   bool degrees_;
+  std::string prefix_;
   std::vector<std::string> names_;
   std::vector<std::string> values_;
 };
 
-void fields(const msg::Telemetry& m, Row& r);
-void fields(const msg::IdentificationStatus& m, Row& r);
-void fields(const msg::GainsProposal& m, Row& r);
-void fields(const msg::ActiveGains& m, Row& r);
-void fields(const msg::Command& m, Row& r);
-void fields(const msg::CommandAck& m, Row& r);
-void fields(const msg::AgentStatus& m, Row& r);
-void fields(const msg::Heartbeat& m, Row& r);
-void fields(const msg::AgentEvent& m, Row& r);
-// The scalars and the number of compass samples and control steps; the samples themselves
-// are exported per experiment (experiment.hpp).
-void fields(const msg::ExperimentData& m, Row& r);
-void fields(const msg::AgentLimits& m, Row& r);
+template <typename T>
+void fields(const T& m, Row& r) {
+  describe::fields(m, r);
+}
 
 // Calls f.template operator()<T>() with the message class of `type`.
 template <typename F>

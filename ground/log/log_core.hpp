@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "helmtune/describe/describe.hpp"
 #include "helmtune/mcap/mcap.hpp"
 #include "helmtune/mcap/salvage.hpp"
 #include "helmtune/transport/node.hpp"
@@ -23,17 +24,11 @@ namespace helmtune::log {
 std::optional<transport::MessageType> channel_type(
     const mcap::Channel& channel, const std::map<std::uint16_t, mcap::Schema>& schemas);
 
-// Enumerator names as in the IDL (MODE_HEADING_HOLD, ...).
-std::string enum_name(msg::Mode v);
-std::string enum_name(msg::RelayState v);
-std::string enum_name(msg::Estimator v);
-std::string enum_name(msg::IdentificationPhase v);
-std::string enum_name(msg::ProposalState v);
-std::string enum_name(msg::ValidationState v);
-std::string enum_name(msg::CommandKind v);
-std::string enum_name(msg::CommandResult v);
-std::string enum_name(msg::EventSeverity v);
-std::string enum_name(msg::ModelMethod v);
+// Enumerator names as in the IDL (MODE_HEADING_HOLD, ...), the number of an unknown one.
+template <describe::IdlEnum E>
+std::string enum_name(E v) {
+  return describe::name_or_number(v);
+}
 
 // Bad command-line input (an unknown topic, a bad time, --start after --end, OUT the same
 // file as IN): what() says what is wrong.

@@ -20,6 +20,7 @@ namespace helmtune::ctl {
 namespace {
 
 using nlohmann::json;
+using nlohmann::ordered_json;
 
 std::string fixed(double value, int decimals) {
   std::array<char, 64> buffer{};
@@ -73,15 +74,6 @@ class Line {
  private:
   std::string text_;
 };
-
-json gains_json(const msg::GainsSet& g) {
-  return json{{"k_i", g.k_i()},
-              {"k_p", g.k_p()},
-              {"k_d", g.k_d()},
-              {"drag_comp", g.drag_comp()},
-              {"yaw_rate_limit_rps", g.yaw_rate_limit_rps()},
-              {"bias_torque", g.bias_torque()}};
-}
 
 void add_gains(Line& line, const msg::GainsSet& g) {
   line.add("k_i", general(g.k_i()))
@@ -209,166 +201,12 @@ std::optional<msg::Estimator> parse_estimator(std::string_view text) {
   return std::nullopt;
 }
 
-std::string_view to_string(msg::Mode mode) {
-  switch (mode) {
-    case msg::MODE_IDLE:
-      return "IDLE";
-    case msg::MODE_MANUAL:
-      return "MANUAL";
-    case msg::MODE_HEADING_HOLD:
-      return "HEADING_HOLD";
-    case msg::MODE_SELF_OSCILLATION:
-      return "SELF_OSCILLATION";
-    case msg::MODE_FAILSAFE:
-      return "FAILSAFE";
-  }
-  return "UNKNOWN";
-}
-
-std::string_view to_string(msg::RelayState state) {
-  switch (state) {
-    case msg::RELAY_OFF:
-      return "OFF";
-    case msg::RELAY_HIGH:
-      return "HIGH";
-    case msg::RELAY_LOW:
-      return "LOW";
-  }
-  return "UNKNOWN";
-}
-
-std::string_view to_string(msg::Estimator estimator) {
-  switch (estimator) {
-    case msg::ESTIMATOR_EULER_BACKWARD:
-      return "EULER_BACKWARD";
-    case msg::ESTIMATOR_KALMAN:
-      return "KALMAN";
-  }
-  return "UNKNOWN";
-}
-
 std::string_view short_name(msg::Estimator estimator) {
   switch (estimator) {
     case msg::ESTIMATOR_EULER_BACKWARD:
       return "EB";
     case msg::ESTIMATOR_KALMAN:
       return "KF";
-  }
-  return "UNKNOWN";
-}
-
-std::string_view to_string(msg::IdentificationPhase phase) {
-  switch (phase) {
-    case msg::PHASE_NOT_STARTED:
-      return "NOT_STARTED";
-    case msg::PHASE_COLLECTING:
-      return "COLLECTING";
-    case msg::PHASE_CONVERGED:
-      return "CONVERGED";
-    case msg::PHASE_IDENTIFIED:
-      return "IDENTIFIED";
-    case msg::PHASE_FAILED:
-      return "FAILED";
-    case msg::PHASE_ABORTED:
-      return "ABORTED";
-  }
-  return "UNKNOWN";
-}
-
-std::string_view to_string(msg::ValidationState state) {
-  switch (state) {
-    case msg::VALIDATION_NONE:
-      return "NONE";
-    case msg::VALIDATION_RUNNING:
-      return "RUNNING";
-    case msg::VALIDATION_INSIDE:
-      return "INSIDE";
-    case msg::VALIDATION_OUTSIDE:
-      return "OUTSIDE";
-    case msg::VALIDATION_ABORTED:
-      return "ABORTED";
-    case msg::VALIDATION_UNMEASURED:
-      return "UNMEASURED";
-  }
-  return "UNKNOWN";
-}
-
-std::string_view to_string(msg::ProposalState state) {
-  switch (state) {
-    case msg::PROPOSAL_PENDING:
-      return "PENDING";
-    case msg::PROPOSAL_APPROVED:
-      return "APPROVED";
-    case msg::PROPOSAL_REJECTED:
-      return "REJECTED";
-    case msg::PROPOSAL_SUPERSEDED:
-      return "SUPERSEDED";
-    case msg::PROPOSAL_APPROVING:
-      return "APPROVING";
-  }
-  return "UNKNOWN";
-}
-
-std::string_view to_string(msg::CommandKind kind) {
-  switch (kind) {
-    case msg::CMD_SET_HEADING:
-      return "SET_HEADING";
-    case msg::CMD_START_EXPERIMENT:
-      return "START_EXPERIMENT";
-    case msg::CMD_ABORT:
-      return "ABORT";
-    case msg::CMD_APPROVE_PROPOSAL:
-      return "APPROVE_PROPOSAL";
-    case msg::CMD_REJECT_PROPOSAL:
-      return "REJECT_PROPOSAL";
-    case msg::CMD_SET_ESTIMATOR:
-      return "SET_ESTIMATOR";
-    case msg::CMD_MANUAL_RUDDER:
-      return "MANUAL_RUDDER";
-    case msg::CMD_IDLE:
-      return "IDLE";
-    case msg::CMD_CHOOSE_MODEL:
-      return "CHOOSE_MODEL";
-    case msg::CMD_REVERT_GAINS:
-      return "REVERT_GAINS";
-    case msg::CMD_VALIDATE_STEP:
-      return "VALIDATE_STEP";
-  }
-  return "UNKNOWN";
-}
-
-std::string_view to_string(msg::ModelMethod method) {
-  switch (method) {
-    case msg::METHOD_PAPER_DF:
-      return "PAPER_DF";
-    case msg::METHOD_CORRECTED_DF:
-      return "CORRECTED_DF";
-    case msg::METHOD_REFINED:
-      return "REFINED";
-  }
-  return "UNKNOWN";
-}
-
-std::string_view to_string(msg::CommandResult result) {
-  switch (result) {
-    case msg::RESULT_ACCEPTED:
-      return "ACCEPTED";
-    case msg::RESULT_REJECTED:
-      return "REJECTED";
-    case msg::RESULT_EXPIRED:
-      return "EXPIRED";
-  }
-  return "UNKNOWN";
-}
-
-std::string_view to_string(msg::EventSeverity severity) {
-  switch (severity) {
-    case msg::EVENT_INFO:
-      return "INFO";
-    case msg::EVENT_WARNING:
-      return "WARNING";
-    case msg::EVENT_ERROR:
-      return "ERROR";
   }
   return "UNKNOWN";
 }
@@ -714,280 +552,68 @@ std::string format_line(const msg::AgentEvent& m) {
   return line.str();
 }
 
-std::string format_json(const msg::Telemetry& m) {
-  return json{{"topic", "telemetry"},
-              {"vehicle_id", m.vehicle_id()},
-              {"stamp_ns", m.stamp_ns()},
-              {"loop_time_s", m.loop_time_s()},
-              {"mode", to_string(m.mode())},
-              {"heading_rad", m.heading_rad()},
-              {"reference_rad", m.reference_rad()},
-              {"heading_error_rad", m.heading_error_rad()},
-              {"yaw_rate_rps", m.yaw_rate_rps()},
-              {"rudder_cmd_rad", m.rudder_cmd_rad()},
-              {"rudder_max_rad", m.rudder_max_rad()},
-              {"relay_state", to_string(m.relay_state())},
-              {"relay_input_rad", m.relay_input_rad()},
-              {"relay_output_rad", m.relay_output_rad()},
-              {"relay_hysteresis_rad", m.relay_hysteresis_rad()},
-              {"estimator", to_string(m.estimator())},
-              {"compass_age_s", m.compass_age_s()},
-              {"seq", m.seq()}}
-      .dump();
-}
-
-std::string format_json(const msg::IdentificationStatus& m) {
-  return json{{"topic", "identification"},
-              {"vehicle_id", m.vehicle_id()},
-              {"stamp_ns", m.stamp_ns()},
-              {"experiment_id", m.experiment_id()},
-              {"phase", to_string(m.phase())},
-              {"half_periods_collected", m.half_periods_collected()},
-              {"half_periods_required", m.half_periods_required()},
-              {"spread_amplitude", m.spread_amplitude()},
-              {"spread_period", m.spread_period()},
-              {"spread_hysteresis", m.spread_hysteresis()},
-              {"spread_threshold", m.spread_threshold()},
-              {"amplitude_rad", m.amplitude_rad()},
-              {"offset_rad", m.offset_rad()},
-              {"period_s", m.period_s()},
-              {"hysteresis_measured_rad", m.hysteresis_measured_rad()},
-              {"time_high_s", m.time_high_s()},
-              {"time_low_s", m.time_low_s()},
-              {"bias_torque", m.bias_torque()},
-              {"elapsed_s", m.elapsed_s()},
-              {"time_limit_s", m.time_limit_s()},
-              {"reason", m.reason()}}
-      .dump();
-}
-
 namespace {
 
-json parameter_json(const msg::ParameterEstimate& p) {
-  return json{{"value", p.value()},
-              {"std_error", p.std_error()},
-              {"lower95", p.lower95()},
-              {"upper95", p.upper95()}};
-}
-
-json estimate_json(const msg::ModelEstimate& e) {
-  return json{{"available", e.available()},
-              {"reason", e.reason()},
-              {"has_intervals", e.has_intervals()},
-              {"inertia", parameter_json(e.inertia())},
-              {"quadratic_drag", parameter_json(e.quadratic_drag())},
-              {"linear_drag", parameter_json(e.linear_drag())},
-              {"bias_torque", parameter_json(e.bias_torque())},
-              {"designable", e.designable()},
-              {"gains", gains_json(e.gains())}};
-}
-
-json fit_json(const msg::FitQuality& f) {
-  return json{{"samples", f.samples()},
-              {"nrmse", f.nrmse()},
-              {"rms_residual_rad", f.rms_residual_rad()},
-              {"lag1_autocorrelation", f.lag1_autocorrelation()},
-              {"residuals_white", f.residuals_white()},
-              {"effective_samples", f.effective_samples()},
-              {"linear_drag_included", f.linear_drag_included()},
-              {"poor", f.poor()},
-              {"iterations", f.iterations()},
-              {"warning", f.warning()}};
-}
-
-json prediction_json(const msg::StepPrediction& p) {
-  return json{{"stable", p.stable()},
-              {"nominal", p.nominal()},
-              {"overshoot", p.overshoot()},
-              {"first_max_s", p.first_max_s()},
-              {"settling_s", p.settling_s()},
-              {"first_max_ratio", p.first_max_ratio()},
-              {"rise_ratio", p.rise_ratio()},
-              {"warning", p.warning()},
-              {"band",
-               {{"available", p.band_available()},
-                {"from_intervals", p.band_from_intervals()},
-                {"overshoot", {p.overshoot_low(), p.overshoot_high()}},
-                {"first_max_ratio", {p.first_max_ratio_low(), p.first_max_ratio_high()}},
-                {"rise_ratio", {p.rise_ratio_low(), p.rise_ratio_high()}},
-                {"warning", p.band_warning()}}}};
-}
-
-json figure_json(const msg::ValidationFigure& f) {
-  return json{{"measured", f.measured()},
-              {"predicted", f.predicted()},
-              {"low", f.low()},
-              {"high", f.high()},
-              {"inside", f.inside()}};
-}
-
-json validation_json(const msg::StepValidation& v) {
-  return json{{"validation_id", v.validation_id()},
-              {"state", to_string(v.state())},
-              {"estimator", short_name(v.estimator())},
-              {"step_rad", v.step_rad()},
-              {"from_rad", v.from_rad()},
-              {"duration_s", v.duration_s()},
-              {"started_loop_s", v.started_loop_s()},
-              {"overshoot", figure_json(v.overshoot())},
-              {"first_max_ratio", figure_json(v.first_max_ratio())},
-              {"rise_ratio", figure_json(v.rise_ratio())},
-              {"first_max_s", v.first_max_s()},
-              {"rise_time_s", v.rise_time_s()},
-              {"summary", v.summary()},
-              {"reason", v.reason()}};
-}
-
-}  // namespace
-
-std::string format_json(const msg::GainsProposal& m) {
-  return json{{"topic", "proposal"},
-              {"vehicle_id", m.vehicle_id()},
-              {"proposal_id", m.proposal_id()},
-              {"experiment_id", m.experiment_id()},
-              {"inertia", m.inertia()},
-              {"quadratic_drag", m.quadratic_drag()},
-              {"linear_drag", m.linear_drag()},
-              {"bias_torque", m.bias_torque()},
-              {"omega_rps", m.omega_rps()},
-              {"gains", gains_json(m.gains())},
-              {"design_frequency_rps", m.design_frequency_rps()},
-              {"predicted_overshoot", m.predicted_overshoot()},
-              {"predicted_first_max_s", m.predicted_first_max_s()},
-              {"predicted_settling_s", m.predicted_settling_s()},
-              {"state", to_string(m.state())},
-              {"stamp_ns", m.stamp_ns()},
-              {"method", to_string(m.method())},
-              {"paper_df", estimate_json(m.paper_df())},
-              {"corrected_df", estimate_json(m.corrected_df())},
-              {"refined", estimate_json(m.refined())},
-              {"fit", fit_json(m.fit())},
-              {"predicted_eb", prediction_json(m.predicted_eb())},
-              {"predicted_kf", prediction_json(m.predicted_kf())}}
-      .dump();
-}
-
-std::string format_json(const msg::ActiveGains& m) {
-  return json{{"topic", "gains"},
-              {"vehicle_id", m.vehicle_id()},
-              {"gains", gains_json(m.gains())},
-              {"source_proposal_id", m.source_proposal_id()},
-              {"since_ns", m.since_ns()},
-              {"validation", validation_json(m.validation())}}
-      .dump();
-}
-
-std::string format_json(const msg::AgentLimits& m) {
-  return json{{"topic", "limits"},
-              {"vehicle_id", m.vehicle_id()},
-              {"stamp_ns", m.stamp_ns()},
-              {"rudder_max_rad", m.rudder_max_rad()},
-              {"safety_band_rad", m.safety_band_rad()},
-              {"relay_default_rad", m.relay_default_rad()},
-              {"relay_min_rad", m.relay_min_rad()},
-              {"relay_max_rad", m.relay_max_rad()},
-              {"hysteresis_default_rad", m.hysteresis_default_rad()},
-              {"hysteresis_min_rad", m.hysteresis_min_rad()},
-              {"hysteresis_max_rad", m.hysteresis_max_rad()},
-              {"half_periods_default", m.half_periods_default()},
-              {"half_periods_min", m.half_periods_min()},
-              {"half_periods_max", m.half_periods_max()},
-              {"time_limit_default_s", m.time_limit_default_s()},
-              {"time_limit_min_s", m.time_limit_min_s()},
-              {"time_limit_max_s", m.time_limit_max_s()},
-              {"validation_step_rad", m.validation_step_rad()},
-              {"ground_link_timeout_s", m.ground_link_timeout_s()},
-              {"manual_link_loss", m.manual_link_loss()},
-              {"heading_hold_link_loss", m.heading_hold_link_loss()},
-              {"control_rate_hz", m.control_rate_hz()},
-              {"compass_stale_s", m.compass_stale_s()},
-              {"command_max_age_s", m.command_max_age_s()},
-              {"telemetry_rate_hz", m.telemetry_rate_hz()}}
-      .dump();
-}
-
-namespace {
-json devices_json(const msg::AgentStatus& m) {
-  json out = json::array();
-  for (const msg::DeviceHealth& d : m.devices()) {
-    out.push_back({{"name", d.name()},
-                   {"connected", d.connected()},
-                   {"sentences_ok", d.sentences_ok()},
-                   {"bad_checksum", d.bad_checksum()},
-                   {"unparsable", d.unparsable()},
-                   {"reconnects", d.reconnects()},
-                   {"last_error", d.last_error()}});
+// A message as JSON from its description (helmtune/describe/describe.hpp), fields in IDL
+// order, nested structs as objects, sequences as arrays, enumerators by label.
+class JsonFields {
+ public:
+  explicit JsonFields(ordered_json& out) : out_(out) {}
+  template <typename T>
+  void field(std::string_view name, const T& v, describe::Unit) {
+    if constexpr (describe::IdlEnum<T>) {
+      out_[std::string(name)] = describe::label(v);
+    } else {
+      out_[std::string(name)] = v;
+    }
   }
-  return out;
+  template <typename S>
+  void object(std::string_view name, const S& value) {
+    out_[std::string(name)] = of(value);
+  }
+  template <typename T>
+  void sequence(std::string_view name, const std::vector<T>& values, describe::Unit, std::size_t) {
+    ordered_json items = ordered_json::array();
+    for (const auto& v : values) {
+      if constexpr (std::is_class_v<T>) {
+        items.push_back(of(v));
+      } else {
+        items.push_back(static_cast<T>(v));
+      }
+    }
+    out_[std::string(name)] = std::move(items);
+  }
+  template <typename S>
+  static ordered_json of(const S& value) {
+    ordered_json out = ordered_json::object();
+    JsonFields visitor(out);
+    describe::fields(value, visitor);
+    return out;
+  }
+
+ private:
+  ordered_json& out_;
+};
+
+template <typename T>
+std::string json_line(std::string_view topic, const T& m) {
+  ordered_json out = {{"topic", topic}};
+  out.update(JsonFields::of(m));
+  return out.dump();
 }
+
 }  // namespace
 
-std::string format_json(const msg::AgentStatus& m) {
-  return json{{"topic", "status"},
-              {"vehicle_id", m.vehicle_id()},
-              {"stamp_ns", m.stamp_ns()},
-              {"version", m.version()},
-              {"uptime_s", m.uptime_s()},
-              {"loop_period_mean_s", m.loop_period_mean_s()},
-              {"loop_period_jitter_s", m.loop_period_jitter_s()},
-              {"loop_period_max_s", m.loop_period_max_s()},
-              {"overruns", m.overruns()},
-              {"cpu_per_step_mean_s", m.cpu_per_step_mean_s()},
-              {"cpu_per_step_max_s", m.cpu_per_step_max_s()},
-              {"compass_healthy", m.compass_healthy()},
-              {"compass_age_s", m.compass_age_s()},
-              {"simulated", m.simulated()},
-              {"speed_factor", m.speed_factor()},
-              {"ground_stations_seen", m.ground_stations_seen()},
-              {"last_ground_contact_s", m.last_ground_contact_s()},
-              {"commands_received", m.commands_received()},
-              {"commands_rejected", m.commands_rejected()},
-              {"commands_expired", m.commands_expired()},
-              {"commands_duplicate", m.commands_duplicate()},
-              {"commands_dropped", m.commands_dropped()},
-              {"heartbeats_received", m.heartbeats_received()},
-              {"senders_tracked", m.senders_tracked()},
-              {"senders_evicted", m.senders_evicted()},
-              {"commands_refused_sender", m.commands_refused_sender()},
-              {"heartbeats_refused_sender", m.heartbeats_refused_sender()},
-              {"security", m.security()},
-              {"warning", m.warning()},
-              {"devices", devices_json(m)},
-              {"recorder",
-               {{"recording", m.recorder().recording()},
-                {"file", m.recorder().file()},
-                {"files", m.recorder().files()},
-                {"messages", m.recorder().messages()},
-                {"dropped", m.recorder().dropped()},
-                {"bytes", m.recorder().bytes()},
-                {"files_deleted", m.recorder().files_deleted()},
-                {"warning", m.recorder().warning()}}}}
-      .dump();
+std::string format_json(const msg::Telemetry& m) { return json_line("telemetry", m); }
+std::string format_json(const msg::IdentificationStatus& m) {
+  return json_line("identification", m);
 }
-
-std::string format_json(const msg::CommandAck& m) {
-  return json{{"topic", "acks"},
-              {"vehicle_id", m.vehicle_id()},
-              {"sender", m.sender()},
-              {"session", m.session()},
-              {"command_id", m.command_id()},
-              {"kind", to_string(m.kind())},
-              {"result", to_string(m.result())},
-              {"reason", m.reason()},
-              {"stamp_ns", m.stamp_ns()}}
-      .dump();
-}
-
-std::string format_json(const msg::AgentEvent& m) {
-  return json{{"topic", "events"},
-              {"vehicle_id", m.vehicle_id()},
-              {"stamp_ns", m.stamp_ns()},
-              {"loop_time_s", m.loop_time_s()},
-              {"severity", to_string(m.severity())},
-              {"source", m.source()},
-              {"text", m.text()}}
-      .dump();
-}
+std::string format_json(const msg::GainsProposal& m) { return json_line("proposal", m); }
+std::string format_json(const msg::ActiveGains& m) { return json_line("gains", m); }
+std::string format_json(const msg::AgentStatus& m) { return json_line("status", m); }
+std::string format_json(const msg::CommandAck& m) { return json_line("acks", m); }
+std::string format_json(const msg::AgentEvent& m) { return json_line("events", m); }
+std::string format_json(const msg::AgentLimits& m) { return json_line("limits", m); }
 
 std::string default_sender() {
   std::array<char, 256> host{};

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "helmtune.h"  // generated from idl/helmtune.idl
+#include "helmtune/describe/describe.hpp"
 
 namespace helmtune::ctl {
 
@@ -66,18 +67,13 @@ std::optional<msg::Estimator> parse_estimator(std::string_view text);
 // "paper" / "corrected" / "refined" (any case); nullopt otherwise.
 std::optional<msg::ModelMethod> parse_model_method(std::string_view text);
 
-// Enumerator names without their type prefix ("HEADING_HOLD", "SET_HEADING", ...).
-std::string_view to_string(msg::Mode mode);
-std::string_view to_string(msg::RelayState state);
-std::string_view to_string(msg::Estimator estimator);   // "EULER_BACKWARD", "KALMAN"
+// Enumerator names without their type prefix ("HEADING_HOLD", "SET_HEADING", ...), from the
+// one table of helmtune/describe/describe.hpp.
+template <describe::IdlEnum E>
+std::string_view to_string(E e) {
+  return describe::label(e);
+}
 std::string_view short_name(msg::Estimator estimator);  // "EB", "KF"
-std::string_view to_string(msg::IdentificationPhase phase);
-std::string_view to_string(msg::ProposalState state);
-std::string_view to_string(msg::ValidationState state);  // "RUNNING", "INSIDE", ...
-std::string_view to_string(msg::CommandKind kind);
-std::string_view to_string(msg::CommandResult result);
-std::string_view to_string(msg::EventSeverity severity);  // "INFO", "WARNING", "ERROR"
-std::string_view to_string(msg::ModelMethod method);      // "PAPER_DF", "CORRECTED_DF", "REFINED"
 
 // The command-line verdict on an ack: "ACCEPTED SET_HEADING id=7" or
 // "REJECTED SET_HEADING id=7: value out of range" (an accepted ack's detail follows ": " too).

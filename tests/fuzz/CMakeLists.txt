@@ -14,7 +14,8 @@ set(helmtune_fuzz_corpus_dir ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 
 # The libraries each target links.
 set(helmtune_fuzz_config_libs helmtune::agent_core)
-set(helmtune_fuzz_command_libs helmtune::agent_core helmtune::msgs helmtune::transport_address)
+set(helmtune_fuzz_command_libs helmtune::agent_core helmtune::msgs helmtune::describe
+                               helmtune::transport_address)
 set(helmtune_fuzz_mcap_libs helmtune::mcap)
 set(helmtune_fuzz_nmea_libs helmtune::field)
 # The command target compiles the agent's adapter between DDS messages and commands.

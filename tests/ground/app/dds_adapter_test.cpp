@@ -4,6 +4,12 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "helmtune/describe/describe.hpp"
+
 namespace helmtune::ground {
 namespace {
 
@@ -106,6 +112,55 @@ TEST(GroundAdapter, ProposalCarriesTheThreeEstimatesFitAndPredictions) {
   EXPECT_DOUBLE_EQ(p.predicted_kf.first_max_ratio, 1.0);
   EXPECT_FALSE(p.predicted_eb.stable);
   EXPECT_EQ(p.predicted_eb.warning, "diverges");
+}
+
+// Every IDL enumerator, by its number, reaches the station's value of the same meaning; one
+// past the last reaches the documented fallback.
+template <typename E, typename Core>
+void expect_maps(const std::vector<Core>& in_idl_order, Core unknown) {
+  ASSERT_EQ(in_idl_order.size(), describe::enumerator_count<E>()) << describe::EnumNames<E>::kType;
+  for (std::uint32_t i = 0; i < in_idl_order.size(); ++i) {
+    EXPECT_EQ(from_msg(static_cast<E>(i)), in_idl_order[i]) << describe::name(static_cast<E>(i));
+  }
+  EXPECT_EQ(from_msg(static_cast<E>(in_idl_order.size())), unknown)
+      << describe::EnumNames<E>::kType << " unknown";
+}
+
+TEST(GroundAdapter, EveryEnumeratorMapsToTheStationsValueAndUnknownOnesToTheSafeOne) {
+  expect_maps<msg::Mode>(
+      {Mode::kIdle, Mode::kManual, Mode::kHeadingHold, Mode::kSelfOscillation, Mode::kFailsafe},
+      Mode::kFailsafe);
+  expect_maps<msg::RelayState>({RelayState::kOff, RelayState::kHigh, RelayState::kLow},
+                               RelayState::kOff);
+  expect_maps<msg::Estimator>({Estimator::kEulerBackward, Estimator::kKalman}, Estimator::kKalman);
+  expect_maps<msg::IdentificationPhase>({Phase::kNotStarted, Phase::kCollecting, Phase::kConverged,
+                                         Phase::kIdentified, Phase::kFailed, Phase::kAborted},
+                                        Phase::kFailed);
+  expect_maps<msg::ProposalState>(
+      {ProposalState::kPending, ProposalState::kApproved, ProposalState::kRejected,
+       ProposalState::kSuperseded, ProposalState::kApproving},
+      ProposalState::kSuperseded);
+  expect_maps<msg::CommandResult>({AckResult::kAccepted, AckResult::kRejected, AckResult::kExpired},
+                                  AckResult::kRejected);
+  expect_maps<msg::EventSeverity>({EventLevel::kInfo, EventLevel::kWarning, EventLevel::kError},
+                                  EventLevel::kError);
+  expect_maps<msg::CommandKind>(
+      {CommandKind::kSetHeading, CommandKind::kStartExperiment, CommandKind::kAbort,
+       CommandKind::kApprove, CommandKind::kReject, CommandKind::kSetEstimator,
+       CommandKind::kManualRudder, CommandKind::kIdle, CommandKind::kChooseModel,
+       CommandKind::kRevert, CommandKind::kValidateStep},
+      CommandKind::kIdle);
+  // The station's own names of modes and commands are the IDL's labels.
+  for (std::uint32_t i = 0; i < describe::enumerator_count<msg::Mode>(); ++i) {
+    EXPECT_EQ(std::string(to_string(from_msg(static_cast<msg::Mode>(i)))),
+              describe::label(static_cast<msg::Mode>(i)));
+  }
+  for (std::uint32_t i = 0; i < describe::enumerator_count<msg::CommandKind>(); ++i) {
+    const auto kind = static_cast<msg::CommandKind>(i);
+    EXPECT_EQ(std::string(to_string(from_msg(kind))), describe::label(kind));
+    EXPECT_EQ(to_msg(from_msg(kind)), kind);
+  }
+  EXPECT_EQ(to_msg(Estimator::kKalman), msg::ESTIMATOR_KALMAN);
 }
 
 TEST(GroundAdapter, ModelMethodsMapBothWays) {

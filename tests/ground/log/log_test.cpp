@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "fields.hpp"
 #include "helmtune/recording/recorder.hpp"
 #include "helmtune/test_support/dds_domain.hpp"
 #include "helmtune/test_support/mcap_core.hpp"
@@ -231,6 +232,54 @@ class LogTest : public ::testing::Test {
 ts::ScratchDir* LogTest::dir_ = nullptr;
 fs::path* LogTest::file_ = nullptr;
 
+// The columns come from the one description of the messages: every field of every struct,
+// nested ones dotted, the devices up to the IDL's bound, angles renamed by their unit.
+TEST(ExportColumns, EveryFieldOfTheDescriptionWithDevicesRecorderAndDegreesByUnit) {
+  using transport::MessageType;
+  const auto has = [](const std::vector<std::string>& header, const std::string& name) {
+    return std::find(header.begin(), header.end(), name) != header.end();
+  };
+  const std::vector<std::string> status = csv_header(MessageType::kAgentStatus);
+  EXPECT_EQ(status.size(), 4u + 28u + 8u * 7u + 8u);  // leading, scalars, devices, recorder
+  EXPECT_TRUE(has(status, "devices[0].name"));
+  EXPECT_TRUE(has(status, "devices[7].last_error"));
+  EXPECT_FALSE(has(status, "devices[8].name"));
+  EXPECT_TRUE(has(status, "recorder.dropped"));
+  EXPECT_TRUE(has(status, "recorder.files_deleted"));
+
+  const std::vector<std::string> gains = csv_header(MessageType::kActiveGains, true);
+  EXPECT_TRUE(has(gains, "gains.yaw_rate_limit_dps"));
+  EXPECT_TRUE(has(gains, "validation.step_deg"));
+  EXPECT_TRUE(has(gains, "validation.overshoot.measured"));  // a fraction: not renamed
+  EXPECT_FALSE(has(gains, "validation.step_rad"));
+  EXPECT_TRUE(has(gains, "gains.k_d"));  // a gain: not an angle
+
+  const std::vector<std::string> experiment = csv_header(MessageType::kExperimentData);
+  EXPECT_TRUE(has(experiment, "step_time_s.size"));
+  EXPECT_TRUE(has(experiment, "compass_heading_rad.size"));
+}
+
+// A status with two devices: their columns filled, the six absent ones empty.
+TEST(ExportColumns, AbsentDevicesLeaveEmptyColumns) {
+  msg::AgentStatus status;
+  status.devices().resize(2);
+  status.devices()[1].name("rudder");
+  status.devices()[1].bad_checksum(7);
+  Row row;
+  fields(status, row);
+  const auto at = [&](const std::string& name) {
+    const auto& names = row.names();
+    const auto it = std::find(names.begin(), names.end(), name);
+    return it == names.end() ? std::string("<missing>") : row.values()[it - names.begin()];
+  };
+  EXPECT_EQ(at("devices[1].name"), "\"rudder\"");
+  EXPECT_EQ(at("devices[1].bad_checksum"), "7");
+  EXPECT_EQ(at("devices[0].bad_checksum"), "0");
+  EXPECT_EQ(at("devices[2].bad_checksum"), "");
+  EXPECT_EQ(at("devices[7].connected"), "");
+  EXPECT_EQ(row.names().size(), row.values().size());
+}
+
 TEST_F(LogTest, InfoCountsTopicsRatesAndTheExperiment) {
   const LogInfo info = read_info(*file_);
   EXPECT_EQ(info.vehicle_id, vehicle());
@@ -379,7 +428,11 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
                                              "relay_hysteresis_rad",
                                              "estimator",
                                              "compass_age_s",
-                                             "seq"};
+                                             "seq",
+                                             "speed_over_ground_mps",
+                                             "course_over_ground_rad",
+                                             "rudder_measured",
+                                             "rudder_measured_rad"};
   EXPECT_EQ(split_csv_line(lines[0]), expected);
   const std::vector<std::string> row = split_csv_line(lines[11]);
   ASSERT_EQ(row.size(), expected.size());
@@ -398,14 +451,15 @@ TEST_F(LogTest, ExportWritesOneCsvPerTopicWithIdlFieldNames) {
   const std::vector<std::string> proposal = read_lines(out / "proposal.csv");
   ASSERT_EQ(proposal.size(), 3u);
   const std::vector<std::string> header = split_csv_line(proposal[0]);
-  EXPECT_EQ(header[12], "gains.k_i");
-  EXPECT_EQ(header[17], "gains.bias_torque");
-  EXPECT_DOUBLE_EQ(std::stod(split_csv_line(proposal[1])[12]), 0.125);
+  EXPECT_EQ(header[7], "method");  // IDL order
+  EXPECT_EQ(header[13], "gains.k_i");
+  EXPECT_EQ(header[18], "gains.bias_torque");
+  EXPECT_DOUBLE_EQ(std::stod(split_csv_line(proposal[1])[13]), 0.125);
   const auto state = std::find(header.begin(), header.end(), "state");
   ASSERT_NE(state, header.end());
   EXPECT_EQ(split_csv_line(proposal[2])[static_cast<std::size_t>(state - header.begin())],
             "PROPOSAL_APPROVED");
-  EXPECT_NE(std::find(header.begin(), header.end(), "refined.inertia_lower95"), header.end());
+  EXPECT_NE(std::find(header.begin(), header.end(), "refined.inertia.lower95"), header.end());
 
   const std::vector<std::string> command = read_lines(out / "command.csv");
   ASSERT_EQ(command.size(), 4u);
