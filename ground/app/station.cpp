@@ -68,6 +68,12 @@ void Station::record(const T& m) {
   if (recorder_) recorder_->record(m, unix_ns());
 }
 
+// At its arrival, with its writer's time as publish time.
+template <typename T>
+void Station::record(const T& m, const transport::detail::Received<T>& r) {
+  if (recorder_) recorder_->record(m, r.received_ns, r.sent_ns);
+}
+
 void Station::write(const msg::Command& command) {
   if (!commands_) return;
   commands_->write(command);
@@ -127,40 +133,48 @@ bool Station::admit(const std::string& vehicle) {
 
 // Everything received is recorded, also what the screen does not show.
 void Station::drain(double now) {
-  for (const auto& m : telemetry_.take_all()) {
-    record(m);
+  for (const auto& r : telemetry_.take_all_received()) {
+    const auto& m = r.sample;
+    record(m, r);
     if (admit(m.vehicle_id())) vm_.on_telemetry(m.vehicle_id(), from_msg(m), now);
   }
-  for (const auto& m : identification_.take_all()) {
-    record(m);
+  for (const auto& r : identification_.take_all_received()) {
+    const auto& m = r.sample;
+    record(m, r);
     if (admit(m.vehicle_id())) vm_.on_identification(m.vehicle_id(), from_msg(m), now);
   }
-  for (const auto& m : proposals_.take_all()) {
-    record(m);
+  for (const auto& r : proposals_.take_all_received()) {
+    const auto& m = r.sample;
+    record(m, r);
     if (admit(m.vehicle_id())) vm_.on_proposal(m.vehicle_id(), from_msg(m), now);
   }
-  for (const auto& m : gains_.take_all()) {
-    record(m);
+  for (const auto& r : gains_.take_all_received()) {
+    const auto& m = r.sample;
+    record(m, r);
     if (admit(m.vehicle_id())) vm_.on_active_gains(m.vehicle_id(), from_msg(m), now);
   }
-  for (const auto& m : status_.take_all()) {
-    record(m);
+  for (const auto& r : status_.take_all_received()) {
+    const auto& m = r.sample;
+    record(m, r);
     if (admit(m.vehicle_id())) vm_.on_status(m.vehicle_id(), from_msg(m), now);
   }
-  for (const auto& m : limits_.take_all()) {
-    record(m);
+  for (const auto& r : limits_.take_all_received()) {
+    const auto& m = r.sample;
+    record(m, r);
     if (!admit(m.vehicle_id())) continue;
     vm_.on_limits(m.vehicle_id(), from_msg(m), now);
     // Resending beyond the agent's command age limit is useless: it refuses the command as
     // expired; the station says "not delivered" at that age instead.
     if (m.command_max_age_s() > 0.0) resender_.set_resend_for_s(m.command_max_age_s());
   }
-  for (const auto& m : events_r_.take_all()) {
-    record(m);
+  for (const auto& r : events_r_.take_all_received()) {
+    const auto& m = r.sample;
+    record(m, r);
     if (admit(m.vehicle_id())) vm_.on_agent_event(m.vehicle_id(), from_msg(m), now);
   }
-  for (const auto& m : acks_.take_all()) {
-    record(m);
+  for (const auto& r : acks_.take_all_received()) {
+    const auto& m = r.sample;
+    record(m, r);
     // Answers to other stations, or to this station's previous run.
     if (m.sender() != sender_ || m.session() != session_) continue;
     // A resent command is acknowledged again: the view-model hears of it once.

@@ -38,7 +38,9 @@ class Station {
 
  private:
   template <typename T>
-  void record(const T& m);
+  void record(const T& m);  // sent by this station: now
+  template <typename T>
+  void record(const T& m, const transport::detail::Received<T>& r);
   void write(const msg::Command& command);
   void check_recorder(double now);
   bool admit(const std::string& vehicle);

@@ -578,6 +578,7 @@ ExportResult export_csv(const std::vector<std::filesystem::path>& paths,
     ++result.rows_by_topic[std::string(topic_of(type->second))];
   }
   result.duplicates = merged.duplicates();
+  result.restated = merged.restated();
   for (auto& [type, out] : files) {
     out.flush();
     if (!out) throw std::runtime_error("writing a CSV in " + dir.string() + " failed");

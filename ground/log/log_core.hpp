@@ -172,6 +172,7 @@ struct ExportResult {
   std::uint64_t rows = 0;
   std::map<std::string, std::uint64_t> rows_by_topic;
   std::uint64_t duplicates = 0;  // dropped by dedupe
+  std::uint64_t restated = 0;    // a rotated file's copies of the state in the file before
   std::uint64_t first_ns = 0;    // the first message of the files (t_s = 0)
   std::uint64_t start_ns = 0;    // the range exported
   std::uint64_t end_ns = 0;

@@ -303,6 +303,10 @@ int main(int argc, char** argv) {
       std::cout << result.rows << " rows";
       if (paths.size() > 1) std::cout << " from " << paths.size() << " files";
       if (export_options.dedupe) std::cout << ", " << result.duplicates << " duplicates left out";
+      if (result.restated > 0) {
+        std::cout << ", " << result.restated
+                  << " restated copies of the state left out (the file before has them)";
+      }
       std::cout << "\n";
       print_warnings(result.warnings);
     } catch (const helmtune::log::UsageError& e) {

@@ -1,8 +1,11 @@
 #include "merge.hpp"
 
+#include <algorithm>
+#include <exception>
 #include <functional>
 #include <string_view>
 
+#include "helmtune/recording/recorder.hpp"
 #include "log_core.hpp"
 
 namespace helmtune::log {
@@ -43,6 +46,22 @@ MergedMessages::MergedMessages(const std::vector<std::unique_ptr<Input>>& inputs
   for (const auto& in : inputs_) {
     cursors_.push_back(in->reader.messages(start_ns, end_ns));
     heads_.push_back(cursors_.back().next());
+    Restated restated;
+    const bool follows = std::any_of(inputs_.begin(), inputs_.end(), [&](const auto& other) {
+      return other->source_index == in->source_index && other->first_ns < in->first_ns;
+    });
+    for (const mcap::Metadata& m : in->reader.metadata()) {
+      if (!follows || m.name != recording::kRestatedMetadata) continue;
+      const auto count = m.metadata.find("messages");
+      const auto time = m.metadata.find("log_time_ns");
+      if (count == m.metadata.end() || time == m.metadata.end()) continue;
+      try {
+        restated = {std::stoull(count->second), std::stoull(time->second)};
+      } catch (const std::exception&) {
+        restated = {};  // a malformed record: nothing is left out
+      }
+    }
+    restated_of_.push_back(restated);
   }
 }
 
@@ -55,6 +74,12 @@ std::optional<MergedMessages::Item> MergedMessages::next() {
     if (!best) return std::nullopt;
     Item item{*best, std::move(*heads_[*best])};
     heads_[*best] = cursors_[*best].next();
+    Restated& restated = restated_of_[*best];
+    if (restated.left > 0 && item.message.log_time == restated.log_time_ns) {
+      --restated.left;  // the previous file has the original
+      ++restated_;
+      continue;
+    }
     if (window_ns_ && duplicate(item)) {
       ++duplicates_;
       continue;

@@ -49,6 +49,9 @@ class MergedMessages {
 
   std::optional<Item> next();
   std::uint64_t duplicates() const { return duplicates_; }
+  // State a rotated file restated at its start (helmtune/recording/recorder.hpp) and that
+  // is left out because the file before it, of the same source, is among the inputs.
+  std::uint64_t restated() const { return restated_; }
 
  private:
   struct Seen {
@@ -66,6 +69,12 @@ class MergedMessages {
   std::optional<std::uint64_t> window_ns_;
   std::deque<Seen> seen_;  // returned within the window, oldest first
   std::uint64_t duplicates_ = 0;
+  struct Restated {
+    std::uint64_t left = 0;  // still to leave out
+    std::uint64_t log_time_ns = 0;
+  };
+  std::vector<Restated> restated_of_;  // per input
+  std::uint64_t restated_ = 0;
 };
 
 }  // namespace helmtune::log

@@ -123,7 +123,7 @@ Recorder::Recorder(RecorderOptions options) : options_(std::move(options)) {
 Recorder::~Recorder() { close(); }
 
 void Recorder::enqueue(transport::MessageType type, std::vector<std::uint8_t> cdr,
-                       std::uint64_t time_ns, std::string key) {
+                       std::uint64_t time_ns, std::uint64_t publish_ns, std::string key) {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     if (!status_.recording || closing_) return;
@@ -131,7 +131,7 @@ void Recorder::enqueue(transport::MessageType type, std::vector<std::uint8_t> cd
       ++status_.dropped;
       return;
     }
-    queue_.push_back({type, std::move(cdr), time_ns, std::move(key)});
+    queue_.push_back({type, std::move(cdr), time_ns, publish_ns, std::move(key)});
   }
   wake_.notify_one();
 }
@@ -223,15 +223,19 @@ void Recorder::open_file(std::uint64_t time_ns) {
 }
 
 // The state in force, first in the new file: by the time it was recorded, log time the file's
-// start, publish time the original log time.
+// start, publish time its own; the metadata record names them.
 void Recorder::restate(std::uint64_t time_ns) {
   std::vector<const Item*> items;
   for (const auto& [key, item] : state_) items.push_back(&item);
   std::stable_sort(items.begin(), items.end(),
                    [](const Item* a, const Item* b) { return a->time_ns < b->time_ns; });
+  if (!items.empty()) {
+    writer_.write_metadata(kRestatedMetadata, {{"messages", std::to_string(items.size())},
+                                               {"log_time_ns", std::to_string(time_ns)}});
+  }
   for (const Item* item : items) {
     writer_.write_message(channels_.at(item->type), sequence_[item->type]++,
-                          std::max(time_ns, item->time_ns), item->time_ns, item->cdr);
+                          std::max(time_ns, item->time_ns), item->publish_ns, item->cdr);
   }
   std::lock_guard<std::mutex> lock(mutex_);
   status_.restated += items.size();
@@ -319,8 +323,8 @@ void Recorder::write(const Item& item) {
     open_file(item.time_ns);
     restate(item.time_ns);
   }
-  writer_.write_message(channels_.at(item.type), sequence_[item.type]++, item.time_ns, item.time_ns,
-                        item.cdr);
+  writer_.write_message(channels_.at(item.type), sequence_[item.type]++, item.time_ns,
+                        item.publish_ns, item.cdr);
   if (is_state(item.type)) state_[{item.type, item.key}] = item;
   if (writer_.buffered_bytes() == 0) {
     chunk_since_.reset();  // the writer wrote the chunk (full or spanning flush_interval)

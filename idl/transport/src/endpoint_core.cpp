@@ -179,6 +179,18 @@ Qos WriterCore::qos() const { return impl_->qos; }
 
 namespace {
 
+// An RTPS time (seconds and fraction since the Unix epoch) in ns; 0 for an unset one.
+std::uint64_t unix_ns(const eprosima::fastrtps::rtps::Time_t& t) {
+  const std::int64_t ns = t.to_ns();
+  return ns > 0 ? static_cast<std::uint64_t>(ns) : 0;
+}
+
+std::uint64_t unix_now_ns() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
 // Moves every valid sample out of the DataReader into the sink as it arrives.
 class DrainingListener final : public dds::DataReaderListener {
  public:
@@ -201,6 +213,9 @@ class DrainingListener final : public dds::DataReaderListener {
       std::memcpy(meta.instance.data(), key, meta.instance.size());
       meta.valid = info.valid_data;
       meta.writers_gone = info.instance_state != dds::ALIVE_INSTANCE_STATE;
+      meta.sent_ns = unix_ns(info.source_timestamp);
+      meta.received_ns = unix_ns(info.reception_timestamp);
+      if (meta.received_ns == 0) meta.received_ns = unix_now_ns();
       if (partitions_ != nullptr && info.valid_data) {
         NodeImpl::Guid writer{};
         std::memcpy(writer.data(), info.publication_handle.value, writer.size());

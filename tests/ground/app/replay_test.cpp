@@ -852,9 +852,13 @@ TEST_F(GroundReplayE2e, RecordsWhatTheStationReceivesAndSends) {
     std::uint32_t seq = 0;
     const auto end = Clock::now() + 20s;
     bool shown = false;
-    // Until the station shows the vehicle, then two more seconds (heartbeats go out).
+    // Until the station shows the vehicle, then two more seconds (heartbeats go out). Here
+    // stamp_ns is the wall clock at the write, to compare with the recorded times.
     for (auto until = end; Clock::now() < until;) {
       m.seq(seq++);
+      m.stamp_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                     std::chrono::system_clock::now().time_since_epoch())
+                     .count());
       writer.write(m);
       std::this_thread::sleep_for(125ms);
       if (!shown && tmux_.screen().find("LINK OK") != std::string::npos) {
@@ -883,6 +887,35 @@ TEST_F(GroundReplayE2e, RecordsWhatTheStationReceivesAndSends) {
   }
   EXPECT_GE(telemetry, 10u);
   EXPECT_GE(commands, 1u) << "no heartbeat recorded";
+
+  // Log time is the arrival (DDS reception time), not the 100 ms frame that drained it;
+  // publish time is the writer's source timestamp.
+  helmtune::mcap::Reader reader;
+  reader.open(file);
+  std::vector<double> arrival_ms, publish_ms;
+  for (const helmtune::mcap::Message& r : reader.read_messages()) {
+    if (reader.channels().at(r.channel_id).topic != "helmtune/telemetry") continue;
+    msg::Telemetry t;
+    ASSERT_TRUE(helmtune::transport::from_cdr(r.data.data(), r.data.size(), t));
+    const auto written = static_cast<double>(t.stamp_ns());
+    arrival_ms.push_back((static_cast<double>(r.log_time) - written) / 1e6);
+    publish_ms.push_back((static_cast<double>(r.publish_time) - written) / 1e6);
+    EXPECT_LE(r.publish_time, r.log_time) << t.seq();
+  }
+  ASSERT_GE(arrival_ms.size(), 10u);
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  std::printf(
+      "telemetry at the station: median delay to log time %.2f ms, to publish time %.2f ms "
+      "(%zu messages)\n",
+      median(arrival_ms), median(publish_ms), arrival_ms.size());
+  // Stamped at the frame, the delay would spread over [0, 100] ms: median about 50.
+  EXPECT_GE(median(arrival_ms), 0.0);
+  EXPECT_LT(median(arrival_ms), 15.0);
+  EXPECT_GE(median(publish_ms), -1.0);
+  EXPECT_LT(median(publish_ms), 5.0);
 }
 
 }  // namespace

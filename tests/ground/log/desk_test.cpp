@@ -219,8 +219,14 @@ TEST_F(RotationTest, InfoPerFileAndTheTotalIsTheirSum) {
     EXPECT_EQ(info.compression[0].chunks, reader.chunks().size());
     EXPECT_EQ(info.chunks, reader.chunks().size());
     EXPECT_EQ(info.compression[0].stored_bytes, info.compression[0].uncompressed_bytes);
-    ASSERT_EQ(info.metadata.size(), 1u);
+    // The header, and in files 2 and 3 the record naming the restated status.
+    ASSERT_EQ(info.metadata.size(), &info == &infos[0] ? 1u : 2u);
     EXPECT_EQ(info.metadata[0].metadata.at("agent_version"), "0.1.0-test");
+    if (&info != &infos[0]) {
+      EXPECT_EQ(info.metadata[1].name, "helmtune.restated");
+      EXPECT_EQ(info.metadata[1].metadata.at("messages"), "1");
+      EXPECT_EQ(info.metadata[1].metadata.at("log_time_ns"), std::to_string(info.start_ns));
+    }
   }
   const TotalInfo total = total_info(infos);
   EXPECT_EQ(total.files, 3u);
@@ -259,10 +265,15 @@ TEST_F(RotationTest, ExportMergesTheFilesInLogTimeOrderWhateverTheirOrder) {
   const ExportResult result = export_csv(shuffled, out);
   std::uint64_t sum = 0;
   for (const fs::path& f : *files_) sum += read_info(f).messages;
-  EXPECT_EQ(result.rows, sum);
+  // The status restated at each of the two rotations is left out: the file before has it.
+  EXPECT_EQ(result.restated, 2u);
+  EXPECT_EQ(result.rows, sum - 2u);
   EXPECT_EQ(result.rows_by_topic.at("helmtune/telemetry"), kRotationTelemetry);
-  // 170 and the two restated at the rotations (merging keeps them: a follow-up).
-  EXPECT_EQ(result.rows_by_topic.at("helmtune/agent_status"), 172u);
+  EXPECT_EQ(result.rows_by_topic.at("helmtune/agent_status"), 170u);
+  // Read alone, a later file keeps its restated state: it is all that file has of it.
+  const ExportResult second = export_csv({(*files_)[1]}, dir_->path() / "second");
+  EXPECT_EQ(second.restated, 0u);
+  EXPECT_EQ(second.rows, read_info((*files_)[1]).messages);
   EXPECT_EQ(result.rows_by_topic.at("helmtune/event"), 9u);
   EXPECT_TRUE(result.warnings.empty());
 

@@ -76,9 +76,11 @@ Idl read_idl() {
 
 template <typename S>
 constexpr std::string_view struct_name();
-#define HELMTUNE_STRUCT_NAME(S) \
-  template <>                   \
-  constexpr std::string_view struct_name<msg::S>() { return #S; }
+#define HELMTUNE_STRUCT_NAME(S)                      \
+  template <>                                        \
+  constexpr std::string_view struct_name<msg::S>() { \
+    return #S;                                       \
+  }
 HELMTUNE_STRUCT_NAME(GainsSet)
 HELMTUNE_STRUCT_NAME(ParameterEstimate)
 HELMTUNE_STRUCT_NAME(ModelEstimate)
@@ -180,13 +182,14 @@ class DescribeTest : public ::testing::Test {
   static void expect_unit_matches_name(const std::string& where, const Described& d) {
     const std::string& n = d.member.name;
     const std::pair<const char*, Unit> suffixes[] = {
-        {"_rad", Unit::kRadian}, {"_rps", Unit::kRadianPerSecond}, {"_ns", Unit::kNanosecond},
-        {"_s", Unit::kSecond},   {"_hz", Unit::kHertz},            {"_mps", Unit::kMetrePerSecond}};
+        {"_rad", Unit::kRadian},    {"_rps", Unit::kRadianPerSecond},
+        {"_ns", Unit::kNanosecond}, {"_s", Unit::kSecond},
+        {"_hz", Unit::kHertz},      {"_mps", Unit::kMetrePerSecond}};
     for (const auto& [suffix, unit] : suffixes) {
       const bool named = n.ends_with(suffix);
       if (named) {
-        EXPECT_EQ(d.unit, unit) << where << "." << n << " is named " << suffix << " but its unit is '"
-                                << symbol(d.unit) << "'";
+        EXPECT_EQ(d.unit, unit) << where << "." << n << " is named " << suffix
+                                << " but its unit is '" << symbol(d.unit) << "'";
         return;
       }
       // --degrees renames by the suffix, so an angle must carry it.

@@ -160,6 +160,22 @@ TEST_F(RecorderTest, MessagesComeBackAsTheCdrOfWhatWasRecorded) {
 
 // The largest experiment record the IDL allows (16,384 steps, 8,192 compass samples, about
 // 0.7 MB of CDR) in one message: written in one chunk and read back unchanged.
+// A received message keeps its sender's time as publish time; one sent here has its log time.
+TEST_F(RecorderTest, PublishTimeIsTheSendersAndDefaultsToTheLogTime) {
+  Recorder rec(options());
+  rec.record(telemetry(0), kT0 + 2'000'000, kT0 + 1'250'000);  // received 0.75 ms after
+  rec.record(telemetry(1), kT0 + 3'000'000);
+  rec.close();
+  mcap::Reader reader;
+  reader.open(rec.status().files.at(0));
+  const std::vector<mcap::Message> messages = reader.read_messages();
+  ASSERT_EQ(messages.size(), 2u);
+  EXPECT_EQ(messages[0].log_time, kT0 + 2'000'000);
+  EXPECT_EQ(messages[0].publish_time, kT0 + 1'250'000);
+  EXPECT_EQ(messages[1].log_time, kT0 + 3'000'000);
+  EXPECT_EQ(messages[1].publish_time, kT0 + 3'000'000);
+}
+
 TEST_F(RecorderTest, AFullExperimentRecordComesBackWhole) {
   msg::ExperimentData d;
   d.vehicle_id("charlie");
@@ -386,11 +402,19 @@ TEST_F(RecorderTest, EveryRotatedFileStartsWithTheStateInForce) {
     EXPECT_DOUBLE_EQ(g.gains().k_p(), f < 2 ? 10.0 : 26.6247);
     EXPECT_DOUBLE_EQ(g.gains().k_d(), f < 2 ? 20.0 : 84.9433);
     EXPECT_EQ(gains_publish_time, f < 2 ? sent_configured : sent_approved);
+    // The restated messages are named: how many, at which log time.
+    const auto restated =
+        std::find_if(r.metadata().begin(), r.metadata().end(),
+                     [](const mcap::Metadata& m) { return m.name == kRestatedMetadata; });
     if (f == 0) {
       EXPECT_EQ(before_telemetry, 3u);  // as recorded, nothing restated
+      EXPECT_EQ(restated, r.metadata().end());
       continue;
     }
     EXPECT_EQ(before_telemetry, 5u);
+    ASSERT_NE(restated, r.metadata().end());
+    EXPECT_EQ(restated->metadata.at("messages"), "5");
+    EXPECT_EQ(restated->metadata.at("log_time_ns"), std::to_string(start));
     ASSERT_TRUE(proposal_read.has_value());
     EXPECT_EQ(proposal_read->state(), f == 1 ? msg::PROPOSAL_PENDING : msg::PROPOSAL_APPROVED);
     EXPECT_DOUBLE_EQ(proposal_read->inertia(), 285.51);

@@ -26,8 +26,8 @@ namespace helmtune::describe {
 // The unit of a field. SI on the wire; the IDL names most of them in the field's suffix
 // (*_rad, *_rps, *_s, *_ns, *_hz, *_mps), the model parameters in its header comment.
 enum class Unit {
-  kNone,            // counts, flags, text, ids
-  kFraction,        // 0.05 = 5 %
+  kNone,      // counts, flags, text, ids
+  kFraction,  // 0.05 = 5 %
   kRadian,
   kRadianPerSecond,
   kSecond,
@@ -35,10 +35,10 @@ enum class Unit {
   kHertz,
   kMetrePerSecond,
   kByte,
-  kVRadS2,          // inertia I_r and quadratic drag k_rr [V rad s^2]
-  kVRadS,           // linear drag k_r [V rad s]
-  kVRad,            // bias torque tau*, relay torque [V rad]
-  kVRadPerRps,      // K_P, K_D [V rad / (rad/s)] and friends: a gain
+  kVRadS2,      // inertia I_r and quadratic drag k_rr [V rad s^2]
+  kVRadS,       // linear drag k_r [V rad s]
+  kVRad,        // bias torque tau*, relay torque [V rad]
+  kVRadPerRps,  // K_P, K_D [V rad / (rad/s)] and friends: a gain
 };
 
 constexpr std::string_view symbol(Unit u) {
@@ -92,8 +92,8 @@ HELMTUNE_DESCRIBE_ENUM(RelayState, "RELAY_OFF", "RELAY_HIGH", "RELAY_LOW");
 HELMTUNE_DESCRIBE_ENUM(Estimator, "ESTIMATOR_EULER_BACKWARD", "ESTIMATOR_KALMAN");
 HELMTUNE_DESCRIBE_ENUM(IdentificationPhase, "PHASE_NOT_STARTED", "PHASE_COLLECTING",
                        "PHASE_CONVERGED", "PHASE_IDENTIFIED", "PHASE_FAILED", "PHASE_ABORTED");
-HELMTUNE_DESCRIBE_ENUM(ProposalState, "PROPOSAL_PENDING", "PROPOSAL_APPROVED",
-                       "PROPOSAL_REJECTED", "PROPOSAL_SUPERSEDED", "PROPOSAL_APPROVING");
+HELMTUNE_DESCRIBE_ENUM(ProposalState, "PROPOSAL_PENDING", "PROPOSAL_APPROVED", "PROPOSAL_REJECTED",
+                       "PROPOSAL_SUPERSEDED", "PROPOSAL_APPROVING");
 HELMTUNE_DESCRIBE_ENUM(CommandKind, "CMD_SET_HEADING", "CMD_START_EXPERIMENT", "CMD_ABORT",
                        "CMD_APPROVE_PROPOSAL", "CMD_REJECT_PROPOSAL", "CMD_SET_ESTIMATOR",
                        "CMD_MANUAL_RUDDER", "CMD_IDLE", "CMD_CHOOSE_MODEL", "CMD_REVERT_GAINS",
@@ -108,7 +108,9 @@ HELMTUNE_DESCRIBE_ENUM(ValidationState, "VALIDATION_NONE", "VALIDATION_RUNNING",
 #undef HELMTUNE_DESCRIBE_ENUM
 
 template <typename E>
-concept IdlEnum = requires { EnumNames<E>::kNames; };
+concept IdlEnum = requires {
+  EnumNames<E>::kNames;
+};
 
 template <IdlEnum E>
 constexpr std::size_t enumerator_count() {
@@ -528,6 +530,5 @@ void fields(const msg::ExperimentData& m, V& v) {
   v.sequence("step_applied_reported", m.step_applied_reported(), kNone, kMaxSteps);
   v.sequence("step_propeller_n2", m.step_propeller_n2(), kNone, kMaxSteps);
 }
-
 
 }  // namespace helmtune::describe

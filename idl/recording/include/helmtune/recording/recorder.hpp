@@ -10,8 +10,16 @@
 // and each file a rotation starts with holds those first, so a file read alone shows the
 // gains, proposal, limits, identification and agent status in force. They are written with
 // the new file's start as log time (the log time of the message that rotated it, so a
-// replay or a report of that file starts at its start) and the time they were first recorded
-// as publish time (publish_time < log_time tells a restated message from a new one).
+// replay or a report of that file starts at its start) and their own publish time. A metadata
+// record "helmtune.restated" before them says how many they are ("messages") and their log
+// time ("log_time_ns"): the first that many messages at that log time are copies of messages
+// of the previous file, which a reader of both skips (helmtune-log export).
+//
+// Times: log time is when this program sent or received the message, publish time when its
+// sender wrote it (both ns since the Unix epoch, as rosbag2 records them). The agent records
+// what it publishes (publish time = log time) and the commands it takes; the station stamps
+// each message at its arrival (the DDS reception time) with the writer's source timestamp as
+// publish time.
 //
 // Crash loss: a message is in the file (written with write(2); fsync'ed after) at most
 // flush_interval after record(), by its log time or by the clock, whichever comes first; a
@@ -32,6 +40,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -77,6 +86,9 @@ struct RecorderStatus {
 // The types whose latest value per vehicle is state rather than an event: the latched topics
 // (GainsProposal, ActiveGains, AgentLimits), the experiment's progress (IdentificationStatus)
 // and the agent's health (AgentStatus). Every file a rotation starts begins with them.
+// The metadata record before the restated state of a rotated file (see above).
+inline constexpr std::string_view kRestatedMetadata = "helmtune.restated";
+
 constexpr bool is_state(transport::MessageType type) {
   using transport::MessageType;
   return type == MessageType::kGainsProposal || type == MessageType::kActiveGains ||
@@ -92,13 +104,15 @@ class Recorder {
   Recorder(const Recorder&) = delete;
   Recorder& operator=(const Recorder&) = delete;
 
-  // Never blocks on the disk; `time_ns` is the log time (ns since the Unix epoch).
+  // Never blocks on the disk; `time_ns` is the log time and `publish_ns` the publish time
+  // (ns since the Unix epoch; 0: the log time).
   template <transport::Message T>
-  void record(const T& message, std::uint64_t time_ns) {
+  void record(const T& message, std::uint64_t time_ns, std::uint64_t publish_ns = 0) {
     constexpr transport::MessageType type = transport::MessageTraits<T>::kType;
     std::string key;
     if constexpr (is_state(type)) key = message.vehicle_id();
-    enqueue(type, transport::to_cdr(message), time_ns, std::move(key));
+    enqueue(type, transport::to_cdr(message), time_ns, publish_ns == 0 ? time_ns : publish_ns,
+            std::move(key));
   }
 
   // Writes what is queued, the summary and footer, and stops the thread. Idempotent.
@@ -111,11 +125,12 @@ class Recorder {
   struct Item {
     transport::MessageType type;
     std::vector<std::uint8_t> cdr;
-    std::uint64_t time_ns;
-    std::string key;  // vehicle id of a state message
+    std::uint64_t time_ns;     // log time
+    std::uint64_t publish_ns;  // publish time
+    std::string key;           // vehicle id of a state message
   };
   void enqueue(transport::MessageType type, std::vector<std::uint8_t> cdr, std::uint64_t time_ns,
-               std::string key);
+               std::uint64_t publish_ns, std::string key);
   void run();
   void open_file(std::uint64_t time_ns);
   void restate(std::uint64_t time_ns);

@@ -77,7 +77,7 @@ class Reader {
               return;
             }
           }
-          queue->push(std::move(*static_cast<T*>(sample)));
+          queue->push(std::move(*static_cast<T*>(sample)), meta.sent_ns, meta.received_ns);
         },
         checked);
   }
@@ -86,6 +86,9 @@ class Reader {
   std::optional<T> take() { return queue_->pop(); }
   // Every unread sample, oldest first. Never blocks.
   std::vector<T> take_all() { return queue_->pop_all(); }
+  // The same, each with when its writer wrote it and when it arrived here (Unix ns), for a
+  // recording: the station logs a message at its arrival, not when it drained the queue.
+  std::vector<detail::Received<T>> take_all_received() { return queue_->pop_all_received(); }
   // Waits until a sample is unread; false on timeout (for tests and command-line tools).
   bool wait_for_data(std::chrono::milliseconds timeout) { return queue_->wait(timeout); }
 
@@ -174,6 +177,9 @@ class FairReader {
   std::optional<T> take() { return queue_->pop(); }
   // Every unread sample, the instances in turn. Never blocks.
   std::vector<T> take_all() { return queue_->pop_all(); }
+  // The same, each with when its writer wrote it and when it arrived here (Unix ns), for a
+  // recording: the station logs a message at its arrival, not when it drained the queue.
+  std::vector<detail::Received<T>> take_all_received() { return queue_->pop_all_received(); }
   bool wait_for_data(std::chrono::milliseconds timeout) { return queue_->wait(timeout); }
 
   std::size_t pending() const { return queue_->size(); }

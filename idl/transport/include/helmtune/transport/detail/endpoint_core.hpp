@@ -55,6 +55,18 @@ struct SampleMeta {
   // The partition its writer publishes in, when the reader asked for it; nullopt if the
   // writer is unknown (not discovered).
   std::optional<std::string> writer_partition;
+  // Nanoseconds since the Unix epoch: the writer's clock when it wrote the sample (the RTPS
+  // source timestamp) and this machine's when the sample arrived.
+  std::uint64_t sent_ns = 0;
+  std::uint64_t received_ns = 0;
+};
+
+// A sample with the times of its SampleMeta.
+template <typename T>
+struct Received {
+  T sample;
+  std::uint64_t sent_ns = 0;
+  std::uint64_t received_ns = 0;
 };
 
 class ReaderCore {
@@ -86,14 +98,14 @@ class SampleQueue {
  public:
   explicit SampleQueue(std::size_t capacity) : capacity_(capacity == 0 ? 1 : capacity) {}
 
-  void push(T&& sample) {
+  void push(T&& sample, std::uint64_t sent_ns = 0, std::uint64_t received_ns = 0) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (samples_.size() >= capacity_) {
         samples_.pop_front();
         ++dropped_;
       }
-      samples_.push_back(std::move(sample));
+      samples_.push_back({std::move(sample), sent_ns, received_ns});
       ++received_;
     }
     available_.notify_all();
@@ -102,19 +114,25 @@ class SampleQueue {
   std::optional<T> pop() {
     std::lock_guard<std::mutex> lock(mutex_);
     if (samples_.empty()) return std::nullopt;
-    std::optional<T> sample(std::move(samples_.front()));
+    std::optional<T> sample(std::move(samples_.front().sample));
     samples_.pop_front();
     return sample;
   }
 
-  std::vector<T> pop_all() {
-    std::deque<T> taken;
+  std::vector<Received<T>> pop_all_received() {
+    std::deque<Received<T>> taken;
     {
       std::lock_guard<std::mutex> lock(mutex_);
       taken.swap(samples_);
     }
-    return std::vector<T>(std::make_move_iterator(taken.begin()),
-                          std::make_move_iterator(taken.end()));
+    return std::vector<Received<T>>(std::make_move_iterator(taken.begin()),
+                                    std::make_move_iterator(taken.end()));
+  }
+
+  std::vector<T> pop_all() {
+    std::vector<T> out;
+    for (Received<T>& r : pop_all_received()) out.push_back(std::move(r.sample));
+    return out;
   }
 
   bool wait(std::chrono::milliseconds timeout) {
@@ -139,7 +157,7 @@ class SampleQueue {
   const std::size_t capacity_;
   mutable std::mutex mutex_;
   std::condition_variable available_;
-  std::deque<T> samples_;
+  std::deque<Received<T>> samples_;
   std::uint64_t dropped_ = 0;
   std::uint64_t received_ = 0;
 };
