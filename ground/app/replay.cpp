@@ -383,6 +383,67 @@ void ReplayController::append(std::uint64_t log_time_ns) {
   times_.push_back(log_time_ns);
 }
 
+void ReplayController::add_trial_time(std::uint64_t log_time_ns, double loop_time_s) {
+  if (!std::isfinite(loop_time_s)) return;
+  if (anchors_.empty()) {
+    anchors_.push_back({log_time_ns, loop_time_s});
+    last_loop_s_ = loop_time_s;
+    return;
+  }
+  const TrialAnchor& last = anchors_.back();
+  if (log_time_ns <= last.log_ns) return;  // one anchor per log time
+  // A loop time that went back is a restart: continue at the log time's pace.
+  const double step = loop_time_s >= last_loop_s_ ? loop_time_s - last_loop_s_
+                                                  : to_seconds(log_time_ns - last.log_ns);
+  last_loop_s_ = loop_time_s;
+  if (step <= 0.0) return;  // the loop time stood still: no new anchor
+  anchors_.push_back({log_time_ns, last.trial_s + step});
+}
+
+double ReplayController::trial_s(std::uint64_t ns) const {
+  if (anchors_.empty()) {  // log time, from the start
+    return ns >= start_ns_ ? to_seconds(ns - start_ns_) : -to_seconds(start_ns_ - ns);
+  }
+  if (ns <= anchors_.front().log_ns) {
+    return anchors_.front().trial_s - to_seconds(anchors_.front().log_ns - ns);
+  }
+  if (ns >= anchors_.back().log_ns) {
+    return anchors_.back().trial_s + to_seconds(ns - anchors_.back().log_ns);
+  }
+  const auto hi =
+      std::upper_bound(anchors_.begin(), anchors_.end(), ns,
+                       [](std::uint64_t t, const TrialAnchor& a) { return t < a.log_ns; });
+  const auto lo = std::prev(hi);
+  const double f =
+      static_cast<double>(ns - lo->log_ns) / static_cast<double>(hi->log_ns - lo->log_ns);
+  return lo->trial_s + f * (hi->trial_s - lo->trial_s);
+}
+
+std::uint64_t ReplayController::log_ns(double trial) const {
+  const auto from_s = [](double seconds) {
+    return seconds <= 0.0 ? std::uint64_t{0}
+                          : static_cast<std::uint64_t>(std::llround(seconds * 1e9));
+  };
+  if (anchors_.empty()) {
+    return trial >= 0.0 ? start_ns_ + from_s(trial)
+                        : start_ns_ - std::min(start_ns_, from_s(-trial));
+  }
+  const auto before = [&](const TrialAnchor& a, double by) {
+    const std::uint64_t d = from_s(by);
+    return d >= a.log_ns ? std::uint64_t{0} : a.log_ns - d;
+  };
+  if (trial <= anchors_.front().trial_s)
+    return before(anchors_.front(), anchors_.front().trial_s - trial);
+  if (trial >= anchors_.back().trial_s)
+    return anchors_.back().log_ns + from_s(trial - anchors_.back().trial_s);
+  const auto hi = std::upper_bound(anchors_.begin(), anchors_.end(), trial,
+                                   [](double t, const TrialAnchor& a) { return t < a.trial_s; });
+  const auto lo = std::prev(hi);
+  const double f = (trial - lo->trial_s) / (hi->trial_s - lo->trial_s);
+  return lo->log_ns +
+         static_cast<std::uint64_t>(std::llround(f * static_cast<double>(hi->log_ns - lo->log_ns)));
+}
+
 void ReplayController::add_mark(ReplayMark mark) {
   const auto at =
       std::upper_bound(marks_.begin(), marks_.end(), mark.land_ns,
@@ -432,14 +493,15 @@ void ReplayController::step() {
 }
 
 void ReplayController::seek_by(double seconds) {
-  const double span = static_cast<double>(limit_ns() - start_ns_);
-  const double at = static_cast<double>(position_ns_ - start_ns_) + seconds * 1e9;
-  if (at <= 0.0) {
+  const double target = trial_s(position_ns_) + seconds;
+  if (target <= trial_s(start_ns_)) {
     position_ns_ = start_ns_;
-  } else if (at >= span) {
+  } else if (target >= trial_s(limit_ns())) {
     position_ns_ = limit_ns();
   } else {
-    position_ns_ = start_ns_ + static_cast<std::uint64_t>(at);
+    // Forward never stands still on rounding: at least 1 ns on.
+    const std::uint64_t at = std::clamp(log_ns(target), start_ns_, limit_ns());
+    position_ns_ = seconds > 0.0 ? std::max(at, std::min(position_ns_ + 1, limit_ns())) : at;
   }
 }
 
@@ -471,9 +533,10 @@ std::size_t ReplayController::due() const {
 }
 
 std::string ReplayController::timeline(int width, const std::string& label) const {
-  const double at = to_seconds(position_ns_ - start_ns_);
-  const double span = to_seconds(end_ns_ - start_ns_);
-  const double loaded = to_seconds(limit_ns() - start_ns_);
+  const double first = trial_s(start_ns_);
+  const double at = trial_s(position_ns_) - first;
+  const double span = trial_s(end_ns_) - first;
+  const double loaded = trial_s(limit_ns()) - first;
   char speed_text[16];
   std::snprintf(speed_text, sizeof speed_text, "x%g", speed());
   std::string text = "REPLAY " + duration_text(at) + " / " + duration_text(span) + "  " +

@@ -212,6 +212,15 @@ class ReplayController {
   // Loading: the next decoded message's log time (not earlier than the previous one), a mark
   // found, and the end of loading.
   void append(std::uint64_t log_time_ns);
+  // The trial's own time at a log time: a telemetry's loop_time_s (of one vehicle), in log
+  // order. The replay plays, seeks and shows its timeline in trial time, so a trial the
+  // agent ran at --speed 10 replays at its own pace; without any, in log time. A loop time
+  // that goes back (the agent restarted) continues from the previous one.
+  void add_trial_time(std::uint64_t log_time_ns, double loop_time_s);
+  // Trial seconds at a log time (interpolated between the anchors, log time's pace beyond);
+  // and the log time at a trial second.
+  double trial_s(std::uint64_t log_time_ns) const;
+  std::uint64_t log_ns(double trial_s) const;
   void add_mark(ReplayMark mark);
   void loading_done();
   bool loading() const { return loading_; }
@@ -228,12 +237,12 @@ class ReplayController {
   void toggle_pause();
   void faster();  // doubles the speed, up to 64x
   void slower();  // halves it, down to 0.25x
-  // Moves the clock by `wall_s` of real time at the speed unless paused; stops (paused) at
-  // the end; waits at the limit while loading.
+  // Moves the clock by `wall_s` of real time at the speed (in trial time) unless paused;
+  // stops (paused) at the end; waits at the limit while loading.
   void advance(double wall_s);
-  // Paused: to the next message (at least one more is due). Playing: one second on.
+  // Paused: to the next message (at least one more is due). Playing: one trial second on.
   void step();
-  // By `seconds` (negative: back), within [start, limit].
+  // By `seconds` of trial time (negative: back), within [start, limit].
   void seek_by(double seconds);
   void seek_to(std::uint64_t ns);
   // To the first mark landing after the position / the last landing before it: that mark,
@@ -246,13 +255,19 @@ class ReplayController {
   std::size_t due() const;
   std::size_t loaded() const { return times_.size(); }
 
-  // "REPLAY 00:03:12 / 00:10:00  x4  PAUSED  [#####.....]" fitted to `width` columns; times
-  // from the first message. While loading: "LOADING 37%" and the bar blank past the part
+  // "REPLAY 00:03:12 / 00:10:00  x4  PAUSED  [#####.....]" fitted to `width` columns; trial
+  // times from the first message. While loading: "LOADING 37%" and the bar blank past the part
   // decoded. `label` (the event jumped to) goes before the bar, cut to leave it 10 columns.
   std::string timeline(int width, const std::string& label = {}) const;
 
  private:
   std::vector<std::uint64_t> times_;
+  struct TrialAnchor {
+    std::uint64_t log_ns;
+    double trial_s;  // continuous: restarts of the loop time are stitched on
+  };
+  std::vector<TrialAnchor> anchors_;  // ascending in both
+  double last_loop_s_ = 0.0;          // the last loop time given, as given
   std::vector<ReplayMark> marks_;
   std::uint64_t start_ns_ = 0, end_ns_ = 0, position_ns_ = 0;
   int speed_exponent_ = 0;

@@ -5,7 +5,9 @@
 #include <cstdio>
 #include <ctime>
 #include <optional>
+#include <string>
 #include <utility>
+#include <variant>
 
 #include "screen_draw.hpp"
 #include "terminal.hpp"
@@ -63,7 +65,13 @@ bool Replayer::load_until(Clock::time_point deadline) {
 void Replayer::sync() {
   const std::vector<ReplayMessage>& messages = loader_.messages();
   for (; synced_messages_ < messages.size(); ++synced_messages_) {
-    controller_.append(messages[synced_messages_].log_time_ns);
+    const ReplayMessage& m = messages[synced_messages_];
+    controller_.append(m.log_time_ns);
+    // The trial clock from the first vehicle's telemetry.
+    if (const auto* t = std::get_if<Telemetry>(&m.payload)) {
+      if (trial_vehicle_.empty()) trial_vehicle_ = m.vehicle;
+      if (m.vehicle == trial_vehicle_) controller_.add_trial_time(m.log_time_ns, t->loop_time_s);
+    }
   }
   checkpoints_.feed(messages);
   const std::vector<ReplayMark>& marks = loader_.marks();

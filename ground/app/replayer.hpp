@@ -72,6 +72,7 @@ class Replayer {
   ReplayerOptions options_;
   ReplayLoader loader_;
   ReplayController controller_;
+  std::string trial_vehicle_;  // whose telemetry gives the trial clock
   double window_s_;
   ViewModel vm_;
   ReplayCheckpoints checkpoints_;

@@ -9,9 +9,11 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <ostream>
 #include <set>
 #include <system_error>
+#include <utility>
 
 #include "fields.hpp"
 #include "merge.hpp"
@@ -102,7 +104,9 @@ LogInfo read_info(const std::filesystem::path& path) {
   }
 
   std::map<std::uint32_t, ExperimentInfo> experiments;
-  std::map<std::uint32_t, msg::GainsProposal> proposals;  // newest by proposal id
+  std::map<std::uint32_t, msg::GainsProposal> proposals;       // newest by proposal id
+  std::string trial_vehicle;                                   // whose loop time is the trial's
+  std::optional<std::pair<std::uint64_t, double>> trial_last;  // log time, loop time
   mcap::MessageCursor cursor = reader.messages();
   while (auto m = cursor.next()) {
     const auto channel = reader.channels().find(m->channel_id);
@@ -120,7 +124,23 @@ LogInfo read_info(const std::filesystem::path& path) {
     s.last = std::max(s.last, m->log_time);
     ++t.count;
     const auto type = types[m->channel_id];
-    if (type == transport::MessageType::kIdentificationStatus) {
+    if (type == transport::MessageType::kTelemetry) {
+      msg::Telemetry sample;
+      if (!transport::from_cdr(m->data.data(), m->data.size(), sample)) {
+        info.warnings.push_back(undecodable(channel->second, *m));
+        continue;
+      }
+      if (trial_vehicle.empty()) trial_vehicle = sample.vehicle_id();
+      if (sample.vehicle_id() == trial_vehicle && std::isfinite(sample.loop_time_s())) {
+        if (trial_last) {
+          const double log_step = static_cast<double>(m->log_time - trial_last->first) * 1e-9;
+          const double step = sample.loop_time_s() - trial_last->second;
+          info.trial_s += step >= 0.0 ? step : log_step;  // went back: the agent restarted
+          info.trial_log_s += log_step;
+        }
+        trial_last = {m->log_time, sample.loop_time_s()};
+      }
+    } else if (type == transport::MessageType::kIdentificationStatus) {
       msg::IdentificationStatus st;
       if (!transport::from_cdr(m->data.data(), m->data.size(), st)) {
         info.warnings.push_back(undecodable(channel->second, *m));
@@ -215,12 +235,34 @@ void print_compression(const std::vector<CompressionInfo>& compression, std::ost
   }
 }
 
-void print_topic(const TopicInfo& t, bool with_id, std::ostream& out) {
+// The agent's speed over the log time, when the trial ran measurably faster or slower than
+// it (a simulation at --speed K); nullopt at real time or without telemetry.
+std::optional<double> trial_speed(double trial_s, double trial_log_s) {
+  if (!(trial_s > 0.0) || !(trial_log_s > 0.0)) return std::nullopt;
+  const double speed = trial_s / trial_log_s;
+  if (std::abs(speed - 1.0) < 0.05) return std::nullopt;
+  return speed;
+}
+
+void print_trial(double trial_s, double trial_log_s, std::ostream& out) {
+  if (!(trial_s > 0.0)) return;
+  out << "trial time:    " << number(trial_s, 6) << " s of the agent's loop time";
+  if (const auto speed = trial_speed(trial_s, trial_log_s)) {
+    out << ", x" << number(*speed, 3) << " the log time (rates per trial second below too)";
+  }
+  out << "\n";
+}
+
+void print_topic(const TopicInfo& t, bool with_id, std::optional<double> speed, std::ostream& out) {
   char line[256];
   const std::string id = with_id ? "(" + std::to_string(t.channel_id) + ")" : "";
   std::snprintf(line, sizeof line, "  %-*s%-26s %8llu msgs %9.3f Hz", with_id ? 5 : 0, id.c_str(),
                 t.topic.c_str(), static_cast<unsigned long long>(t.count), t.rate_hz);
   out << line;
+  if (speed && t.rate_hz > 0.0) {
+    std::snprintf(line, sizeof line, " (%.3f Hz in trial time)", t.rate_hz / *speed);
+    out << line;
+  }
   if (!with_id) {
     out << "\n";
     return;
@@ -254,6 +296,7 @@ void print_info(const LogInfo& info, std::ostream& out, const PrintOptions& opti
     out << "end:           " << time_text(info.end_ns) << "\n";
   }
   out << "duration:      " << number(info.duration_s, 6) << " s\n";
+  print_trial(info.trial_s, info.trial_log_s, out);
   out << "messages:      " << info.messages << "\n";
   out << "chunks:        " << info.chunks
       << (info.indexed ? " (indexed: read through its summary)"
@@ -262,7 +305,9 @@ void print_info(const LogInfo& info, std::ostream& out, const PrintOptions& opti
       << "\n";
   print_compression(info.compression, out);
   out << "channels:\n";
-  for (const TopicInfo& t : info.topics) print_topic(t, true, out);
+  for (const TopicInfo& t : info.topics) {
+    print_topic(t, true, trial_speed(info.trial_s, info.trial_log_s), out);
+  }
   out << "attachments:   " << info.attachments << "\n";
   out << "metadata:      " << info.metadata.size()
       << (info.metadata.size() == 1 ? " record" : " records") << "\n";
@@ -300,6 +345,8 @@ TotalInfo total_info(const std::vector<LogInfo>& infos) {
     total.file_bytes += info.file_bytes;
     total.messages += info.messages;
     total.chunks += info.chunks;
+    total.trial_s += info.trial_s;
+    total.trial_log_s += info.trial_log_s;
     if (info.messages > 0) {
       total.start_ns = any ? std::min(total.start_ns, info.start_ns) : info.start_ns;
       total.end_ns = any ? std::max(total.end_ns, info.end_ns) : info.end_ns;
@@ -352,11 +399,14 @@ void print_total(const TotalInfo& total, std::ostream& out) {
     out << "end:           " << time_text(total.end_ns) << "\n";
   }
   out << "duration:      " << number(total.duration_s, 6) << " s\n";
+  print_trial(total.trial_s, total.trial_log_s, out);
   out << "messages:      " << total.messages << "\n";
   out << "chunks:        " << total.chunks << "\n";
   print_compression(total.compression, out);
   out << "channels:\n";
-  for (const TopicInfo& t : total.topics) print_topic(t, false, out);
+  for (const TopicInfo& t : total.topics) {
+    print_topic(t, false, trial_speed(total.trial_s, total.trial_log_s), out);
+  }
   if (total.duplicates) {
     out << "duplicates:    " << *total.duplicates
         << " messages recorded by more than one source within " << number(total.dedupe_window_s)

@@ -93,6 +93,11 @@ struct LogInfo {
   std::uint64_t start_ns = 0;  // log time of the first and last message
   std::uint64_t end_ns = 0;
   double duration_s = 0.0;
+  // The trial's own time: the loop_time_s its first vehicle's telemetry covers (a restart's
+  // jump back bridged by the log time), over trial_log_s of log time between the same
+  // messages. trial_s / trial_log_s is the speed the agent ran at (10 for --speed 10).
+  double trial_s = 0.0;
+  double trial_log_s = 0.0;
   std::uint64_t file_bytes = 0;
   std::uint64_t messages = 0;
   bool indexed = false;  // read through its Summary section (false: the Data section scanned)
@@ -121,6 +126,8 @@ struct TotalInfo {
   std::uint64_t start_ns = 0;
   std::uint64_t end_ns = 0;
   double duration_s = 0.0;
+  double trial_s = 0.0;  // summed over the files (LogInfo)
+  double trial_log_s = 0.0;
   std::vector<CompressionInfo> compression;
   std::vector<TopicInfo> topics;     // by topic; channel_id unused
   std::vector<std::string> sources;  // distinct, in file order

@@ -87,6 +87,38 @@ TEST(ReplayController, AdvancesAtTheSpeedAndStopsAtTheEnd) {
   EXPECT_EQ(c.position_ns(), kT0);
 }
 
+// A trial the agent ran at --speed 10: 100 s of loop time in 10 s of log time. The replay
+// plays, seeks and shows it in trial time.
+TEST(ReplayController, PlaysATenTimesTrialAtItsOwnPace) {
+  hg::ReplayController c(even_index(81, 0.125));  // 0 .. 10 s of log time, 8 Hz
+  for (int i = 0; i <= 80; ++i) c.add_trial_time(at(i * 0.125), 20.0 + i * 1.25);
+  EXPECT_DOUBLE_EQ(c.trial_s(at(5.0)) - c.trial_s(kT0), 50.0);
+  EXPECT_EQ(c.log_ns(c.trial_s(at(2.5))), at(2.5));
+  c.advance(3.0);  // 3 s at 1x: 3 s of the trial, 0.3 s of log time
+  EXPECT_EQ(c.position_ns(), at(0.3));
+  c.seek_by(60.0);
+  EXPECT_EQ(c.position_ns(), at(6.3));
+  EXPECT_EQ(c.timeline(-1).rfind("REPLAY 00:01:03 / 00:01:40  x1", 0), 0u) << c.timeline(-1);
+  c.seek_by(-100.0);
+  EXPECT_EQ(c.position_ns(), kT0);
+  c.advance(1000.0);
+  EXPECT_TRUE(c.at_end());
+}
+
+// The agent restarted within the recording: its loop time went back to 0; the trial clock
+// goes on at log time's pace across the restart and never backwards.
+TEST(ReplayController, ALoopTimeThatGoesBackContinuesTheTrialClock) {
+  hg::ReplayController c(even_index(41, 1.0));  // 0 .. 40 s
+  for (int i = 0; i <= 20; ++i) c.add_trial_time(at(i), 100.0 + i);
+  for (int i = 22; i <= 40; ++i) c.add_trial_time(at(i), i - 22.0);  // restarted at 22 s
+  double previous = c.trial_s(kT0);
+  for (int i = 1; i <= 40; ++i) {
+    EXPECT_GT(c.trial_s(at(i)), previous) << i;
+    previous = c.trial_s(at(i));
+  }
+  EXPECT_DOUBLE_EQ(c.trial_s(at(40.0)) - c.trial_s(kT0), 20.0 + 2.0 + 18.0);
+}
+
 TEST(ReplayController, SeeksStayWithinTheRecording) {
   hg::ReplayController c(even_index(61, 1.0));  // 0 .. 60 s
   c.seek_by(-10.0);
@@ -523,6 +555,8 @@ TEST(GoldenTrialReplay, EndsOnTheApprovedGainsAndTheLastValidation) {
   std::size_t mode_changes = 0, decoded = 0, experiment_records = 0;
   std::optional<msg::Mode> mode;
   std::optional<msg::ActiveGains> gains;
+  std::optional<double> first_loop_s;
+  double last_loop_s = 0.0;
   for (const helmtune::mcap::Message& m : reader.read_messages()) {
     const std::string& topic = reader.channels().at(m.channel_id).topic;
     if (topic == "helmtune/experiment_data") {
@@ -535,6 +569,8 @@ TEST(GoldenTrialReplay, EndsOnTheApprovedGainsAndTheLastValidation) {
       ASSERT_TRUE(helmtune::transport::from_cdr(m.data.data(), m.data.size(), t));
       if (mode && *mode != t.mode()) ++mode_changes;
       mode = t.mode();
+      if (!first_loop_s) first_loop_s = t.loop_time_s();
+      last_loop_s = t.loop_time_s();
     } else if (topic == "helmtune/active_gains") {
       msg::ActiveGains g;
       ASSERT_TRUE(helmtune::transport::from_cdr(m.data.data(), m.data.size(), g));
@@ -584,6 +620,21 @@ TEST(GoldenTrialReplay, EndsOnTheApprovedGainsAndTheLastValidation) {
   EXPECT_NE(s.validation.find(inside ? "inside the band" : "OUTSIDE the band"), std::string::npos)
       << s.validation;
   EXPECT_EQ(s.offer_revert, !inside);
+
+  // Recorded at --speed 10: the replay's clock and timeline are the trial's loop time, about
+  // ten times the span of the log time.
+  hg::Replayer replayer(golden, config);
+  while (replayer.load_chunk()) {
+  }
+  const hg::ReplayController& c = replayer.controller();
+  const double log_span = hg::to_seconds(c.end_ns() - c.start_ns());
+  const double trial_span = c.trial_s(c.end_ns()) - c.trial_s(c.start_ns());
+  ASSERT_TRUE(first_loop_s.has_value());
+  EXPECT_NEAR(trial_span, last_loop_s - *first_loop_s, 1.0);
+  EXPECT_GT(trial_span / log_span, 8.0);
+  EXPECT_LT(trial_span / log_span, 10.5);
+  EXPECT_EQ(c.timeline(-1).rfind("REPLAY 00:00:00 / " + hg::duration_text(trial_span), 0), 0u)
+      << c.timeline(-1);
 }
 
 // The agent's latched limits, as recorded, reach the replayed screen.
@@ -815,9 +866,9 @@ TEST_F(GroundReplayE2e, ReplaysAnAgentRecordedTrialWithItsApproval) {
   ASSERT_TRUE(wait_for_all({"HEADING_HOLD", "sent SET_HEADING 90.0 deg"}));
   // The experiment commands refused until the heading settled, then the start.
   ASSERT_TRUE(press_until("n", {"SELF_OSCILLATION", "COLLECTING"}, 60)) << "no experiment";
-  tmux_.keys("]");  // to the end of the recording (HEADING_HOLD, or IDLE if the stop's last
-                    // sample made it into the file)
-  ASSERT_TRUE(wait_for_all({"END", "IDENTIFIED", "proposal #" + id[1].str() + " APPROVED"}))
+  // On to the end of the recording, a minute of trial time a press (HEADING_HOLD, or IDLE
+  // if the stop's last sample made it into the file).
+  ASSERT_TRUE(press_until("]", {"END", "IDENTIFIED", "proposal #" + id[1].str() + " APPROVED"}, 40))
       << "the approval is not on the screen";
   tmux_.keys("q");
   EXPECT_TRUE(wait_for_all({"GROUND EXITED 0"}, 10s));

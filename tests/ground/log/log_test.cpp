@@ -15,6 +15,7 @@
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -344,6 +345,19 @@ TEST(GoldenTrial, InfoCountsAsTheOfficialReaderAndFindsTheApprovedExperiment) {
   ASSERT_NE(telemetry, nullptr);
   EXPECT_GT(telemetry->count, 2000u);
   EXPECT_NEAR(telemetry->rate_hz, 80.0, 0.5);
+  // The trial's own time says 10x, and per trial second the telemetry is the loop's 8 Hz.
+  ASSERT_GT(info.trial_log_s, 0.0);
+  const double speed = info.trial_s / info.trial_log_s;
+  EXPECT_NEAR(speed, 10.0, 0.2);
+  EXPECT_NEAR(telemetry->rate_hz / speed, 8.0, 0.1);
+  std::ostringstream printed;
+  print_info(info, printed);
+  EXPECT_NE(printed.str().find(" the log time (rates per trial second below too)\n"),
+            std::string::npos)
+      << printed.str();
+  EXPECT_TRUE(std::regex_search(printed.str(),
+                                std::regex(R"(telemetry .* Hz \(8\.0\d\d Hz in trial time\))")))
+      << printed.str();
 
   const fs::path ts_dir = HELMTUNE_MCAP_TS_DIR;
   const std::string ready = ts::ensure_mcap_core(ts_dir);
