@@ -50,6 +50,7 @@ struct Options {
   transport::NetworkCli network;
   bool record = false;
   std::string record_dir = "logs";
+  double record_max_mb = 0.0;  // 0: no cap
   std::string replay_file;
 };
 
@@ -72,6 +73,11 @@ int run(int argc, char** argv) {
       app.add_option("--record", options.record_dir,
                      "record everything received and sent to MCAP files in DIR (default: logs)")
           ->expected(0, 1);
+  app.add_option("--record-max-mb", options.record_max_mb,
+                 "keep this station's recordings in DIR under this many MiB in all, deleting the "
+                 "oldest (default: no cap)")
+      ->check(CLI::PositiveNumber)
+      ->needs(record);
   app.add_option("--replay", options.replay_file,
                  "show a recording (MCAP file of the agent or of a station) instead of DDS")
       ->check(CLI::ExistingFile)
@@ -137,6 +143,7 @@ int run(int argc, char** argv) {
     ro.vehicle_id = options.vehicle.empty() ? "all" : options.vehicle;
     ro.role = "ground";
     ro.compression = mcap::Compression::kZstd;
+    ro.max_total_bytes = static_cast<std::uint64_t>(options.record_max_mb * 1048576.0);
     ro.header = {{"vehicle_id", ro.vehicle_id},
                  {"sender", config.sender},
                  {"station_version", version_id()}};

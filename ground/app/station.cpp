@@ -120,6 +120,10 @@ void Station::check_recorder(double now) {
     vm_.on_local_event(now, Severity::kAlarm, status.warning);
   }
   recorder_warning_ = status.warning;
+  // Files the total-size cap (--record-max-mb) deleted.
+  for (const std::string& notice : recorder_->take_notices()) {
+    vm_.on_local_event(now, Severity::kNormal, notice);
+  }
 }
 
 // Until the preselected vehicle has been seen, other vehicles are held back so that it
