@@ -39,6 +39,21 @@ std::uint64_t first_log_time(const std::vector<std::unique_ptr<Input>>& inputs) 
   return first.value_or(0);
 }
 
+std::optional<Restated> restated_of(const std::vector<mcap::Metadata>& metadata) {
+  for (const mcap::Metadata& m : metadata) {
+    if (m.name != recording::kRestatedMetadata) continue;
+    const auto count = m.metadata.find("messages");
+    const auto time = m.metadata.find("log_time_ns");
+    if (count == m.metadata.end() || time == m.metadata.end()) return std::nullopt;
+    try {
+      return Restated{std::stoull(count->second), std::stoull(time->second)};
+    } catch (const std::exception&) {
+      return std::nullopt;  // malformed: nothing counts as restated
+    }
+  }
+  return std::nullopt;
+}
+
 MergedMessages::MergedMessages(const std::vector<std::unique_ptr<Input>>& inputs,
                                std::uint64_t start_ns, std::uint64_t end_ns,
                                std::optional<std::uint64_t> dedupe_window_ns)
@@ -46,22 +61,11 @@ MergedMessages::MergedMessages(const std::vector<std::unique_ptr<Input>>& inputs
   for (const auto& in : inputs_) {
     cursors_.push_back(in->reader.messages(start_ns, end_ns));
     heads_.push_back(cursors_.back().next());
-    Restated restated;
     const bool follows = std::any_of(inputs_.begin(), inputs_.end(), [&](const auto& other) {
       return other->source_index == in->source_index && other->first_ns < in->first_ns;
     });
-    for (const mcap::Metadata& m : in->reader.metadata()) {
-      if (!follows || m.name != recording::kRestatedMetadata) continue;
-      const auto count = m.metadata.find("messages");
-      const auto time = m.metadata.find("log_time_ns");
-      if (count == m.metadata.end() || time == m.metadata.end()) continue;
-      try {
-        restated = {std::stoull(count->second), std::stoull(time->second)};
-      } catch (const std::exception&) {
-        restated = {};  // a malformed record: nothing is left out
-      }
-    }
-    restated_of_.push_back(restated);
+    const std::optional<Restated> restated = restated_of(in->reader.metadata());
+    restated_of_.push_back(follows && restated ? *restated : Restated{});
   }
 }
 
@@ -75,8 +79,8 @@ std::optional<MergedMessages::Item> MergedMessages::next() {
     Item item{*best, std::move(*heads_[*best])};
     heads_[*best] = cursors_[*best].next();
     Restated& restated = restated_of_[*best];
-    if (restated.left > 0 && item.message.log_time == restated.log_time_ns) {
-      --restated.left;  // the previous file has the original
+    if (restated.messages > 0 && item.message.log_time == restated.log_time_ns) {
+      --restated.messages;  // the previous file has the original
       ++restated_;
       continue;
     }

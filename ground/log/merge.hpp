@@ -16,6 +16,15 @@
 
 namespace helmtune::log {
 
+// The state a rotated file restates at its start (helmtune/recording/recorder.hpp): that many
+// messages, the first at that log time; nullopt for a file without (a first file, or not
+// the recorder's).
+struct Restated {
+  std::uint64_t messages = 0;
+  std::uint64_t log_time_ns = 0;
+};
+std::optional<Restated> restated_of(const std::vector<mcap::Metadata>& metadata);
+
 struct Input {
   std::filesystem::path path;
   mcap::Reader reader;
@@ -69,11 +78,7 @@ class MergedMessages {
   std::optional<std::uint64_t> window_ns_;
   std::deque<Seen> seen_;  // returned within the window, oldest first
   std::uint64_t duplicates_ = 0;
-  struct Restated {
-    std::uint64_t left = 0;  // still to leave out
-    std::uint64_t log_time_ns = 0;
-  };
-  std::vector<Restated> restated_of_;  // per input
+  std::vector<Restated> restated_of_;  // per input: still to leave out
   std::uint64_t restated_ = 0;
 };
 

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <map>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -16,6 +17,7 @@
 #include "helmtune/angles.hpp"
 #include "helmtune/identification.hpp"
 #include "log_core.hpp"
+#include "merge.hpp"
 #include "report_svg.hpp"
 
 namespace helmtune::log {
@@ -78,8 +80,15 @@ Trial read_trial(const std::filesystem::path& path, std::vector<std::string>& wa
   std::vector<std::pair<double, msg::ActiveGains>> gains;
   Trial trial;
   std::optional<std::uint64_t> first_ns;
+  // A rotated file's restated state is the state at its start, not news: its approval is
+  // no event, its identification status no experiment of this file.
+  std::optional<Restated> restated = restated_of(reader.metadata());
+  std::set<std::uint32_t> approved_before;
   mcap::MessageCursor cursor = reader.messages();
   while (auto m = cursor.next()) {
+    const bool is_restated =
+        restated && restated->messages > 0 && m->log_time == restated->log_time_ns;
+    if (is_restated) --restated->messages;
     const auto channel = reader.channels().find(m->channel_id);
     if (channel == reader.channels().end()) continue;
     const auto type = channel_type(channel->second, reader.schemas());
@@ -100,8 +109,11 @@ Trial read_trial(const std::filesystem::path& path, std::vector<std::string>& wa
         loop_s.push_back(message.loop_time_s());
         telemetry.push_back(std::move(message));
       } else if constexpr (std::is_same_v<T, msg::IdentificationStatus>) {
-        statuses.emplace_back(t_log, std::move(message));
+        if (!is_restated) statuses.emplace_back(t_log, std::move(message));
       } else if constexpr (std::is_same_v<T, msg::GainsProposal>) {
+        if (is_restated && message.state() == msg::PROPOSAL_APPROVED) {
+          approved_before.insert(message.proposal_id());
+        }
         proposals.emplace_back(t_log, std::move(message));
       } else if constexpr (std::is_same_v<T, msg::ActiveGains>) {
         gains.emplace_back(t_log, std::move(message));
@@ -133,6 +145,7 @@ Trial read_trial(const std::filesystem::path& path, std::vector<std::string>& wa
   }
   for (auto& [t, m] : statuses) trial.statuses.push_back({clock.at(t), std::move(m)});
   std::map<std::uint32_t, bool> approved;
+  for (const std::uint32_t id : approved_before) approved[id] = true;
   for (auto& [t, m] : proposals) {
     if (m.state() == msg::PROPOSAL_APPROVED && !approved[m.proposal_id()]) {
       approved[m.proposal_id()] = true;

@@ -391,6 +391,60 @@ fs::path make_recording(const fs::path& dir, double trial_s, double wall_per_tri
   return rec.status().files.at(0);
 }
 
+// The second file of a rotation starts with the state restated: an approved proposal and
+// the identification that led to it are the state at its start, not an approval or an
+// experiment of that file.
+TEST(Report, RestatedStateIsNoEventOfTheRotatedFile) {
+  const ts::ScratchDir dir("helmtune-report");
+  recording::RecorderOptions o = recorder_options(dir.path() / "rec");
+  o.rotate_seconds = 60.0;
+  std::vector<fs::path> files;
+  {
+    recording::Recorder rec(o);
+    const auto at = [](double t) {
+      return kT0 + static_cast<std::uint64_t>(std::llround(t * 1e9));
+    };
+    for (std::uint32_t i = 0; i < 800; ++i) {  // 100 s at 8 Hz
+      const double t = 0.125 * i;
+      msg::Telemetry m;
+      m.vehicle_id(vehicle());
+      m.loop_time_s(t);
+      m.seq(i);
+      m.compass_age_s(0.1);
+      m.mode(msg::MODE_HEADING_HOLD);
+      m.heading_rad(1.0 + 0.01 * std::sin(t));
+      m.reference_rad(1.0);
+      rec.record(m, at(t));
+      if (i == 200) {  // 25 s: the experiment ends, its proposal is approved
+        msg::IdentificationStatus st;
+        st.vehicle_id(vehicle());
+        st.experiment_id(1);
+        st.phase(msg::PHASE_IDENTIFIED);
+        rec.record(st, at(t));
+        msg::GainsProposal p;
+        p.vehicle_id(vehicle());
+        p.proposal_id(3);
+        p.experiment_id(1);
+        p.state(msg::PROPOSAL_APPROVED);
+        rec.record(p, at(t));
+      }
+    }
+    rec.close();
+    files = rec.status().files;
+  }
+  ASSERT_EQ(files.size(), 2u);
+  const auto approvals = [](const TrialReport& r) {
+    return std::count_if(r.events.begin(), r.events.end(),
+                         [](const TrialEvent& e) { return e.kind == EventKind::kApproval; });
+  };
+  const TrialReport first = write_trial_report(files[0], dir.path() / "first");
+  EXPECT_EQ(approvals(first), 1);
+  const TrialReport second = write_trial_report(files[1], dir.path() / "second");
+  EXPECT_EQ(approvals(second), 0);
+  EXPECT_TRUE(second.experiments.empty());
+  for (const ReportFigure& f : second.figures) EXPECT_NE(f.section, "Experiments") << f.file;
+}
+
 TEST(Report, TrialTimeAxisForARunAtTenTimesSpeed) {
   const ts::ScratchDir dir("helmtune-report");
   const fs::path file = make_recording(dir.path() / "rec", 400.0, 0.1, 300.0);
