@@ -16,6 +16,7 @@ namespace helmtune::mcap {
 
 using detail::ByteReader;
 using detail::kRecordPrefix;
+using detail::op_name;
 using detail::parse_channel;
 using detail::parse_message;
 using detail::parse_metadata;
@@ -47,43 +48,6 @@ std::string hex(unsigned v, int digits) {
   char buf[16];
   std::snprintf(buf, sizeof buf, "%0*X", digits, v);
   return buf;
-}
-
-const char* op_name(std::uint8_t op) {
-  switch (op) {
-    case detail::kHeader:
-      return "Header";
-    case detail::kFooter:
-      return "Footer";
-    case detail::kSchema:
-      return "Schema";
-    case detail::kChannel:
-      return "Channel";
-    case detail::kMessage:
-      return "Message";
-    case detail::kChunk:
-      return "Chunk";
-    case detail::kMessageIndex:
-      return "Message Index";
-    case detail::kChunkIndex:
-      return "Chunk Index";
-    case detail::kAttachment:
-      return "Attachment";
-    case detail::kAttachmentIndex:
-      return "Attachment Index";
-    case detail::kStatistics:
-      return "Statistics";
-    case detail::kMetadata:
-      return "Metadata";
-    case detail::kMetadataIndex:
-      return "Metadata Index";
-    case detail::kSummaryOffset:
-      return "Summary Offset";
-    case detail::kDataEnd:
-      return "Data End";
-    default:
-      return "unknown";
-  }
 }
 
 bool known_op(std::uint8_t op) { return op >= detail::kHeader && op <= detail::kDataEnd; }

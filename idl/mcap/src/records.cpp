@@ -4,6 +4,43 @@
 
 namespace helmtune::mcap::detail {
 
+const char* op_name(std::uint8_t op) {
+  switch (op) {
+    case kHeader:
+      return "Header";
+    case kFooter:
+      return "Footer";
+    case kSchema:
+      return "Schema";
+    case kChannel:
+      return "Channel";
+    case kMessage:
+      return "Message";
+    case kChunk:
+      return "Chunk";
+    case kMessageIndex:
+      return "Message Index";
+    case kChunkIndex:
+      return "Chunk Index";
+    case kAttachment:
+      return "Attachment";
+    case kAttachmentIndex:
+      return "Attachment Index";
+    case kStatistics:
+      return "Statistics";
+    case kMetadata:
+      return "Metadata";
+    case kMetadataIndex:
+      return "Metadata Index";
+    case kSummaryOffset:
+      return "Summary Offset";
+    case kDataEnd:
+      return "Data End";
+    default:
+      return "unknown";
+  }
+}
+
 void ByteWriter::str(std::string_view s) {
   if (s.size() > std::numeric_limits<std::uint32_t>::max()) {
     throw std::length_error("mcap: string longer than 4 GiB");

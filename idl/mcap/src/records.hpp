@@ -34,6 +34,9 @@ enum Op : std::uint8_t {
   kDataEnd = 0x0F,
 };
 
+// The spec's name of an opcode ("Chunk Index"), "unknown" for another byte.
+const char* op_name(std::uint8_t op);
+
 // Footer content: summary_start, summary_offset_start, summary_crc.
 inline constexpr std::uint64_t kFooterContent = 8 + 8 + 4;
 

@@ -20,44 +20,12 @@ using detail::ParseError;
 
 namespace {
 
+// The record's name, or the opcode of an unknown one.
 std::string op_name(std::uint8_t op) {
-  switch (op) {
-    case detail::kHeader:
-      return "Header";
-    case detail::kFooter:
-      return "Footer";
-    case detail::kSchema:
-      return "Schema";
-    case detail::kChannel:
-      return "Channel";
-    case detail::kMessage:
-      return "Message";
-    case detail::kChunk:
-      return "Chunk";
-    case detail::kMessageIndex:
-      return "Message Index";
-    case detail::kChunkIndex:
-      return "Chunk Index";
-    case detail::kAttachment:
-      return "Attachment";
-    case detail::kAttachmentIndex:
-      return "Attachment Index";
-    case detail::kStatistics:
-      return "Statistics";
-    case detail::kMetadata:
-      return "Metadata";
-    case detail::kMetadataIndex:
-      return "Metadata Index";
-    case detail::kSummaryOffset:
-      return "Summary Offset";
-    case detail::kDataEnd:
-      return "Data End";
-    default: {
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "unknown (opcode 0x%02X)", op);
-      return buf;
-    }
-  }
+  if (op >= detail::kHeader && op <= detail::kDataEnd) return detail::op_name(op);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "unknown (opcode 0x%02X)", op);
+  return buf;
 }
 
 using ChunkRecord = std::variant<Schema, Channel, Message>;

@@ -22,6 +22,7 @@
 #include <thread>
 #include <vector>
 
+#include "csv.hpp"
 #include "helmtune/mcap/salvage.hpp"
 #include "helmtune/recording/recorder.hpp"
 #include "helmtune/test_support/mcap_core.hpp"
@@ -34,6 +35,9 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace ts = helmtune::test_support;
+using test::Csv;
+using test::read_csv;
+using test::split_csv_line;
 
 constexpr std::uint64_t kT0 = 1'765'000'000'000'000'000;  // 2025-12-06T05:46:40Z
 constexpr double kDeg = std::numbers::pi / 180.0;
@@ -114,54 +118,6 @@ std::vector<fs::path> make_rotation(const fs::path& dir) {
   record_in_time_order(rec, std::move(events));
   std::vector<fs::path> files = rec.status().files;
   return files;
-}
-
-std::vector<std::string> split_csv_line(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cell += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.push_back(cell);
-      cell.clear();
-    } else if (c != '\r') {
-      cell += c;
-    }
-  }
-  out.push_back(cell);
-  return out;
-}
-
-// A CSV as rows of cells, the header apart.
-struct Csv {
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  std::size_t column(const std::string& name) const {
-    const auto it = std::find(header.begin(), header.end(), name);
-    EXPECT_NE(it, header.end()) << "no column " << name;
-    return static_cast<std::size_t>(it - header.begin());
-  }
-};
-
-Csv read_csv(const fs::path& file) {
-  std::ifstream in(file);
-  Csv csv;
-  std::string line;
-  if (std::getline(in, line)) csv.header = split_csv_line(line);
-  while (std::getline(in, line)) csv.rows.push_back(split_csv_line(line));
-  return csv;
 }
 
 std::string paths_text(const std::vector<fs::path>& files) {

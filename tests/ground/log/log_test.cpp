@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "csv.hpp"
 #include "fields.hpp"
 #include "helmtune/recording/recorder.hpp"
 #include "helmtune/test_support/dds_domain.hpp"
@@ -36,6 +37,8 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace ts = helmtune::test_support;
+using test::read_csv;
+using test::split_csv_line;
 
 constexpr std::uint64_t kT0 = 1'765'000'000'000'000'000;  // Dec 2025, ns since the epoch
 constexpr std::uint64_t kStepNs = 125'000'000;            // 8 Hz
@@ -170,34 +173,6 @@ fs::path make_recording(const fs::path& dir) {
 // helmtune-log with `args`, stderr with stdout.
 ts::RunResult run(const std::string& args) {
   return ts::run(std::string(HELMTUNE_LOG) + " " + args + " 2>&1");
-}
-
-std::vector<std::string> split_csv_line(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cell += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.push_back(cell);
-      cell.clear();
-    } else if (c != '\r') {
-      cell += c;
-    }
-  }
-  out.push_back(cell);
-  return out;
 }
 
 std::vector<std::string> read_lines(const fs::path& file) {
