@@ -1,5 +1,7 @@
 #include "station.hpp"
 
+#include "helmtune/transport/vehicle_check.hpp"
+
 #include <optional>
 #include <utility>
 
@@ -28,15 +30,6 @@ transport::NodeOptions make_node(const StationOptions& options, const ViewModelC
   return node;
 }
 
-// A vehicle's messages only from that vehicle's writers (its partition; with DDS Security,
-// its certificate): another boat cannot speak for it.
-template <typename T>
-transport::SenderCheck<T> from_its_vehicle() {
-  return [](const T& m, const std::optional<std::string>& writer_partition) {
-    return transport::vehicle_refusal(m.vehicle_id(), writer_partition);
-  };
-}
-
 }  // namespace
 
 Station::Station(const StationOptions& options, ViewModelConfig config,
@@ -47,14 +40,14 @@ Station::Station(const StationOptions& options, ViewModelConfig config,
       window_s_(config.chart_window_s),
       bell_(options.bell),
       node_(make_node(options, config)),
-      telemetry_(node_, from_its_vehicle<msg::Telemetry>()),
-      identification_(node_, from_its_vehicle<msg::IdentificationStatus>()),
-      proposals_(node_, from_its_vehicle<msg::GainsProposal>()),
-      gains_(node_, from_its_vehicle<msg::ActiveGains>()),
-      acks_(node_, from_its_vehicle<msg::CommandAck>()),
-      status_(node_, from_its_vehicle<msg::AgentStatus>()),
-      events_r_(node_, from_its_vehicle<msg::AgentEvent>()),
-      limits_(node_, from_its_vehicle<msg::AgentLimits>()),
+      telemetry_(node_, transport::from_its_vehicle<msg::Telemetry>()),
+      identification_(node_, transport::from_its_vehicle<msg::IdentificationStatus>()),
+      proposals_(node_, transport::from_its_vehicle<msg::GainsProposal>()),
+      gains_(node_, transport::from_its_vehicle<msg::ActiveGains>()),
+      acks_(node_, transport::from_its_vehicle<msg::CommandAck>()),
+      status_(node_, transport::from_its_vehicle<msg::AgentStatus>()),
+      events_r_(node_, transport::from_its_vehicle<msg::AgentEvent>()),
+      limits_(node_, transport::from_its_vehicle<msg::AgentLimits>()),
       recorder_(std::move(recorder)),
       vm_(with_recording(config, recorder_ != nullptr)) {
   if (config.read_only.empty()) {

@@ -16,6 +16,7 @@
 #include "cli.hpp"
 #include "ctl.hpp"
 #include "helmtune/transport/transport.hpp"
+#include "helmtune/transport/vehicle_check.hpp"
 #include "helmtune/version.hpp"
 
 namespace helmtune::ctl {
@@ -124,7 +125,7 @@ int run_heartbeat(const Options& options, int domain) {
 
 int run_command(const Options& options, int domain) {
   transport::Node node(node_options(options, domain));
-  transport::Reader<msg::CommandAck> acks(node);
+  transport::Reader<msg::CommandAck> acks(node, transport::from_its_vehicle<msg::CommandAck>());
   transport::Writer<msg::Command> commands(node);
 
   const Clock::time_point deadline = deadline_after(options.timeout_s);
@@ -164,6 +165,11 @@ int run_command(const Options& options, int domain) {
             << " id=" << command.command_id() << " from " << where(options, domain) << " within "
             << seconds_text(options.timeout_s)
             << " (an agent is on the domain, but none answered for this vehicle)\n";
+  if (const transport::SenderRefusals refused = acks.refusals(); refused.count > 0) {
+    std::cerr << "helmtune-ctl: " << refused.count
+              << " answers refused: not from the vehicle's own writers (last: " << refused.last
+              << ")\n";
+  }
   return kExitTimeout;
 }
 
@@ -181,25 +187,25 @@ struct Readers {
     for (const Topic topic : topics) {
       switch (topic) {
         case Topic::kTelemetry:
-          telemetry.emplace(node);
+          telemetry.emplace(node, transport::from_its_vehicle<msg::Telemetry>());
           break;
         case Topic::kIdentification:
-          identification.emplace(node);
+          identification.emplace(node, transport::from_its_vehicle<msg::IdentificationStatus>());
           break;
         case Topic::kProposal:
-          proposal.emplace(node);
+          proposal.emplace(node, transport::from_its_vehicle<msg::GainsProposal>());
           break;
         case Topic::kGains:
-          gains.emplace(node);
+          gains.emplace(node, transport::from_its_vehicle<msg::ActiveGains>());
           break;
         case Topic::kStatus:
-          status.emplace(node);
+          status.emplace(node, transport::from_its_vehicle<msg::AgentStatus>());
           break;
         case Topic::kAcks:
-          acks.emplace(node);
+          acks.emplace(node, transport::from_its_vehicle<msg::CommandAck>());
           break;
         case Topic::kEvents:
-          events.emplace(node);
+          events.emplace(node, transport::from_its_vehicle<msg::AgentEvent>());
           break;
       }
     }
@@ -320,7 +326,7 @@ int run_status(const Options& options, int domain) {
 // The latched limits of the vehicle (or of every vehicle heard within the timeout for '*').
 int run_limits(const Options& options, int domain) {
   transport::Node node(node_options(options, domain));
-  transport::Reader<msg::AgentLimits> reader(node);
+  transport::Reader<msg::AgentLimits> reader(node, transport::from_its_vehicle<msg::AgentLimits>());
   std::map<std::string, msg::AgentLimits> limits;
   const bool every_vehicle = options.vehicle == "*";
   const Clock::time_point deadline = deadline_after(options.timeout_s);

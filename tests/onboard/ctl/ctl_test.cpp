@@ -696,7 +696,7 @@ class FakeAgent {
  public:
   explicit FakeAgent(std::string vehicle)
       : vehicle_(std::move(vehicle)),
-        node_(transport::vehicle_options(test_domain(), vehicle)),
+        node_(transport::vehicle_options(test_domain(), vehicle_)),
         commands_(node_),
         heartbeats_(node_),
         acks_(node_),
@@ -930,6 +930,40 @@ TEST(CtlProcess, WatchFiltersByVehicleAndSendsHeartbeats) {
   ASSERT_FALSE(beats.empty());
   EXPECT_NE(beats.front().session(), 0U);
   EXPECT_TRUE(agent.received().empty());  // heartbeats are not commands
+}
+
+// Key == partition: telemetry that names testboat but comes from another boat's writer (its
+// partition; with DDS Security, its certificate) is not shown, nor is an ack it forges.
+TEST(CtlProcess, WatchTakesAVehiclesMessagesOnlyFromItsOwnWriters) {
+  FakeAgent agent("testboat");
+  const transport::Node impostor_node(transport::vehicle_options(test_domain(), "otherboat"));
+  transport::Writer<msg::Telemetry> impostor(impostor_node);
+  std::atomic<bool> stop{false};
+  std::thread forge([&] {
+    for (std::uint32_t seq = 100000; !stop; ++seq) {
+      msg::Telemetry t = make_telemetry();
+      t.vehicle_id("testboat");
+      t.seq(seq);
+      impostor.write(t);
+      std::this_thread::sleep_for(milliseconds(10));
+    }
+  });
+  const RunResult run =
+      run_ctl({"watch", "--topics", "telemetry", "--count", "40", "--duration", "10", "--json",
+               "--domain", std::to_string(test_domain()), "--vehicle", "testboat"});
+  stop = true;
+  forge.join();
+  EXPECT_EQ(run.status, 0) << run.err;
+  int lines = 0, forged = 0;
+  std::size_t begin = 0;
+  for (std::size_t end = run.out.find('\n'); end != std::string::npos;
+       begin = end + 1, end = run.out.find('\n', begin)) {
+    const nlohmann::json j = nlohmann::json::parse(run.out.substr(begin, end - begin));
+    ++lines;
+    if (j["seq"].get<std::uint32_t>() >= 100000) ++forged;
+  }
+  EXPECT_EQ(lines, 40) << run.out;
+  EXPECT_EQ(forged, 0) << run.out;
 }
 
 TEST(CtlProcess, StatusShowsStatusAndLatchedGains) {
