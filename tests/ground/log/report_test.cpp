@@ -555,12 +555,21 @@ TEST(Report, FiveHourRecordingGivesSvgsUnderOneMegabyte) {
   }
   const std::string heading = slurp(dir.path() / "out" / "heading.svg");
   // 144000 samples per series; each polyline run keeps at most 2 points per pixel column.
-  const std::regex polyline("points=\"([^\"]*)\"");
-  for (auto it = std::sregex_iterator(heading.begin(), heading.end(), polyline);
-       it != std::sregex_iterator(); ++it) {
-    const std::string pts = (*it)[1];
-    EXPECT_LE(std::count(pts.begin(), pts.end(), ','), 2 * 860 + 2);
+  // Found by hand: std::regex recurses once per character and overflows the stack on a
+  // polyline this long.
+  std::size_t polylines = 0;
+  for (std::size_t at = heading.find("points=\""); at != std::string::npos;
+       at = heading.find("points=\"", at)) {
+    at += 8;
+    const std::size_t end = heading.find('"', at);
+    ASSERT_NE(end, std::string::npos);
+    EXPECT_LE(std::count(heading.begin() + static_cast<std::ptrdiff_t>(at),
+                         heading.begin() + static_cast<std::ptrdiff_t>(end), ','),
+              2 * 860 + 2);
+    ++polylines;
+    at = end;
   }
+  EXPECT_GE(polylines, 2u);
   // Steps every 600 s and the estimator change: 30 EB and KF segments, PSD on both.
   ASSERT_EQ(r.psd.size(), 2u);
   for (const EstimatorPsd& e : r.psd) {

@@ -65,8 +65,9 @@ Idl read_idl() {
       IdlMember member{m[1].str(), m[2].str()};
       std::smatch s;
       if (std::regex_match(member.type, s, sequence_re)) {
-        member.type = "sequence<" + s[1].str() + ">";
+        const std::string element = s[1].str();  // s points into member.type
         member.bound = std::stoul(s[2].str());
+        member.type = "sequence<" + element + ">";
       }
       members.push_back(member);
     }
