@@ -222,8 +222,14 @@ class GroundE2e : public ::testing::Test {
     start_agent(speed);
     start_ground({}, columns, rows);
     ASSERT_TRUE(tmux_.wait_for_text("LINK OK", 60s)) << "no telemetry on the screen";
-    tmux_.keys("h");
-    ASSERT_TRUE(tmux_.wait_for_text("SET HEADING", 10s)) << "no heading form";
+    // Once in a while a key sent right after the first screen never reaches the station
+    // (seen in 1 of 3 runs under load): press again until the form is there.
+    bool form = false;
+    for (int press = 0; press < 3 && !form; ++press) {
+      tmux_.keys("h");
+      form = tmux_.wait_for_text("SET HEADING", 4s).has_value();
+    }
+    ASSERT_TRUE(form) << "no heading form";
     tmux_.type("90");
     tmux_.keys("Enter");
     ASSERT_TRUE(tmux_.wait_for_text("HEADING_HOLD", 30s));

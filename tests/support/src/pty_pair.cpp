@@ -27,6 +27,13 @@ bool PtyPair::start() {
   return false;
 }
 
-void PtyPair::kill() { socat_.stop(SIGKILL); }
+// Like an unplugged USB adapter, whose device node goes: the links go with the ptys, so that
+// nothing opens the pty that a parallel test is given under the same number meanwhile.
+void PtyPair::kill() {
+  socat_.stop(SIGKILL);
+  std::error_code ec;
+  fs::remove(a_, ec);
+  fs::remove(b_, ec);
+}
 
 }  // namespace helmtune::test_support

@@ -1,5 +1,6 @@
 #include "helmtune/test_support/tmux.hpp"
 
+#include <chrono>
 #include <cstdlib>
 #include <thread>
 #include <utility>
@@ -27,12 +28,21 @@ bool TmuxSession::start(const std::string& command, int columns, int rows) {
   return std::system(line.c_str()) == 0;
 }
 
+namespace {
+// A tmux server busy with another client can refuse a command: send again, a few times.
+void send(const std::string& line) {
+  for (int attempt = 0; attempt < 5 && run(line).status != 0; ++attempt) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+}
+}  // namespace
+
 void TmuxSession::keys(const std::string& tmux_keys) {
-  run(tmux() + " send-keys -t " + kSession + " " + tmux_keys + " >/dev/null 2>&1");
+  send(tmux() + " send-keys -t " + kSession + " " + tmux_keys + " >/dev/null 2>&1");
 }
 
 void TmuxSession::type(const std::string& text) {
-  run(tmux() + " send-keys -t " + kSession + " -l " + quote(text) + " >/dev/null 2>&1");
+  send(tmux() + " send-keys -t " + kSession + " -l " + quote(text) + " >/dev/null 2>&1");
 }
 
 std::string TmuxSession::screen() {
