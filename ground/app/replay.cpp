@@ -57,24 +57,6 @@ struct Feeder {
   }
 };
 
-const char* phase_name(Phase p) {
-  switch (p) {
-    case Phase::kNotStarted:
-      return "NOT_STARTED";
-    case Phase::kCollecting:
-      return "COLLECTING";
-    case Phase::kConverged:
-      return "CONVERGED";
-    case Phase::kIdentified:
-      return "IDENTIFIED";
-    case Phase::kFailed:
-      return "FAILED";
-    case Phase::kAborted:
-      return "ABORTED";
-  }
-  return "?";
-}
-
 std::string degrees(double rad) {
   char buf[32];
   std::snprintf(buf, sizeof buf, " %.1f deg", rad * 180.0 / std::numbers::pi);
@@ -138,7 +120,7 @@ std::vector<std::string> ReplayIndexer::events(const ReplayMessage& m) {
       if (collecting) {
         out.push_back(experiment + " starts");
       } else if (s->phase != Phase::kNotStarted) {
-        out.push_back(experiment + " " + phase_name(s->phase));
+        out.push_back(experiment + " " + to_string(s->phase));
       }
     }
     seen.experiment.emplace(s->experiment_id, s->phase);

@@ -251,24 +251,6 @@ const char* to_string(RelayState r) {
 
 const char* to_string(Estimator e) { return e == Estimator::kKalman ? "KF" : "EB"; }
 
-const char* to_string(Phase p) {
-  switch (p) {
-    case Phase::kNotStarted:
-      return "NOT_STARTED";
-    case Phase::kCollecting:
-      return "COLLECTING";
-    case Phase::kConverged:
-      return "CONVERGED";
-    case Phase::kIdentified:
-      return "IDENTIFIED";
-    case Phase::kFailed:
-      return "FAILED";
-    case Phase::kAborted:
-      return "ABORTED";
-  }
-  return "?";
-}
-
 const char* to_string(ProposalState s) {
   switch (s) {
     case ProposalState::kPending:
@@ -410,6 +392,24 @@ Severity link_severity(LinkState l) {
       return Severity::kAlarm;
   }
   return Severity::kNormal;
+}
+
+const char* to_string(Phase p) {
+  switch (p) {
+    case Phase::kNotStarted:
+      return "NOT_STARTED";
+    case Phase::kCollecting:
+      return "COLLECTING";
+    case Phase::kConverged:
+      return "CONVERGED";
+    case Phase::kIdentified:
+      return "IDENTIFIED";
+    case Phase::kFailed:
+      return "FAILED";
+    case Phase::kAborted:
+      return "ABORTED";
+  }
+  return "?";
 }
 
 const char* to_string(Mode m) {
