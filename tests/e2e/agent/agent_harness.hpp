@@ -38,6 +38,12 @@ inline double rad(double deg) { return deg * kPi / 180.0; }
 // This test process's domain, held for as long as it runs (tests/support).
 inline int test_domain() { return test_support::test_domain(test_support::kAgentDomains); }
 
+// The agent's arguments for UDP on loopback only, without shared memory; the Client then takes
+// tp::Transport::Udp. For tests that kill -9 the agent while a client reads it: a Fast DDS 2.9
+// participant still reading a killed peer's shared-memory segments can crash.
+inline const std::vector<std::string> kLoopbackUdp = {"--udp", "--peer", "127.0.0.1", "--interface",
+                                                      "127.0.0.1"};
+
 // A scratch directory, a config derived from config/charlie.json, and the agent process.
 class AgentFixture : public ::testing::Test {
  protected:
@@ -160,9 +166,12 @@ inline std::int64_t mono_ns() {
 class Client {
  public:
   // `security_dir`: a station identity of the fleet (helmtune-certs); empty: security off.
+  // `transport`: Local (shared memory and loopback UDP) or Udp on loopback only, to match an
+  // agent started with kLoopbackUdp.
   explicit Client(const std::string& vehicle, const std::string& sender = "test-ground",
-                  const std::string& security_dir = {})
-      : node_(station_node(sender, security_dir)),
+                  const std::string& security_dir = {},
+                  tp::Transport transport = tp::Transport::Local)
+      : node_(station_node(sender, security_dir, transport)),
         command_w(node_),
         heartbeat_w(node_),
         ack_r(node_),
@@ -261,9 +270,15 @@ class Client {
   }
 
  private:
-  static tp::NodeOptions station_node(const std::string& sender, const std::string& security_dir) {
+  static tp::NodeOptions station_node(const std::string& sender, const std::string& security_dir,
+                                      tp::Transport transport) {
     tp::NodeOptions options = tp::station_options(test_domain(), sender);
     options.security_dir = security_dir;
+    options.transport = transport;
+    if (transport != tp::Transport::Local) {
+      options.peers = {"127.0.0.1"};
+      options.interfaces = {"127.0.0.1"};
+    }
     return options;
   }
 

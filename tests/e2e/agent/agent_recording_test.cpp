@@ -198,8 +198,9 @@ TEST_F(AgentFixture, AKillLosesAtMostOneSecondOfTrialOrFiftyMilliseconds) {
   for (int run = 0; run < 3; ++run) {
     SCOPED_TRACE("run " + std::to_string(run));
     fs::remove_all(dir_ / "logs");
-    start_agent(kSpeed);
-    Client client(vehicle_);
+    // No shared memory: the client reads on across the kill (kLoopbackUdp).
+    start_agent(kSpeed, {}, kLoopbackUdp);
+    Client client(vehicle_, "test-ground", {}, tp::Transport::Udp);
     ASSERT_TRUE(client.wait_matched()) << agent_log();
     ASSERT_TRUE(accepted(client.heading(45.0 + 90.0 * run))) << agent_log();
     // 1.5 to 3 s of wall time: the kill lands anywhere in a chunk.
