@@ -117,9 +117,9 @@ std::string format_speed(double speed) {
   return buf;
 }
 
-// A crash (kill -9, a power cut once fsync'ed) loses at most max(1 s of trial time, 50 ms):
-// chunks are written at half that, so the bound holds with the time a write takes. At
-// --speed 40 a second of trial is 25 ms: 25 ms chunks.
+// A crash (kill -9) loses at most max(1 s of trial time, 50 ms): chunks are written at half
+// that, so the bound holds with the time a write takes; their fsync runs beside, not in the
+// way of the next chunk (recorder.hpp). At --speed 40 a second of trial is 25 ms: 25 ms chunks.
 std::chrono::milliseconds recording_flush_interval(double speed) {
   return std::chrono::milliseconds(std::max(25L, std::lround(500.0 / speed)));
 }

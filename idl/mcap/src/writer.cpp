@@ -3,8 +3,11 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <condition_variable>
 #include <cstring>
 #include <limits>
+#include <mutex>
+#include <thread>
 #include <utility>
 
 #include "compression.hpp"
@@ -92,8 +95,47 @@ struct Writer::State {
   std::vector<MetadataIndexEntry> metadata_indexes;
   Statistics stats;
 
+  // WriterOptions::background_fsync: sync() asks this thread to fsync; an fsync it could not
+  // do is thrown by the next sync() (or close()).
+  std::thread syncer;
+  std::mutex sync_mutex;
+  std::condition_variable sync_wake;
+  bool sync_asked = false;
+  bool sync_stop = false;
+  int sync_error = 0;
+
+  ~State() { stop_syncer(); }
+  State(const State&) = delete;
+  State& operator=(const State&) = delete;
+
+  void start_syncer() {
+    syncer = std::thread([this] {
+      std::unique_lock<std::mutex> lock(sync_mutex);
+      for (;;) {
+        sync_wake.wait(lock, [this] { return sync_asked || sync_stop; });
+        if (sync_stop) return;  // close() fsyncs once more itself
+        sync_asked = false;
+        lock.unlock();
+        const int err = ::fsync(fd) != 0 ? errno : 0;
+        lock.lock();
+        if (err != 0 && sync_error == 0) sync_error = err;
+      }
+    });
+  }
+
+  void stop_syncer() {
+    if (!syncer.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(sync_mutex);
+      sync_stop = true;
+    }
+    sync_wake.notify_one();
+    syncer.join();
+  }
+
   [[noreturn]] void fail(const std::string& what) {
     const int err = errno;
+    stop_syncer();  // before the descriptor is closed under it
     if (fd >= 0) ::close(fd);
     fd = -1;
     throw Error(path.string() + ": " + what + ": " + std::strerror(err));
@@ -117,7 +159,26 @@ struct Writer::State {
   }
 
   void sync() {
-    if (options.fsync && ::fsync(fd) != 0) fail("fsync failed");
+    if (!options.fsync) return;
+    if (syncer.joinable()) {
+      int err = 0;
+      {
+        std::lock_guard<std::mutex> lock(sync_mutex);
+        err = sync_error;
+        sync_asked = true;
+      }
+      if (err != 0) {
+        errno = err;
+        fail("fsync failed");
+      }
+      sync_wake.notify_one();
+      return;
+    }
+    if (sync_error != 0) {  // of the stopped syncer
+      errno = sync_error;
+      fail("fsync failed");
+    }
+    if (::fsync(fd) != 0) fail("fsync failed");
   }
 
   // Writes the open Chunk and its Message Index records (spec "Chunk", "Message Index").
@@ -214,6 +275,7 @@ void Writer::open(const std::filesystem::path& path, WriterOptions options) {
   out.record(detail::kHeader, header.buffer());
   state->write_all(out.buffer(), true);
   state->sync();
+  if (state->options.fsync && state->options.background_fsync) state->start_syncer();
   state_ = std::move(state);
 }
 
@@ -444,6 +506,7 @@ void Writer::close() {
   out.bytes(detail::kMagic);
 
   s.write_all(out.buffer(), false);
+  s.stop_syncer();
   s.sync();
   if (::close(s.fd) != 0) {
     s.fd = -1;

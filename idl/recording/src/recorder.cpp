@@ -201,7 +201,8 @@ void Recorder::open_file(std::uint64_t time_ns) {
   w.chunk_size = options_.chunk_bytes;
   w.flush_interval = options_.flush_interval;
   w.compression = options_.compression;
-  writer_.open(path, w);  // throws naming the path
+  w.background_fsync = true;  // a slow fsync does not hold back the next chunk
+  writer_.open(path, w);      // throws naming the path
   channels_.clear();
   sequence_.clear();
   for (const TypeInfo& t : kTypes) {

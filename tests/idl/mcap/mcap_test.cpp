@@ -2,6 +2,9 @@
 // seeking, zstd and lz4 chunks, and a cross-check with the official @mcap/core TypeScript library
 // both ways (tests/idl/mcap/ts/read_mcap.mjs, write_mcap.mjs).
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <chrono>
@@ -87,14 +90,17 @@ const mcap::KeyValueMap kEndMetadata{{"reason", "operator"}};
 // The sample file: 2 schemas, 3 channels, 100 messages (channel i % 3) in 3 Chunks of 40, 35
 // and 25 messages, 2 Metadata records.
 void write_sample(const fs::path& path, bool fsync = false,
-                  mcap::Compression compression = mcap::Compression::kNone) {
+                  mcap::Compression compression = mcap::Compression::kNone,
+                  bool background_fsync = false) {
   mcap::WriterOptions options;
   options.chunk_size = 1 << 20;
   options.flush_interval = std::chrono::hours(1);
   options.fsync = fsync;
+  options.background_fsync = background_fsync;
   options.compression = compression;
-  mcap::Writer writer;
-  writer.open(path, options);
+  mcap::Writer opened;
+  opened.open(path, options);
+  mcap::Writer writer = std::move(opened);  // an open writer moves with its syncing thread
   const std::uint16_t telemetry =
       writer.add_schema("helmtune::msg::Telemetry", "omgidl", kTelemetryIdl);
   const std::uint16_t command = writer.add_schema("helmtune::msg::Command", "omgidl", kCommandIdl);
@@ -739,6 +745,57 @@ TEST(McapWriter, ChunksCloseOnSizeAndLogTimeAndAreReadableBeforeClose) {
   EXPECT_TRUE(reader.used_summary());
   EXPECT_EQ(reader.statistics().message_count, 20u);
   EXPECT_EQ(reader.statistics().chunk_count, 3u);
+}
+
+// fsync on the writer's own thread: byte for byte the file an fsync in line writes, and
+// what a process killed after a flush() leaves has every flushed Chunk.
+TEST(McapWriter, BackgroundFsyncWritesTheSameFileAndAKillKeepsTheFlushedChunks) {
+  TempDir dir;
+  write_sample(dir.file("inline.mcap"), /*fsync=*/true, mcap::Compression::kZstd);
+  write_sample(dir.file("background.mcap"), /*fsync=*/true, mcap::Compression::kZstd,
+               /*background_fsync=*/true);
+  const std::string inline_bytes = read_file(dir.file("inline.mcap"));
+  ASSERT_GT(inline_bytes.size(), 1000u);
+  EXPECT_EQ(read_file(dir.file("background.mcap")), inline_bytes);
+
+  const fs::path cut = dir.file("killed.mcap");
+  int pipe_fds[2];
+  ASSERT_EQ(::pipe(pipe_fds), 0);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    ::close(pipe_fds[0]);
+    mcap::WriterOptions options;
+    options.background_fsync = true;
+    options.flush_interval = std::chrono::hours(1);
+    mcap::Writer writer;
+    writer.open(cut, options);
+    const std::uint16_t ch = writer.add_channel("helmtune/telemetry", "cdr", 0);
+    for (std::uint32_t i = 0; i < 300; ++i) {
+      writer.write_message(ch, i, i * kStep, i * kStep, payload(i));
+      if (i % 100 == 99) writer.flush();
+    }
+    writer.write_message(ch, 300, 300 * kStep, 300 * kStep, payload(300));  // not flushed
+    const char done = 'x';
+    (void)!::write(pipe_fds[1], &done, 1);
+    for (;;) ::pause();
+  }
+  ::close(pipe_fds[1]);
+  char done = 0;
+  ASSERT_EQ(::read(pipe_fds[0], &done, 1), 1);
+  ::close(pipe_fds[0]);
+  ::kill(child, SIGKILL);
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  mcap::Reader reader;
+  reader.open(cut);
+  EXPECT_FALSE(reader.used_summary());
+  const std::vector<mcap::Message> messages = reader.read_messages();
+  ASSERT_EQ(messages.size(), 300u);
+  for (std::uint32_t i = 0; i < 300; ++i) {
+    EXPECT_EQ(messages[i].sequence, i);
+    EXPECT_EQ(messages[i].data, payload(i));
+  }
 }
 
 // ---- Chunk compression ----

@@ -12,7 +12,7 @@
 // uncompressed_crc; a Chunk that fails a check, claims more than kMaxChunkUncompressedBytes
 // or uses another compression is skipped with a warning naming its offset.
 //
-// C++20 and POSIX (open/write/fsync), libzstd and liblz4.
+// C++20 and POSIX (open/write/fsync, a thread for background_fsync), libzstd and liblz4.
 #pragma once
 
 #include <chrono>
@@ -122,6 +122,12 @@ struct WriterOptions {
   std::chrono::milliseconds flush_interval{1000};
   // fsync(2) after every Chunk, Metadata and close (off only for tests and benchmarks).
   bool fsync = true;
+  // With fsync: on a thread of the writer's own, so that a slow fsync (tens of ms on a busy
+  // disk, more on an SD card) does not hold back the next write(2). A crash of the process
+  // loses nothing written; a power cut, also what that thread had not yet synced. close()
+  // fsyncs before it returns either way, and a failed fsync is thrown by the next flush(),
+  // write_metadata() or close().
+  bool background_fsync = false;
   Compression compression = Compression::kZstd;
   // zstd's level, [ZSTD_minCLevel(), ZSTD_maxCLevel()]; higher is smaller and slower.
   int zstd_level = kDefaultZstdLevel;

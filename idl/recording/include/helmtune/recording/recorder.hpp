@@ -21,9 +21,11 @@
 // each message at its arrival (the DDS reception time) with the writer's source timestamp as
 // publish time.
 //
-// Crash loss: a message is in the file (written with write(2); fsync'ed after) at most
-// flush_interval after record(), by its log time or by the clock, whichever comes first; a
-// kill -9 loses at most that, plus the time one chunk takes to write.
+// Crash loss: a message is in the file (written with write(2)) at most flush_interval after
+// record(), by its log time or by the clock, whichever comes first; a kill -9 loses at most
+// that, plus the time one chunk takes to write. Each chunk is fsync'ed on a thread of its own
+// (mcap::WriterOptions::background_fsync), so a slow fsync does not delay the next chunk; a
+// power cut loses also what that thread has not yet synced.
 //
 // Total size: with max_total_bytes, the oldest files of this vehicle and role in the
 // directory are deleted (never the one being written) once they all exceed it; each
