@@ -88,6 +88,7 @@ int Station::run() {
     resend(now);
     vm_.on_telemetry_writers(telemetry_.matched_writers(), now);
     check_recorder(now);
+    check_refusals(now);
     Screen s = vm_.screen(now);
     if (recorder_) s.recording = recording_;
     DrawContext ctx;
@@ -117,6 +118,28 @@ void Station::check_recorder(double now) {
   for (const std::string& notice : recorder_->take_notices()) {
     vm_.on_local_event(now, Severity::kNormal, notice);
   }
+}
+
+// Samples that named a vehicle but came from another vehicle's writer (vehicle_check.hpp): an
+// alarm when there are new ones, at most one every kRefusalEventPeriod_s, so that an impostor
+// is seen without flooding the log.
+void Station::check_refusals(double now) {
+  transport::SenderRefusals total;
+  transport::add_refusals(total, telemetry_);
+  transport::add_refusals(total, identification_);
+  transport::add_refusals(total, proposals_);
+  transport::add_refusals(total, gains_);
+  transport::add_refusals(total, acks_);
+  transport::add_refusals(total, status_);
+  transport::add_refusals(total, events_r_);
+  transport::add_refusals(total, limits_);
+  if (total.count <= refusals_reported_ || now < next_refusal_event_s_) return;
+  const std::uint64_t count = total.count - refusals_reported_;
+  vm_.on_local_event(now, Severity::kAlarm,
+                     "refused " + std::to_string(count) + (count == 1 ? " sample" : " samples") +
+                         " not from their vehicle's own writers (last: " + total.last + ")");
+  refusals_reported_ = total.count;
+  next_refusal_event_s_ = now + kRefusalEventPeriod_s;
 }
 
 // Until the preselected vehicle has been seen, other vehicles are held back so that it

@@ -43,6 +43,7 @@ class Station {
   void record(const T& m, const transport::detail::Received<T>& r);
   void write(const msg::Command& command);
   void check_recorder(double now);
+  void check_refusals(double now);
   bool admit(const std::string& vehicle);
   void drain(double now);
   void read_keys(const Terminal& terminal, double now);
@@ -72,6 +73,9 @@ class Station {
   ViewModel vm_;
   bool recording_ = false;  // the recorder's own state, shown as REC
   CommandResender<msg::Command> resender_;
+  static constexpr double kRefusalEventPeriod_s = 10.0;
+  std::uint64_t refusals_reported_ = 0;
+  double next_refusal_event_s_ = 0.0;
 };
 
 }  // namespace helmtune::ground

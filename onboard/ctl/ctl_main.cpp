@@ -101,6 +101,13 @@ CommandHeader make_header(const Options& options) {
   return header;
 }
 
+// Samples that named the vehicle but came from another vehicle's writer, said on stderr.
+void report_refusals(const transport::SenderRefusals& refused) {
+  if (refused.count == 0) return;
+  std::cerr << "helmtune-ctl: " << refused.count << (refused.count == 1 ? " sample" : " samples")
+            << " refused: not from their vehicle's own writers (last: " << refused.last << ")\n";
+}
+
 int run_heartbeat(const Options& options, int domain) {
   transport::Node node(node_options(options, domain));
   transport::Writer<msg::Heartbeat> heartbeats(node);
@@ -165,11 +172,9 @@ int run_command(const Options& options, int domain) {
             << " id=" << command.command_id() << " from " << where(options, domain) << " within "
             << seconds_text(options.timeout_s)
             << " (an agent is on the domain, but none answered for this vehicle)\n";
-  if (const transport::SenderRefusals refused = acks.refusals(); refused.count > 0) {
-    std::cerr << "helmtune-ctl: " << refused.count
-              << " answers refused: not from the vehicle's own writers (last: " << refused.last
-              << ")\n";
-  }
+  transport::SenderRefusals refused;
+  transport::add_refusals(refused, acks);
+  report_refusals(refused);
   return kExitTimeout;
 }
 
@@ -231,6 +236,21 @@ struct Readers {
     drain_one(events);
     return any;
   }
+
+  transport::SenderRefusals refusals() const {
+    transport::SenderRefusals total;
+    auto add = [&](const auto& reader) {
+      if (reader) transport::add_refusals(total, *reader);
+    };
+    add(telemetry);
+    add(identification);
+    add(proposal);
+    add(gains);
+    add(status);
+    add(acks);
+    add(events);
+    return total;
+  }
 };
 
 int run_watch(const Options& options, int domain) {
@@ -263,6 +283,7 @@ int run_watch(const Options& options, int domain) {
     });
     if (!any) std::this_thread::sleep_for(kPollPeriod);
   }
+  report_refusals(readers.refusals());
   return 0;
 }
 
@@ -301,6 +322,7 @@ int run_status(const Options& options, int domain) {
     }
     if (!any) std::this_thread::sleep_for(kPollPeriod);
   }
+  report_refusals(readers.refusals());
 
   if (statuses.empty() && gains.empty() && proposals.empty()) {
     std::cerr << "helmtune-ctl: timeout: nothing from " << where(options, domain) << " within "
@@ -344,6 +366,9 @@ int run_limits(const Options& options, int domain) {
     }
     if (!any) std::this_thread::sleep_for(kPollPeriod);
   }
+  transport::SenderRefusals refused;
+  transport::add_refusals(refused, reader);
+  report_refusals(refused);
   if (limits.empty()) {
     std::cerr << "helmtune-ctl: timeout: no AgentLimits from " << where(options, domain)
               << " within " << seconds_text(options.timeout_s) << "\n";

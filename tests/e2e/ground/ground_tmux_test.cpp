@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -19,6 +20,7 @@
 #include <regex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "helmtune/test_support/dds_domain.hpp"
@@ -26,12 +28,14 @@
 #include "helmtune/test_support/scratch_dir.hpp"
 #include "helmtune/test_support/shell.hpp"
 #include "helmtune/test_support/tmux.hpp"
+#include "helmtune/transport/transport.hpp"
 #include "screen_text.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 namespace ts = helmtune::test_support;
+namespace tp = helmtune::transport;
 using helmtune::ground_e2e::has_line_with;
 using helmtune::ground_e2e::lines_of;
 using ts::quote;
@@ -541,6 +545,55 @@ TEST_F(GroundE2e, LongRefusalIsReadInTheDetailView) {
     if (!detail) tmux_.keys("Up");
   }
   ASSERT_TRUE(detail) << "the full refusal is not in the detail view";
+}
+
+// Telemetry that names the station's vehicle but comes from another vehicle's writer (its
+// partition; with DDS Security, its certificate) is not shown, and an alarm says so, naming
+// the topic and the writer's partition (in the detail view: the line is longer than the panel).
+TEST_F(GroundE2e, TelemetryFromAnotherVehiclesWriterIsRefusedAndSaid) {
+  start_agent();
+  start_ground({}, 80, 24);  // the detail view as wide as the screen (box_text)
+  ASSERT_TRUE(tmux_.wait_for_text("LINK OK", 60s)) << "no telemetry on the screen";
+  const tp::Node node(tp::vehicle_options(test_domain(), "impostor"));
+  tp::Writer<helmtune::msg::Telemetry> impostor(node);
+  constexpr double kForgedHeadingDeg = 271.7;
+  std::atomic<bool> stop{false};
+  std::thread forge([&] {
+    helmtune::msg::Telemetry t;
+    t.vehicle_id(vehicle_);
+    t.heading_rad(kForgedHeadingDeg * M_PI / 180.0);
+    for (std::uint32_t seq = 0; !stop; ++seq) {
+      t.seq(seq);
+      impostor.write(t);
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  const auto alarm = tmux_.wait_for_text("!! refused", std::chrono::seconds(20));
+  ASSERT_TRUE(alarm) << "no alarm of the refused telemetry";
+  const auto figures = heading_figures(*alarm);
+  ASSERT_TRUE(figures);
+  EXPECT_GT(std::abs((*figures)[0] - kForgedHeadingDeg), 1.0) << "the forged heading is shown";
+  const std::string reason =
+      "samples not from their vehicle's own writers (last: "
+      "helmtune/telemetry: '" +
+      vehicle_ + "' published in partition 'vehicle/impostor')";
+  // The first alarm may give the other reason (a sample before its writer's discovery); the
+  // next, 10 s later, is newer (Down) in the detail view.
+  tmux_.keys("Up");
+  tmux_.keys("Enter");
+  std::optional<std::string> detail;
+  for (int i = 0; i < 10 && !detail; ++i) {
+    detail = tmux_.wait_for(
+        [&](const std::string& x) {
+          return x.find("EVENT") != std::string::npos &&
+                 box_text(x).find(reason) != std::string::npos;
+        },
+        2s);
+    if (!detail) tmux_.keys("Down");
+  }
+  stop = true;
+  forge.join();
+  ASSERT_TRUE(detail) << "the refusal's reason is not in the detail view";
 }
 
 // ABORT in MANUAL: the agent holds the heading the boat has now and the rudder comes back.

@@ -964,6 +964,18 @@ TEST(CtlProcess, WatchTakesAVehiclesMessagesOnlyFromItsOwnWriters) {
   }
   EXPECT_EQ(lines, 40) << run.out;
   EXPECT_EQ(forged, 0) << run.out;
+  // Counted on stderr with the last reason: the impostor's, or the fake agent's samples that
+  // name vehicle "other" from testboat's writer.
+  const bool from_impostor = run.err.find(
+                                 "helmtune/telemetry: 'testboat' published in partition "
+                                 "'vehicle/otherboat')") != std::string::npos;
+  const bool other = run.err.find(
+                         "helmtune/telemetry: 'other' published in partition "
+                         "'vehicle/testboat')") != std::string::npos;
+  EXPECT_TRUE(from_impostor || other) << run.err;
+  EXPECT_NE(run.err.find(" samples refused: not from their vehicle's own writers (last: "),
+            std::string::npos)
+      << run.err;
 }
 
 TEST(CtlProcess, StatusShowsStatusAndLatchedGains) {
