@@ -221,6 +221,25 @@ class GroundE2e : public ::testing::Test {
     ASSERT_TRUE(tmux_.start(command, columns, rows)) << "tmux new-session failed";
   }
 
+  // Opens the detail view (Up, Enter) and steps it with `step` ("Up": older, "Down": newer)
+  // until an event holding `text` shows, waiting up to 2 s a step; nullopt after `steps`.
+  std::optional<std::string> event_detail_with(const std::string& text, const std::string& step,
+                                               int steps) {
+    tmux_.keys("Up");
+    tmux_.keys("Enter");
+    std::optional<std::string> detail;
+    for (int i = 0; i < steps && !detail; ++i) {
+      detail = tmux_.wait_for(
+          [&](const std::string& x) {
+            return x.find("EVENT") != std::string::npos &&
+                   box_text(x).find(text) != std::string::npos;
+          },
+          2s);
+      if (!detail) tmux_.keys(step);
+    }
+    return detail;
+  }
+
   // Agent and station up, the link shown OK, heading hold on 90 deg.
   void bring_up(const std::string& speed = "20", int columns = 120, int rows = 40) {
     start_agent(speed);
@@ -531,19 +550,8 @@ TEST_F(GroundE2e, LongRefusalIsReadInTheDetailView) {
   ASSERT_TRUE(cut) << "no refusal cut with '>' on the main screen";
   EXPECT_NE(cut->find("Enter: full text"), std::string::npos);
   EXPECT_EQ(cut->find(reason), std::string::npos) << "the line was not cut";
-  tmux_.keys("Up");
-  tmux_.keys("Enter");
   // Newer events may have come after the refusal: older ones are Up in the detail view.
-  std::optional<std::string> detail;
-  for (int i = 0; i < 6 && !detail; ++i) {
-    detail = tmux_.wait_for(
-        [&](const std::string& x) {
-          return x.find("EVENT") != std::string::npos &&
-                 box_text(x).find(reason) != std::string::npos;
-        },
-        2s);
-    if (!detail) tmux_.keys("Up");
-  }
+  const auto detail = event_detail_with(reason, "Up", 6);
   ASSERT_TRUE(detail) << "the full refusal is not in the detail view";
 }
 
@@ -579,18 +587,7 @@ TEST_F(GroundE2e, TelemetryFromAnotherVehiclesWriterIsRefusedAndSaid) {
       vehicle_ + "' published in partition 'vehicle/impostor')";
   // The first alarm may give the other reason (a sample before its writer's discovery); the
   // next, 10 s later, is newer (Down) in the detail view.
-  tmux_.keys("Up");
-  tmux_.keys("Enter");
-  std::optional<std::string> detail;
-  for (int i = 0; i < 10 && !detail; ++i) {
-    detail = tmux_.wait_for(
-        [&](const std::string& x) {
-          return x.find("EVENT") != std::string::npos &&
-                 box_text(x).find(reason) != std::string::npos;
-        },
-        2s);
-    if (!detail) tmux_.keys("Down");
-  }
+  const auto detail = event_detail_with(reason, "Down", 10);
   stop = true;
   forge.join();
   ASSERT_TRUE(detail) << "the refusal's reason is not in the detail view";
