@@ -291,6 +291,13 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   tp::set_viewer_role(viewer_options);
   const tp::Node viewer(secure(viewer_options, "desk"));
   tp::Reader<msg::Telemetry> seen(viewer);
+  // The station's checked reader of the last part, made now so that its secure handshakes run
+  // beside the others (each takes seconds on a loaded machine; one once took over 20 s).
+  const tp::Node station_view(secure(tp::station_options(test_domain(), "operator"), "operator"));
+  tp::Reader<msg::Telemetry> checked(
+      station_view, [](const msg::Telemetry& t, const std::optional<std::string>& partition) {
+        return tp::vehicle_refusal(t.vehicle_id(), partition);
+      });
 
   // A station's identity may not publish telemetry at all.
   const tp::Node station(secure(tp::station_options(test_domain(), "operator"), "operator"));
@@ -305,7 +312,7 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   // The vehicle itself: its samples arrive.
   const tp::Node boat(secure(tp::vehicle_options(test_domain(), vehicle_), vehicle_));
   tp::Writer<msg::Telemetry> real(boat);
-  ASSERT_TRUE(real.wait_for_matched(1, 20s));
+  ASSERT_TRUE(real.wait_for_matched(1, 40s));
   EXPECT_FALSE(forged.wait_for_matched(1, 1s));
   int real_seen = 0, forged_seen = 0;
   for (std::uint32_t i = 0; i < kHostile; ++i) {
@@ -330,18 +337,13 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
 
   // Another boat, in its own partition, naming this vehicle in its samples: a station takes a
   // vehicle's messages only from that vehicle's partition (the ground station's check).
-  const tp::Node station_view(secure(tp::station_options(test_domain(), "operator"), "operator"));
-  tp::Reader<msg::Telemetry> checked(
-      station_view, [](const msg::Telemetry& t, const std::optional<std::string>& partition) {
-        return tp::vehicle_refusal(t.vehicle_id(), partition);
-      });
   const tp::Node other_boat(secure(tp::vehicle_options(test_domain(), "otherboat"), "otherboat"));
   tp::Writer<msg::Telemetry> posing(other_boat);
-  ASSERT_TRUE(posing.wait_for_matched(1, 20s));
-  ASSERT_TRUE(real.wait_for_matched(2, 20s));
-  // Both writers matched by the station's reader (the secure handshake takes seconds on a
-  // loaded machine), so every sample below reaches its check.
-  ASSERT_TRUE(checked.wait_for_matched(2, 20s));
+  ASSERT_TRUE(posing.wait_for_matched(1, 40s));
+  ASSERT_TRUE(real.wait_for_matched(2, 40s));
+  // Both writers matched by the station's reader, so every sample below reaches its check.
+  ASSERT_TRUE(checked.wait_for_matched(2, 40s));
+  checked.take_all();  // the first part's samples
   for (std::uint32_t i = 0; i < 100; ++i) {
     msg::Telemetry t;
     t.vehicle_id(vehicle_);
