@@ -124,6 +124,7 @@ void Station::check_recorder(double now) {
 // alarm when there are new ones, at most one every kRefusalEventPeriod_s, so that an impostor
 // is seen without flooding the log.
 void Station::check_refusals(double now) {
+  if (now < next_refusal_event_s_) return;  // not summed on the frames between alarms
   transport::SenderRefusals total;
   transport::add_refusals(total, telemetry_);
   transport::add_refusals(total, identification_);
@@ -133,7 +134,7 @@ void Station::check_refusals(double now) {
   transport::add_refusals(total, status_);
   transport::add_refusals(total, events_r_);
   transport::add_refusals(total, limits_);
-  if (total.count <= refusals_reported_ || now < next_refusal_event_s_) return;
+  if (total.count <= refusals_reported_) return;
   const std::uint64_t count = total.count - refusals_reported_;
   vm_.on_local_event(now, Severity::kAlarm,
                      "refused " + std::to_string(count) + (count == 1 ? " sample" : " samples") +
