@@ -292,19 +292,22 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   const tp::Node viewer(secure(viewer_options, "desk"));
   tp::Reader<msg::Telemetry> seen(viewer);
   // The station's checked reader of the last part, made now so that its secure handshakes run
-  // beside the others (each takes seconds on a loaded machine; one once took over 20 s).
+  // beside the others. A handshake here now and then never completes (Fast DDS 2.9; about one
+  // run in twelve of this test alone), and then a wait for a match below fails after 40 s.
   const tp::Node station_view(secure(tp::station_options(test_domain(), "operator"), "operator"));
   tp::Reader<msg::Telemetry> checked(
       station_view, [](const msg::Telemetry& t, const std::optional<std::string>& partition) {
         return tp::vehicle_refusal(t.vehicle_id(), partition);
       });
 
-  // A station's identity may not publish telemetry at all.
-  const tp::Node station(secure(tp::station_options(test_domain(), "operator"), "operator"));
-  EXPECT_THROW(tp::Writer<msg::Telemetry>{station}, std::runtime_error);
-  // Another vehicle may not publish in this vehicle's partition.
-  const tp::Node other(secure(tp::vehicle_options(test_domain(), vehicle_), "otherboat"));
-  EXPECT_THROW(tp::Writer<msg::Telemetry>{other}, std::runtime_error);
+  {  // gone before the handshakes below, which they would only slow down
+    // A station's identity may not publish telemetry at all.
+    const tp::Node station(secure(tp::station_options(test_domain(), "operator"), "operator"));
+    EXPECT_THROW(tp::Writer<msg::Telemetry>{station}, std::runtime_error);
+    // Another vehicle may not publish in this vehicle's partition.
+    const tp::Node other(secure(tp::vehicle_options(test_domain(), vehicle_), "otherboat"));
+    EXPECT_THROW(tp::Writer<msg::Telemetry>{other}, std::runtime_error);
+  }
 
   // Unauthenticated, in the vehicle's partition: 1000 samples, none received.
   const tp::Node forger(tp::vehicle_options(test_domain(), vehicle_));
@@ -312,7 +315,7 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   // The vehicle itself: its samples arrive.
   const tp::Node boat(secure(tp::vehicle_options(test_domain(), vehicle_), vehicle_));
   tp::Writer<msg::Telemetry> real(boat);
-  ASSERT_TRUE(real.wait_for_matched(1, 40s));
+  ASSERT_TRUE(seen.wait_for_matched(1, 40s));  // the viewer's, not only the station's
   EXPECT_FALSE(forged.wait_for_matched(1, 1s));
   int real_seen = 0, forged_seen = 0;
   for (std::uint32_t i = 0; i < kHostile; ++i) {
@@ -343,14 +346,15 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   ASSERT_TRUE(real.wait_for_matched(2, 40s));
   // Both writers matched by the station's reader, so every sample below reaches its check.
   ASSERT_TRUE(checked.wait_for_matched(2, 40s));
-  checked.take_all();  // the first part's samples
+  // Headings of their own, so that a late sample of the first part (2.0) counts for neither.
+  constexpr double kPosing = 3.0, kReal = 2.5;
   for (std::uint32_t i = 0; i < 100; ++i) {
     msg::Telemetry t;
     t.vehicle_id(vehicle_);
     t.seq(i);
-    t.heading_rad(3.0);
+    t.heading_rad(kPosing);
     posing.write(t);
-    t.heading_rad(2.0);
+    t.heading_rad(kReal);
     real.write(t);
     std::this_thread::sleep_for(2ms);
   }
@@ -359,7 +363,10 @@ TEST_F(SecureAgent, AnImpostorCannotPublishAsTheVehicle) {
   while (std::chrono::steady_clock::now() < until &&
          (from_vehicle < 90 || checked.refusals().count < 90)) {
     checked.wait_for_data(100ms);
-    for (const auto& t : checked.take_all()) (t.heading_rad() == 2.0 ? from_vehicle : from_other)++;
+    for (const auto& t : checked.take_all()) {
+      if (t.heading_rad() == kReal) ++from_vehicle;
+      if (t.heading_rad() == kPosing) ++from_other;
+    }
   }
   EXPECT_EQ(from_other, 0);
   EXPECT_GE(from_vehicle, 90);
